@@ -1,0 +1,221 @@
+//! Convex pieces of a facet's visible region, split exactly by occluder edge lines.
+//!
+//! A piece is a convex polygon whose every vertex is a grid point or the crossing of two lines
+//! from the facet's line table; a vertex is never computed from another computed vertex, so every
+//! topological decision is one exact predicate of [`crate::predicates`].
+
+use crate::predicates::{Line, P};
+
+/// How a vertex is defined exactly.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    Grid(P),
+    /// Crossing of lines `.0` and `.1` of the line table.
+    Meet(u32, u32),
+}
+
+/// A vertex: its exact definition, its `f64` position and the bound `eta` on that position's error.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vertex {
+    pub kind: Kind,
+    pub x: f64,
+    pub y: f64,
+    pub eta: f64,
+}
+
+impl Vertex {
+    pub fn grid(p: P) -> Vertex {
+        Vertex {
+            kind: Kind::Grid(p),
+            x: p[0] as f64,
+            y: p[1] as f64,
+            eta: 0.0,
+        }
+    }
+
+    fn meet(lines: &[Line], a: u32, b: u32) -> Vertex {
+        let ([x, y], eta) = lines[a as usize].meet_f64(&lines[b as usize]);
+        Vertex {
+            kind: Kind::Meet(a, b),
+            x,
+            y,
+            eta,
+        }
+    }
+
+    /// Exact side of this vertex relative to line `l` of the table.
+    #[inline]
+    pub fn side(&self, lines: &[Line], l: u32) -> i32 {
+        let line = &lines[l as usize];
+        match self.kind {
+            Kind::Grid(p) => line.side_of_point(p),
+            Kind::Meet(a, b) => {
+                if a == l || b == l {
+                    0
+                } else {
+                    line.side_of_meet(&lines[a as usize], &lines[b as usize])
+                }
+            }
+        }
+    }
+}
+
+/// A convex polygon, counter-clockwise: `verts[k]` starts the edge on line `edges[k]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Piece {
+    pub verts: Vec<Vertex>,
+    pub edges: Vec<u32>,
+}
+
+impl Piece {
+    /// The triangle (a, b, c) (counter-clockwise), whose edge lines are `l0 = ab`, `l1 = bc`,
+    /// `l2 = ca` in the table.
+    pub fn triangle(p: [P; 3], l: [u32; 3]) -> Piece {
+        Piece {
+            verts: p.iter().map(|&q| Vertex::grid(q)).collect(),
+            edges: l.to_vec(),
+        }
+    }
+
+    /// Area (grid units²) and a bound on its error from the `f64` evaluation.
+    pub fn area(&self) -> (f64, f64) {
+        let v = &self.verts;
+        let n = v.len();
+        let (ox, oy) = (v[0].x, v[0].y);
+        let mut twice = 0.0;
+        let mut mag = 0.0;
+        let mut pos_err = 0.0;
+        for k in 1..n - 1 {
+            let (ax, ay) = (v[k].x - ox, v[k].y - oy);
+            let (bx, by) = (v[k + 1].x - ox, v[k + 1].y - oy);
+            twice += ax * by - ay * bx;
+            mag += (ax * by).abs() + (ay * bx).abs();
+        }
+        // Moving vertex k by eta changes the area by at most eta·|v(k+1) − v(k−1)| / 2 · √2.
+        for k in 0..n {
+            let a = &v[(k + n - 1) % n];
+            let b = &v[(k + 1) % n];
+            let chord = (b.x - a.x).abs() + (b.y - a.y).abs();
+            pos_err += v[k].eta * chord;
+        }
+        // Subtractions (ε/2 each, two levels) and the products and the sum: 4ε·mag covers them.
+        let err = 2.0 * f64::EPSILON * mag + pos_err;
+        (0.5 * twice, err)
+    }
+
+    /// Split by line `l`: the part right of it (outside an occluder whose edge it is) and the part
+    /// left of it. A part without positive area is `None`. `sides` is scratch space.
+    pub fn split(
+        &self,
+        lines: &[Line],
+        l: u32,
+        sides: &mut Vec<i32>,
+    ) -> (Option<Piece>, Option<Piece>) {
+        let n = self.verts.len();
+        sides.clear();
+        sides.extend(self.verts.iter().map(|v| v.side(lines, l)));
+        let any_pos = sides.iter().any(|&s| s > 0);
+        let any_neg = sides.iter().any(|&s| s < 0);
+        match (any_neg, any_pos) {
+            (false, false) => (None, None),
+            (true, false) => (Some(self.clone()), None),
+            (false, true) => (None, Some(self.clone())),
+            (true, true) => {
+                let mut right = Piece::default();
+                let mut left = Piece::default();
+                for k in 0..n {
+                    let v = self.verts[k];
+                    let e = self.edges[k];
+                    let (s0, s1) = (sides[k], sides[(k + 1) % n]);
+                    // The left part keeps s ≥ 0; along the clip line it runs from the exit to
+                    // the entry. The right part mirrors it.
+                    push_side(&mut left, v, e, s0, s1, l, lines, 1);
+                    push_side(&mut right, v, e, s0, s1, l, lines, -1);
+                }
+                (Some(right), Some(left))
+            }
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn push_side(
+    out: &mut Piece,
+    v: Vertex,
+    e: u32,
+    s0: i32,
+    s1: i32,
+    l: u32,
+    lines: &[Line],
+    keep: i32,
+) {
+    let (s0, s1) = (s0 * keep, s1 * keep);
+    if s0 >= 0 {
+        // Leaving the kept side from a vertex on the line: the kept boundary follows the line.
+        let edge = if s0 == 0 && s1 < 0 { l } else { e };
+        out.verts.push(v);
+        out.edges.push(edge);
+    }
+    if (s0 > 0 && s1 < 0) || (s0 < 0 && s1 > 0) {
+        let x = Vertex::meet(lines, e, l);
+        out.verts.push(x);
+        out.edges.push(if s0 > 0 { l } else { e });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square_table() -> (Vec<Line>, Piece) {
+        let p: [P; 4] = [[0, 0], [4, 0], [4, 4], [0, 4]];
+        let lines: Vec<Line> = (0..4)
+            .map(|k| Line::through(p[k], p[(k + 1) % 4]))
+            .collect();
+        let piece = Piece {
+            verts: p.iter().map(|&q| Vertex::grid(q)).collect(),
+            edges: vec![0, 1, 2, 3],
+        };
+        (lines, piece)
+    }
+
+    #[test]
+    fn split_through_the_middle() {
+        let (mut lines, sq) = square_table();
+        lines.push(Line::through([2, -1], [2, 5])); // upward at x = 2: left is x < 2
+        let mut s = vec![];
+        let (r, l) = sq.split(&lines, 4, &mut s);
+        let (ra, _) = r.unwrap().area();
+        let (la, _) = l.unwrap().area();
+        assert_eq!((ra, la), (8.0, 8.0));
+    }
+
+    #[test]
+    fn split_through_vertices_and_along_edges() {
+        let (mut lines, sq) = square_table();
+        lines.push(Line::through([0, 0], [4, 4])); // the diagonal through two vertices
+        lines.push(Line::through([4, -3], [4, 9])); // along the right edge
+        let mut s = vec![];
+        let (r, l) = sq.split(&lines, 4, &mut s);
+        let (r, l) = (r.unwrap(), l.unwrap());
+        assert_eq!((r.area().0, l.area().0), (8.0, 8.0));
+        assert_eq!((r.verts.len(), l.verts.len()), (3, 3));
+        let (r2, l2) = sq.split(&lines, 5, &mut s);
+        assert!(r2.is_none());
+        assert_eq!(l2.unwrap(), sq);
+    }
+
+    #[test]
+    fn split_creates_crossings_on_further_lines() {
+        let (mut lines, sq) = square_table();
+        lines.push(Line::through([-1, 1], [5, 3])); // oblique
+        lines.push(Line::through([1, 5], [3, -1])); // another oblique
+        let mut s = vec![];
+        let (_, l) = sq.split(&lines, 4, &mut s);
+        let (r2, l2) = l.unwrap().split(&lines, 5, &mut s);
+        let total = r2.unwrap().area().0 + l2.unwrap().area().0;
+        let (_, l_only) = sq.split(&lines, 4, &mut s);
+        assert!((total - l_only.unwrap().area().0).abs() < 1e-12);
+    }
+}

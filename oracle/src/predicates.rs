@@ -1,0 +1,139 @@
+//! Exact orientation predicates on the integer grid.
+//!
+//! Every point the oracle reasons about is either a grid point (`i64` coordinates, |c| ≤ 2^49) or
+//! the crossing of two lines through grid points. Orientation of a grid point is evaluated exactly
+//! in `i128`; orientation of a crossing is a degree-4 polynomial (≤ 2^206), filtered in `f64` with
+//! a certified error bound and evaluated exactly in 256-bit integers when the filter cannot decide.
+
+use ethnum::I256;
+
+/// A grid point.
+pub type P = [i64; 2];
+
+/// `cross(a, b)` of two integer vectors, exact.
+#[inline]
+pub fn cross(a: P, b: P) -> i128 {
+    a[0] as i128 * b[1] as i128 - a[1] as i128 * b[0] as i128
+}
+
+#[inline]
+pub fn sub(a: P, b: P) -> P {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+/// Twice the signed area of triangle (a, b, c): positive when counter-clockwise. Exact.
+#[inline]
+pub fn orient(a: P, b: P, c: P) -> i128 {
+    cross(sub(b, a), sub(c, a))
+}
+
+/// The line through grid point `p` with direction `d` (itself a difference of grid points).
+/// Its positive side is to the left of `d`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Line {
+    pub p: P,
+    pub d: P,
+}
+
+impl Line {
+    pub fn through(a: P, b: P) -> Line {
+        Line { p: a, d: sub(b, a) }
+    }
+
+    /// Sign of the side of grid point `x`: +1 left of the line, −1 right, 0 on it.
+    #[inline]
+    pub fn side_of_point(&self, x: P) -> i32 {
+        sign128(cross(self.d, sub(x, self.p)))
+    }
+
+    /// Sign of the side of the crossing point of lines `l1` and `l2` (not parallel).
+    pub fn side_of_meet(&self, l1: &Line, l2: &Line) -> i32 {
+        // x = l1.p + t l1.d with t = N / D, N = cross(l2.d, l2.p − l1.p), D = cross(l2.d, l1.d).
+        // cross(d3, x − p3) · D = D · cross(d3, l1.p − p3) + N · cross(d3, l1.d).
+        let n = cross(l2.d, sub(l2.p, l1.p));
+        let dd = cross(l2.d, l1.d);
+        let a = cross(self.d, sub(l1.p, self.p));
+        let b = cross(self.d, l1.d);
+        let (nf, df, af, bf) = (n as f64, dd as f64, a as f64, b as f64);
+        let t1 = df * af;
+        let t2 = nf * bf;
+        let e = t1 + t2;
+        // Each of the four conversions and two products rounds by at most ε/2 relative, the sum
+        // by ε/2: |e − E| ≤ ((1+ε/2)^4 − 1)(|t1| + |t2|) + ε/2 |e| < 2.5ε (|t1| + |t2|).
+        let err = 2.5 * f64::EPSILON * (t1.abs() + t2.abs()) + f64::MIN_POSITIVE;
+        let s = if e > err {
+            1
+        } else if e < -err {
+            -1
+        } else {
+            let exact = I256::from(dd) * I256::from(a) + I256::from(n) * I256::from(b);
+            exact.signum128() as i32
+        };
+        s * sign128(dd)
+    }
+
+    /// `f64` coordinates of the crossing of `self` and `other`, with a bound on their error.
+    pub fn meet_f64(&self, other: &Line) -> ([f64; 2], f64) {
+        let n = cross(other.d, sub(other.p, self.p)) as f64;
+        let dd = cross(other.d, self.d) as f64;
+        let t = n / dd;
+        let x = self.p[0] as f64 + t * self.d[0] as f64;
+        let y = self.p[1] as f64 + t * self.d[1] as f64;
+        // n, dd rounded (ε/2 each), the quotient (ε/2), the product and the sum (ε/2 each):
+        // |x − X| ≤ 2.5ε |t d| + ε/2 |x| per coordinate; take the larger coordinate.
+        let td = t.abs() * (self.d[0].abs().max(self.d[1].abs())) as f64;
+        let eta = 2.5 * f64::EPSILON * td + 0.5 * f64::EPSILON * x.abs().max(y.abs());
+        ([x, y], eta)
+    }
+}
+
+#[inline]
+fn sign128(v: i128) -> i32 {
+    (v > 0) as i32 - (v < 0) as i32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orient_signs() {
+        assert!(orient([0, 0], [1, 0], [0, 1]) > 0);
+        assert!(orient([0, 0], [0, 1], [1, 0]) < 0);
+        assert_eq!(orient([0, 0], [1, 1], [2, 2]), 0);
+    }
+
+    #[test]
+    fn meet_side_exact_on_huge_coordinates() {
+        let big = 1i64 << 49;
+        // Lines y = x and y = −x + 2·big meet at (big, big), which lies exactly on x = big.
+        let l1 = Line::through([0, 0], [big, big]);
+        let l2 = Line::through([0, 2 * big], [2 * big, 0]);
+        let vertical = Line::through([big, -big], [big, big]);
+        assert_eq!(vertical.side_of_meet(&l1, &l2), 0);
+        let right = Line::through([big + 1, -big], [big + 1, big]);
+        // (big, big) is left of an upward line at x = big + 1.
+        assert_eq!(right.side_of_meet(&l1, &l2), 1);
+        let left = Line::through([big - 1, big], [big - 1, -big]);
+        assert_eq!(left.side_of_meet(&l1, &l2), 1);
+        let left_up = Line::through([big - 1, -big], [big - 1, big]);
+        assert_eq!(left_up.side_of_meet(&l1, &l2), -1);
+    }
+
+    #[test]
+    fn meet_side_agrees_with_point_side_at_grid_crossings() {
+        // Crossings at grid points: compare with the point predicate.
+        let l1 = Line::through([-7, 3], [5, 3]);
+        let l2 = Line::through([2, -9], [2, 11]);
+        for probe in [
+            Line::through([0, 0], [4, 6]),
+            Line::through([2, 3], [9, 1]),
+            Line::through([-3, -3], [-3, 8]),
+        ] {
+            assert_eq!(probe.side_of_meet(&l1, &l2), probe.side_of_point([2, 3]));
+        }
+        let (x, eta) = l1.meet_f64(&l2);
+        assert_eq!(x, [2.0, 3.0]);
+        assert!(eta < 1e-12);
+    }
+}

@@ -1,0 +1,494 @@
+//! Per-facet exact visible projected area: each front-facing facet minus the projections of the
+//! front-facing facets in front of it, computed as exact convex pieces.
+
+use rayon::prelude::*;
+
+use crate::boundary::{centroid_xy, Boundary};
+use crate::frame::{Dd, Frame};
+use crate::index::{Index, Rect};
+use crate::piece::Piece;
+use crate::predicates::{orient, Line, P};
+use crate::OracleError;
+
+/// What the oracle measured for one direction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visibility {
+    /// Per facet: projected area (0 for culled or uncounted facets), length units².
+    pub projected: Vec<f64>,
+    /// Per facet: exact visible projected area (0 for culled or uncounted facets).
+    pub visible: Vec<f64>,
+    /// Per facet: counted in the totals (front-facing and inside the boundary's window).
+    pub counted: Vec<bool>,
+    /// Σ projected over counted facets.
+    pub projected_area: f64,
+    /// Σ visible over counted facets (equals the area of the union of their visible parts).
+    pub visible_area: f64,
+    /// Certified bound on |visible_area − the exact value for the given input|.
+    pub error_bound: f64,
+}
+
+impl Visibility {
+    /// G1 = visible / projected; `None` when nothing counted faces the viewer.
+    pub fn g1(&self) -> Option<f64> {
+        (self.projected_area > 0.0).then(|| self.visible_area / self.projected_area)
+    }
+}
+
+/// A front-facing facet on the grid: vertices, bounding box and depth plane.
+#[derive(Clone, Copy)]
+struct Front {
+    p: [P; 3],
+    bbox: Rect,
+    /// Depth plane w(x, y) = w0 + a (x − x0) + b (y − y0), grid coordinates, length units.
+    w0: f64,
+    a: f64,
+    b: f64,
+    w_min: f64,
+    w_max: f64,
+    perimeter: f64,
+}
+
+impl Front {
+    #[inline]
+    fn depth(&self, x: f64, y: f64, off: [i64; 2], dw: f64) -> f64 {
+        let x0 = (self.p[0][0] + off[0]) as f64;
+        let y0 = (self.p[0][1] + off[1]) as f64;
+        self.w0 + dw + self.a * (x - x0) + self.b * (y - y0)
+    }
+}
+
+/// One periodic copy: grid offset and depth offset.
+#[derive(Clone, Copy)]
+struct Shift {
+    off: [i64; 2],
+    dw: f64,
+}
+
+/// Computes the exact visible area of every facet seen from `omega` (pointing to the viewer).
+pub fn visible_areas(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    omega: [f64; 3],
+    boundary: &Boundary,
+) -> Result<Visibility, OracleError> {
+    boundary.validate()?;
+    if triangles.is_empty() {
+        return Err(OracleError::Empty);
+    }
+    if let Some(v) = positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        return Err(OracleError::NonFinite { vertex: v });
+    }
+    for (i, t) in triangles.iter().enumerate() {
+        if let Some(&k) = t.iter().find(|&&k| k as usize >= positions.len()) {
+            return Err(OracleError::BadIndex {
+                triangle: i,
+                index: k,
+            });
+        }
+    }
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let centre = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
+    let mut frame = Frame::new(omega, centre)?;
+
+    // Screen box of the surface (f64 is ample for choosing copies and the scale).
+    let proj: Vec<[Dd; 2]> = positions
+        .iter()
+        .map(|&p| frame.project_dd(p, [0.0; 3]))
+        .collect();
+    let depth: Vec<f64> = positions.iter().map(|&p| frame.depth(p)).collect();
+    let mut max_abs = 0f64;
+    let mut bb = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
+    for uv in &proj {
+        for a in 0..2 {
+            max_abs = max_abs.max(uv[a].hi.abs());
+            bb[a][0] = bb[a][0].min(uv[a].hi);
+            bb[a][1] = bb[a][1].max(uv[a].hi);
+        }
+    }
+    let (wlo, whi) = depth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
+            (a.min(w), b.max(w))
+        });
+
+    // Periodic copies whose screen box can meet the surface's.
+    let mut copies: Vec<([f64; 3], f64)> = vec![([0.0; 3], 0.0)];
+    let mut max_off = 0f64;
+    if let Boundary::Periodic { lx, ly } = *boundary {
+        let (wu, wv) = (bb[0][1] - bb[0][0], bb[1][1] - bb[1][0]);
+        // An offset (i lx, j ly) appears on screen as |r|·(along-u part) and |r||ω|·cos θ·(...)
+        // along v: bound |i lx|, |j ly| by the screen box undone by those factors.
+        let rn = frame.r[0].hypot(frame.r[1]);
+        let cos = frame.w[2];
+        let reach = ((wu / rn).powi(2) + (wv / (rn * cos)).powi(2)).sqrt();
+        let (ki, kj) = (
+            (reach / lx).ceil() as i64 + 1,
+            (reach / ly).ceil() as i64 + 1,
+        );
+        let origin = frame.project_dd(frame.centre, [0.0; 3]);
+        for j in -kj..=kj {
+            for i in -ki..=ki {
+                if i == 0 && j == 0 {
+                    continue;
+                }
+                let d = [i as f64 * lx, j as f64 * ly, 0.0];
+                let o = frame.project_dd(frame.centre, d);
+                let o = [o[0].hi - origin[0].hi, o[1].hi - origin[1].hi];
+                if o[0].abs() <= wu && o[1].abs() <= wv {
+                    max_off = max_off.max(o[0].abs().max(o[1].abs()));
+                    copies.push((d, d[0] * frame.w[0] + d[1] * frame.w[1]));
+                }
+            }
+        }
+    }
+    frame.fit_scale(max_abs + max_off);
+    let s = frame.scale;
+    let shifts: Vec<Shift> = copies
+        .iter()
+        .map(|(d, dw)| Shift {
+            off: frame.snap(frame.project_dd(frame.centre, *d)),
+            dw: *dw,
+        })
+        .collect();
+    let snapped: Vec<P> = proj.iter().map(|uv| frame.snap(*uv)).collect();
+    // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
+    // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
+    let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
+
+    // Front-facing facets on the grid.
+    let mut front: Vec<Option<Front>> = vec![None; triangles.len()];
+    for (i, t) in triangles.iter().enumerate() {
+        let p = [
+            snapped[t[0] as usize],
+            snapped[t[1] as usize],
+            snapped[t[2] as usize],
+        ];
+        let det = orient(p[0], p[1], p[2]);
+        if det <= 0 {
+            continue;
+        }
+        let w = [
+            depth[t[0] as usize],
+            depth[t[1] as usize],
+            depth[t[2] as usize],
+        ];
+        let (x1, y1) = ((p[1][0] - p[0][0]) as f64, (p[1][1] - p[0][1]) as f64);
+        let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
+        let detf = det as f64;
+        let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
+        let per = (0..3)
+            .map(|k| {
+                let q = crate::predicates::sub(p[(k + 1) % 3], p[k]);
+                (q[0].abs() + q[1].abs()) as f64
+            })
+            .sum();
+        front[i] = Some(Front {
+            p,
+            bbox: Rect::of(&p),
+            w0: w[0],
+            a: (dw1 * y2 - dw2 * y1) / detf,
+            b: (dw2 * x1 - dw1 * x2) / detf,
+            w_min: w[0].min(w[1]).min(w[2]),
+            w_max: w[0].max(w[1]).max(w[2]),
+            perimeter: per,
+        });
+    }
+    let ids: Vec<u32> = (0..triangles.len() as u32)
+        .filter(|&i| front[i as usize].is_some())
+        .collect();
+    let counted: Vec<bool> = (0..triangles.len())
+        .map(|i| {
+            front[i].is_some() && {
+                let t = triangles[i];
+                boundary.counts(centroid_xy([
+                    positions[t[0] as usize],
+                    positions[t[1] as usize],
+                    positions[t[2] as usize],
+                ]))
+            }
+        })
+        .collect();
+    let unit2 = 1.0 / (s * s * frame.area_factor);
+    let mut projected = vec![0.0; triangles.len()];
+    let mut visible = vec![0.0; triangles.len()];
+    if ids.is_empty() {
+        return Ok(Visibility {
+            projected,
+            visible,
+            counted,
+            projected_area: 0.0,
+            visible_area: 0.0,
+            error_bound: 0.0,
+        });
+    }
+    let boxes: Vec<Rect> = ids
+        .iter()
+        .map(|&i| front[i as usize].unwrap().bbox)
+        .collect();
+    let index = Index::build(&ids, &boxes);
+    let ctx = Ctx {
+        front: &front,
+        index: &index,
+        shifts: &shifts,
+        tau: 1e-9 * (whi - wlo).max(f64::MIN_POSITIVE),
+        delta,
+    };
+
+    let work: Vec<u32> = ids
+        .iter()
+        .copied()
+        .filter(|&i| counted[i as usize])
+        .collect();
+    let results: Vec<Result<(u32, f64, f64, f64), OracleError>> = work
+        .par_iter()
+        .map_init(
+            || Scratch::new(triangles.len()),
+            |sc, &f| {
+                ctx.facet(f, sc).map(|(vis, bound)| {
+                    let fr = ctx.front[f as usize].unwrap();
+                    let pa = orient(fr.p[0], fr.p[1], fr.p[2]) as f64 * 0.5;
+                    (f, pa, vis, bound)
+                })
+            },
+        )
+        .collect();
+    let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
+    for r in results {
+        let (f, pa, va, b) = r?;
+        projected[f as usize] = pa * unit2;
+        visible[f as usize] = va * unit2;
+        pa_sum.add(pa);
+        va_sum.add(va);
+        bound_sum += b;
+    }
+    let (pa_sum, va_sum) = (pa_sum.sum(), va_sum.sum());
+    // Compensated summation of n non-negative terms: error ≤ (2ε + n²ε²)·Σ; the area factor's
+    // rounding adds 4ε relative.
+    let n = work.len() as f64;
+    bound_sum += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * va_sum;
+    Ok(Visibility {
+        projected,
+        visible,
+        counted,
+        projected_area: pa_sum * unit2,
+        visible_area: va_sum * unit2,
+        error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
+    })
+}
+
+struct Ctx<'a> {
+    front: &'a [Option<Front>],
+    index: &'a Index,
+    shifts: &'a [Shift],
+    tau: f64,
+    delta: f64,
+}
+
+struct Scratch {
+    stamp: Vec<u32>,
+    tick: u32,
+    cands: Vec<(f64, u32, u32)>,
+    lines: Vec<Line>,
+    pieces: Vec<Piece>,
+    out: Vec<Piece>,
+    inside: Vec<Piece>,
+    sides: Vec<i32>,
+}
+
+impl Scratch {
+    fn new(n: usize) -> Scratch {
+        Scratch {
+            stamp: vec![0; n],
+            tick: 0,
+            cands: vec![],
+            lines: vec![],
+            pieces: vec![],
+            out: vec![],
+            inside: vec![],
+            sides: vec![],
+        }
+    }
+}
+
+impl Ctx<'_> {
+    /// Visible area of facet `f` and its error bound, grid units².
+    fn facet(&self, f: u32, sc: &mut Scratch) -> Result<(f64, f64), OracleError> {
+        let ff = self.front[f as usize].unwrap();
+        // Candidates: front-facing facets (and copies) whose boxes meet f's, nearest first.
+        sc.cands.clear();
+        for (si, sh) in self.shifts.iter().enumerate() {
+            sc.tick = sc.tick.wrapping_add(1);
+            if sc.tick == 0 {
+                sc.stamp.iter_mut().for_each(|s| *s = 0);
+                sc.tick = 1;
+            }
+            let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]);
+            let (stamp, tick, cands) = (&mut sc.stamp, sc.tick, &mut sc.cands);
+            self.index.query(&q, |g| {
+                if (g == f && si == 0) || stamp[g as usize] == tick {
+                    return;
+                }
+                stamp[g as usize] = tick;
+                let gf = self.front[g as usize].unwrap();
+                if !gf.bbox.meets(&q, 1) {
+                    return;
+                }
+                // Entirely behind f by more than the depth tolerance: cannot occlude.
+                if gf.w_max + sh.dw < ff.w_min - self.tau {
+                    return;
+                }
+                cands.push((-(gf.w_max + sh.dw), g, si as u32));
+            });
+        }
+        sc.cands
+            .sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+
+        sc.lines.clear();
+        for k in 0..3 {
+            sc.lines.push(Line::through(ff.p[k], ff.p[(k + 1) % 3]));
+        }
+        sc.pieces.clear();
+        sc.pieces.push(Piece::triangle(ff.p, [0, 1, 2]));
+        let mut perimeters = ff.perimeter;
+        let mut touched = 1.0;
+        let mut vis_box = ff.bbox;
+        for ci in 0..sc.cands.len() {
+            if sc.pieces.is_empty() {
+                break;
+            }
+            let (_, g, si) = sc.cands[ci];
+            let sh = self.shifts[si as usize];
+            let gf = self.front[g as usize].unwrap();
+            let gp = gf.p.map(|q| [q[0] + sh.off[0], q[1] + sh.off[1]]);
+            let gbox = gf.bbox.shifted(sh.off);
+            if !gbox.meets(&vis_box, 1) {
+                continue;
+            }
+            let base = sc.lines.len() as u32;
+            for k in 0..3 {
+                sc.lines.push(Line::through(gp[k], gp[(k + 1) % 3]));
+            }
+            sc.out.clear();
+            sc.inside.clear();
+            for piece in &sc.pieces {
+                let mut rest = Some(piece.clone());
+                for k in 0..3 {
+                    let Some(r) = rest.take() else { break };
+                    let (right, left) = r.split(&sc.lines, base + k, &mut sc.sides);
+                    if let Some(o) = right {
+                        sc.out.push(o);
+                    }
+                    rest = left;
+                }
+                if let Some(r) = rest {
+                    sc.inside.push(r);
+                }
+            }
+            if sc.inside.is_empty() {
+                // No overlap on the grid; within the snapping tolerance it might overlap.
+                perimeters += gf.perimeter;
+                touched += 1.0;
+                sc.lines.truncate(base as usize);
+                continue;
+            }
+            // Depth order on the overlap: the difference of two planes is affine, so it has one
+            // sign on the (convex) overlap unless the facets pass through each other.
+            let (mut dmax, mut dmin) = (f64::NEG_INFINITY, f64::INFINITY);
+            for piece in &sc.inside {
+                for v in &piece.verts {
+                    let d = gf.depth(v.x, v.y, sh.off, sh.dw) - ff.depth(v.x, v.y, [0, 0], 0.0);
+                    dmax = dmax.max(d);
+                    dmin = dmin.min(d);
+                }
+            }
+            let in_front = if dmax > self.tau && dmin < -self.tau {
+                return Err(OracleError::Interpenetrating {
+                    a: f.min(g) as usize,
+                    b: f.max(g) as usize,
+                });
+            } else if dmax > self.tau {
+                true
+            } else if dmin < -self.tau {
+                false
+            } else {
+                // Coplanar overlap (duplicate facets): the lower index is in front, as in a
+                // depth test with `Less` drawing facets in index order.
+                (g, si) < (f, 0)
+            };
+            if in_front {
+                perimeters += gf.perimeter;
+                touched += 1.0;
+                std::mem::swap(&mut sc.pieces, &mut sc.out);
+                vis_box = match sc.pieces.first() {
+                    Some(p0) => sc
+                        .pieces
+                        .iter()
+                        .fold(bbox_of(p0), |b, p| b.union(&bbox_of(p))),
+                    None => vis_box,
+                };
+            } else {
+                sc.lines.truncate(base as usize);
+            }
+        }
+        let (mut area, mut err) = (0.0, 0.0);
+        for p in &sc.pieces {
+            let (a, e) = p.area();
+            area += a;
+            err += e + f64::EPSILON * a.abs();
+        }
+        // Moving every vertex of the input by at most `delta` moves each triangle within the
+        // delta-neighbourhood of its boundary: area ≤ 2·delta·perimeter + 4·delta² per triangle.
+        let geom = 2.0 * self.delta * perimeters + 4.0 * self.delta * self.delta * touched;
+        Ok((area, geom + err))
+    }
+}
+
+fn bbox_of(p: &Piece) -> Rect {
+    let mut r = Rect {
+        min: [i64::MAX; 2],
+        max: [i64::MIN; 2],
+    };
+    for v in &p.verts {
+        let (x0, x1) = ((v.x - v.eta).floor() as i64, (v.x + v.eta).ceil() as i64);
+        let (y0, y1) = ((v.y - v.eta).floor() as i64, (v.y + v.eta).ceil() as i64);
+        r.min = [r.min[0].min(x0), r.min[1].min(y0)];
+        r.max = [r.max[0].max(x1), r.max[1].max(y1)];
+    }
+    r
+}
+
+/// Neumaier's compensated sum.
+#[derive(Default)]
+struct Neumaier {
+    s: f64,
+    c: f64,
+}
+
+impl Neumaier {
+    fn add(&mut self, x: f64) {
+        let t = self.s + x;
+        self.c += if self.s.abs() >= x.abs() {
+            (self.s - t) + x
+        } else {
+            (x - t) + self.s
+        };
+        self.s = t;
+    }
+    fn sum(&self) -> f64 {
+        self.s + self.c
+    }
+}
