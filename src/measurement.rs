@@ -1,0 +1,31 @@
+//! One direction measured by one method: what `masking --json` prints, one object per line.
+
+use serde::Serialize;
+
+/// The result of measuring G1 for one direction with one method.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Measurement {
+    /// "exact" or "raster".
+    pub method: &'static str,
+    pub theta_deg: f64,
+    pub phi_deg: f64,
+    /// Σ visible / Σ projected over counted front-facing facets (null if nothing faces the viewer).
+    pub g1: Option<f64>,
+    pub visible_area: f64,
+    pub projected_area: f64,
+    /// Wall time of this direction's measurement (no process start, no surface loading).
+    pub seconds: f64,
+    /// Exact method: certified bound on |visible_area − exact|.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_bound: Option<f64>,
+    /// Raster method: the ID buffer's side in pixels.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resolution: Option<u32>,
+    /// Raster method: the adapter used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adapter: Option<String>,
+    /// Boundary mode label.
+    pub boundary: String,
+    /// Facets counted (front-facing and inside the boundary's window).
+    pub counted_facets: usize,
+}

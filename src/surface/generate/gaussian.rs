@@ -1,0 +1,112 @@
+//! `gaussian:n=N,alpha=A,corr=C,seed=S` — a random Gaussian heightfield.
+//!
+//! Spectral synthesis on an N × N periodic grid over the unit cell: seeded white noise is
+//! filtered in Fourier space by the square root of the spectrum of the Gaussian autocorrelation
+//! σ² exp(−r²/C²), then scaled to RMS height σ = α C / 2. For that autocorrelation the slope
+//! along each axis has variance 2σ²/C² = α²/2, i.e. per-axis RMS slope α/√2: the Beckmann
+//! roughness α. A finite, sampled, triangulated surface realizes a slightly different slope
+//! distribution; [`crate::surface::stats`] measures the realized one, which every comparison
+//! should use.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr_normal::standard_normal;
+use rustfft::num_complex::Complex64;
+use rustfft::FftPlanner;
+
+use crate::error::{Error, Result};
+use crate::surface::generate::grid::periodic_heightfield;
+use crate::surface::Surface;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gaussian {
+    pub n: usize,
+    pub alpha: f64,
+    pub corr: f64,
+    pub seed: u64,
+}
+
+impl Gaussian {
+    /// The heights, row-major (`h[j * n + i]` at x = i/n, y = j/n).
+    pub fn heights(&self) -> Vec<f64> {
+        let n = self.n;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        let mut field: Vec<Complex64> = (0..n * n)
+            .map(|_| Complex64::new(standard_normal(&mut rng), 0.0))
+            .collect();
+        let mut planner = FftPlanner::new();
+        let fwd = planner.plan_fft_forward(n);
+        let inv = planner.plan_fft_inverse(n);
+        fft2(&mut field, n, &*fwd);
+        let c = self.corr;
+        for j in 0..n {
+            for i in 0..n {
+                let kx = std::f64::consts::TAU * wrap(i, n);
+                let ky = std::f64::consts::TAU * wrap(j, n);
+                // √ of the spectrum of exp(−r²/C²) ∝ exp(−k² C² / 4).
+                field[j * n + i] *= (-(kx * kx + ky * ky) * c * c / 8.0).exp();
+            }
+        }
+        field[0] = Complex64::new(0.0, 0.0);
+        fft2(&mut field, n, &*inv);
+        let mut h: Vec<f64> = field.iter().map(|z| z.re).collect();
+        let mean = h.iter().sum::<f64>() / h.len() as f64;
+        let rms = (h.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / h.len() as f64).sqrt();
+        let sigma = self.alpha * c / 2.0;
+        let k = if rms > 0.0 { sigma / rms } else { 0.0 };
+        for v in &mut h {
+            *v = (*v - mean) * k;
+        }
+        h
+    }
+
+    pub fn build(&self, name: &str) -> Result<Surface> {
+        if !(self.alpha > 0.0 && self.alpha.is_finite()) {
+            return Err(Error::new(name, "alpha must be a positive number"));
+        }
+        if !(self.corr > 0.0 && self.corr.is_finite()) {
+            return Err(Error::new(
+                name,
+                "corr must be a positive length (the cell is 1 × 1)",
+            ));
+        }
+        periodic_heightfield(name, self.n, self.n, 1.0, 1.0, &self.heights())
+    }
+}
+
+/// Signed frequency of index i on an n-point periodic grid over a unit cell.
+fn wrap(i: usize, n: usize) -> f64 {
+    if i <= n / 2 {
+        i as f64
+    } else {
+        i as f64 - n as f64
+    }
+}
+
+fn fft2(a: &mut [Complex64], n: usize, fft: &dyn rustfft::Fft<f64>) {
+    for row in a.chunks_mut(n) {
+        fft.process(row);
+    }
+    let mut col = vec![Complex64::new(0.0, 0.0); n];
+    for i in 0..n {
+        for j in 0..n {
+            col[j] = a[j * n + i];
+        }
+        fft.process(&mut col);
+        for j in 0..n {
+            a[j * n + i] = col[j];
+        }
+    }
+}
+
+/// A standard normal sample by the Box–Muller transform (keeps the generator's output fixed by
+/// this crate's code alone, whatever a distributions crate might change).
+mod rand_distr_normal {
+    use rand::Rng;
+
+    pub fn standard_normal(rng: &mut impl Rng) -> f64 {
+        let u1: f64 = 1.0 - rng.random::<f64>(); // (0, 1]
+        let u2: f64 = rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}

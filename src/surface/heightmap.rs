@@ -1,0 +1,143 @@
+//! Heightmap images: 8/16-bit grayscale PNG or TIFF, and 32-bit float grayscale TIFF.
+//!
+//! Pixel (column c, row r) of a W × H image becomes the vertex
+//! (c·dx, (H − 1 − r)·dy, value·S): the image's **bottom row is y = 0**, so the picture shown
+//! north-up is the surface seen from above with +x right and +y up. 8- and 16-bit values are
+//! taken as integers (0–255, 0–65535) times the height scale S; float values as they are times
+//! S. Cells are split into two counter-clockwise triangles along (c, r+1)–(c+1, r). A heightmap
+//! is a finite patch (not periodic).
+
+use std::io::Cursor;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::surface::Surface;
+
+/// Grid spacing and vertical scale of a heightmap.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct HeightmapScale {
+    pub dx: f64,
+    pub dy: f64,
+    pub height_scale: f64,
+}
+
+impl Default for HeightmapScale {
+    fn default() -> Self {
+        HeightmapScale {
+            dx: 1.0,
+            dy: 1.0,
+            height_scale: 1.0,
+        }
+    }
+}
+
+/// Reads a heightmap: PNG via `image`, TIFF via `tiff` (which `image` wraps, but without the
+/// 32-bit float grayscale that height data needs).
+pub fn read_heightmap(path: &Path, scale: HeightmapScale) -> Result<Surface> {
+    let name = path.display().to_string();
+    let bytes = super::spec::read_file(path)?;
+    let (w, h, values) = if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
+        read_tiff(&name, &bytes)?
+    } else {
+        read_png(&name, &bytes)?
+    };
+    if w < 2 || h < 2 {
+        return Err(Error::new(
+            &name,
+            format!("a heightmap needs at least 2 × 2 pixels, this one is {w} × {h}"),
+        ));
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(Error::new(
+            &name,
+            format!("pixel {} has a NaN or infinite height", i),
+        ));
+    }
+    from_grid(&name, w, h, &values, scale)
+}
+
+/// Builds the mesh from row-major values (row 0 = top of the image).
+pub fn from_grid(
+    name: &str,
+    w: usize,
+    h: usize,
+    values: &[f64],
+    s: HeightmapScale,
+) -> Result<Surface> {
+    let mut pos = Vec::with_capacity(w * h);
+    // Vertex (c, y) with y = 0 at the bottom row.
+    for y in 0..h {
+        let r = h - 1 - y;
+        for c in 0..w {
+            pos.push([
+                c as f64 * s.dx,
+                y as f64 * s.dy,
+                values[r * w + c] * s.height_scale,
+            ]);
+        }
+    }
+    let id = |c: usize, y: usize| (y * w + c) as u32;
+    let mut tri = Vec::with_capacity(2 * (w - 1) * (h - 1));
+    for y in 0..h - 1 {
+        for c in 0..w - 1 {
+            tri.push([id(c, y), id(c + 1, y), id(c, y + 1)]);
+            tri.push([id(c + 1, y), id(c + 1, y + 1), id(c, y + 1)]);
+        }
+    }
+    Surface::new(name, pos, tri, None)
+}
+
+fn read_png(name: &str, bytes: &[u8]) -> Result<(usize, usize, Vec<f64>)> {
+    let img = image::ImageReader::new(Cursor::new(bytes))
+        .with_guessed_format()
+        .map_err(|e| Error::new(name, format!("cannot read image ({e})")))?
+        .decode()
+        .map_err(|e| Error::new(name, format!("not a readable PNG or TIFF heightmap ({e})")))?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let values = match img {
+        image::DynamicImage::ImageLuma8(b) => b.into_raw().into_iter().map(f64::from).collect(),
+        image::DynamicImage::ImageLuma16(b) => b.into_raw().into_iter().map(f64::from).collect(),
+        other => {
+            return Err(Error::new(
+                name,
+                format!(
+                "heightmaps must be grayscale (8/16-bit, or 32-bit float TIFF); this image is {:?}",
+                other.color()
+            ),
+            ))
+        }
+    };
+    Ok((w, h, values))
+}
+
+fn read_tiff(name: &str, bytes: &[u8]) -> Result<(usize, usize, Vec<f64>)> {
+    use tiff::decoder::{Decoder, DecodingResult};
+    let bad = |e: tiff::TiffError| Error::new(name, format!("not a readable TIFF heightmap ({e})"));
+    let mut dec = Decoder::new(Cursor::new(bytes)).map_err(bad)?;
+    let (w, h) = dec.dimensions().map_err(bad)?;
+    let ct = dec.colortype().map_err(bad)?;
+    if !matches!(
+        ct,
+        tiff::ColorType::Gray(8) | tiff::ColorType::Gray(16) | tiff::ColorType::Gray(32)
+    ) {
+        return Err(Error::new(
+            name,
+            format!("heightmaps must be grayscale (8/16-bit, or 32-bit float TIFF); this TIFF is {ct:?}"),
+        ));
+    }
+    let values: Vec<f64> = match dec.read_image().map_err(bad)? {
+        DecodingResult::U8(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(f64::from).collect(),
+        DecodingResult::F32(v) => v.into_iter().map(f64::from).collect(),
+        _ => {
+            return Err(Error::new(
+                name,
+                "32-bit TIFF heightmaps must be floating point",
+            ))
+        }
+    };
+    if values.len() != (w as usize) * (h as usize) {
+        return Err(Error::new(name, "TIFF has more than one sample per pixel"));
+    }
+    Ok((w as usize, h as usize, values))
+}

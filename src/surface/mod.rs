@@ -1,0 +1,117 @@
+//! The surface model: only what visibility needs.
+//!
+//! f64 vertex positions, u32 triangles (counter-clockwise seen from above/outside) and an
+//! optional periodic extent. Normals and areas are derived on demand, never stored.
+//! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ or heightmap).
+
+pub mod generate;
+pub mod heightmap;
+pub mod obj;
+pub mod spec;
+pub mod stats;
+
+use crate::error::{Error, Result};
+
+/// A triangle mesh, optionally periodic over `[x0, x0 + lx) × [y0, y0 + ly)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Surface {
+    pub positions: Vec<[f64; 3]>,
+    pub triangles: Vec<[u32; 3]>,
+    /// (lx, ly) when the surface tiles the plane with that period.
+    pub period: Option<[f64; 2]>,
+}
+
+impl Surface {
+    /// Validates and builds a surface. `input` names the source in error messages.
+    pub fn new(
+        input: &str,
+        positions: Vec<[f64; 3]>,
+        triangles: Vec<[u32; 3]>,
+        period: Option<[f64; 2]>,
+    ) -> Result<Surface> {
+        if triangles.is_empty() {
+            return Err(Error::new(input, "the mesh has no triangles"));
+        }
+        if let Some(v) = positions
+            .iter()
+            .position(|p| p.iter().any(|c| !c.is_finite()))
+        {
+            return Err(Error::new(
+                input,
+                format!("vertex {} has a NaN or infinite coordinate", v + 1),
+            ));
+        }
+        for (i, t) in triangles.iter().enumerate() {
+            if let Some(&k) = t.iter().find(|&&k| k as usize >= positions.len()) {
+                return Err(Error::new(
+                    input,
+                    format!(
+                        "face {} references vertex {} but there are only {} vertices",
+                        i + 1,
+                        k as u64 + 1,
+                        positions.len()
+                    ),
+                ));
+            }
+        }
+        Ok(Surface {
+            positions,
+            triangles,
+            period,
+        })
+    }
+
+    pub fn facet_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The three corners of facet `i`.
+    #[inline]
+    pub fn corners(&self, i: usize) -> [[f64; 3]; 3] {
+        self.triangles[i].map(|k| self.positions[k as usize])
+    }
+
+    /// The facet's area vector: normal × area (counter-clockwise ⇒ outward).
+    pub fn area_vector(&self, i: usize) -> [f64; 3] {
+        let [a, b, c] = self.corners(i);
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        [
+            0.5 * (u[1] * v[2] - u[2] * v[1]),
+            0.5 * (u[2] * v[0] - u[0] * v[2]),
+            0.5 * (u[0] * v[1] - u[1] * v[0]),
+        ]
+    }
+
+    /// Axis-aligned bounds: (min, max).
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in &self.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// A heightfield: every facet faces up (n_z > 0) and the facets' xy projections tile the
+    /// xy bounding box (or the period cell) without overlap, as their areas add up to it.
+    pub fn is_heightfield(&self) -> bool {
+        let mut xy = 0.0;
+        for i in 0..self.facet_count() {
+            let a = self.area_vector(i);
+            if a[2] <= 0.0 {
+                return false;
+            }
+            xy += a[2];
+        }
+        let (lo, hi) = self.bounds();
+        let cell = match self.period {
+            Some([lx, ly]) => lx * ly,
+            None => (hi[0] - lo[0]) * (hi[1] - lo[1]),
+        };
+        (xy - cell).abs() <= 1e-9 * cell
+    }
+}
