@@ -46,6 +46,8 @@ struct Front {
     w_min: f64,
     w_max: f64,
     perimeter: f64,
+    /// Twice the projected area, grid units².
+    area2: f64,
 }
 
 impl Front {
@@ -205,6 +207,7 @@ pub fn visible_areas(
             w_min: w[0].min(w[1]).min(w[2]),
             w_max: w[0].max(w[1]).max(w[2]),
             perimeter: per,
+            area2: detf,
         });
     }
     let ids: Vec<u32> = (0..triangles.len() as u32)
@@ -366,6 +369,7 @@ impl Ctx<'_> {
         let mut perimeters = ff.perimeter;
         let mut touched = 1.0;
         let mut vis_box = ff.bbox;
+        let mut ambiguous = 0.0;
         for ci in 0..sc.cands.len() {
             if sc.pieces.is_empty() {
                 break;
@@ -415,11 +419,26 @@ impl Ctx<'_> {
                     dmin = dmin.min(d);
                 }
             }
+            // A facet thinner than the snapping noise (nearly edge-on) has no reliable depth
+            // plane: decide by the dominant sign, and count the whole contested overlap in
+            // the bound, since either answer is within it of the truth.
+            let thin = |x: &Front| x.area2 <= 32.0 * self.delta * x.perimeter;
+            let contested = thin(&ff) || thin(&gf);
+            if contested {
+                ambiguous += sc
+                    .inside
+                    .iter()
+                    .map(|p| p.area().0 + p.area().1)
+                    .sum::<f64>();
+            }
             let in_front = if dmax > self.tau && dmin < -self.tau {
-                return Err(OracleError::Interpenetrating {
-                    a: f.min(g) as usize,
-                    b: f.max(g) as usize,
-                });
+                if !contested {
+                    return Err(OracleError::Interpenetrating {
+                        a: f.min(g) as usize,
+                        b: f.max(g) as usize,
+                    });
+                }
+                dmax + dmin > 0.0
             } else if dmax > self.tau {
                 true
             } else if dmin < -self.tau {
@@ -453,7 +472,7 @@ impl Ctx<'_> {
         // Moving every vertex of the input by at most `delta` moves each triangle within the
         // delta-neighbourhood of its boundary: area ≤ 2·delta·perimeter + 4·delta² per triangle.
         let geom = 2.0 * self.delta * perimeters + 4.0 * self.delta * self.delta * touched;
-        Ok((area, geom + err))
+        Ok((area, geom + err + ambiguous))
     }
 }
 

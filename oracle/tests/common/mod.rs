@@ -1,6 +1,8 @@
 //! Mesh builders for the oracle's tests (the main crate's generators are not reachable here).
 #![allow(dead_code)]
 
+pub mod reference;
+
 /// A periodic heightfield on an n×n grid over [0, lx)×[0, ly): (n+1)² vertices, the last row and
 /// column repeating the first (heights match exactly), two counter-clockwise triangles a cell.
 pub fn heightfield(
