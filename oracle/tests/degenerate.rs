@@ -148,11 +148,7 @@ fn coplanar_region_with_collinear_edges() {
     }
     let v = visible_areas(&pos, &tri, dir(75.0, 90.0), &Boundary::None).unwrap();
     assert!((v.g1().unwrap() - 1.0).abs() <= 1e-12);
-    check_against_reference(
-        &pos[..8],
-        &tri[..4].iter().map(|t| *t).collect::<Vec<_>>(),
-        dir(75.0, 90.0),
-    );
+    check_against_reference(&pos[..8], &tri[..4], dir(75.0, 90.0));
 }
 
 #[test]

@@ -47,7 +47,7 @@ pub fn bumpy(n: usize, seed: u64, slope: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) 
         .map(|_| {
             let kx = (rnd() * 9.0).floor() + 1.0;
             let ky = (rnd() * 9.0).floor() - 4.0;
-            (kx, ky, rnd() * 6.283, 1.0)
+            (kx, ky, rnd() * std::f64::consts::TAU, 1.0)
         })
         .collect();
     let norm: f64 = waves
@@ -55,13 +55,13 @@ pub fn bumpy(n: usize, seed: u64, slope: f64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) 
         .map(|w| (w.0 * w.0 + w.1 * w.1) * 0.5)
         .sum::<f64>()
         .sqrt()
-        * 6.283;
+        * std::f64::consts::TAU;
     let amp = slope / norm;
     heightfield(n, 1.0, 1.0, |i, j| {
         let (x, y) = (i as f64 / n as f64, j as f64 / n as f64);
         waves
             .iter()
-            .map(|w| amp * (6.283185307179586 * (w.0 * x + w.1 * y) + w.2).sin())
+            .map(|w| amp * (std::f64::consts::TAU * (w.0 * x + w.1 * y) + w.2).sin())
             .sum()
     })
 }

@@ -141,7 +141,6 @@ pub fn reference_visible(
             for (ti, l, h) in &spans {
                 if *l < mid && mid < *h {
                     let d = depth_at(&tris[*ti], &m, &mid);
-                    let owner = tris[*ti].owner;
                     let better = match &best {
                         None => true,
                         Some((bd, bi)) => {
@@ -151,7 +150,6 @@ pub fn reference_visible(
                     if better {
                         best = Some((d, *ti));
                     }
-                    let _ = owner;
                 }
             }
             if let Some((_, ti)) = best {

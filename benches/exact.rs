@@ -1,0 +1,29 @@
+//! The exact oracle's speed on Gaussian heightfields (periodic: the infinite surface), in
+//! facets per second, per-facet results included. `cargo bench --bench exact`.
+
+use divan::counter::ItemsCount;
+use divan::Bencher;
+use facetvis::direction::Direction;
+use facetvis::surface::generate::Gaussian;
+use facetvis_oracle::{visible_areas, Boundary};
+
+fn main() {
+    divan::main();
+}
+
+#[divan::bench(args = [64, 128, 256, 512], consts = [30, 60, 80], sample_count = 5, sample_size = 1)]
+fn gaussian_periodic<const THETA: u32>(bencher: Bencher, n: usize) {
+    let s = Gaussian {
+        n,
+        alpha: 0.5,
+        corr: 0.0625,
+        seed: 1,
+    }
+    .build("bench")
+    .unwrap();
+    let omega = Direction::new(THETA as f64, 30.0).unwrap().omega();
+    let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    bencher
+        .counter(ItemsCount::new(s.facet_count()))
+        .bench(|| visible_areas(divan::black_box(&s.positions), &s.triangles, omega, &b).unwrap());
+}
