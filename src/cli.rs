@@ -235,16 +235,16 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         } => {
             let dir = Direction::new(theta, phi)?;
             let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
-            if method != Method::Exact {
-                let _ = (resolution, adapter);
-                return Err(Error::new(
-                    "--method raster",
-                    "the raster method is not available in this build yet; use --method exact",
-                ));
-            }
             let s = surface.load()?;
-            let (m, _) = crate::exact::measure(&s, surface.name(), dir, mode)?;
-            print_measurement(out, &m, json).map_err(io)?;
+            if matches!(method, Method::Exact | Method::Both) {
+                let (m, _) = crate::exact::measure(&s, surface.name(), dir, mode)?;
+                print_measurement(out, &m, json).map_err(io)?;
+            }
+            if matches!(method, Method::Raster | Method::Both) {
+                let gpu = crate::raster::Gpu::acquire(adapter.as_deref())?;
+                let m = crate::raster::measure(&gpu, &s, surface.name(), dir, mode, resolution)?;
+                print_measurement(out, &m, json).map_err(io)?;
+            }
         }
     }
     Ok(())

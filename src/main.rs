@@ -1,6 +1,10 @@
 use clap::Parser;
 
 fn main() {
+    // Mesa's device-select layer warns about XDG_RUNTIME_DIR on headless machines; harmless.
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let cli = facetvis::cli::Cli::parse();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

@@ -162,3 +162,98 @@ fn masking_json_carries_the_contract_fields() {
     let want = facetvis::surface::generate::VGroove::closed_form_g1(45.0, 60.0, 0.0);
     assert!((v["g1"].as_f64().unwrap() - want).abs() < 1e-12);
 }
+
+#[test]
+fn both_methods_print_one_line_each_with_their_fields() {
+    let o = facetvis(&[
+        "masking",
+        "gaussian:n=16,seed=2",
+        "--theta",
+        "45",
+        "--phi",
+        "30",
+        "--method",
+        "both",
+        "--resolution",
+        "512",
+        "--periodic",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["method"], "exact");
+    assert_eq!(rows[1]["method"], "raster");
+    assert_eq!(rows[1]["resolution"], 512);
+    assert!(rows[1]["adapter"].as_str().is_some_and(|a| !a.is_empty()));
+    assert!(rows[1].get("error_bound").is_none());
+    let (ge, gr) = (
+        rows[0]["g1"].as_f64().unwrap(),
+        rows[1]["g1"].as_f64().unwrap(),
+    );
+    assert!((ge - gr).abs() < 0.01, "exact {ge} vs raster {gr}");
+    let (pe, pr) = (
+        rows[0]["projected_area"].as_f64().unwrap(),
+        rows[1]["projected_area"].as_f64().unwrap(),
+    );
+    assert!(
+        (pe - pr).abs() <= 1e-9 * pe,
+        "both methods share the analytic denominator: {pe} vs {pr}"
+    );
+}
+
+#[test]
+fn raster_errors_name_the_adapter_problem() {
+    // No Vulkan driver: the loader finds no ICD.
+    let o = Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(["masking", "flat:n=2", "--theta", "10", "--method", "raster"])
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(
+        err.lines()
+            .filter(|l| l.starts_with("facetvis: error:"))
+            .count(),
+        1,
+        "{err}"
+    );
+    assert!(
+        err.contains("no Vulkan adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "raster",
+            "--adapter",
+            "no-such-gpu",
+        ],
+        "--adapter no-such-gpu",
+        "no such Vulkan adapter",
+    );
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "raster",
+            "--resolution",
+            "0",
+        ],
+        "--resolution 0",
+        "must lie in",
+    );
+}

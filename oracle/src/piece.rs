@@ -103,6 +103,19 @@ impl Piece {
         (0.5 * twice, err)
     }
 
+    /// Perimeter in the L1 norm (|Δx| + |Δy| per edge), grid units; pads each vertex by its
+    /// position error.
+    pub fn perimeter_l1(&self) -> f64 {
+        let v = &self.verts;
+        let n = v.len();
+        (0..n)
+            .map(|k| {
+                let b = &v[(k + 1) % n];
+                (b.x - v[k].x).abs() + (b.y - v[k].y).abs() + 2.0 * (v[k].eta + b.eta)
+            })
+            .sum()
+    }
+
     /// Split by line `l`: the part right of it (outside an occluder whose edge it is) and the part
     /// left of it. A part without positive area is `None`. `sides` is scratch space.
     pub fn split(

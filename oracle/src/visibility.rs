@@ -19,6 +19,11 @@ pub struct Visibility {
     pub visible: Vec<f64>,
     /// Per facet: counted in the totals (front-facing and inside the boundary's window).
     pub counted: Vec<bool>,
+    /// Per facet: an upper bound of the L1 length (|Δu| + |Δv|) of the boundary of its visible
+    /// region, and the number of boundary edges: what a sampled (raster) estimate's error scales
+    /// with.
+    pub visible_boundary: Vec<f64>,
+    pub visible_edges: Vec<u32>,
     /// Σ projected over counted facets.
     pub projected_area: f64,
     /// Σ visible over counted facets (equals the area of the union of their visible parts).
@@ -229,10 +234,13 @@ pub fn visible_areas(
     let mut projected = vec![0.0; triangles.len()];
     let mut visible = vec![0.0; triangles.len()];
     if ids.is_empty() {
+        let n = triangles.len();
         return Ok(Visibility {
             projected,
             visible,
             counted,
+            visible_boundary: vec![0.0; n],
+            visible_edges: vec![0; n],
             projected_area: 0.0,
             visible_area: 0.0,
             error_bound: 0.0,
@@ -256,24 +264,41 @@ pub fn visible_areas(
         .copied()
         .filter(|&i| counted[i as usize])
         .collect();
-    let results: Vec<Result<(u32, f64, f64, f64), OracleError>> = work
+    let results: Vec<Result<(u32, f64, Facet), OracleError>> = work
         .par_iter()
         .map_init(
             || Scratch::new(triangles.len()),
             |sc, &f| {
-                ctx.facet(f, sc).map(|(vis, bound)| {
+                ctx.facet(f, sc).map(|res| {
                     let fr = ctx.front[f as usize].unwrap();
                     let pa = orient(fr.p[0], fr.p[1], fr.p[2]) as f64 * 0.5;
-                    (f, pa, vis, bound)
+                    (f, pa, res)
                 })
             },
         )
         .collect();
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
+    let mut visible_boundary = vec![0.0; triangles.len()];
+    let mut visible_edges = vec![0; triangles.len()];
+    // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
+    let rn = frame.r[0].hypot(frame.r[1]);
+    let wn = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+    let unit1 = 1.0 / (s * rn * wn.min(1.0)) * (1.0 + 1e-12);
     for r in results {
-        let (f, pa, va, b) = r?;
+        let (
+            f,
+            pa,
+            Facet {
+                area: va,
+                bound: b,
+                boundary_l1,
+                edges,
+            },
+        ) = r?;
         projected[f as usize] = pa * unit2;
         visible[f as usize] = va * unit2;
+        visible_boundary[f as usize] = boundary_l1 * unit1;
+        visible_edges[f as usize] = edges;
         pa_sum.add(pa);
         va_sum.add(va);
         bound_sum += b;
@@ -287,10 +312,20 @@ pub fn visible_areas(
         projected,
         visible,
         counted,
+        visible_boundary,
+        visible_edges,
         projected_area: pa_sum * unit2,
         visible_area: va_sum * unit2,
         error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
     })
+}
+
+/// One facet's result, grid units.
+struct Facet {
+    area: f64,
+    bound: f64,
+    boundary_l1: f64,
+    edges: u32,
 }
 
 struct Ctx<'a> {
@@ -328,8 +363,8 @@ impl Scratch {
 }
 
 impl Ctx<'_> {
-    /// Visible area of facet `f` and its error bound, grid units².
-    fn facet(&self, f: u32, sc: &mut Scratch) -> Result<(f64, f64), OracleError> {
+    /// Visible area of facet `f`, its error bound and its visible boundary, grid units.
+    fn facet(&self, f: u32, sc: &mut Scratch) -> Result<Facet, OracleError> {
         let ff = self.front[f as usize].unwrap();
         // Candidates: front-facing facets (and copies) whose boxes meet f's, nearest first.
         sc.cands.clear();
@@ -463,16 +498,23 @@ impl Ctx<'_> {
                 sc.lines.truncate(base as usize);
             }
         }
-        let (mut area, mut err) = (0.0, 0.0);
+        let (mut area, mut err, mut boundary_l1, mut edges) = (0.0, 0.0, 0.0, 0);
         for p in &sc.pieces {
             let (a, e) = p.area();
             area += a;
             err += e + f64::EPSILON * a.abs();
+            boundary_l1 += p.perimeter_l1();
+            edges += p.verts.len() as u32;
         }
         // Moving every vertex of the input by at most `delta` moves each triangle within the
         // delta-neighbourhood of its boundary: area ≤ 2·delta·perimeter + 4·delta² per triangle.
         let geom = 2.0 * self.delta * perimeters + 4.0 * self.delta * self.delta * touched;
-        Ok((area, geom + err + ambiguous))
+        Ok(Facet {
+            area,
+            bound: geom + err + ambiguous,
+            boundary_l1,
+            edges,
+        })
     }
 }
 

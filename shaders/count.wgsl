@@ -1,0 +1,36 @@
+// Per-facet pixel counts from the ID buffer, run-length encoded: each invocation walks CHUNK
+// pixels of one row and adds each run of equal ids with one atomic, instead of one atomic per
+// pixel. Id 0 (nothing counted) is skipped; counts[id] accumulates across tiles.
+
+const CHUNK: u32 = 64u;
+
+@group(0) @binding(0) var ids: texture_2d<u32>;
+@group(0) @binding(1) var<storage, read_write> counts: array<atomic<u32>>;
+
+@compute @workgroup_size(64, 1, 1)
+fn count_runs(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let size = textureDimensions(ids);
+    let y = gid.y;
+    let x0 = gid.x * CHUNK;
+    if (y >= size.y || x0 >= size.x) {
+        return;
+    }
+    let x1 = min(x0 + CHUNK, size.x);
+    var current = textureLoad(ids, vec2<u32>(x0, y), 0).r;
+    var run = 1u;
+    for (var x = x0 + 1u; x < x1; x = x + 1u) {
+        let id = textureLoad(ids, vec2<u32>(x, y), 0).r;
+        if (id == current) {
+            run = run + 1u;
+        } else {
+            if (current != 0u) {
+                atomicAdd(&counts[current], run);
+            }
+            current = id;
+            run = 1u;
+        }
+    }
+    if (current != 0u) {
+        atomicAdd(&counts[current], run);
+    }
+}

@@ -1,0 +1,107 @@
+//! Device acquisition, kept apart from the work that uses a device: a headless Vulkan adapter
+//! (lavapipe on machines without a GPU), its own limits, and an error sink.
+
+use std::sync::{Arc, Mutex};
+
+use crate::error::{Error, Result};
+
+/// A device ready for work, with the adapter it came from.
+pub struct Gpu {
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    /// The adapter's name, as every raster result reports it.
+    pub adapter_name: String,
+    pub limits: wgpu::Limits,
+    errors: Arc<Mutex<Vec<String>>>,
+}
+
+impl Gpu {
+    /// The first Vulkan adapter whose name contains `name` (case-insensitive), or the first one.
+    pub fn acquire(name: Option<&str>) -> Result<Gpu> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = wgpu::Backends::VULKAN;
+        let instance = wgpu::Instance::new(desc);
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
+        if adapters.is_empty() {
+            return Err(Error::new(
+                "Vulkan",
+                "no Vulkan adapter found; the Debian package mesa-vulkan-drivers provides a software one (lavapipe)",
+            ));
+        }
+        let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+        let adapter = match name {
+            None => adapters.into_iter().next().expect("non-empty"),
+            Some(want) => {
+                let w = want.to_lowercase();
+                adapters
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&w))
+                    .ok_or_else(|| {
+                        Error::new(
+                            format!("--adapter {want}"),
+                            format!("no such Vulkan adapter (found: {})", names.join(", ")),
+                        )
+                    })?
+            }
+        };
+        let info = adapter.get_info();
+        // The adapter's own limits: wgpu's defaults would cap textures at 8192.
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("facetvis"),
+            required_features: wgpu::Features::empty(),
+            required_limits: limits.clone(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| Error::new(&info.name, format!("cannot open the device ({e})")))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            sink.lock().expect("error sink").push(e.to_string());
+        }));
+        Ok(Gpu {
+            device,
+            queue,
+            adapter_name: info.name,
+            limits,
+            errors,
+        })
+    }
+
+    /// Waits for all submitted work; fails if the device reported an error meanwhile.
+    pub fn wait(&self) -> Result<()> {
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| {
+                Error::new(
+                    &self.adapter_name,
+                    format!("device lost while waiting ({e})"),
+                )
+            })?;
+        self.check()
+    }
+
+    /// Fails with the first error the device reported since the last check.
+    pub fn check(&self) -> Result<()> {
+        let mut errs = self.errors.lock().expect("error sink");
+        if errs.is_empty() {
+            return Ok(());
+        }
+        let first = errs[0].lines().next().unwrap_or("").to_string();
+        let n = errs.len();
+        errs.clear();
+        Err(Error::new(
+            &self.adapter_name,
+            format!(
+                "GPU error: {first}{}",
+                if n > 1 {
+                    format!(" (and {} more)", n - 1)
+                } else {
+                    String::new()
+                }
+            ),
+        ))
+    }
+}

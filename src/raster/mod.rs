@@ -1,0 +1,69 @@
+//! The raster method: WGSL shaders rasterize the projected front-facing facets into an ID buffer
+//! with wgpu (Vulkan; lavapipe on machines without a GPU), and per-facet pixel counts times the
+//! exact pixel area give the visible areas. The denominator of G1, the front-facing projected
+//! area, is analytic (f64), so only the numerator carries the raster's error.
+//!
+//! - [`device`]: acquiring an adapter and a device (kept apart from the work);
+//! - [`view`]: the CPU side of a direction: frame, tight pixel grid, periodic copies, tiles;
+//! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass, the readback;
+//! - [`shaders`]: the WGSL sources from `shaders/`.
+
+pub mod device;
+pub mod rasterizer;
+pub mod shaders;
+pub mod view;
+
+use std::time::Instant;
+
+use crate::boundary::BoundaryMode;
+use crate::direction::Direction;
+use crate::error::Result;
+use crate::measurement::Measurement;
+use crate::surface::Surface;
+
+pub use device::Gpu;
+pub use rasterizer::{RasterCounts, Rasterizer};
+
+/// Measures G1 by rasterization at resolution R.
+pub fn measure(
+    gpu: &Gpu,
+    s: &Surface,
+    surface_name: &str,
+    dir: Direction,
+    mode: BoundaryMode,
+    resolution: u32,
+) -> Result<Measurement> {
+    let boundary = mode.resolve(s, surface_name)?;
+    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
+    let t0 = Instant::now();
+    let c = r.measure(dir.omega(), resolution)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(measurement(&c, gpu, dir, mode, resolution, seconds))
+}
+
+/// The measurement a set of counts gives.
+pub fn measurement(
+    c: &RasterCounts,
+    gpu: &Gpu,
+    dir: Direction,
+    mode: BoundaryMode,
+    resolution: u32,
+    seconds: f64,
+) -> Measurement {
+    let visible = c.visible_area();
+    let projected = c.view.projected_area;
+    Measurement {
+        method: "raster",
+        theta_deg: dir.theta_deg,
+        phi_deg: dir.phi_deg,
+        g1: (projected > 0.0).then(|| visible / projected),
+        visible_area: visible,
+        projected_area: projected,
+        seconds,
+        error_bound: None,
+        resolution: Some(resolution),
+        adapter: Some(gpu.adapter_name.clone()),
+        boundary: mode.label(),
+        counted_facets: c.view.counted_front,
+    }
+}

@@ -1,0 +1,387 @@
+//! The CPU side of a raster view: the orthographic frame along ω, the pixel grid fitted tightly
+//! to what is measured, the periodic copies that can matter, the tiles, and which facets each
+//! tile draws. Everything here is f64; the GPU receives one affine map per tile.
+
+use facetvis_oracle::Boundary;
+
+use crate::error::{Error, Result};
+
+/// Largest effective resolution accepted: (2^17)² pixels, far past the 65536² that tiling must reach.
+pub const MAX_RESOLUTION: u32 = 1 << 17;
+
+/// A square-pixel grid over the measured screen rectangle: `width × height ≈ R²` pixels of side
+/// `pixel`, lower-left corner (u0, v0). Pixel row 0 is the top (largest v).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PixelGrid {
+    pub u0: f64,
+    pub v0: f64,
+    pub pixel: f64,
+    pub width: u32,
+    pub height: u32,
+}
+
+impl PixelGrid {
+    /// Exact area of one pixel, in projected-area units.
+    pub fn pixel_area(&self) -> f64 {
+        self.pixel * self.pixel
+    }
+}
+
+/// A rectangle of the pixel grid rendered in one pass: columns x0.., rows y0.. (from the top).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Tile {
+    pub x0: u32,
+    pub y0: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// What one direction needs on the CPU.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// Orthonormal screen frame: r (right), t (up), w = ω (toward the viewer).
+    pub r: [f64; 3],
+    pub t: [f64; 3],
+    pub w: [f64; 3],
+    pub centre: [f64; 3],
+    pub grid: PixelGrid,
+    /// Depth (w) of the nearest and farthest point drawn, with a margin.
+    pub w_near: f64,
+    pub w_far: f64,
+    /// xy shifts of the copies drawn; the first is the surface itself (its ids count).
+    pub shifts: Vec<[f64; 2]>,
+    /// Per facet: front-facing (n·ω > 0).
+    pub front: Vec<bool>,
+    /// Σ projected area of the counted front-facing facets (analytic, f64).
+    pub projected_area: f64,
+    /// How many facets are counted and front-facing.
+    pub counted_front: usize,
+}
+
+impl View {
+    /// `counted[f]`: facet f's ids count (the boundary's window). `resolution`: R.
+    pub fn new(
+        positions: &[[f64; 3]],
+        triangles: &[[u32; 3]],
+        counted: &[bool],
+        centre: [f64; 3],
+        omega: [f64; 3],
+        boundary: &Boundary,
+        resolution: u32,
+    ) -> Result<View> {
+        if resolution == 0 || resolution > MAX_RESOLUTION {
+            return Err(Error::new(
+                format!("--resolution {resolution}"),
+                format!("must lie in 1..={MAX_RESOLUTION}"),
+            ));
+        }
+        let w = omega;
+        let h = w[0].hypot(w[1]);
+        let r = if h < 1e-300 {
+            [0.0, 1.0, 0.0]
+        } else {
+            [-w[1] / h, w[0] / h, 0.0]
+        };
+        let t = [
+            w[1] * r[2] - w[2] * r[1],
+            w[2] * r[0] - w[0] * r[2],
+            w[0] * r[1] - w[1] * r[0],
+        ];
+        let proj = |p: [f64; 3]| {
+            let d = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+            [dot(d, r), dot(d, t), dot(d, w)]
+        };
+        let screen: Vec<[f64; 3]> = positions.iter().map(|&p| proj(p)).collect();
+        let mut front = vec![false; triangles.len()];
+        let mut projected_area = 0.0;
+        let mut counted_front = 0;
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        let (mut wlo, mut whi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (f, tri) in triangles.iter().enumerate() {
+            let [a, b, c] = tri.map(|k| screen[k as usize]);
+            let twice = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            if twice <= 0.0 {
+                continue;
+            }
+            front[f] = true;
+            counted_front += counted[f] as usize;
+            for p in [a, b, c] {
+                wlo = wlo.min(p[2]);
+                whi = whi.max(p[2]);
+            }
+            if counted[f] {
+                projected_area += 0.5 * twice;
+                for p in [a, b, c] {
+                    for k in 0..2 {
+                        lo[k] = lo[k].min(p[k]);
+                        hi[k] = hi[k].max(p[k]);
+                    }
+                }
+            }
+        }
+        let mut shifts = vec![[0.0, 0.0]];
+        if projected_area == 0.0 {
+            // Nothing counted faces the viewer: a 1 × 1 grid, nothing to draw.
+            let grid = PixelGrid {
+                u0: 0.0,
+                v0: 0.0,
+                pixel: 1.0,
+                width: 1,
+                height: 1,
+            };
+            return Ok(View {
+                r,
+                t,
+                w,
+                centre,
+                grid,
+                w_near: 1.0,
+                w_far: -1.0,
+                shifts,
+                front,
+                projected_area,
+                counted_front,
+            });
+        }
+        // Whole-surface screen box, for choosing periodic copies.
+        if let Boundary::Periodic { lx, ly } = *boundary {
+            let (mut slo, mut shi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for s in &screen {
+                for k in 0..2 {
+                    slo[k] = slo[k].min(s[k]);
+                    shi[k] = shi[k].max(s[k]);
+                }
+            }
+            let (wu, wv) = (shi[0] - slo[0], shi[1] - slo[1]);
+            let reach = (wu * wu + (wv / w[2]).powi(2)).sqrt();
+            let (ki, kj) = (
+                (reach / lx).ceil() as i64 + 1,
+                (reach / ly).ceil() as i64 + 1,
+            );
+            let (w0lo, w0hi) = (wlo, whi);
+            for j in -kj..=kj {
+                for i in -ki..=ki {
+                    if i == 0 && j == 0 {
+                        continue;
+                    }
+                    let d = [i as f64 * lx, j as f64 * ly, 0.0];
+                    let o = [dot(d, r), dot(d, t), dot(d, w)];
+                    // The copy's screen box must meet the measured box, and it must not lie
+                    // entirely behind the surface.
+                    let meets = slo[0] + o[0] <= hi[0]
+                        && shi[0] + o[0] >= lo[0]
+                        && slo[1] + o[1] <= hi[1]
+                        && shi[1] + o[1] >= lo[1];
+                    if meets && w0hi + o[2] >= w0lo {
+                        shifts.push([d[0], d[1]]);
+                        wlo = wlo.min(w0lo + o[2]);
+                        whi = whi.max(w0hi + o[2]);
+                    }
+                }
+            }
+        }
+        let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));
+        let pixel = if wu > 0.0 && wv > 0.0 {
+            (wu * wv).sqrt() / resolution as f64
+        } else {
+            wu.max(wv) / resolution as f64
+        };
+        let width = ((wu / pixel).ceil() as u32).max(1);
+        let height = ((wv / pixel).ceil() as u32).max(1);
+        let grid = PixelGrid {
+            u0: lo[0],
+            v0: lo[1],
+            pixel,
+            width,
+            height,
+        };
+        let margin = 1e-3 * (whi - wlo).max(1e-30) + 1e-30;
+        Ok(View {
+            r,
+            t,
+            w,
+            centre,
+            grid,
+            w_near: whi + margin,
+            w_far: wlo - margin,
+            shifts,
+            front,
+            projected_area,
+            counted_front,
+        })
+    }
+
+    /// Tiles of at most `max` × `max` pixels covering the grid, row-major.
+    pub fn tiles(&self, max: u32) -> Vec<Tile> {
+        let mut out = vec![];
+        let g = &self.grid;
+        let mut y0 = 0;
+        while y0 < g.height {
+            let h = max.min(g.height - y0);
+            let mut x0 = 0;
+            while x0 < g.width {
+                let w = max.min(g.width - x0);
+                out.push(Tile {
+                    x0,
+                    y0,
+                    width: w,
+                    height: h,
+                });
+                x0 += w;
+            }
+            y0 += h;
+        }
+        out
+    }
+
+    /// Screen rectangle of a tile: (u_left, v_bottom, u_right, v_top).
+    pub fn tile_rect(&self, tile: &Tile) -> [f64; 4] {
+        let g = &self.grid;
+        let ul = g.u0 + tile.x0 as f64 * g.pixel;
+        let vt = g.v0 + (g.height - tile.y0) as f64 * g.pixel;
+        [
+            ul,
+            vt - tile.height as f64 * g.pixel,
+            ul + tile.width as f64 * g.pixel,
+            vt,
+        ]
+    }
+
+    /// The affine map (rows for NDC x, y and depth) from a centred position to the tile's clip
+    /// space, as the vertex shader applies it.
+    pub fn matrix(&self, tile: &Tile) -> [[f32; 4]; 3] {
+        let [ul, vb, ur, vt] = self.tile_rect(tile);
+        let sx = 2.0 / (ur - ul);
+        let sy = 2.0 / (vt - vb);
+        let dz = 1.0 / (self.w_near - self.w_far);
+        let row = |a: [f64; 3], s: f64, o: f64| {
+            [
+                (a[0] * s) as f32,
+                (a[1] * s) as f32,
+                (a[2] * s) as f32,
+                o as f32,
+            ]
+        };
+        [
+            row(self.r, sx, -ul * sx - 1.0),
+            row(self.t, sy, -vb * sy - 1.0),
+            row(self.w, -dz, self.w_near * dz),
+        ]
+    }
+
+    /// Screen box of facet `f` shifted by copy `s`, for binning.
+    pub fn facet_box(&self, corners: [[f64; 3]; 3], s: [f64; 2]) -> [f64; 4] {
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for p in corners {
+            let d = [
+                p[0] + s[0] - self.centre[0],
+                p[1] + s[1] - self.centre[1],
+                p[2] - self.centre[2],
+            ];
+            let uv = [dot(d, self.r), dot(d, self.t)];
+            for k in 0..2 {
+                lo[k] = lo[k].min(uv[k]);
+                hi[k] = hi[k].max(uv[k]);
+            }
+        }
+        [lo[0], lo[1], hi[0], hi[1]]
+    }
+}
+
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        (
+            vec![
+                [0.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [2.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            vec![[0, 1, 2], [0, 2, 3]],
+        )
+    }
+
+    #[test]
+    fn grid_fits_the_measured_box_with_square_pixels() {
+        let (p, t) = square();
+        let v = View::new(
+            &p,
+            &t,
+            &[true, true],
+            [1.0, 0.5, 0.0],
+            [0.0, 0.0, 1.0],
+            &Boundary::None,
+            100,
+        )
+        .unwrap();
+        let g = v.grid;
+        // 2 × 1 box, 100² pixels: side √2/100, 142 × 71 pixels.
+        assert_eq!((g.width, g.height), (142, 71));
+        assert!((g.pixel - 2f64.sqrt() / 100.0).abs() < 1e-15);
+        assert!((v.projected_area - 2.0).abs() < 1e-15);
+        assert!(g.width as f64 * g.pixel >= 2.0 && g.height as f64 * g.pixel >= 1.0);
+    }
+
+    #[test]
+    fn matrix_maps_the_tile_corners_to_ndc_corners() {
+        let (p, t) = square();
+        let v = View::new(
+            &p,
+            &t,
+            &[true, true],
+            [1.0, 0.5, 0.0],
+            [0.3, -0.2, 0.9],
+            &Boundary::None,
+            64,
+        )
+        .unwrap();
+        for tile in v.tiles(40) {
+            let m = v.matrix(&tile);
+            let [ul, vb, ur, vt] = v.tile_rect(&tile);
+            // The point of screen (ul, vb) at depth w: centre-relative position ul·r + vb·t + w·ω.
+            for (u, vv, want) in [(ul, vb, [-1.0, -1.0]), (ur, vt, [1.0, 1.0])] {
+                let q: Vec<f64> = (0..3).map(|k| u * v.r[k] + vv * v.t[k]).collect();
+                let x = m[0][0] as f64 * q[0]
+                    + m[0][1] as f64 * q[1]
+                    + m[0][2] as f64 * q[2]
+                    + m[0][3] as f64;
+                let y = m[1][0] as f64 * q[0]
+                    + m[1][1] as f64 * q[1]
+                    + m[1][2] as f64 * q[2]
+                    + m[1][3] as f64;
+                assert!(
+                    (x - want[0]).abs() < 1e-5 && (y - want[1]).abs() < 1e-5,
+                    "{tile:?}: {x} {y}"
+                );
+            }
+        }
+        let total: u32 = v.tiles(40).iter().map(|t| t.width * t.height).sum();
+        assert_eq!(total, v.grid.width * v.grid.height);
+    }
+
+    #[test]
+    fn resolution_out_of_range_is_refused() {
+        let (p, t) = square();
+        for r in [0, MAX_RESOLUTION + 1] {
+            let e = View::new(
+                &p,
+                &t,
+                &[true, true],
+                [0.0; 3],
+                [0.0, 0.0, 1.0],
+                &Boundary::None,
+                r,
+            )
+            .unwrap_err();
+            assert!(e.to_string().contains("--resolution"));
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! The raster approximator on lavapipe (or any Vulkan adapter), checked against the exact oracle.
+//! These tests need a Vulkan driver; `make test` installs lavapipe where there is none.
+
+use facetvis::boundary::BoundaryMode;
+use facetvis::direction::Direction;
+use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::surface::spec::{load, LoadOptions};
+use facetvis::surface::Surface;
+use facetvis_oracle::{visible_areas, Boundary};
+use std::sync::OnceLock;
+
+fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter (install mesa-vulkan-drivers)"))
+}
+
+fn surface(spec: &str) -> Surface {
+    load(Some(spec), &LoadOptions::default()).unwrap()
+}
+
+/// A mesh that is not a heightfield: a floor, and a ledge overhanging it on thin posts' tops.
+fn overhang() -> Surface {
+    let mut pos = vec![
+        [0.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [2.0, 2.0, 0.0],
+        [0.0, 2.0, 0.0],
+    ];
+    let mut tri = vec![[0, 1, 2], [0, 2, 3]];
+    // A ledge at z = 0.5 over x ∈ [0.5, 1.5], y ∈ [0.5, 1.5], with its underside facing down.
+    let l = pos.len() as u32;
+    pos.extend([
+        [0.5, 0.5, 0.5],
+        [1.5, 0.5, 0.5],
+        [1.5, 1.5, 0.5],
+        [0.5, 1.5, 0.5],
+    ]);
+    tri.extend([
+        [l, l + 1, l + 2],
+        [l, l + 2, l + 3],
+        [l, l + 2, l + 1],
+        [l, l + 3, l + 2],
+    ]);
+    // A tilted plate above it, partly over the ledge.
+    let p = pos.len() as u32;
+    pos.extend([[1.0, 0.2, 1.0], [1.9, 0.4, 1.2], [1.2, 1.8, 0.9]]);
+    tri.push([p, p + 1, p + 2]);
+    Surface::new("overhang", pos, tri, None).unwrap()
+}
+
+#[test]
+fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
+    let s = surface("gaussian:n=32,alpha=0.6,corr=0.1,seed=5");
+    for (boundary, dir) in [
+        (Boundary::None, Direction::new(50.0, 20.0).unwrap()),
+        (
+            Boundary::Periodic { lx: 1.0, ly: 1.0 },
+            Direction::new(70.0, -60.0).unwrap(),
+        ),
+        (
+            Boundary::Window {
+                x: [0.25, 0.75],
+                y: [0.2, 0.8],
+            },
+            Direction::new(30.0, 100.0).unwrap(),
+        ),
+    ] {
+        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary).unwrap();
+        let (c, ids) = r.measure_with_ids(dir.omega(), 700).unwrap();
+        let g = c.view.grid;
+        assert_eq!(ids.len(), (g.width * g.height) as usize);
+        let mut recount = vec![0u32; s.facet_count()];
+        for &id in &ids {
+            if id != 0 {
+                recount[id as usize - 1] += 1;
+            }
+        }
+        assert_eq!(
+            c.counts, recount,
+            "{boundary:?}: GPU counts differ from the CPU recount"
+        );
+        assert!(c.counts.iter().any(|&k| k > 0));
+        let again = r.measure(dir.omega(), 700).unwrap();
+        assert_eq!(again.counts, c.counts, "{boundary:?}: two runs differ");
+    }
+}
+
+/// |G1 raster − G1 exact| ≤ C/R: a pixel is misassigned only if it meets the boundary of some
+/// facet's visible region; a boundary of L1 length ℓ with e edges meets at most ℓ/p + 2e pixels
+/// of side p, so |Δ visible| ≤ p·Σℓ + 2p²·Σe, with p = √(wu·wv)/R. f32 vertex positions add a
+/// shift of at most 4·2⁻²⁴ of the extent, counted as extra pixel width.
+fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f64)]) {
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary).unwrap();
+    let (lo, hi) = s.bounds();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
+    for &(t, p) in dirs {
+        let dir = Direction::new(t, p).unwrap();
+        let exact = visible_areas(&s.positions, &s.triangles, dir.omega(), &boundary).unwrap();
+        let g_exact = exact.g1().unwrap();
+        let l: f64 = exact.visible_boundary.iter().sum();
+        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
+        let mut errors = vec![];
+        for res in [128u32, 256, 512, 1024, 2048] {
+            let c = r.measure(dir.omega(), res).unwrap();
+            let proj = c.view.projected_area;
+            assert!(
+                (proj - exact.projected_area).abs() <= 1e-9 * proj,
+                "{name}: projected areas differ"
+            );
+            let g_raster = c.visible_area() / proj;
+            let px = c.view.grid.pixel + 4.0 * extent / (1u64 << 24) as f64;
+            let bound = (px * l + 2.0 * px * px * e) / proj;
+            let err = (g_raster - g_exact).abs();
+            assert!(
+                err <= bound,
+                "{name} θ={t} φ={p} R={res}: |ΔG1| = {err:.3e} > C/R bound {bound:.3e}"
+            );
+            errors.push(err);
+        }
+        // And it does shrink: the finest resolution beats the coarsest.
+        assert!(
+            errors[4] < errors[0] || errors[0] < 1e-9,
+            "{name} θ={t}: errors {errors:?}"
+        );
+    }
+}
+
+#[test]
+fn raster_converges_to_exact_on_gaussian_vgroove_flat_and_overhang() {
+    let periodic = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    let dirs = [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0)];
+    assert_converges(
+        "gaussian",
+        &surface("gaussian:n=24,alpha=0.5,corr=0.1,seed=2"),
+        periodic,
+        &dirs,
+    );
+    assert_converges(
+        "gaussian none",
+        &surface("gaussian:n=24,alpha=0.5,corr=0.1,seed=2"),
+        Boundary::None,
+        &dirs,
+    );
+    assert_converges(
+        "vgroove",
+        &surface("vgroove:slope=50,periods=6"),
+        periodic,
+        &dirs,
+    );
+    assert_converges("flat", &surface("flat:n=4"), Boundary::None, &dirs);
+    assert_converges(
+        "overhang",
+        &overhang(),
+        Boundary::None,
+        &[(20.0, 10.0), (60.0, 200.0)],
+    );
+    let s = surface("sinusoid:amplitude=0.05,wavelength=0.25,n=32");
+    let (lo, hi) = s.bounds();
+    let w = BoundaryMode::Window { fraction: 0.5 }
+        .resolve(&s, "sinusoid")
+        .unwrap();
+    assert!(matches!(w, Boundary::Window { .. }) && lo[0] < hi[0]);
+    assert_converges("sinusoid window", &s, w, &[(60.0, 0.0)]);
+}
+
+#[test]
+fn tiles_partition_the_image() {
+    let s = surface("gaussian:n=16,alpha=0.5,corr=0.15,seed=4");
+    let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    let dir = Direction::new(55.0, 35.0).unwrap().omega();
+    let mut one = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+    let whole = one.measure(dir, 1000).unwrap();
+    assert_eq!(whole.tiles, 1);
+    let mut tiled = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+    tiled.set_tile_side(256);
+    let parts = tiled.measure(dir, 1000).unwrap();
+    assert!(parts.tiles >= 16, "{} tiles", parts.tiles);
+    assert_eq!(parts.view.grid, whole.view.grid);
+    // Each tile maps its own rectangle to NDC in f32: pixels whose centres lie within rounding of
+    // an edge may change hands, nothing more.
+    let diff: u64 = whole
+        .counts
+        .iter()
+        .zip(&parts.counts)
+        .map(|(a, b)| (*a as i64 - *b as i64).unsigned_abs())
+        .sum();
+    let total: u64 = whole.counts.iter().map(|&c| c as u64).sum();
+    assert!(
+        diff * 1000 < total,
+        "{diff} of {total} pixels changed between tiled and whole"
+    );
+}
+
+#[test]
+fn resolutions_above_the_texture_limit_are_tiled() {
+    let s = surface("flat:n=1");
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let limit = gpu().limits.max_texture_dimension_2d;
+    let res = limit + 500;
+    let c = r.measure([0.0, 0.0, 1.0], res).unwrap();
+    assert!(c.tiles > 1);
+    assert!(c.view.grid.width > limit);
+    let g1 = c.visible_area() / c.view.projected_area;
+    assert!(
+        (g1 - 1.0).abs() < 1e-6,
+        "G1 of a flat square at {res}²: {g1}"
+    );
+}
+
+#[test]
+fn bad_resolutions_are_refused_before_any_work() {
+    let s = surface("flat:n=2");
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    assert!(r
+        .measure([0.0, 0.0, 1.0], 0)
+        .unwrap_err()
+        .to_string()
+        .contains("--resolution 0"));
+    assert!(r.measure([0.0, 0.0, 1.0], u32::MAX).is_err());
+}
