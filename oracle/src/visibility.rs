@@ -479,9 +479,10 @@ impl Ctx<'_> {
             } else if dmin < -self.tau {
                 false
             } else {
-                // Coplanar overlap (duplicate facets): the lower index is in front, as in a
-                // depth test with `Less` drawing facets in index order.
-                (g, si) < (f, 0)
+                // Coplanar overlap (duplicate facets): the surface itself before its periodic
+                // copies, then the lower index, in front: the order in which a `Less` depth test
+                // draws them (copy by copy, facets in index order).
+                (si, g) < (0, f)
             };
             if in_front {
                 perimeters += gf.perimeter;

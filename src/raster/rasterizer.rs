@@ -5,6 +5,7 @@ use std::time::Instant;
 
 use bytemuck::{Pod, Zeroable};
 use facetvis_oracle::{centroid_xy, Boundary};
+use rayon::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::raster::device::Gpu;
@@ -460,32 +461,49 @@ impl<'g> Rasterizer<'g> {
         let mut draws: Vec<Vec<(u32, std::ops::Range<u32>)>> = vec![Vec::new(); tiles.len()];
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
         if view.projected_area > 0.0 {
-            let mut per_tile: Vec<Vec<Vec<u32>>> =
-                vec![vec![Vec::new(); view.shifts.len()]; tiles.len()];
-            for f in 0..n {
-                if !view.front[f] {
-                    continue;
-                }
-                let corners = self.triangles[f].map(|k| self.positions[k as usize]);
-                for (s, shift) in view.shifts.iter().enumerate() {
-                    let b = view.facet_box(corners, *shift);
-                    for (ti, r) in rects.iter().enumerate() {
-                        if b[0] <= r[2] && b[2] >= r[0] && b[1] <= r[3] && b[3] >= r[1] {
-                            per_tile[ti][s].push(f as u32);
+            let offsets: Vec<[f64; 2]> =
+                view.shifts.iter().map(|s| view.shift_offset(*s)).collect();
+            let buckets = rects.len() * offsets.len();
+            // Chunks of facets in parallel, each filling every (tile, copy) bucket in facet
+            // order; concatenated chunk by chunk, so the draw order is the facet order.
+            let facets: Vec<u32> = (0..n as u32).collect();
+            let parts: Vec<Vec<Vec<u32>>> = facets
+                .par_chunks(1 << 15)
+                .map(|chunk| {
+                    let mut out = vec![Vec::new(); buckets];
+                    for &f in chunk {
+                        if !view.front[f as usize] {
+                            continue;
+                        }
+                        let b = view.facet_box(self.triangles[f as usize]);
+                        for (ti, r) in rects.iter().enumerate() {
+                            for (s, o) in offsets.iter().enumerate() {
+                                if b[0] + o[0] <= r[2]
+                                    && b[2] + o[0] >= r[0]
+                                    && b[1] + o[1] <= r[3]
+                                    && b[3] + o[1] >= r[1]
+                                {
+                                    out[ti * offsets.len() + s].extend_from_slice(&[
+                                        3 * f,
+                                        3 * f + 1,
+                                        3 * f + 2,
+                                    ]);
+                                }
+                            }
                         }
                     }
-                }
-            }
-            for (ti, copies) in per_tile.into_iter().enumerate() {
-                for (s, facets) in copies.into_iter().enumerate() {
-                    if facets.is_empty() {
-                        continue;
-                    }
+                    out
+                })
+                .collect();
+            for ti in 0..rects.len() {
+                for s in 0..offsets.len() {
                     let start = indices.len() as u32;
-                    for f in facets {
-                        indices.extend_from_slice(&[3 * f, 3 * f + 1, 3 * f + 2]);
+                    for p in &parts {
+                        indices.extend_from_slice(&p[ti * offsets.len() + s]);
                     }
-                    draws[ti].push((s as u32, start..indices.len() as u32));
+                    if indices.len() as u32 > start {
+                        draws[ti].push((s as u32, start..indices.len() as u32));
+                    }
                 }
             }
         }

@@ -56,6 +56,8 @@ pub struct View {
     pub projected_area: f64,
     /// How many facets are counted and front-facing.
     pub counted_front: usize,
+    /// Per vertex: screen (u, v) and depth w, centred.
+    pub screen: Vec<[f64; 3]>,
 }
 
 impl View {
@@ -141,6 +143,7 @@ impl View {
                 front,
                 projected_area,
                 counted_front,
+                screen,
             });
         }
         // Whole-surface screen box, for choosing periodic copies.
@@ -208,6 +211,7 @@ impl View {
             front,
             projected_area,
             counted_front,
+            screen,
         })
     }
 
@@ -269,22 +273,23 @@ impl View {
         ]
     }
 
-    /// Screen box of facet `f` shifted by copy `s`, for binning.
-    pub fn facet_box(&self, corners: [[f64; 3]; 3], s: [f64; 2]) -> [f64; 4] {
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        for p in corners {
-            let d = [
-                p[0] + s[0] - self.centre[0],
-                p[1] + s[1] - self.centre[1],
-                p[2] - self.centre[2],
-            ];
-            let uv = [dot(d, self.r), dot(d, self.t)];
-            for k in 0..2 {
-                lo[k] = lo[k].min(uv[k]);
-                hi[k] = hi[k].max(uv[k]);
-            }
-        }
-        [lo[0], lo[1], hi[0], hi[1]]
+    /// Screen box (u_lo, v_lo, u_hi, v_hi) of a facet of the unshifted surface.
+    pub fn facet_box(&self, tri: [u32; 3]) -> [f64; 4] {
+        let [a, b, c] = tri.map(|k| self.screen[k as usize]);
+        [
+            a[0].min(b[0]).min(c[0]),
+            a[1].min(b[1]).min(c[1]),
+            a[0].max(b[0]).max(c[0]),
+            a[1].max(b[1]).max(c[1]),
+        ]
+    }
+
+    /// Screen offset (Δu, Δv) of a copy shifted by `s` in xy.
+    pub fn shift_offset(&self, s: [f64; 2]) -> [f64; 2] {
+        [
+            s[0] * self.r[0] + s[1] * self.r[1],
+            s[0] * self.t[0] + s[1] * self.t[1],
+        ]
     }
 }
 

@@ -166,9 +166,10 @@ pub fn reference_visible(
         .collect()
 }
 
-fn tie_key(tris: &[Tri], ti: usize) -> (usize, usize) {
-    // Lower facet index in front; among copies, the base copy (pushed first) first.
-    (tris[ti].owner, ti)
+fn tie_key(_tris: &[Tri], ti: usize) -> usize {
+    // Triangles were pushed copy by copy (the surface first), facets in index order: the same
+    // order a depth test with `Less` draws them in, so the earlier one is in front.
+    ti
 }
 
 fn orient(a: &(Q, Q), b: &(Q, Q), c: &(Q, Q)) -> Q {

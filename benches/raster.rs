@@ -1,0 +1,93 @@
+//! The raster approximator per direction on lavapipe: render (binning + ID pass), count and
+//! readback times, and Mpix/s, for 131 k and 2 M facets at 1024², 4096², 16384².
+//! `cargo bench --bench raster` prints a phase table (medians of 3), then divan's end-to-end
+//! figures with pixels as items.
+
+use divan::counter::ItemsCount;
+use divan::Bencher;
+use facetvis::direction::Direction;
+use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::surface::generate::Gaussian;
+use facetvis::surface::Surface;
+use facetvis_oracle::Boundary;
+use std::sync::OnceLock;
+
+fn gpu() -> &'static Gpu {
+    static G: OnceLock<Gpu> = OnceLock::new();
+    G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"))
+}
+
+fn surface(n: usize) -> &'static Surface {
+    static S: OnceLock<Vec<(usize, Surface)>> = OnceLock::new();
+    let all = S.get_or_init(|| {
+        [256, 1024]
+            .iter()
+            .map(|&n| {
+                (
+                    n,
+                    Gaussian {
+                        n,
+                        alpha: 0.5,
+                        corr: 0.0625,
+                        seed: 1,
+                    }
+                    .build("bench")
+                    .unwrap(),
+                )
+            })
+            .collect()
+    });
+    &all.iter().find(|(k, _)| *k == n).expect("prepared").1
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let omega = Direction::new(45.0, 30.0).unwrap().omega();
+    println!("adapter: {}", gpu().adapter_name);
+    println!(
+        "{:>9} {:>7} {:>10} {:>10} {:>10} {:>12} {:>14}",
+        "facets", "R", "render ms", "count ms", "readbk ms", "end-end Mpx/s", "render Mfacet/s"
+    );
+    for n in [256, 1024] {
+        let s = surface(n);
+        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+        for res in [1024u32, 4096, 16384] {
+            let runs: Vec<_> = (0..3).map(|_| r.measure(omega, res).unwrap()).collect();
+            let px = (runs[0].view.grid.width as f64) * (runs[0].view.grid.height as f64);
+            let rs = median(runs.iter().map(|c| c.render_seconds).collect());
+            let cs = median(runs.iter().map(|c| c.count_seconds).collect());
+            let bs = median(runs.iter().map(|c| c.readback_seconds).collect());
+            let total = median(
+                runs.iter()
+                    .map(|c| c.render_seconds + c.count_seconds + c.readback_seconds)
+                    .collect(),
+            );
+            println!(
+                "{:>9} {:>7} {:>10.1} {:>10.1} {:>10.1} {:>12.0} {:>14.1}",
+                s.facet_count(),
+                res,
+                rs * 1e3,
+                cs * 1e3,
+                bs * 1e3,
+                px / total / 1e6,
+                s.facet_count() as f64 / rs / 1e6
+            );
+        }
+    }
+    divan::main();
+}
+
+#[divan::bench(args = [1024, 4096], consts = [256, 1024], sample_count = 3, sample_size = 1)]
+fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
+    let s = surface(N);
+    let omega = Direction::new(45.0, 30.0).unwrap().omega();
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let px = r.view(omega, res).unwrap().grid;
+    bencher
+        .counter(ItemsCount::new(px.width as usize * px.height as usize))
+        .bench_local(|| r.measure(omega, res).unwrap());
+}
