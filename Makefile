@@ -8,8 +8,7 @@ vulkan:
 	@scripts/ensure-vulkan.sh
 
 demo: vulkan
-	cargo run --release --quiet -- info
-	cargo run --release --quiet -- masking --theta 60 --phi 0 --method exact --periodic
+	cargo run --release --quiet -- sweep --theta 0:80:10 --phi 0,45 --method both --resolution 4096 --periodic --out facetvis-out/demo
 
 test: vulkan
 	cargo test --workspace

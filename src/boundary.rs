@@ -2,7 +2,7 @@
 //! both methods use ([`facetvis_oracle::Boundary`]).
 
 use facetvis_oracle::Boundary;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::surface::Surface;
@@ -10,7 +10,7 @@ use crate::surface::Surface;
 /// none: a finite patch; window F: count only facets whose centroid lies in the centred inner
 /// rectangle of fraction F of the xy extent, all facets occlude; periodic: occluders wrap around
 /// the surface's period (Lx, Ly), so a periodic surface behaves as an infinite one.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "mode", rename_all = "lowercase")]
 pub enum BoundaryMode {
     None,

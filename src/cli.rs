@@ -60,6 +60,71 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// G1 over a grid of directions with Smith comparisons: CSV, JSON and a PNG plot.
+    Sweep {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        #[command(flatten)]
+        grid: GridArgs,
+        #[arg(long, value_enum, default_value_t = Method::Both)]
+        method: Method,
+        #[arg(long, default_value_t = 4096)]
+        resolution: u32,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[command(flatten)]
+        boundary: BoundaryArgs,
+        /// Output folder.
+        #[arg(long, default_value = "facetvis-out/sweep")]
+        out: std::path::PathBuf,
+        /// Run only slice I of N (0-based; directions k with k mod N = I); `merge` joins them.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+    },
+    /// Join the shard files of a sweep folder into the files an unsharded sweep writes.
+    Merge {
+        /// The folder holding shard-I-of-N.json files.
+        dir: std::path::PathBuf,
+    },
+    /// Accuracy against resolution: raster against exact, error fit, speed/accuracy plots.
+    Study {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        #[command(flatten)]
+        grid: GridArgs,
+        /// Raster resolutions, comma-separated.
+        #[arg(long, default_value = "256,512,1024,2048,4096")]
+        resolutions: String,
+        /// Report the smallest resolution whose largest error over the directions is ≤ E.
+        #[arg(long, value_name = "E")]
+        target_error: Option<f64>,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[command(flatten)]
+        boundary: BoundaryArgs,
+        #[arg(long, default_value = "facetvis-out/study")]
+        out: std::path::PathBuf,
+    },
+    /// Run a batch file of sweeps and studies; finished jobs are skipped on a rerun.
+    Batch {
+        file: std::path::PathBuf,
+        /// Output folder (overrides the file's `out`).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Run at most N unfinished jobs, then stop (the rest on the next run).
+        #[arg(long, value_name = "N")]
+        limit: Option<usize>,
+    },
+}
+
+#[derive(Args, Debug, Clone)]
+pub struct GridArgs {
+    /// θ values in degrees: START:STOP:STEP or a comma list.
+    #[arg(long)]
+    pub theta: String,
+    /// φ values in degrees: START:STOP:STEP or a comma list.
+    #[arg(long, default_value = "0", allow_hyphen_values = true)]
+    pub phi: String,
 }
 
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
@@ -246,8 +311,93 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 print_measurement(out, &m, json).map_err(io)?;
             }
         }
+        Command::Sweep { surface, grid, method, resolution, adapter, boundary, out: dir, shard } => {
+            let s = surface.load()?;
+            let cfg = crate::study::sweep::SweepConfig {
+                thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
+                phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
+                methods: methods_of(method),
+                resolution,
+                boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
+                adapter,
+                shard: match shard {
+                    Some(s) => crate::study::grid::Shard::parse(&s)?,
+                    None => crate::study::grid::Shard::WHOLE,
+                },
+            };
+            crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+            crate::report::atomic::ensure_dir(&dir)?;
+            let rec = crate::study::sweep::run(&s, surface.name(), &cfg)?;
+            let files = crate::report::write_sweep(&dir, &rec)?;
+            if rec.shard.is_none() {
+                write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
+            }
+            writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+        }
+        Command::Merge { dir } => {
+            let rec = crate::study::sweep::merge(crate::report::read_shards(&dir)?)
+                .map_err(|e| Error::new(dir.display().to_string(), e.problem))?;
+            let files = crate::report::write_sweep(&dir, &rec)?;
+            write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
+            writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+        }
+        Command::Study { surface, grid, resolutions, target_error, adapter, boundary, out: dir } => {
+            let s = surface.load()?;
+            let res: Vec<u32> = resolutions
+                .split(',')
+                .map(|r| r.trim().parse::<u32>().map_err(|_| Error::new(format!("--resolutions {resolutions}"), "expected comma-separated positive integers")))
+                .collect::<Result<_>>()?;
+            if let Some(e) = target_error {
+                if !(e > 0.0 && e.is_finite()) {
+                    return Err(Error::new(format!("--target-error {e}"), "must be a positive number"));
+                }
+            }
+            let cfg = crate::study::resolution::StudyConfig {
+                thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
+                phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
+                resolutions: res,
+                boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
+                adapter,
+                target_error,
+            };
+            crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+            crate::report::atomic::ensure_dir(&dir)?;
+            let rec = crate::study::resolution::run(&s, surface.name(), &cfg)?;
+            let files = crate::report::write_study(&dir, &rec)?;
+            let sm = &rec.summary;
+            writeln!(out, "{:>8} {:>14} {:>12}", "R", "largest |ΔG1|", "raster s").map_err(io)?;
+            for (r, e, t) in &sm.per_resolution {
+                writeln!(out, "{r:>8} {e:>14.3e} {t:>12.4}").map_err(io)?;
+            }
+            writeln!(out, "oracle: median {:.4} s per direction", sm.median_exact_seconds).map_err(io)?;
+            match (sm.p, sm.c) {
+                (Some(p), Some(c)) => writeln!(out, "fit: |ΔG1| ≈ {c:.3e} · R^-{p:.3}").map_err(io)?,
+                _ => writeln!(out, "fit: not enough non-zero errors").map_err(io)?,
+            }
+            if let Some(e) = sm.target_error {
+                match sm.resolution_for_target {
+                    Some(r) => writeln!(out, "target {e:e}: met from R = {r}").map_err(io)?,
+                    None => writeln!(out, "target {e:e}: not met by any resolution studied").map_err(io)?,
+                }
+            }
+            writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+        }
+        Command::Batch { file, out: dir, limit } => {
+            for o in crate::study::batch::run(&file, dir.as_deref(), limit)? {
+                match o {
+                    crate::study::batch::Outcome::Done(n) => writeln!(out, "done     {n}"),
+                    crate::study::batch::Outcome::Skipped(n) => writeln!(out, "finished {n} (skipped)"),
+                    crate::study::batch::Outcome::Deferred(n) => writeln!(out, "deferred {n} (--limit)"),
+                }
+                .map_err(io)?;
+            }
+        }
     }
     Ok(())
+}
+
+fn methods_of(m: Method) -> crate::study::Methods {
+    crate::study::Methods { exact: m != Method::Raster, raster: m != Method::Exact }
 }
 
 fn lo(i: &Info, k: usize) -> f64 {

@@ -17,6 +17,8 @@ pub mod error;
 pub mod exact;
 pub mod measurement;
 pub mod raster;
+pub mod report;
+pub mod study;
 pub mod surface;
 
 pub use error::{Error, Result};

@@ -77,7 +77,11 @@ impl View {
                 format!("must lie in 1..={MAX_RESOLUTION}"),
             ));
         }
-        let w = omega;
+        let n = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+        if !(n.is_finite() && n > 0.0 && omega[2] > 0.0) {
+            return Err(Error::new(format!("direction {omega:?}"), "must be finite and above the horizon"));
+        }
+        let w = [omega[0] / n, omega[1] / n, omega[2] / n];
         let h = w[0].hypot(w[1]);
         let r = if h < 1e-300 {
             [0.0, 1.0, 0.0]
@@ -328,11 +332,12 @@ mod tests {
         )
         .unwrap();
         let g = v.grid;
-        // 2 × 1 box, 100² pixels: side √2/100, 142 × 71 pixels.
-        assert_eq!((g.width, g.height), (142, 71));
+        // 2 × 1 box, 100² pixels: side √2/100. From straight above, screen-right is +y and
+        // screen-up is −x, so the grid is 71 × 142 pixels.
+        assert_eq!((g.width, g.height), (71, 142));
         assert!((g.pixel - 2f64.sqrt() / 100.0).abs() < 1e-15);
         assert!((v.projected_area - 2.0).abs() < 1e-15);
-        assert!(g.width as f64 * g.pixel >= 2.0 && g.height as f64 * g.pixel >= 1.0);
+        assert!(g.width as f64 * g.pixel >= 1.0 && g.height as f64 * g.pixel >= 2.0);
     }
 
     #[test]

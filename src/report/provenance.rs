@@ -1,0 +1,63 @@
+//! What made a result: recorded in every output so that no number loses its parameters.
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::boundary::BoundaryMode;
+use crate::surface::stats::slope_stats;
+use crate::surface::Surface;
+
+/// The surface behind a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SurfaceInfo {
+    /// The generator spec or file path as given.
+    pub surface: String,
+    /// SHA-256 of the file's bytes, or of the spec text for a generator (deterministic).
+    pub sha256: String,
+    pub facets: usize,
+    pub heightfield: bool,
+    pub period: Option<[f64; 2]>,
+    /// Realized slope statistics (what Smith comparisons use).
+    pub rms_slope_x: f64,
+    pub rms_slope_y: f64,
+    pub alpha: f64,
+}
+
+impl SurfaceInfo {
+    pub fn new(name: &str, s: &Surface) -> SurfaceInfo {
+        let bytes = match std::fs::read(name) {
+            Ok(b) if std::path::Path::new(name).is_file() => b,
+            _ => name.as_bytes().to_vec(),
+        };
+        let st = slope_stats(s);
+        SurfaceInfo {
+            surface: name.to_string(),
+            sha256: format!("{:x}", Sha256::digest(&bytes)),
+            facets: s.facet_count(),
+            heightfield: s.is_heightfield(),
+            period: s.period,
+            rms_slope_x: st.rms_slope_x,
+            rms_slope_y: st.rms_slope_y,
+            alpha: st.alpha,
+        }
+    }
+}
+
+/// Every parameter of a sweep or study run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    pub facetvis_version: String,
+    pub command: String,
+    pub surface: SurfaceInfo,
+    pub boundary: BoundaryMode,
+    pub methods: Vec<String>,
+    pub theta_deg: Vec<f64>,
+    pub phi_deg: Vec<f64>,
+    /// Raster resolution(s) R (R² square pixels over the measured region).
+    pub resolutions: Vec<u32>,
+    pub adapter: Option<String>,
+}
+
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}

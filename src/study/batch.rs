@@ -1,0 +1,209 @@
+//! `facetvis batch FILE.toml`: several surfaces × sweeps/studies into one output folder.
+//! Each job writes into `OUT/NAME/`; its JSON record is written last (atomically), so a job whose
+//! record exists with the same parameters is finished and skipped on a rerun.
+//!
+//! ```toml
+//! out = "results"                       # the output folder (`--out` overrides it)
+//!
+//! [[sweep]]
+//! name = "gauss-periodic"
+//! surface = "gaussian:n=64,seed=2"      # a spec or a file; default: the built-in surface
+//! theta = "0:80:10"
+//! phi = "0,45"
+//! method = "both"                       # exact | raster | both
+//! resolution = 1024
+//! boundary = "periodic"                 # none | periodic | window
+//! window = 0.5                          # the fraction, with boundary = "window"
+//!
+//! [[study]]
+//! name = "gauss-accuracy"
+//! theta = "30,60"
+//! phi = "0"
+//! resolutions = [256, 512, 1024]
+//! target_error = 1e-3
+//! ```
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::boundary::BoundaryMode;
+use crate::error::{Error, Result};
+use crate::report;
+use crate::study::grid::{parse_angles, Shard};
+use crate::study::resolution::{StudyConfig, StudyRecord};
+use crate::study::sweep::{SweepConfig, SweepRecord};
+use crate::study::Methods;
+use crate::surface::spec::{load, LoadOptions};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatchFile {
+    pub out: Option<PathBuf>,
+    #[serde(default)]
+    pub sweep: Vec<SweepJob>,
+    #[serde(default)]
+    pub study: Vec<StudyJob>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepJob {
+    pub name: String,
+    pub surface: Option<String>,
+    pub theta: String,
+    #[serde(default = "zero")]
+    pub phi: String,
+    #[serde(default = "exact")]
+    pub method: String,
+    #[serde(default = "res")]
+    pub resolution: u32,
+    #[serde(default)]
+    pub boundary: Option<String>,
+    pub window: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyJob {
+    pub name: String,
+    pub surface: Option<String>,
+    pub theta: String,
+    #[serde(default = "zero")]
+    pub phi: String,
+    pub resolutions: Vec<u32>,
+    #[serde(default)]
+    pub boundary: Option<String>,
+    pub window: Option<f64>,
+    pub target_error: Option<f64>,
+}
+
+fn zero() -> String {
+    "0".into()
+}
+fn exact() -> String {
+    "exact".into()
+}
+fn res() -> u32 {
+    4096
+}
+
+pub fn methods(s: &str) -> Result<Methods> {
+    match s {
+        "exact" => Ok(Methods { exact: true, raster: false }),
+        "raster" => Ok(Methods { exact: false, raster: true }),
+        "both" => Ok(Methods { exact: true, raster: true }),
+        other => Err(Error::new(format!("method {other}"), "expected exact, raster or both")),
+    }
+}
+
+fn boundary(job: &str, b: &Option<String>, window: Option<f64>) -> Result<BoundaryMode> {
+    match b.as_deref() {
+        None | Some("none") if window.is_none() => Ok(BoundaryMode::None),
+        None | Some("window") => BoundaryMode::from_flags(window.or(Some(f64::NAN)), false),
+        Some("periodic") => BoundaryMode::from_flags(None, true),
+        Some(other) => Err(Error::new(format!("job {job}"), format!("boundary '{other}' is not none, periodic or window"))),
+    }
+}
+
+/// What happened to each job.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Outcome {
+    Done(String),
+    Skipped(String),
+    Deferred(String),
+}
+
+/// Runs the unfinished jobs (at most `limit` of them), in file order.
+pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<Outcome>> {
+    let name = file.display().to_string();
+    let text = std::fs::read_to_string(file).map_err(|e| Error::new(&name, format!("cannot read ({e})")))?;
+    let batch: BatchFile = toml::from_str(&text).map_err(|e| Error::new(&name, format!("not a valid batch file: {}", e.message())))?;
+    let out = out.map(Path::to_path_buf).or(batch.out.clone()).unwrap_or_else(|| PathBuf::from("facetvis-out"));
+    let mut names: Vec<&str> = batch.sweep.iter().map(|j| j.name.as_str()).chain(batch.study.iter().map(|j| j.name.as_str())).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        return Err(Error::new(&name, format!("two jobs are named '{}'", w[0])));
+    }
+    if let Some(bad) = names.iter().find(|n| n.is_empty() || n.contains(['/', '\\']) || **n == "." || **n == "..") {
+        return Err(Error::new(&name, format!("job name '{bad}' is not a plain folder name")));
+    }
+    report::atomic::ensure_dir(&out)?;
+    let mut outcomes = vec![];
+    let mut ran = 0;
+    for job in &batch.sweep {
+        let dir = out.join(&job.name);
+        let s = load(job.surface.as_deref(), &LoadOptions::default())?;
+        let sname = job.surface.as_deref().unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let cfg = SweepConfig {
+            thetas: parse_angles("theta", &job.theta)?,
+            phis: parse_angles("phi", &job.phi)?,
+            methods: methods(&job.method)?,
+            resolution: job.resolution,
+            boundary: boundary(&job.name, &job.boundary, job.window)?,
+            adapter: None,
+            shard: Shard::WHOLE,
+        };
+        let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
+            .is_some_and(|r| r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256 && same_sweep(&r, &cfg));
+        if done {
+            outcomes.push(Outcome::Skipped(job.name.clone()));
+            continue;
+        }
+        if limit.is_some_and(|l| ran >= l) {
+            outcomes.push(Outcome::Deferred(job.name.clone()));
+            continue;
+        }
+        let rec = crate::study::sweep::run(&s, sname, &cfg)?;
+        report::write_sweep(&dir, &rec)?;
+        ran += 1;
+        outcomes.push(Outcome::Done(job.name.clone()));
+    }
+    for job in &batch.study {
+        let dir = out.join(&job.name);
+        let s = load(job.surface.as_deref(), &LoadOptions::default())?;
+        let sname = job.surface.as_deref().unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let cfg = StudyConfig {
+            thetas: parse_angles("theta", &job.theta)?,
+            phis: parse_angles("phi", &job.phi)?,
+            resolutions: job.resolutions.clone(),
+            boundary: boundary(&job.name, &job.boundary, job.window)?,
+            adapter: None,
+            target_error: job.target_error,
+        };
+        let done = read_record::<StudyRecord>(&dir.join("study.json")).is_some_and(|r| {
+            r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256
+                && r.info.theta_deg == cfg.thetas
+                && r.info.phi_deg == cfg.phis
+                && r.info.resolutions == cfg.resolutions
+                && r.info.boundary == cfg.boundary
+                && r.summary.target_error == cfg.target_error
+        });
+        if done {
+            outcomes.push(Outcome::Skipped(job.name.clone()));
+            continue;
+        }
+        if limit.is_some_and(|l| ran >= l) {
+            outcomes.push(Outcome::Deferred(job.name.clone()));
+            continue;
+        }
+        let rec = crate::study::resolution::run(&s, sname, &cfg)?;
+        report::write_study(&dir, &rec)?;
+        ran += 1;
+        outcomes.push(Outcome::Done(job.name.clone()));
+    }
+    Ok(outcomes)
+}
+
+fn same_sweep(r: &SweepRecord, c: &SweepConfig) -> bool {
+    r.shard.is_none()
+        && r.info.theta_deg == c.thetas
+        && r.info.phi_deg == c.phis
+        && r.info.methods == c.methods.names()
+        && r.info.boundary == c.boundary
+        && (!c.methods.raster || r.info.resolutions == vec![c.resolution])
+}
+
+fn read_record<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {
+    serde_json::from_slice(&std::fs::read(p).ok()?).ok()
+}

@@ -1,0 +1,45 @@
+//! Studies built on the two methods: angle sweeps with Smith comparisons, accuracy against
+//! resolution, and batch runs of both.
+
+pub mod batch;
+pub mod grid;
+pub mod resolution;
+pub mod smith;
+pub mod sweep;
+
+use serde::{Deserialize, Serialize};
+
+/// Which methods a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Methods {
+    pub exact: bool,
+    pub raster: bool,
+}
+
+impl Methods {
+    pub fn names(&self) -> Vec<String> {
+        let mut v = vec![];
+        if self.exact {
+            v.push("exact".to_string());
+        }
+        if self.raster {
+            v.push("raster".to_string());
+        }
+        v
+    }
+}
+
+/// A progress bar with ETA on stderr, or nothing when stderr is not a terminal.
+pub fn progress(len: usize, what: &str) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let pb = indicatif::ProgressBar::new(len as u64);
+    let style = indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} directions, ETA {eta}")
+        .expect("valid template")
+        .progress_chars("=> ");
+    pb.set_style(style);
+    pb.set_message(what.to_string());
+    pb
+}

@@ -1,0 +1,171 @@
+//! Accuracy against resolution: raster G1 at several resolutions against the exact G1, with the
+//! times of both, a power-law fit error ∝ R^−p, and the smallest resolution meeting a target.
+
+use serde::{Deserialize, Serialize};
+
+use crate::boundary::BoundaryMode;
+use crate::error::{Error, Result};
+use crate::raster::{Gpu, Rasterizer};
+use crate::report::provenance::{version, RunInfo, SurfaceInfo};
+use crate::study::grid::directions;
+use crate::surface::Surface;
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyConfig {
+    pub thetas: Vec<f64>,
+    pub phis: Vec<f64>,
+    pub resolutions: Vec<u32>,
+    pub boundary: BoundaryMode,
+    pub adapter: Option<String>,
+    pub target_error: Option<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRow {
+    pub theta_deg: f64,
+    pub phi_deg: f64,
+    pub resolution: u32,
+    pub g1_raster: f64,
+    pub g1_exact: f64,
+    pub abs_error: f64,
+    /// The oracle's certified bound on G1 (bound on visible area / projected area).
+    pub exact_g1_bound: f64,
+    pub raster_seconds: f64,
+    pub exact_seconds: f64,
+}
+
+/// The fit |ΔG1| ≈ C·R^−p over all rows with a non-zero error, by least squares in log-log.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudySummary {
+    pub p: Option<f64>,
+    pub c: Option<f64>,
+    /// Per resolution: the largest error over the study's directions and the median raster time.
+    pub per_resolution: Vec<(u32, f64, f64)>,
+    pub median_exact_seconds: f64,
+    pub target_error: Option<f64>,
+    /// The smallest resolution whose largest error meets the target (None: none does).
+    pub resolution_for_target: Option<u32>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StudyRecord {
+    pub info: RunInfo,
+    pub summary: StudySummary,
+    pub rows: Vec<StudyRow>,
+}
+
+pub fn run(s: &Surface, name: &str, cfg: &StudyConfig) -> Result<StudyRecord> {
+    if cfg.resolutions.is_empty() {
+        return Err(Error::new("--resolutions", "give at least one resolution"));
+    }
+    let dirs = directions(&cfg.thetas, &cfg.phis)?;
+    let boundary = cfg.boundary.resolve(s, name)?;
+    let gpu = Gpu::acquire(cfg.adapter.as_deref())?;
+    let mut r = Rasterizer::new(&gpu, &s.positions, &s.triangles, boundary)?;
+    let pb = crate::study::progress(dirs.len(), "study");
+    let mut rows = Vec::new();
+    for d in &dirs {
+        let (m, _) = crate::exact::measure(s, name, *d, cfg.boundary)?;
+        let Some(ge) = m.g1 else { continue };
+        for &res in &cfg.resolutions {
+            let t0 = std::time::Instant::now();
+            let c = r.measure(d.omega(), res)?;
+            let secs = t0.elapsed().as_secs_f64();
+            let gr = c.visible_area() / c.view.projected_area;
+            rows.push(StudyRow {
+                theta_deg: d.theta_deg,
+                phi_deg: d.phi_deg,
+                resolution: res,
+                g1_raster: gr,
+                g1_exact: ge,
+                abs_error: (gr - ge).abs(),
+                exact_g1_bound: m.error_bound.unwrap_or(0.0) / m.projected_area,
+                raster_seconds: secs,
+                exact_seconds: m.seconds,
+            });
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let summary = summarize(&rows, &cfg.resolutions, cfg.target_error);
+    let info = RunInfo {
+        facetvis_version: version(),
+        command: "study".into(),
+        surface: SurfaceInfo::new(name, s),
+        boundary: cfg.boundary,
+        methods: vec!["exact".into(), "raster".into()],
+        theta_deg: cfg.thetas.clone(),
+        phi_deg: cfg.phis.clone(),
+        resolutions: cfg.resolutions.clone(),
+        adapter: Some(gpu.adapter_name.clone()),
+    };
+    Ok(StudyRecord { info, summary, rows })
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) -> StudySummary {
+    let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.abs_error > 0.0).map(|r| ((r.resolution as f64).ln(), r.abs_error.ln())).collect();
+    let (p, c) = if pts.len() >= 2 && pts.iter().any(|q| q.0 != pts[0].0) {
+        let n = pts.len() as f64;
+        let (mx, my) = (pts.iter().map(|q| q.0).sum::<f64>() / n, pts.iter().map(|q| q.1).sum::<f64>() / n);
+        let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+        let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+        let slope = sxy / sxx;
+        (Some(-slope), Some((my - slope * mx).exp()))
+    } else {
+        (None, None)
+    };
+    let mut res: Vec<u32> = resolutions.to_vec();
+    res.sort_unstable();
+    res.dedup();
+    let per_resolution: Vec<(u32, f64, f64)> = res
+        .iter()
+        .map(|&r| {
+            let sel: Vec<&StudyRow> = rows.iter().filter(|x| x.resolution == r).collect();
+            (r, sel.iter().map(|x| x.abs_error).fold(0.0, f64::max), median(sel.iter().map(|x| x.raster_seconds).collect()))
+        })
+        .collect();
+    let resolution_for_target = target.and_then(|e| per_resolution.iter().find(|(_, err, _)| *err <= e).map(|x| x.0));
+    StudySummary {
+        p,
+        c,
+        per_resolution,
+        median_exact_seconds: median(rows.iter().map(|r| r.exact_seconds).collect()),
+        target_error: target,
+        resolution_for_target,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fit_recovers_a_power_law() {
+        let rows: Vec<StudyRow> = [256u32, 512, 1024, 2048]
+            .iter()
+            .map(|&r| StudyRow {
+                theta_deg: 0.0,
+                phi_deg: 0.0,
+                resolution: r,
+                g1_raster: 0.0,
+                g1_exact: 0.0,
+                abs_error: 3.0 * (r as f64).powf(-1.5),
+                exact_g1_bound: 0.0,
+                raster_seconds: r as f64,
+                exact_seconds: 1.0,
+            })
+            .collect();
+        let s = summarize(&rows, &[256, 512, 1024, 2048], Some(1e-4));
+        assert!((s.p.unwrap() - 1.5).abs() < 1e-9 && (s.c.unwrap() - 3.0).abs() < 1e-9);
+        // 3·1024^-1.5 = 9.2e-5 ≤ 1e-4 < 3·512^-1.5 = 2.6e-4.
+        assert_eq!(s.resolution_for_target, Some(1024));
+    }
+}

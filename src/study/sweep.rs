@@ -1,0 +1,144 @@
+//! A sweep: G1 over a grid of directions with the chosen methods, and the Smith predictions.
+
+use serde::{Deserialize, Serialize};
+
+use crate::boundary::BoundaryMode;
+use crate::direction::Direction;
+use crate::error::{Error, Result};
+use crate::raster::{Gpu, Rasterizer};
+use crate::report::provenance::{version, RunInfo, SurfaceInfo};
+use crate::study::grid::{directions, Shard};
+use crate::study::smith::{MeshSlopes, SmithG1};
+use crate::study::Methods;
+use crate::surface::Surface;
+
+/// What a sweep is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepConfig {
+    pub thetas: Vec<f64>,
+    pub phis: Vec<f64>,
+    pub methods: Methods,
+    pub resolution: u32,
+    pub boundary: BoundaryMode,
+    pub adapter: Option<String>,
+    pub shard: Shard,
+}
+
+/// One direction measured by one method, with the Smith predictions for that direction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// Index of the direction in the sweep's φ-major grid.
+    pub direction: usize,
+    pub theta_deg: f64,
+    pub phi_deg: f64,
+    pub method: String,
+    pub g1: Option<f64>,
+    pub visible_area: f64,
+    pub projected_area: f64,
+    pub error_bound: Option<f64>,
+    pub resolution: Option<u32>,
+    pub seconds: f64,
+    pub smith_mesh: f64,
+    pub smith_beckmann: f64,
+    pub smith_ggx: f64,
+    pub smith_alpha: f64,
+}
+
+/// A sweep's parameters and rows (one shard's, or all of them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRecord {
+    pub info: RunInfo,
+    /// The shard this record holds, or `None` for a whole sweep.
+    pub shard: Option<Shard>,
+    pub rows: Vec<SweepRow>,
+}
+
+/// Runs a sweep (its shard of directions), reporting progress per direction.
+pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
+    let dirs = directions(&cfg.thetas, &cfg.phis)?;
+    let boundary = cfg.boundary.resolve(s, name)?;
+    let gpu = if cfg.methods.raster { Some(Gpu::acquire(cfg.adapter.as_deref())?) } else { None };
+    let mut raster = match &gpu {
+        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
+        None => None,
+    };
+    let slopes = MeshSlopes::new(s);
+    let mine: Vec<(usize, Direction)> = dirs.iter().copied().enumerate().filter(|(k, _)| cfg.shard.takes(*k)).collect();
+    let pb = crate::study::progress(mine.len(), "sweep");
+    let mut rows = Vec::new();
+    for (k, d) in mine {
+        let sm = SmithG1::of(&slopes, d);
+        let row = |method: &str, g1, vis, proj, bound, res, secs| SweepRow {
+            direction: k,
+            theta_deg: d.theta_deg,
+            phi_deg: d.phi_deg,
+            method: method.to_string(),
+            g1,
+            visible_area: vis,
+            projected_area: proj,
+            error_bound: bound,
+            resolution: res,
+            seconds: secs,
+            smith_mesh: sm.mesh,
+            smith_beckmann: sm.beckmann,
+            smith_ggx: sm.ggx,
+            smith_alpha: sm.alpha,
+        };
+        if cfg.methods.exact {
+            let (m, _) = crate::exact::measure(s, name, d, cfg.boundary)?;
+            rows.push(row("exact", m.g1, m.visible_area, m.projected_area, m.error_bound, None, m.seconds));
+        }
+        if let (Some(r), Some(g)) = (raster.as_mut(), gpu.as_ref()) {
+            let t0 = std::time::Instant::now();
+            let c = r.measure(d.omega(), cfg.resolution)?;
+            let m = crate::raster::measurement(&c, g, d, cfg.boundary, cfg.resolution, t0.elapsed().as_secs_f64());
+            rows.push(row("raster", m.g1, m.visible_area, m.projected_area, None, Some(cfg.resolution), m.seconds));
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let info = RunInfo {
+        facetvis_version: version(),
+        command: "sweep".into(),
+        surface: SurfaceInfo::new(name, s),
+        boundary: cfg.boundary,
+        methods: cfg.methods.names(),
+        theta_deg: cfg.thetas.clone(),
+        phi_deg: cfg.phis.clone(),
+        resolutions: if cfg.methods.raster { vec![cfg.resolution] } else { vec![] },
+        adapter: gpu.as_ref().map(|g| g.adapter_name.clone()),
+    };
+    Ok(SweepRecord { info, shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard), rows })
+}
+
+/// Joins shard records into the record of the whole sweep; refuses shards of different runs,
+/// missing or repeated shards.
+pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
+    if shards.is_empty() {
+        return Err(Error::new("merge", "no shard files to merge"));
+    }
+    shards.sort_by_key(|r| r.shard.map(|s| s.index));
+    let first = shards[0].clone();
+    let count = first.shard.map(|s| s.count).ok_or_else(|| Error::new("merge", "the first file is not a shard"))?;
+    if shards.len() != count {
+        return Err(Error::new("merge", format!("{} of {count} shards present", shards.len())));
+    }
+    let mut rows = Vec::new();
+    for (i, r) in shards.into_iter().enumerate() {
+        if r.shard != Some(Shard { index: i, count }) {
+            return Err(Error::new("merge", format!("shard {i}/{count} is missing or repeated")));
+        }
+        let (a, b) = (comparable(&r.info), comparable(&first.info));
+        if a != b {
+            return Err(Error::new("merge", format!("shard {i}/{count} comes from a different run")));
+        }
+        rows.extend(r.rows);
+    }
+    rows.sort_by(|a, b| a.direction.cmp(&b.direction).then(a.method.cmp(&b.method)));
+    Ok(SweepRecord { info: first.info, shard: None, rows })
+}
+
+/// The parameters that must agree between shards (a run's adapter may differ per machine).
+fn comparable(i: &RunInfo) -> RunInfo {
+    RunInfo { adapter: None, ..i.clone() }
+}
