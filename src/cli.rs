@@ -311,7 +311,16 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 print_measurement(out, &m, json).map_err(io)?;
             }
         }
-        Command::Sweep { surface, grid, method, resolution, adapter, boundary, out: dir, shard } => {
+        Command::Sweep {
+            surface,
+            grid,
+            method,
+            resolution,
+            adapter,
+            boundary,
+            out: dir,
+            shard,
+        } => {
             let s = surface.load()?;
             let cfg = crate::study::sweep::SweepConfig {
                 thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
@@ -341,15 +350,33 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
             writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
         }
-        Command::Study { surface, grid, resolutions, target_error, adapter, boundary, out: dir } => {
+        Command::Study {
+            surface,
+            grid,
+            resolutions,
+            target_error,
+            adapter,
+            boundary,
+            out: dir,
+        } => {
             let s = surface.load()?;
             let res: Vec<u32> = resolutions
                 .split(',')
-                .map(|r| r.trim().parse::<u32>().map_err(|_| Error::new(format!("--resolutions {resolutions}"), "expected comma-separated positive integers")))
+                .map(|r| {
+                    r.trim().parse::<u32>().map_err(|_| {
+                        Error::new(
+                            format!("--resolutions {resolutions}"),
+                            "expected comma-separated positive integers",
+                        )
+                    })
+                })
                 .collect::<Result<_>>()?;
             if let Some(e) = target_error {
                 if !(e > 0.0 && e.is_finite()) {
-                    return Err(Error::new(format!("--target-error {e}"), "must be a positive number"));
+                    return Err(Error::new(
+                        format!("--target-error {e}"),
+                        "must be a positive number",
+                    ));
                 }
             }
             let cfg = crate::study::resolution::StudyConfig {
@@ -369,25 +396,41 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             for (r, e, t) in &sm.per_resolution {
                 writeln!(out, "{r:>8} {e:>14.3e} {t:>12.4}").map_err(io)?;
             }
-            writeln!(out, "oracle: median {:.4} s per direction", sm.median_exact_seconds).map_err(io)?;
+            writeln!(
+                out,
+                "oracle: median {:.4} s per direction",
+                sm.median_exact_seconds
+            )
+            .map_err(io)?;
             match (sm.p, sm.c) {
-                (Some(p), Some(c)) => writeln!(out, "fit: |ΔG1| ≈ {c:.3e} · R^-{p:.3}").map_err(io)?,
+                (Some(p), Some(c)) => {
+                    writeln!(out, "fit: |ΔG1| ≈ {c:.3e} · R^-{p:.3}").map_err(io)?
+                }
                 _ => writeln!(out, "fit: not enough non-zero errors").map_err(io)?,
             }
             if let Some(e) = sm.target_error {
                 match sm.resolution_for_target {
                     Some(r) => writeln!(out, "target {e:e}: met from R = {r}").map_err(io)?,
-                    None => writeln!(out, "target {e:e}: not met by any resolution studied").map_err(io)?,
+                    None => writeln!(out, "target {e:e}: not met by any resolution studied")
+                        .map_err(io)?,
                 }
             }
             writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
         }
-        Command::Batch { file, out: dir, limit } => {
+        Command::Batch {
+            file,
+            out: dir,
+            limit,
+        } => {
             for o in crate::study::batch::run(&file, dir.as_deref(), limit)? {
                 match o {
                     crate::study::batch::Outcome::Done(n) => writeln!(out, "done     {n}"),
-                    crate::study::batch::Outcome::Skipped(n) => writeln!(out, "finished {n} (skipped)"),
-                    crate::study::batch::Outcome::Deferred(n) => writeln!(out, "deferred {n} (--limit)"),
+                    crate::study::batch::Outcome::Skipped(n) => {
+                        writeln!(out, "finished {n} (skipped)")
+                    }
+                    crate::study::batch::Outcome::Deferred(n) => {
+                        writeln!(out, "deferred {n} (--limit)")
+                    }
                 }
                 .map_err(io)?;
             }
@@ -397,7 +440,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
 }
 
 fn methods_of(m: Method) -> crate::study::Methods {
-    crate::study::Methods { exact: m != Method::Raster, raster: m != Method::Exact }
+    crate::study::Methods {
+        exact: m != Method::Raster,
+        raster: m != Method::Exact,
+    }
 }
 
 fn lo(i: &Info, k: usize) -> f64 {

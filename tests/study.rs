@@ -13,8 +13,15 @@ use facetvis::surface::spec::{load, LoadOptions};
 const SURFACE: &str = "gaussian:n=16,alpha=0.6,corr=0.15,seed=3";
 
 fn facetvis(args: &[&str]) -> std::process::Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_facetvis")).args(args).output().unwrap();
-    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let o = Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     o
 }
 
@@ -24,21 +31,47 @@ fn record(dir: &Path) -> SweepRecord {
 
 fn assert_png(p: &Path) {
     let img = image::open(p).unwrap_or_else(|e| panic!("{p:?}: {e}"));
-    assert_eq!((img.width(), img.height()), facetvis::report::plot::SIZE, "{p:?}");
+    assert_eq!(
+        (img.width(), img.height()),
+        facetvis::report::plot::SIZE,
+        "{p:?}"
+    );
 }
 
 /// Rows without their timings, for comparing runs.
 fn values(rows: &[SweepRow]) -> Vec<SweepRow> {
-    rows.iter().map(|r| SweepRow { seconds: 0.0, ..r.clone() }).collect()
+    rows.iter()
+        .map(|r| SweepRow {
+            seconds: 0.0,
+            ..r.clone()
+        })
+        .collect()
 }
 
 #[test]
 fn sweep_writes_csv_json_and_plot_that_agree_with_the_oracle() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("sw");
-    let o = facetvis(&["sweep", SURFACE, "--theta", "0:60:30", "--phi", "0,90", "--method", "both", "--resolution", "512", "--periodic", "--out", out.to_str().unwrap()]);
+    let o = facetvis(&[
+        "sweep",
+        SURFACE,
+        "--theta",
+        "0:60:30",
+        "--phi",
+        "0,90",
+        "--method",
+        "both",
+        "--resolution",
+        "512",
+        "--periodic",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let table = String::from_utf8(o.stdout).unwrap();
-    assert!(table.contains("exact %") && table.contains("raster %") && table.contains("zenith"), "{table}");
+    assert!(
+        table.contains("exact %") && table.contains("raster %") && table.contains("zenith"),
+        "{table}"
+    );
     let rec = record(&out);
     assert_eq!(rec.rows.len(), 3 * 2 * 2);
     assert_eq!(rec.info.surface.surface, SURFACE);
@@ -58,9 +91,13 @@ fn sweep_writes_csv_json_and_plot_that_agree_with_the_oracle() {
         let (e, r) = (&pair[0], &pair[1]);
         assert_eq!((e.method.as_str(), r.method.as_str()), ("exact", "raster"));
         let dir = Direction::new(e.theta_deg, e.phi_deg).unwrap();
-        let v = facetvis_oracle::visible_areas(&s.positions, &s.triangles, dir.omega(), &b).unwrap();
+        let v =
+            facetvis_oracle::visible_areas(&s.positions, &s.triangles, dir.omega(), &b).unwrap();
         assert_eq!(e.g1, v.g1());
-        assert!((r.g1.unwrap() - e.g1.unwrap()).abs() < 5e-3, "{r:?} vs {e:?}");
+        assert!(
+            (r.g1.unwrap() - e.g1.unwrap()).abs() < 5e-3,
+            "{r:?} vs {e:?}"
+        );
         // Periodic heightfield: the mesh's own Smith prediction equals G1 identically.
         assert!((e.smith_mesh - e.g1.unwrap()).abs() < 1e-9, "{e:?}");
     }
@@ -72,7 +109,21 @@ fn shards_merge_into_the_unsharded_sweep() {
     let whole = d.path().join("whole");
     let parts = d.path().join("parts");
     let args = |out: &Path| -> Vec<String> {
-        ["sweep", SURFACE, "--theta", "0:80:20", "--phi", "0,45", "--method", "exact", "--out", out.to_str().unwrap()].iter().map(|s| s.to_string()).collect()
+        [
+            "sweep",
+            SURFACE,
+            "--theta",
+            "0:80:20",
+            "--phi",
+            "0,45",
+            "--method",
+            "exact",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
     };
     let a: Vec<String> = args(&whole);
     facetvis(&a.iter().map(String::as_str).collect::<Vec<_>>());
@@ -81,7 +132,10 @@ fn shards_merge_into_the_unsharded_sweep() {
         a.extend(["--shard".to_string(), format!("{i}/3")]);
         facetvis(&a.iter().map(String::as_str).collect::<Vec<_>>());
     }
-    assert!(!parts.join("sweep.json").exists(), "a shard alone must not look finished");
+    assert!(
+        !parts.join("sweep.json").exists(),
+        "a shard alone must not look finished"
+    );
     facetvis(&["merge", parts.to_str().unwrap()]);
     let (w, m) = (record(&whole), record(&parts));
     assert_eq!(m.info, w.info);
@@ -89,7 +143,10 @@ fn shards_merge_into_the_unsharded_sweep() {
     assert_png(&parts.join("sweep.png"));
     // A missing shard is refused with a one-line error.
     std::fs::remove_file(parts.join("shard-1-of-3.json")).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_facetvis")).args(["merge", parts.to_str().unwrap()]).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(["merge", parts.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 3 shards"));
 }
@@ -99,29 +156,59 @@ fn study_reports_errors_fit_and_target() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("st");
     let o = facetvis(&[
-        "study", SURFACE, "--theta", "40,70", "--phi", "0", "--resolutions", "128,256,512,1024", "--periodic", "--target-error", "0.01", "--out", out.to_str().unwrap(),
+        "study",
+        SURFACE,
+        "--theta",
+        "40,70",
+        "--phi",
+        "0",
+        "--resolutions",
+        "128,256,512,1024",
+        "--periodic",
+        "--target-error",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
     ]);
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(text.contains("fit:") && text.contains("target"), "{text}");
-    let rec: StudyRecord = serde_json::from_slice(&std::fs::read(out.join("study.json")).unwrap()).unwrap();
+    let rec: StudyRecord =
+        serde_json::from_slice(&std::fs::read(out.join("study.json")).unwrap()).unwrap();
     assert_eq!(rec.rows.len(), 2 * 4);
     let s = load(Some(SURFACE), &LoadOptions::default()).unwrap();
     let b = BoundaryMode::Periodic.resolve(&s, SURFACE).unwrap();
     for r in &rec.rows {
-        let v = facetvis_oracle::visible_areas(&s.positions, &s.triangles, Direction::new(r.theta_deg, r.phi_deg).unwrap().omega(), &b).unwrap();
+        let v = facetvis_oracle::visible_areas(
+            &s.positions,
+            &s.triangles,
+            Direction::new(r.theta_deg, r.phi_deg).unwrap().omega(),
+            &b,
+        )
+        .unwrap();
         assert_eq!(Some(r.g1_exact), v.g1());
         assert_eq!(r.abs_error, (r.g1_raster - r.g1_exact).abs());
         assert!(r.raster_seconds > 0.0 && r.exact_seconds > 0.0);
     }
     let p = rec.summary.p.expect("a fit");
     assert!(p > 0.3 && p < 3.0, "error ∝ R^-{p}");
-    let worst_at = |res: u32| rec.summary.per_resolution.iter().find(|x| x.0 == res).unwrap().1;
+    let worst_at = |res: u32| {
+        rec.summary
+            .per_resolution
+            .iter()
+            .find(|x| x.0 == res)
+            .unwrap()
+            .1
+    };
     assert!(worst_at(1024) < worst_at(128));
     if let Some(r) = rec.summary.resolution_for_target {
         assert!(worst_at(r) <= 0.01);
     }
     let mut rd = csv::Reader::from_path(out.join("study.csv")).unwrap();
-    assert_eq!(rd.deserialize::<facetvis::study::resolution::StudyRow>().count(), rec.rows.len());
+    assert_eq!(
+        rd.deserialize::<facetvis::study::resolution::StudyRow>()
+            .count(),
+        rec.rows.len()
+    );
     assert_png(&out.join("study_error.png"));
     assert_png(&out.join("study_tradeoff.png"));
 }
@@ -161,7 +248,10 @@ window = 0.5
     // Interrupted after one job (as a cluster time limit would).
     let o = facetvis(&["batch", f, "--limit", "1"]);
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("done     first") && text.contains("deferred second"), "{text}");
+    assert!(
+        text.contains("done     first") && text.contains("deferred second"),
+        "{text}"
+    );
     let first = d.path().join("out/first/sweep.json");
     let stamp = std::fs::metadata(&first).unwrap().modified().unwrap();
     let bytes = std::fs::read(&first).unwrap();
@@ -169,19 +259,34 @@ window = 0.5
     // The rerun skips the finished job and completes the other.
     let o = facetvis(&["batch", f]);
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("finished first (skipped)") && text.contains("done     second"), "{text}");
-    assert_eq!(std::fs::metadata(&first).unwrap().modified().unwrap(), stamp);
+    assert!(
+        text.contains("finished first (skipped)") && text.contains("done     second"),
+        "{text}"
+    );
+    assert_eq!(
+        std::fs::metadata(&first).unwrap().modified().unwrap(),
+        stamp
+    );
     assert_eq!(std::fs::read(&first).unwrap(), bytes);
     // It ends with the same files as an uninterrupted run.
     let fresh = d.path().join("fresh");
     facetvis(&["batch", f, "--out", fresh.to_str().unwrap()]);
     for job in ["first", "second"] {
-        let mut a: Vec<_> = std::fs::read_dir(d.path().join("out").join(job)).unwrap().map(|e| e.unwrap().file_name()).collect();
-        let mut b: Vec<_> = std::fs::read_dir(fresh.join(job)).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let mut a: Vec<_> = std::fs::read_dir(d.path().join("out").join(job))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        let mut b: Vec<_> = std::fs::read_dir(fresh.join(job))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         a.sort();
         b.sort();
         assert_eq!(a, b);
-        let (x, y) = (record(&d.path().join("out").join(job)), record(&fresh.join(job)));
+        let (x, y) = (
+            record(&d.path().join("out").join(job)),
+            record(&fresh.join(job)),
+        );
         assert_eq!(x.info, y.info);
         assert_eq!(values(&x.rows), values(&y.rows));
     }
@@ -212,7 +317,16 @@ fn unwritable_output_folders_are_refused_before_any_work() {
     std::fs::write(&blocker, b"x").unwrap();
     let out = blocker.join("sub");
     let o = Command::new(env!("CARGO_BIN_EXE_facetvis"))
-        .args(["sweep", "flat:n=2", "--theta", "10", "--method", "exact", "--out", out.to_str().unwrap()])
+        .args([
+            "sweep",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "exact",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));

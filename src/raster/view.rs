@@ -79,7 +79,10 @@ impl View {
         }
         let n = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
         if !(n.is_finite() && n > 0.0 && omega[2] > 0.0) {
-            return Err(Error::new(format!("direction {omega:?}"), "must be finite and above the horizon"));
+            return Err(Error::new(
+                format!("direction {omega:?}"),
+                "must be finite and above the horizon",
+            ));
         }
         let w = [omega[0] / n, omega[1] / n, omega[2] / n];
         let h = w[0].hypot(w[1]);

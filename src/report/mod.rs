@@ -16,12 +16,18 @@ use crate::study::sweep::SweepRecord;
 /// The file names a whole sweep writes into its folder.
 pub const SWEEP_FILES: [&str; 3] = ["sweep.csv", "sweep.json", "sweep.png"];
 /// The file names a study writes.
-pub const STUDY_FILES: [&str; 4] = ["study.csv", "study.json", "study_error.png", "study_tradeoff.png"];
+pub const STUDY_FILES: [&str; 4] = [
+    "study.csv",
+    "study.json",
+    "study_error.png",
+    "study_tradeoff.png",
+];
 
 fn csv_bytes<T: Serialize>(rows: &[T], what: &str) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
-        w.serialize(r).map_err(|e| Error::new(what, e.to_string()))?;
+        w.serialize(r)
+            .map_err(|e| Error::new(what, e.to_string()))?;
     }
     w.into_inner().map_err(|e| Error::new(what, e.to_string()))
 }
@@ -42,7 +48,10 @@ pub fn write_sweep(dir: &Path, rec: &SweepRecord) -> Result<Vec<String>> {
         return Ok(vec![name]);
     }
     let png = plot::sweep_png(rec)?;
-    atomic::write(&dir.join(SWEEP_FILES[0]), &csv_bytes(&rec.rows, "sweep.csv")?)?;
+    atomic::write(
+        &dir.join(SWEEP_FILES[0]),
+        &csv_bytes(&rec.rows, "sweep.csv")?,
+    )?;
     atomic::write(&dir.join(SWEEP_FILES[2]), &png)?;
     // The JSON record last: its presence marks the sweep as finished.
     atomic::write(&dir.join(SWEEP_FILES[1]), &json_bytes(rec))?;
@@ -52,7 +61,10 @@ pub fn write_sweep(dir: &Path, rec: &SweepRecord) -> Result<Vec<String>> {
 pub fn write_study(dir: &Path, rec: &StudyRecord) -> Result<Vec<String>> {
     atomic::ensure_dir(dir)?;
     let (err_png, trade_png) = plot::study_pngs(rec)?;
-    atomic::write(&dir.join(STUDY_FILES[0]), &csv_bytes(&rec.rows, "study.csv")?)?;
+    atomic::write(
+        &dir.join(STUDY_FILES[0]),
+        &csv_bytes(&rec.rows, "study.csv")?,
+    )?;
     atomic::write(&dir.join(STUDY_FILES[2]), &err_png)?;
     atomic::write(&dir.join(STUDY_FILES[3]), &trade_png)?;
     atomic::write(&dir.join(STUDY_FILES[1]), &json_bytes(rec))?;
@@ -62,14 +74,18 @@ pub fn write_study(dir: &Path, rec: &StudyRecord) -> Result<Vec<String>> {
 /// Reads every `shard-*.json` of a folder.
 pub fn read_shards(dir: &Path) -> Result<Vec<SweepRecord>> {
     let name = dir.display().to_string();
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::new(&name, format!("cannot read the folder ({e})")))?;
+    let entries = std::fs::read_dir(dir)
+        .map_err(|e| Error::new(&name, format!("cannot read the folder ({e})")))?;
     let mut out = vec![];
     for e in entries.flatten() {
         let p = e.path();
         let f = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
         if f.starts_with("shard-") && f.ends_with(".json") {
-            let bytes = std::fs::read(&p).map_err(|e| Error::new(p.display().to_string(), e.to_string()))?;
-            out.push(serde_json::from_slice(&bytes).map_err(|e| Error::new(p.display().to_string(), format!("not a shard record ({e})")))?);
+            let bytes = std::fs::read(&p)
+                .map_err(|e| Error::new(p.display().to_string(), e.to_string()))?;
+            out.push(serde_json::from_slice(&bytes).map_err(|e| {
+                Error::new(p.display().to_string(), format!("not a shard record ({e})"))
+            })?);
         }
     }
     Ok(out)

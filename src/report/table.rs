@@ -10,14 +10,31 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
     let _ = writeln!(
         s,
         "{:>7} {:>7} {:>8}  {:>10} {:>10} {:>9}  {:>9} {:>9} {:>9}",
-        "θ (°)", "φ (°)", "zenith°", "exact %", "raster %", "diff pp", "Smith %", "Beckm. %", "GGX %"
+        "θ (°)",
+        "φ (°)",
+        "zenith°",
+        "exact %",
+        "raster %",
+        "diff pp",
+        "Smith %",
+        "Beckm. %",
+        "GGX %"
     );
     let mut k = 0;
     while k < rec.rows.len() {
         let d = rec.rows[k].direction;
-        let group: Vec<_> = rec.rows[k..].iter().take_while(|r| r.direction == d).collect();
+        let group: Vec<_> = rec.rows[k..]
+            .iter()
+            .take_while(|r| r.direction == d)
+            .collect();
         k += group.len();
-        let pct = |m: &str| group.iter().find(|r| r.method == m).and_then(|r| r.g1).map(|g| 100.0 * g);
+        let pct = |m: &str| {
+            group
+                .iter()
+                .find(|r| r.method == m)
+                .and_then(|r| r.g1)
+                .map(|g| 100.0 * g)
+        };
         let (e, r) = (pct("exact"), pct("raster"));
         let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.4}"));
         let diff = match (e, r) {

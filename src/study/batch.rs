@@ -90,10 +90,22 @@ fn res() -> u32 {
 
 pub fn methods(s: &str) -> Result<Methods> {
     match s {
-        "exact" => Ok(Methods { exact: true, raster: false }),
-        "raster" => Ok(Methods { exact: false, raster: true }),
-        "both" => Ok(Methods { exact: true, raster: true }),
-        other => Err(Error::new(format!("method {other}"), "expected exact, raster or both")),
+        "exact" => Ok(Methods {
+            exact: true,
+            raster: false,
+        }),
+        "raster" => Ok(Methods {
+            exact: false,
+            raster: true,
+        }),
+        "both" => Ok(Methods {
+            exact: true,
+            raster: true,
+        }),
+        other => Err(Error::new(
+            format!("method {other}"),
+            "expected exact, raster or both",
+        )),
     }
 }
 
@@ -102,7 +114,10 @@ fn boundary(job: &str, b: &Option<String>, window: Option<f64>) -> Result<Bounda
         None | Some("none") if window.is_none() => Ok(BoundaryMode::None),
         None | Some("window") => BoundaryMode::from_flags(window.or(Some(f64::NAN)), false),
         Some("periodic") => BoundaryMode::from_flags(None, true),
-        Some(other) => Err(Error::new(format!("job {job}"), format!("boundary '{other}' is not none, periodic or window"))),
+        Some(other) => Err(Error::new(
+            format!("job {job}"),
+            format!("boundary '{other}' is not none, periodic or window"),
+        )),
     }
 }
 
@@ -117,16 +132,32 @@ pub enum Outcome {
 /// Runs the unfinished jobs (at most `limit` of them), in file order.
 pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<Outcome>> {
     let name = file.display().to_string();
-    let text = std::fs::read_to_string(file).map_err(|e| Error::new(&name, format!("cannot read ({e})")))?;
-    let batch: BatchFile = toml::from_str(&text).map_err(|e| Error::new(&name, format!("not a valid batch file: {}", e.message())))?;
-    let out = out.map(Path::to_path_buf).or(batch.out.clone()).unwrap_or_else(|| PathBuf::from("facetvis-out"));
-    let mut names: Vec<&str> = batch.sweep.iter().map(|j| j.name.as_str()).chain(batch.study.iter().map(|j| j.name.as_str())).collect();
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| Error::new(&name, format!("cannot read ({e})")))?;
+    let batch: BatchFile = toml::from_str(&text)
+        .map_err(|e| Error::new(&name, format!("not a valid batch file: {}", e.message())))?;
+    let out = out
+        .map(Path::to_path_buf)
+        .or(batch.out.clone())
+        .unwrap_or_else(|| PathBuf::from("facetvis-out"));
+    let mut names: Vec<&str> = batch
+        .sweep
+        .iter()
+        .map(|j| j.name.as_str())
+        .chain(batch.study.iter().map(|j| j.name.as_str()))
+        .collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
         return Err(Error::new(&name, format!("two jobs are named '{}'", w[0])));
     }
-    if let Some(bad) = names.iter().find(|n| n.is_empty() || n.contains(['/', '\\']) || **n == "." || **n == "..") {
-        return Err(Error::new(&name, format!("job name '{bad}' is not a plain folder name")));
+    if let Some(bad) = names
+        .iter()
+        .find(|n| n.is_empty() || n.contains(['/', '\\']) || **n == "." || **n == "..")
+    {
+        return Err(Error::new(
+            &name,
+            format!("job name '{bad}' is not a plain folder name"),
+        ));
     }
     report::atomic::ensure_dir(&out)?;
     let mut outcomes = vec![];
@@ -134,7 +165,10 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     for job in &batch.sweep {
         let dir = out.join(&job.name);
         let s = load(job.surface.as_deref(), &LoadOptions::default())?;
-        let sname = job.surface.as_deref().unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let sname = job
+            .surface
+            .as_deref()
+            .unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
         let cfg = SweepConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,
@@ -144,8 +178,10 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             adapter: None,
             shard: Shard::WHOLE,
         };
-        let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
-            .is_some_and(|r| r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256 && same_sweep(&r, &cfg));
+        let done = read_record::<SweepRecord>(&dir.join("sweep.json")).is_some_and(|r| {
+            r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256
+                && same_sweep(&r, &cfg)
+        });
         if done {
             outcomes.push(Outcome::Skipped(job.name.clone()));
             continue;
@@ -162,7 +198,10 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     for job in &batch.study {
         let dir = out.join(&job.name);
         let s = load(job.surface.as_deref(), &LoadOptions::default())?;
-        let sname = job.surface.as_deref().unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let sname = job
+            .surface
+            .as_deref()
+            .unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
         let cfg = StudyConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,

@@ -10,14 +10,20 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
     let bad = |why: &str| Error::new(format!("{flag} {s}"), why.to_string());
     let s = s.trim();
     if s.is_empty() {
-        return Err(bad("expected START:STOP:STEP or a comma-separated list of degrees"));
+        return Err(bad(
+            "expected START:STOP:STEP or a comma-separated list of degrees",
+        ));
     }
     if s.contains(':') {
         let parts: Vec<&str> = s.split(':').collect();
         if parts.len() != 3 {
             return Err(bad("a range is START:STOP:STEP"));
         }
-        let v: Vec<f64> = parts.iter().map(|p| p.trim().parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|_| bad("range bounds must be numbers"))?;
+        let v: Vec<f64> = parts
+            .iter()
+            .map(|p| p.trim().parse::<f64>())
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|_| bad("range bounds must be numbers"))?;
         let (a, b, step) = (v[0], v[1], v[2]);
         if !(a.is_finite() && b.is_finite() && step.is_finite() && step > 0.0 && b >= a) {
             return Err(bad("a range needs START ≤ STOP and a positive STEP"));
@@ -29,7 +35,13 @@ pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
         return Ok((0..=n).map(|k| a + k as f64 * step).collect());
     }
     s.split(',')
-        .map(|p| p.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| bad("every angle must be a finite number")))
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| bad("every angle must be a finite number"))
+        })
         .collect()
 }
 
@@ -56,9 +68,17 @@ impl Shard {
     pub const WHOLE: Shard = Shard { index: 0, count: 1 };
 
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || Error::new(format!("--shard {s}"), "expected I/N with 0 ≤ I < N (e.g. $SLURM_ARRAY_TASK_ID/8)");
+        let bad = || {
+            Error::new(
+                format!("--shard {s}"),
+                "expected I/N with 0 ≤ I < N (e.g. $SLURM_ARRAY_TASK_ID/8)",
+            )
+        };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
-        let (i, n): (usize, usize) = (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        let (i, n): (usize, usize) = (
+            i.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
         if n == 0 || i >= n {
             return Err(bad());
         }
@@ -77,8 +97,14 @@ mod tests {
     #[test]
     fn ranges_and_lists() {
         assert_eq!(parse_angles("--theta", "0:85:5").unwrap().len(), 18);
-        assert_eq!(parse_angles("--theta", "0:10:5").unwrap(), vec![0.0, 5.0, 10.0]);
-        assert_eq!(parse_angles("--phi", "0, 45,90").unwrap(), vec![0.0, 45.0, 90.0]);
+        assert_eq!(
+            parse_angles("--theta", "0:10:5").unwrap(),
+            vec![0.0, 5.0, 10.0]
+        );
+        assert_eq!(
+            parse_angles("--phi", "0, 45,90").unwrap(),
+            vec![0.0, 45.0, 90.0]
+        );
         assert_eq!(parse_angles("--phi", "30").unwrap(), vec![30.0]);
         for bad in ["", "a", "0:1", "5:0:1", "0:10:0", "1,x"] {
             assert!(parse_angles("--theta", bad).is_err(), "{bad}");
@@ -87,7 +113,9 @@ mod tests {
 
     #[test]
     fn shards_partition_the_directions() {
-        let s: Vec<Shard> = (0..3).map(|i| Shard::parse(&format!("{i}/3")).unwrap()).collect();
+        let s: Vec<Shard> = (0..3)
+            .map(|i| Shard::parse(&format!("{i}/3")).unwrap())
+            .collect();
         for k in 0..20 {
             assert_eq!(s.iter().filter(|sh| sh.takes(k)).count(), 1);
         }

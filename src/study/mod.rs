@@ -36,9 +36,11 @@ pub fn progress(len: usize, what: &str) -> indicatif::ProgressBar {
         return indicatif::ProgressBar::hidden();
     }
     let pb = indicatif::ProgressBar::new(len as u64);
-    let style = indicatif::ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} directions, ETA {eta}")
-        .expect("valid template")
-        .progress_chars("=> ");
+    let style = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:40}] {pos}/{len} directions, ETA {eta}",
+    )
+    .expect("valid template")
+    .progress_chars("=> ");
     pb.set_style(style);
     pb.set_message(what.to_string());
     pb

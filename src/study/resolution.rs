@@ -99,7 +99,11 @@ pub fn run(s: &Surface, name: &str, cfg: &StudyConfig) -> Result<StudyRecord> {
         resolutions: cfg.resolutions.clone(),
         adapter: Some(gpu.adapter_name.clone()),
     };
-    Ok(StudyRecord { info, summary, rows })
+    Ok(StudyRecord {
+        info,
+        summary,
+        rows,
+    })
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -111,10 +115,17 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) -> StudySummary {
-    let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.abs_error > 0.0).map(|r| ((r.resolution as f64).ln(), r.abs_error.ln())).collect();
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.abs_error > 0.0)
+        .map(|r| ((r.resolution as f64).ln(), r.abs_error.ln()))
+        .collect();
     let (p, c) = if pts.len() >= 2 && pts.iter().any(|q| q.0 != pts[0].0) {
         let n = pts.len() as f64;
-        let (mx, my) = (pts.iter().map(|q| q.0).sum::<f64>() / n, pts.iter().map(|q| q.1).sum::<f64>() / n);
+        let (mx, my) = (
+            pts.iter().map(|q| q.0).sum::<f64>() / n,
+            pts.iter().map(|q| q.1).sum::<f64>() / n,
+        );
         let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
         let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
         let slope = sxy / sxx;
@@ -129,10 +140,19 @@ pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) ->
         .iter()
         .map(|&r| {
             let sel: Vec<&StudyRow> = rows.iter().filter(|x| x.resolution == r).collect();
-            (r, sel.iter().map(|x| x.abs_error).fold(0.0, f64::max), median(sel.iter().map(|x| x.raster_seconds).collect()))
+            (
+                r,
+                sel.iter().map(|x| x.abs_error).fold(0.0, f64::max),
+                median(sel.iter().map(|x| x.raster_seconds).collect()),
+            )
         })
         .collect();
-    let resolution_for_target = target.and_then(|e| per_resolution.iter().find(|(_, err, _)| *err <= e).map(|x| x.0));
+    let resolution_for_target = target.and_then(|e| {
+        per_resolution
+            .iter()
+            .find(|(_, err, _)| *err <= e)
+            .map(|x| x.0)
+    });
     StudySummary {
         p,
         c,

@@ -51,7 +51,11 @@ impl MeshSlopes {
             sx += e.2 * e.0 * e.0;
             sy += e.2 * e.1 * e.1;
         }
-        MeshSlopes { slopes: v, alpha_x: (2.0 * sx).sqrt(), alpha_y: (2.0 * sy).sqrt() }
+        MeshSlopes {
+            slopes: v,
+            alpha_x: (2.0 * sx).sqrt(),
+            alpha_y: (2.0 * sy).sqrt(),
+        }
     }
 
     /// α seen along azimuth φ: √(cos²φ αx² + sin²φ αy²).
@@ -67,7 +71,11 @@ impl MeshSlopes {
         }
         let mu = 1.0 / t.tan();
         let (s, c) = d.phi_deg.to_radians().sin_cos();
-        let sum: f64 = self.slopes.iter().map(|&(gx, gy, w)| w * (gx * c + gy * s - mu).max(0.0)).sum();
+        let sum: f64 = self
+            .slopes
+            .iter()
+            .map(|&(gx, gy, w)| w * (gx * c + gy * s - mu).max(0.0))
+            .sum();
         sum / mu
     }
 }
@@ -102,7 +110,11 @@ fn erf(x: f64) -> f64 {
         - t * (-x * x - 1.26551223
             + t * (1.00002368
                 + t * (0.37409196
-                    + t * (0.09678418 + t * (-0.18628806 + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+                    + t * (0.09678418
+                        + t * (-0.18628806
+                            + t * (0.27886807
+                                + t * (-1.13520398
+                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
             .exp();
     if x >= 0.0 {
         y
@@ -121,7 +133,8 @@ mod tests {
         assert_eq!(ggx_lambda(0.5, 0.0), 0.0);
         assert!(beckmann_lambda(0.5, 0.0).abs() < 1e-12);
         // Known value: Beckmann α = 1, θ = 45° (a = 1): Λ = (erf 1 − 1)/2 + e⁻¹/(2√π).
-        let want = (0.8427007929497149 - 1.0) / 2.0 + (-1f64).exp() / (2.0 * std::f64::consts::PI.sqrt());
+        let want =
+            (0.8427007929497149 - 1.0) / 2.0 + (-1f64).exp() / (2.0 * std::f64::consts::PI.sqrt());
         assert!((beckmann_lambda(1.0, 45.0) - want).abs() < 1e-6);
         // GGX α = 1, θ = 45°: (−1 + √2)/2.
         assert!((ggx_lambda(1.0, 45.0) - (2f64.sqrt() - 1.0) / 2.0).abs() < 1e-12);
@@ -131,7 +144,13 @@ mod tests {
     #[test]
     fn mesh_smith_equals_the_vgroove_closed_form() {
         // For a symmetric V-groove, the mesh's own Smith G1 is the V-cavity closed form.
-        let s = VGroove { slope_deg: 30.0, periods: 4, angle_deg: 0.0 }.build("v").unwrap();
+        let s = VGroove {
+            slope_deg: 30.0,
+            periods: 4,
+            angle_deg: 0.0,
+        }
+        .build("v")
+        .unwrap();
         let m = MeshSlopes::new(&s);
         for t in [10.0, 40.0, 70.0, 85.0] {
             let d = Direction::new(t, 0.0).unwrap();

@@ -57,13 +57,22 @@ pub struct SweepRecord {
 pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
-    let gpu = if cfg.methods.raster { Some(Gpu::acquire(cfg.adapter.as_deref())?) } else { None };
+    let gpu = if cfg.methods.raster {
+        Some(Gpu::acquire(cfg.adapter.as_deref())?)
+    } else {
+        None
+    };
     let mut raster = match &gpu {
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
         None => None,
     };
     let slopes = MeshSlopes::new(s);
-    let mine: Vec<(usize, Direction)> = dirs.iter().copied().enumerate().filter(|(k, _)| cfg.shard.takes(*k)).collect();
+    let mine: Vec<(usize, Direction)> = dirs
+        .iter()
+        .copied()
+        .enumerate()
+        .filter(|(k, _)| cfg.shard.takes(*k))
+        .collect();
     let pb = crate::study::progress(mine.len(), "sweep");
     let mut rows = Vec::new();
     for (k, d) in mine {
@@ -86,13 +95,36 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
         };
         if cfg.methods.exact {
             let (m, _) = crate::exact::measure(s, name, d, cfg.boundary)?;
-            rows.push(row("exact", m.g1, m.visible_area, m.projected_area, m.error_bound, None, m.seconds));
+            rows.push(row(
+                "exact",
+                m.g1,
+                m.visible_area,
+                m.projected_area,
+                m.error_bound,
+                None,
+                m.seconds,
+            ));
         }
         if let (Some(r), Some(g)) = (raster.as_mut(), gpu.as_ref()) {
             let t0 = std::time::Instant::now();
             let c = r.measure(d.omega(), cfg.resolution)?;
-            let m = crate::raster::measurement(&c, g, d, cfg.boundary, cfg.resolution, t0.elapsed().as_secs_f64());
-            rows.push(row("raster", m.g1, m.visible_area, m.projected_area, None, Some(cfg.resolution), m.seconds));
+            let m = crate::raster::measurement(
+                &c,
+                g,
+                d,
+                cfg.boundary,
+                cfg.resolution,
+                t0.elapsed().as_secs_f64(),
+            );
+            rows.push(row(
+                "raster",
+                m.g1,
+                m.visible_area,
+                m.projected_area,
+                None,
+                Some(cfg.resolution),
+                m.seconds,
+            ));
         }
         pb.inc(1);
     }
@@ -105,10 +137,18 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
         methods: cfg.methods.names(),
         theta_deg: cfg.thetas.clone(),
         phi_deg: cfg.phis.clone(),
-        resolutions: if cfg.methods.raster { vec![cfg.resolution] } else { vec![] },
+        resolutions: if cfg.methods.raster {
+            vec![cfg.resolution]
+        } else {
+            vec![]
+        },
         adapter: gpu.as_ref().map(|g| g.adapter_name.clone()),
     };
-    Ok(SweepRecord { info, shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard), rows })
+    Ok(SweepRecord {
+        info,
+        shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard),
+        rows,
+    })
 }
 
 /// Joins shard records into the record of the whole sweep; refuses shards of different runs,
@@ -119,26 +159,45 @@ pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
     }
     shards.sort_by_key(|r| r.shard.map(|s| s.index));
     let first = shards[0].clone();
-    let count = first.shard.map(|s| s.count).ok_or_else(|| Error::new("merge", "the first file is not a shard"))?;
+    let count = first
+        .shard
+        .map(|s| s.count)
+        .ok_or_else(|| Error::new("merge", "the first file is not a shard"))?;
     if shards.len() != count {
-        return Err(Error::new("merge", format!("{} of {count} shards present", shards.len())));
+        return Err(Error::new(
+            "merge",
+            format!("{} of {count} shards present", shards.len()),
+        ));
     }
     let mut rows = Vec::new();
     for (i, r) in shards.into_iter().enumerate() {
         if r.shard != Some(Shard { index: i, count }) {
-            return Err(Error::new("merge", format!("shard {i}/{count} is missing or repeated")));
+            return Err(Error::new(
+                "merge",
+                format!("shard {i}/{count} is missing or repeated"),
+            ));
         }
         let (a, b) = (comparable(&r.info), comparable(&first.info));
         if a != b {
-            return Err(Error::new("merge", format!("shard {i}/{count} comes from a different run")));
+            return Err(Error::new(
+                "merge",
+                format!("shard {i}/{count} comes from a different run"),
+            ));
         }
         rows.extend(r.rows);
     }
     rows.sort_by(|a, b| a.direction.cmp(&b.direction).then(a.method.cmp(&b.method)));
-    Ok(SweepRecord { info: first.info, shard: None, rows })
+    Ok(SweepRecord {
+        info: first.info,
+        shard: None,
+        rows,
+    })
 }
 
 /// The parameters that must agree between shards (a run's adapter may differ per machine).
 fn comparable(i: &RunInfo) -> RunInfo {
-    RunInfo { adapter: None, ..i.clone() }
+    RunInfo {
+        adapter: None,
+        ..i.clone()
+    }
 }
