@@ -204,8 +204,17 @@ impl SurfaceArgs {
         })
     }
 
+    /// Loads the surface, warning on stderr (one line each) about facets a run carries on with.
     pub fn load(&self) -> Result<Surface> {
-        spec::load(self.surface.as_deref(), &self.options()?)
+        let s = spec::load(self.surface.as_deref(), &self.options()?)?;
+        let (zero, dup) = s.degenerate_facets();
+        if zero > 0 {
+            eprintln!("facetvis: warning: {}: {zero} zero-area facets (no projected area from any direction)", self.name());
+        }
+        if dup > 0 {
+            eprintln!("facetvis: warning: {}: {dup} duplicate facets (coplanar overlaps: the lower index is in front)", self.name());
+        }
+        Ok(s)
     }
 }
 

@@ -16,6 +16,16 @@ pub fn measure(
     mode: BoundaryMode,
 ) -> Result<(Measurement, facetvis_oracle::Visibility)> {
     let boundary = mode.resolve(s, surface_name)?;
+    // Periodic copies multiply the candidates; 9 covers the usual reach.
+    let copies = if matches!(mode, BoundaryMode::Periodic) {
+        9
+    } else {
+        1
+    };
+    crate::memory::ensure_fits(
+        &format!("exact method on {surface_name}"),
+        facetvis_oracle::estimated_bytes(s.positions.len(), s.facet_count(), copies),
+    )?;
     let t0 = Instant::now();
     let v = facetvis_oracle::visible_areas(&s.positions, &s.triangles, dir.omega(), &boundary)
         .map_err(|e| Error::new(surface_name, e.to_string()))?;

@@ -16,6 +16,7 @@ pub mod direction;
 pub mod error;
 pub mod exact;
 pub mod measurement;
+pub mod memory;
 pub mod raster;
 pub mod report;
 pub mod study;

@@ -71,6 +71,15 @@ struct Shift {
     dw: f64,
 }
 
+/// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
+/// a mesh of this size: per vertex its projections, per facet its grid triangle, depth plane,
+/// index entries and results, and per worker thread its scratch.
+pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
+    let threads = rayon::current_num_threads() as u64;
+    let (v, f) = (vertices as u64, facets as u64);
+    v * 96 + f * (160 + 16 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
+}
+
 /// Computes the exact visible area of every facet seen from `omega` (pointing to the viewer).
 pub fn visible_areas(
     positions: &[[f64; 3]],

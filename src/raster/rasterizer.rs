@@ -100,6 +100,10 @@ impl<'g> Rasterizer<'g> {
             ));
         }
         let vbytes = n as u64 * 3 * std::mem::size_of::<Vertex>() as u64;
+        crate::memory::ensure_fits(
+            &format!("raster method ({n} facets)"),
+            vbytes + counts_bytes * 2 + n as u64 * 8,
+        )?;
         if vbytes > gpu.limits.max_buffer_size {
             return Err(Error::new(
                 &gpu.adapter_name,
@@ -333,22 +337,17 @@ impl<'g> Rasterizer<'g> {
         self.tile_side = side.clamp(1, self.gpu.limits.max_texture_dimension_2d);
     }
 
-    /// Refuses, before allocating, targets that the adapter or the machine cannot hold.
-    fn check_memory(&self, w: u32, h: u32) -> Result<()> {
-        let bytes = w as u64 * h as u64 * 8;
-        if let Some(avail) = available_memory() {
-            if bytes > avail / 10 * 8 {
-                return Err(Error::new(
-                    format!("{w} × {h} tile"),
-                    format!(
-                        "needs {} MiB of targets but only {} MiB of memory is available",
-                        bytes >> 20,
-                        avail >> 20
-                    ),
-                ));
-            }
-        }
-        Ok(())
+    /// Refuses, before allocating, what the machine cannot hold: the targets of a tile, the
+    /// per-direction index and binning lists, and the ID image when it is read back.
+    fn check_memory(&self, w: u32, h: u32, resolution: u32, ids: bool) -> Result<()> {
+        let px = w as u64 * h as u64;
+        let n = self.triangles.len() as u64;
+        let bytes =
+            px * 8 + if ids { px * 8 } else { 0 } + n * 40 + self.positions.len() as u64 * 24;
+        crate::memory::ensure_fits(
+            &format!("--resolution {resolution} ({w} × {h} tile)"),
+            bytes,
+        )
     }
 
     fn ensure_targets(&mut self, w: u32, h: u32) -> Result<()> {
@@ -358,7 +357,6 @@ impl<'g> Rasterizer<'g> {
             }
         }
         self.targets = None;
-        self.check_memory(w, h)?;
         let make = |label, format, usage| {
             self.gpu.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
@@ -452,6 +450,7 @@ impl<'g> Rasterizer<'g> {
         }
         let tw = tiles.iter().map(|t| t.width).max().unwrap_or(1);
         let th = tiles.iter().map(|t| t.height).max().unwrap_or(1);
+        self.check_memory(tw, th, resolution, want_ids)?;
         self.ensure_targets(tw, th)?;
         let n = self.triangles.len();
 
@@ -714,12 +713,4 @@ fn read_mapped(gpu: &Gpu, buf: &wgpu::Buffer) -> Result<Vec<u8>> {
         .to_vec();
     buf.unmap();
     Ok(data)
-}
-
-/// MemAvailable from /proc/meminfo, in bytes (None where there is no such file).
-fn available_memory() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = s.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
 }

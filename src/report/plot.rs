@@ -35,6 +35,14 @@ fn encode(buf: Vec<u8>, what: &str) -> Result<Vec<u8>> {
     Ok(out.into_inner())
 }
 
+/// A Smith curve's legend, value per row, and dash pattern (dash, gap).
+type SmithCurve = (
+    &'static str,
+    fn(&crate::study::sweep::SweepRow) -> f64,
+    u32,
+    u32,
+);
+
 /// G1 against θ for each φ and method, with the Smith curves (mesh slopes, Beckmann, GGX).
 pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
     fonts();
@@ -119,7 +127,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
             }
             // Smith curves dashed in the φ's colour: long dashes for the mesh's own slopes,
             // short for Beckmann, dots for GGX.
-            let models: [(&str, fn(&crate::study::sweep::SweepRow) -> f64, u32, u32); 3] = [
+            let models: [SmithCurve; 3] = [
                 ("Smith, mesh slopes (dashed)", |r| r.smith_mesh, 12, 6),
                 ("Smith Beckmann (short dashes)", |r| r.smith_beckmann, 5, 5),
                 ("Smith GGX (dots)", |r| r.smith_ggx, 2, 5),

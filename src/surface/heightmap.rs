@@ -36,24 +36,29 @@ impl Default for HeightmapScale {
 pub fn read_heightmap(path: &Path, scale: HeightmapScale) -> Result<Surface> {
     let name = path.display().to_string();
     let bytes = super::spec::read_file(path)?;
+    read_heightmap_bytes(&name, &bytes, scale)
+}
+
+/// Decodes heightmap bytes (PNG or TIFF); `name` names the input in errors.
+pub fn read_heightmap_bytes(name: &str, bytes: &[u8], scale: HeightmapScale) -> Result<Surface> {
     let (w, h, values) = if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
-        read_tiff(&name, &bytes)?
+        read_tiff(name, bytes)?
     } else {
-        read_png(&name, &bytes)?
+        read_png(name, bytes)?
     };
     if w < 2 || h < 2 {
         return Err(Error::new(
-            &name,
+            name,
             format!("a heightmap needs at least 2 × 2 pixels, this one is {w} × {h}"),
         ));
     }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         return Err(Error::new(
-            &name,
+            name,
             format!("pixel {} has a NaN or infinite height", i),
         ));
     }
-    from_grid(&name, w, h, &values, scale)
+    from_grid(name, w, h, &values, scale)
 }
 
 /// Builds the mesh from row-major values (row 0 = top of the image).

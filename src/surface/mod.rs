@@ -83,6 +83,27 @@ impl Surface {
         ]
     }
 
+    /// Facets a run carries on with but a user should know of: (zero-area facets, facets that
+    /// repeat another's three positions). Zero-area facets have no projected area from any
+    /// direction; a repeated facet overlaps its twin coplanarly, and the lower index is in front.
+    pub fn degenerate_facets(&self) -> (usize, usize) {
+        let mut zero = 0;
+        let mut seen = std::collections::HashSet::with_capacity(self.facet_count());
+        let mut dup = 0;
+        for i in 0..self.facet_count() {
+            let a = self.area_vector(i);
+            if a == [0.0; 3] {
+                zero += 1;
+            }
+            let mut key = self.corners(i).map(|p| p.map(f64::to_bits));
+            key.sort_unstable();
+            if !seen.insert(key) {
+                dup += 1;
+            }
+        }
+        (zero, dup)
+    }
+
     /// Axis-aligned bounds: (min, max).
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
         let mut lo = [f64::INFINITY; 3];

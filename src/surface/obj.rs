@@ -17,16 +17,21 @@ pub enum Up {
 pub fn read_obj(path: &Path, up: Up) -> Result<Surface> {
     let name = path.display().to_string();
     let bytes = super::spec::read_file(path)?;
+    read_obj_bytes(&name, &bytes, up)
+}
+
+/// Parses OBJ bytes; `name` names the input in errors.
+pub fn read_obj_bytes(name: &str, bytes: &[u8], up: Up) -> Result<Surface> {
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
     };
-    let mut reader = BufReader::new(bytes.as_slice());
+    let mut reader = BufReader::new(bytes);
     let (models, _materials) =
         tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| Error::new(&name, format!("not a readable OBJ file ({e})")))?;
+            .map_err(|e| Error::new(name, format!("not a readable OBJ file ({e})")))?;
     let mut positions = Vec::new();
     let mut triangles = Vec::new();
     for m in &models {
@@ -41,15 +46,15 @@ pub fn read_obj(path: &Path, up: Up) -> Result<Surface> {
         for t in m.mesh.indices.chunks_exact(3) {
             let idx = [t[0], t[1], t[2]].map(|k| base + k as u64);
             let to_u32 =
-                |k: u64| u32::try_from(k).map_err(|_| Error::new(&name, "more than 2^32 vertices"));
+                |k: u64| u32::try_from(k).map_err(|_| Error::new(name, "more than 2^32 vertices"));
             triangles.push([to_u32(idx[0])?, to_u32(idx[1])?, to_u32(idx[2])?]);
         }
     }
     if triangles.is_empty() {
         return Err(Error::new(
-            &name,
+            name,
             "no faces found: not an OBJ mesh, or an empty one",
         ));
     }
-    Surface::new(&name, positions, triangles, None)
+    Surface::new(name, positions, triangles, None)
 }

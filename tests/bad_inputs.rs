@@ -1,0 +1,355 @@
+//! One test per row of the README's bad-input table: a one-line error naming the input and the
+//! problem with exit code 2 (or the documented warning), never a panic, never a partial output.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn run(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_facetvis"));
+    c.args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// A one-line error naming `input` and containing `problem`, exit code 2, no output, no panic.
+fn assert_bad_env(args: &[&str], env: &[(&str, &str)], input: &str, problem: &str) {
+    let o = run(args, env);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(o.stdout.is_empty(), "{args:?} printed output");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "{args:?}: {err}");
+    assert!(
+        lines[0].starts_with("facetvis: error: ")
+            && lines[0].contains(input)
+            && lines[0].contains(problem),
+        "{args:?}: {err}"
+    );
+}
+
+fn assert_bad(args: &[&str], input: &str, problem: &str) {
+    assert_bad_env(args, &[], input, problem);
+}
+
+fn file(dir: &Path, name: &str, bytes: &[u8]) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+fn no_files_left(dir: &Path) {
+    if dir.exists() {
+        let left: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.file_name())
+            .collect();
+        assert!(left.is_empty(), "partial output left in {dir:?}: {left:?}");
+    }
+}
+
+#[test]
+fn missing_file() {
+    assert_bad(
+        &["info", "/no/such/mesh.obj"],
+        "/no/such/mesh.obj",
+        "no such file",
+    );
+}
+
+#[test]
+fn a_directory_instead_of_a_file() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().to_str().unwrap();
+    assert_bad(&["info", p], p, "is a directory");
+}
+
+#[test]
+fn empty_file() {
+    let d = tempfile::tempdir().unwrap();
+    let p = file(d.path(), "empty.obj", b"");
+    assert_bad(&["info", &p], &p, "empty");
+}
+
+#[test]
+fn garbage_bytes() {
+    let d = tempfile::tempdir().unwrap();
+    let p = file(
+        d.path(),
+        "garbage.obj",
+        &[0xff, 0xfe, 0x00, 0x9c, 0x42, 0x13, 0x37, 0x0a, 0xff],
+    );
+    assert_bad(&["info", &p], &p, "not a readable OBJ");
+    let t = file(d.path(), "text.obj", b"hello world\nthis is not a mesh\n");
+    assert_bad(&["info", &t], &t, "no faces");
+    let png = file(d.path(), "bad.png", b"\x89PNG\r\n\x1a\nnot really");
+    assert_bad(&["info", &png], &png, "heightmap");
+    let rgb = d.path().join("rgb.png");
+    image::RgbImage::new(3, 3).save(&rgb).unwrap();
+    let rgb = rgb.to_str().unwrap().to_string();
+    assert_bad(&["info", &rgb], &rgb, "grayscale");
+}
+
+#[test]
+fn out_of_range_vertex_indices() {
+    let d = tempfile::tempdir().unwrap();
+    let p = file(d.path(), "oob.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
+    assert_bad(&["info", &p], &p, "index out of bounds");
+    let neg = file(
+        d.path(),
+        "neg.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9\n",
+    );
+    assert_bad(&["info", &neg], &neg, "OBJ");
+}
+
+#[test]
+fn nan_and_infinite_coordinates() {
+    let d = tempfile::tempdir().unwrap();
+    let nan = file(
+        d.path(),
+        "nan.obj",
+        b"v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    assert_bad(&["info", &nan], &nan, "NaN or infinite");
+    let inf = file(
+        d.path(),
+        "inf.obj",
+        b"v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    assert_bad(&["masking", &inf, "--theta", "10"], &inf, "NaN or infinite");
+}
+
+#[test]
+fn zero_area_and_duplicate_facets_warn_and_carry_on() {
+    let d = tempfile::tempdir().unwrap();
+    let p = file(
+        d.path(),
+        "degenerate.obj",
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 2 3 1\nf 1 2 4\n",
+    );
+    let o = run(&["masking", &p, "--theta", "30", "--json"], &[]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning")
+            && err.contains("1 zero-area facets")
+            && err.contains("1 duplicate facets"),
+        "{err}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The twin is hidden by the first: G1 = area / (2 · area).
+    assert!((v["g1"].as_f64().unwrap() - 0.5).abs() < 1e-12, "{v}");
+}
+
+#[test]
+fn interpenetrating_facets() {
+    let d = tempfile::tempdir().unwrap();
+    let p = file(
+        d.path(),
+        "cross.obj",
+        b"v 0 0 0\nv 2 0 1\nv 0 2 0\nv 0 0 1\nv 2 0 0\nv 0 2 1\nf 1 2 3\nf 4 5 6\n",
+    );
+    assert_bad(
+        &["masking", &p, "--theta", "0"],
+        &p,
+        "facets 0 and 1 interpenetrate",
+    );
+}
+
+#[test]
+fn theta_outside_the_hemisphere() {
+    assert_bad(
+        &["masking", "flat:n=2", "--theta", "90"],
+        "--theta 90",
+        "[0, 90)",
+    );
+    assert_bad(
+        &["masking", "flat:n=2", "--theta", "-5"],
+        "--theta -5",
+        "[0, 90)",
+    );
+    assert_bad(
+        &[
+            "sweep",
+            "flat:n=2",
+            "--theta",
+            "0:95:5",
+            "--method",
+            "exact",
+            "--out",
+            "/tmp/facetvis-never",
+        ],
+        "--theta 90",
+        "[0, 90)",
+    );
+    assert!(!Path::new("/tmp/facetvis-never").exists());
+}
+
+#[test]
+fn resolution_zero_or_too_large() {
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "raster",
+            "--resolution",
+            "0",
+        ],
+        "--resolution 0",
+        "must lie in",
+    );
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "raster",
+            "--resolution",
+            "200000",
+        ],
+        "--resolution 200000",
+        "must lie in",
+    );
+}
+
+#[test]
+fn unknown_or_malformed_spec_keys() {
+    assert_bad(
+        &["info", "gaussian:n=16,sigma=2"],
+        "gaussian:n=16,sigma=2",
+        "unknown key 'sigma'",
+    );
+    assert_bad(&["info", "flat:n=-3"], "flat:n=-3", "n=-3");
+    assert_bad(
+        &["info", "vgroove:slope=abc,periods=2"],
+        "vgroove:slope=abc,periods=2",
+        "slope=abc",
+    );
+    assert_bad(
+        &["info", "vgroove:slope=45"],
+        "vgroove:slope=45",
+        "missing key 'periods'",
+    );
+    assert_bad(&["info", "flat:n"], "flat:n", "not key=value");
+    assert_bad(&["info", "wobbly:n=3"], "wobbly:n=3", "not a generator");
+}
+
+#[test]
+fn unwritable_output_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let blocker = file(d.path(), "file", b"x");
+    let out = format!("{blocker}/sub");
+    assert_bad(
+        &[
+            "sweep", "flat:n=2", "--theta", "10", "--method", "exact", "--out", &out,
+        ],
+        &out,
+        "cannot create the output folder",
+    );
+    let ro = d.path().join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&ro, std::fs::Permissions::from_mode(0o555)).unwrap();
+    // root ignores permission bits; the check only means something for other users.
+    if std::fs::write(ro.join("probe"), b"x").is_err() {
+        let r = ro.to_str().unwrap();
+        assert_bad(
+            &[
+                "sweep", "flat:n=2", "--theta", "10", "--method", "exact", "--out", r,
+            ],
+            r,
+            "not writable",
+        );
+    } else {
+        std::fs::remove_file(ro.join("probe")).unwrap();
+    }
+    no_files_left(&ro);
+}
+
+#[test]
+fn no_vulkan_adapter() {
+    let env = [
+        ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),
+        ("VK_DRIVER_FILES", "/nonexistent/icd.json"),
+    ];
+    assert_bad_env(
+        &["masking", "flat:n=2", "--theta", "10", "--method", "raster"],
+        &env,
+        "Vulkan",
+        "mesa-vulkan-drivers",
+    );
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--method",
+            "raster",
+            "--adapter",
+            "no-such-gpu",
+        ],
+        "--adapter no-such-gpu",
+        "no such Vulkan adapter",
+    );
+}
+
+#[test]
+fn not_enough_memory() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let o = out.to_str().unwrap();
+    let limit = [("FACETVIS_MEMORY_LIMIT", "1000000")];
+    assert_bad_env(
+        &[
+            "masking",
+            "gaussian:n=64",
+            "--theta",
+            "30",
+            "--method",
+            "exact",
+        ],
+        &limit,
+        "exact method on gaussian:n=64",
+        "MiB (estimated)",
+    );
+    assert_bad_env(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "30",
+            "--method",
+            "raster",
+            "--resolution",
+            "4096",
+        ],
+        &[("FACETVIS_MEMORY_LIMIT", "50000000")],
+        "--resolution 4096",
+        "MiB (estimated)",
+    );
+    assert_bad_env(
+        &[
+            "sweep",
+            "gaussian:n=64",
+            "--theta",
+            "30",
+            "--method",
+            "exact",
+            "--out",
+            o,
+        ],
+        &limit,
+        "exact method",
+        "MiB (estimated)",
+    );
+    no_files_left(&out);
+}

@@ -1,0 +1,186 @@
+//! Seeded property tests: readers on mutated files never panic, the oracle keeps its invariants
+//! on random lattice meshes, raster agrees with the oracle on random surfaces, and runs are
+//! bit-identical. A failure prints its seed; rerun it with `FACETVIS_SEED=<seed>`.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use facetvis::direction::Direction;
+use facetvis::surface::generate::Gaussian;
+use facetvis::surface::heightmap::{read_heightmap_bytes, HeightmapScale};
+use facetvis::surface::obj::{read_obj_bytes, Up};
+use facetvis_oracle::{visible_areas, Boundary};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn seeds(default: std::ops::Range<u64>) -> Vec<u64> {
+    match std::env::var("FACETVIS_SEED") {
+        Ok(s) => vec![s.parse().expect("FACETVIS_SEED must be an integer")],
+        Err(_) => default.collect(),
+    }
+}
+
+fn mutate(rng: &mut ChaCha8Rng, base: &[u8]) -> Vec<u8> {
+    let mut b = base.to_vec();
+    for _ in 0..rng.random_range(1..8) {
+        match rng.random_range(0..4) {
+            0 if !b.is_empty() => {
+                let i = rng.random_range(0..b.len());
+                b[i] = rng.random();
+            }
+            1 if !b.is_empty() => b.truncate(rng.random_range(0..b.len())),
+            2 => {
+                let i = rng.random_range(0..=b.len());
+                let pieces: [&[u8]; 6] =
+                    [b" -1", b" 1e308", b" nan", b"/", b"\n f ", b" 99999999999"];
+                let junk = pieces[rng.random_range(0..6)].to_vec();
+                b.splice(i..i, junk);
+            }
+            _ => b.extend((0..rng.random_range(0..16)).map(|_| rng.random::<u8>())),
+        }
+    }
+    b
+}
+
+#[test]
+fn readers_never_panic_on_mutated_files() {
+    let obj = b"v 0 0 0\nv 1 0 0.5\nv 1 1 0\nv 0 1 0.25\nf 1 2 3 4\nvn 0 0 1\nvt 0 0\nf 1/1/1 3/1/1 4/1/1\n".to_vec();
+    let mut png = std::io::Cursor::new(Vec::new());
+    image::GrayImage::from_raw(3, 3, (0..9).collect())
+        .unwrap()
+        .write_to(&mut png, image::ImageFormat::Png)
+        .unwrap();
+    let png = png.into_inner();
+    for seed in seeds(0..400) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (o, p) = (mutate(&mut rng, &obj), mutate(&mut rng, &png));
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            if let Ok(s) = read_obj_bytes("fuzz.obj", &o, Up::Y) {
+                assert!(s.positions.iter().flatten().all(|c| c.is_finite()));
+            }
+            if let Ok(s) = read_heightmap_bytes("fuzz.png", &p, HeightmapScale::default()) {
+                assert!(s.facet_count() >= 2);
+            }
+        }));
+        assert!(r.is_ok(), "seed {seed}: a reader panicked");
+    }
+}
+
+#[test]
+fn oracle_invariants_on_random_lattice_meshes() {
+    for seed in seeds(0..300) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nv = rng.random_range(3..12);
+        let pos: Vec<[f64; 3]> = (0..nv)
+            .map(|_| {
+                [
+                    rng.random_range(0..8) as f64 / 4.0,
+                    rng.random_range(0..8) as f64 / 4.0,
+                    rng.random_range(0..4) as f64 / 4.0,
+                ]
+            })
+            .collect();
+        let tri: Vec<[u32; 3]> = (0..rng.random_range(1..10))
+            .map(|_| {
+                [
+                    rng.random_range(0..nv),
+                    rng.random_range(0..nv),
+                    rng.random_range(0..nv),
+                ]
+            })
+            .collect();
+        let d =
+            Direction::new(rng.random_range(0.0..89.0), rng.random_range(-180.0..180.0)).unwrap();
+        let r = catch_unwind(|| visible_areas(&pos, &tri, d.omega(), &Boundary::None));
+        let Ok(res) = r else {
+            panic!("seed {seed}: the oracle panicked")
+        };
+        if let Ok(v) = res {
+            assert!(
+                v.visible_area <= v.projected_area + v.error_bound + 1e-15,
+                "seed {seed}"
+            );
+            for (a, b) in v.visible.iter().zip(&v.projected) {
+                assert!(
+                    *a >= -v.error_bound && *a <= b + v.error_bound,
+                    "seed {seed}: facet visible {a} of {b}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn raster_agrees_with_the_oracle_on_random_surfaces() {
+    let gpu = facetvis::raster::Gpu::acquire(None).expect("a Vulkan adapter");
+    for seed in seeds(0..8) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let g = Gaussian {
+            n: rng.random_range(6..20),
+            alpha: rng.random_range(0.2..1.0),
+            corr: rng.random_range(0.1..0.3),
+            seed,
+        };
+        let s = g.build("random").unwrap();
+        let b = if rng.random_bool(0.5) {
+            Boundary::Periodic { lx: 1.0, ly: 1.0 }
+        } else {
+            Boundary::None
+        };
+        let d =
+            Direction::new(rng.random_range(0.0..85.0), rng.random_range(-180.0..180.0)).unwrap();
+        let v = visible_areas(&s.positions, &s.triangles, d.omega(), &b).unwrap();
+        let mut r = facetvis::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, b).unwrap();
+        let c = r.measure(d.omega(), 512).unwrap();
+        let px = c.view.grid.pixel * (1.0 + 1e-5);
+        let l: f64 = v.visible_boundary.iter().sum();
+        let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
+        let bound = (px * l + 2.0 * px * px * e) / v.projected_area;
+        let err = (c.visible_area() / c.view.projected_area - v.g1().unwrap()).abs();
+        assert!(
+            err <= bound,
+            "seed {seed}: |ΔG1| {err:.2e} > {bound:.2e} ({g:?}, {b:?}, {d:?})"
+        );
+        assert!(err < 0.02, "seed {seed}: |ΔG1| {err:.2e} at 512²");
+    }
+}
+
+#[test]
+fn sweeps_are_bit_identical_from_run_to_run() {
+    let d = tempfile::tempdir().unwrap();
+    let mut outs = vec![];
+    for k in 0..2 {
+        let out = d.path().join(format!("run{k}"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_facetvis"))
+            .args([
+                "sweep",
+                "gaussian:n=12,seed=4",
+                "--theta",
+                "0:80:40",
+                "--phi",
+                "0,60",
+                "--method",
+                "both",
+                "--resolution",
+                "300",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut rd = csv::Reader::from_path(out.join("sweep.csv")).unwrap();
+        let rows: Vec<facetvis::study::sweep::SweepRow> =
+            rd.deserialize().map(|r| r.unwrap()).collect();
+        outs.push(
+            rows.into_iter()
+                .map(|r| facetvis::study::sweep::SweepRow { seconds: 0.0, ..r })
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert_eq!(outs[0], outs[1], "every value but the timings is identical");
+    // The plot is drawn from the values alone.
+    assert_eq!(
+        std::fs::read(d.path().join("run0/sweep.png")).unwrap(),
+        std::fs::read(d.path().join("run1/sweep.png")).unwrap()
+    );
+}
