@@ -59,4 +59,4 @@ mod visibility;
 pub use boundary::{centroid_xy, Boundary};
 pub use error::OracleError;
 pub use frame::{Frame, GRID_BITS};
-pub use visibility::{estimated_bytes, visible_areas, Visibility};
+pub use visibility::{estimated_bytes, visible_areas, visible_regions, Regions, Visibility};

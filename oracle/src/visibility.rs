@@ -87,6 +87,32 @@ pub fn visible_areas(
     omega: [f64; 3],
     boundary: &Boundary,
 ) -> Result<Visibility, OracleError> {
+    compute(positions, triangles, omega, boundary, false).map(|(v, _)| v)
+}
+
+/// Per facet, its visible region as convex polygons in the facet's barycentric coordinates
+/// (λ1, λ2) — the point λ0·a + λ1·b + λ2·c with λ0 = 1 − λ1 − λ2 — counter-clockwise; empty for
+/// culled or uncounted facets. Barycentric coordinates do not depend on the view, so the regions
+/// of two directions can be intersected on the facet (shadowing and masking together).
+pub type Regions = Vec<Vec<Vec<[f64; 2]>>>;
+
+/// As [`visible_areas`], also returning every facet's visible [`Regions`].
+pub fn visible_regions(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    omega: [f64; 3],
+    boundary: &Boundary,
+) -> Result<(Visibility, Regions), OracleError> {
+    compute(positions, triangles, omega, boundary, true).map(|(v, r)| (v, r.expect("kept")))
+}
+
+fn compute(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    omega: [f64; 3],
+    boundary: &Boundary,
+    keep_regions: bool,
+) -> Result<(Visibility, Option<Regions>), OracleError> {
     boundary.validate()?;
     if triangles.is_empty() {
         return Err(OracleError::Empty);
@@ -244,16 +270,20 @@ pub fn visible_areas(
     let mut visible = vec![0.0; triangles.len()];
     if ids.is_empty() {
         let n = triangles.len();
-        return Ok(Visibility {
-            projected,
-            visible,
-            counted,
-            visible_boundary: vec![0.0; n],
-            visible_edges: vec![0; n],
-            projected_area: 0.0,
-            visible_area: 0.0,
-            error_bound: 0.0,
-        });
+        let regions = keep_regions.then(|| vec![Vec::new(); n]);
+        return Ok((
+            Visibility {
+                projected,
+                visible,
+                counted,
+                visible_boundary: vec![0.0; n],
+                visible_edges: vec![0; n],
+                projected_area: 0.0,
+                visible_area: 0.0,
+                error_bound: 0.0,
+            },
+            regions,
+        ));
     }
     let boxes: Vec<Rect> = ids
         .iter()
@@ -266,6 +296,7 @@ pub fn visible_areas(
         shifts: &shifts,
         tau: 1e-9 * (whi - wlo).max(f64::MIN_POSITIVE),
         delta,
+        keep_regions,
     };
 
     let work: Vec<u32> = ids
@@ -289,6 +320,7 @@ pub fn visible_areas(
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
     let mut visible_boundary = vec![0.0; triangles.len()];
     let mut visible_edges = vec![0; triangles.len()];
+    let mut regions: Option<Regions> = keep_regions.then(|| vec![Vec::new(); triangles.len()]);
     // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
     let rn = frame.r[0].hypot(frame.r[1]);
     let wn = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
@@ -302,8 +334,12 @@ pub fn visible_areas(
                 bound: b,
                 boundary_l1,
                 edges,
+                regions: reg,
             },
         ) = r?;
+        if let Some(all) = regions.as_mut() {
+            all[f as usize] = reg;
+        }
         projected[f as usize] = pa * unit2;
         visible[f as usize] = va * unit2;
         visible_boundary[f as usize] = boundary_l1 * unit1;
@@ -317,16 +353,19 @@ pub fn visible_areas(
     // rounding adds 4ε relative.
     let n = work.len() as f64;
     bound_sum += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * va_sum;
-    Ok(Visibility {
-        projected,
-        visible,
-        counted,
-        visible_boundary,
-        visible_edges,
-        projected_area: pa_sum * unit2,
-        visible_area: va_sum * unit2,
-        error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
-    })
+    Ok((
+        Visibility {
+            projected,
+            visible,
+            counted,
+            visible_boundary,
+            visible_edges,
+            projected_area: pa_sum * unit2,
+            visible_area: va_sum * unit2,
+            error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
+        },
+        regions,
+    ))
 }
 
 /// One facet's result, grid units.
@@ -335,6 +374,8 @@ struct Facet {
     bound: f64,
     boundary_l1: f64,
     edges: u32,
+    /// Visible pieces in barycentric coordinates (only when regions are kept).
+    regions: Vec<Vec<[f64; 2]>>,
 }
 
 struct Ctx<'a> {
@@ -343,6 +384,7 @@ struct Ctx<'a> {
     shifts: &'a [Shift],
     tau: f64,
     delta: f64,
+    keep_regions: bool,
 }
 
 struct Scratch {
@@ -519,11 +561,37 @@ impl Ctx<'_> {
         // Moving every vertex of the input by at most `delta` moves each triangle within the
         // delta-neighbourhood of its boundary: area ≤ 2·delta·perimeter + 4·delta² per triangle.
         let geom = 2.0 * self.delta * perimeters + 4.0 * self.delta * self.delta * touched;
+        let regions = if self.keep_regions {
+            let (a, b, c) = (ff.p[0], ff.p[1], ff.p[2]);
+            let (e1, e2) = (
+                [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64],
+                [(c[0] - a[0]) as f64, (c[1] - a[1]) as f64],
+            );
+            let det = e1[0] * e2[1] - e1[1] * e2[0];
+            sc.pieces
+                .iter()
+                .map(|p| {
+                    p.verts
+                        .iter()
+                        .map(|v| {
+                            let d = [v.x - a[0] as f64, v.y - a[1] as f64];
+                            [
+                                (d[0] * e2[1] - d[1] * e2[0]) / det,
+                                (e1[0] * d[1] - e1[1] * d[0]) / det,
+                            ]
+                        })
+                        .collect()
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Facet {
             area,
             bound: geom + err + ambiguous,
             boundary_l1,
             edges,
+            regions,
         })
     }
 }

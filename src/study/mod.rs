@@ -3,7 +3,9 @@
 
 pub mod batch;
 pub mod grid;
+pub mod normals;
 pub mod resolution;
+pub mod shadowing;
 pub mod smith;
 pub mod sweep;
 

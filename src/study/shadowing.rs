@@ -1,0 +1,290 @@
+//! Shadowing with masking: the height-correlated masking–shadowing function G2(ωi, ωo) measured
+//! on the mesh, against Smith's separable and height-correlated forms.
+//!
+//! Normalization (the one G1 has): G2(ωi, ωo) = Σ_f A_f^{visible ∩ lit} ⟨ωo, n_f⟩ / Σ_f A_f
+//! ⟨ωo, n_f⟩⁺ over the counted facets, so G2(ω, ω) = G1(ω) and G2 ≤ G1(ωo); a facet facing away
+//! from the light is unlit. The visible-and-lit fraction of each facet is symmetric in ωi and ωo,
+//! so reciprocity holds per facet and per normal bin, G2(ωi, ωo, ωm) = G2(ωo, ωi, ωm), while the
+//! whole-surface value is weighted toward the viewer.
+//!
+//! - exact: the oracle's visible regions from ωo and from ωi, in each facet's barycentric
+//!   coordinates, intersected convex piece by convex piece (f64);
+//! - raster: ID buffers from ωo and ωi; a pixel visible from ωo is lit when its surface point,
+//!   re-projected into the light's ID buffer, finds the same facet there — among the 2 × 2
+//!   light pixels whose centres surround the point, so that points near an edge shared with a
+//!   neighbouring facet are not taken for shadowed and the error stays on shadow boundaries.
+//!
+//! Smith's Λ models masking only, not a facet facing away from the light, so both Smith forms
+//! are multiplied by F, the share of the viewer's projected area that faces the light:
+//! separable F·G1(ωi)·G1(ωo), height-correlated F/(1 + Λ(ωi) + Λ(ωo)), with the mesh's own Λ.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::boundary::BoundaryMode;
+use crate::direction::Direction;
+use crate::error::{Error, Result};
+use crate::raster::Rasterizer;
+use crate::study::smith::MeshSlopes;
+use crate::surface::Surface;
+
+/// One G2 measurement.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct G2Row {
+    pub method: String,
+    pub view_theta_deg: f64,
+    pub view_phi_deg: f64,
+    pub light_theta_deg: f64,
+    pub light_phi_deg: f64,
+    pub g2: Option<f64>,
+    pub g1_view: Option<f64>,
+    pub g1_light: Option<f64>,
+    /// Σ visible-and-lit area projected toward ωo, and the G1 denominator it is divided by.
+    pub visible_lit_area: f64,
+    pub projected_area: f64,
+    /// F: the share of the viewer's projected area that faces the light.
+    pub light_facing: f64,
+    pub smith_separable: f64,
+    pub smith_correlated: f64,
+    pub resolution: Option<u32>,
+    pub seconds: f64,
+}
+
+/// Per facet, the fraction of its area that is visible from ωo and lit from ωi (exact method).
+pub type FacetFractions = Vec<f64>;
+
+fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f64, f64, f64) {
+    let (wo, wi) = (view.omega(), light.omega());
+    let (mut all, mut both) = (0.0, 0.0);
+    for f in 0..s.facet_count() {
+        if !counted[f] {
+            continue;
+        }
+        let a = s.area_vector(f);
+        let po = a[0] * wo[0] + a[1] * wo[1] + a[2] * wo[2];
+        let pi = a[0] * wi[0] + a[1] * wi[1] + a[2] * wi[2];
+        if po > 0.0 {
+            all += po;
+            if pi > 0.0 {
+                both += po;
+            }
+        }
+    }
+    let f = if all > 0.0 { both / all } else { 0.0 };
+    let m = MeshSlopes::new(s);
+    let (lo, li) = (m.lambda(view), m.lambda(light));
+    (f, f / ((1.0 + lo) * (1.0 + li)), f / (1.0 + lo + li))
+}
+
+/// The facets the boundary counts.
+pub fn counted_facets(s: &Surface, b: &facetvis_oracle::Boundary) -> Vec<bool> {
+    (0..s.facet_count())
+        .map(|f| b.counts(facetvis_oracle::centroid_xy(s.corners(f))))
+        .collect()
+}
+
+/// Area of the intersection of two counter-clockwise convex polygons (Sutherland–Hodgman).
+pub fn convex_intersection_area(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    let mut poly: Vec<[f64; 2]> = a.to_vec();
+    let n = b.len();
+    for k in 0..n {
+        if poly.len() < 3 {
+            return 0.0;
+        }
+        let (p, q) = (b[k], b[(k + 1) % n]);
+        let side = |x: [f64; 2]| (q[0] - p[0]) * (x[1] - p[1]) - (q[1] - p[1]) * (x[0] - p[0]);
+        let mut out = Vec::with_capacity(poly.len() + 2);
+        for i in 0..poly.len() {
+            let (c, d) = (poly[i], poly[(i + 1) % poly.len()]);
+            let (sc, sd) = (side(c), side(d));
+            if sc >= 0.0 {
+                out.push(c);
+            }
+            if (sc > 0.0 && sd < 0.0) || (sc < 0.0 && sd > 0.0) {
+                let t = sc / (sc - sd);
+                out.push([c[0] + t * (d[0] - c[0]), c[1] + t * (d[1] - c[1])]);
+            }
+        }
+        poly = out;
+    }
+    if poly.len() < 3 {
+        return 0.0;
+    }
+    let mut twice = 0.0;
+    for i in 1..poly.len() - 1 {
+        let (u, v) = (
+            [poly[i][0] - poly[0][0], poly[i][1] - poly[0][1]],
+            [poly[i + 1][0] - poly[0][0], poly[i + 1][1] - poly[0][1]],
+        );
+        twice += u[0] * v[1] - u[1] * v[0];
+    }
+    (0.5 * twice).max(0.0)
+}
+
+/// G2 by the exact method, with each facet's visible-and-lit fraction.
+pub fn exact(
+    s: &Surface,
+    name: &str,
+    view: Direction,
+    light: Direction,
+    mode: BoundaryMode,
+) -> Result<(G2Row, FacetFractions)> {
+    let b = mode.resolve(s, name)?;
+    let t0 = std::time::Instant::now();
+    let err = |e: facetvis_oracle::OracleError| Error::new(name, e.to_string());
+    let (vo, ro) = facetvis_oracle::visible_regions(&s.positions, &s.triangles, view.omega(), &b)
+        .map_err(err)?;
+    let (vi, ri) = facetvis_oracle::visible_regions(&s.positions, &s.triangles, light.omega(), &b)
+        .map_err(err)?;
+    let fractions: Vec<f64> = (0..s.facet_count())
+        .into_par_iter()
+        .map(|f| {
+            if vo.projected[f] <= 0.0 || vi.projected[f] <= 0.0 {
+                return 0.0;
+            }
+            // The barycentric triangle has area 1/2.
+            let both: f64 = ro[f]
+                .iter()
+                .flat_map(|a| ri[f].iter().map(move |c| convex_intersection_area(a, c)))
+                .sum();
+            (2.0 * both).min(1.0)
+        })
+        .collect();
+    let lit: f64 = fractions
+        .iter()
+        .zip(&vo.projected)
+        .map(|(fr, p)| fr * p)
+        .sum();
+    let seconds = t0.elapsed().as_secs_f64();
+    let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, &b));
+    let row = G2Row {
+        method: "exact".into(),
+        view_theta_deg: view.theta_deg,
+        view_phi_deg: view.phi_deg,
+        light_theta_deg: light.theta_deg,
+        light_phi_deg: light.phi_deg,
+        g2: (vo.projected_area > 0.0).then(|| lit / vo.projected_area),
+        g1_view: vo.g1(),
+        g1_light: vi.g1(),
+        visible_lit_area: lit,
+        projected_area: vo.projected_area,
+        light_facing,
+        smith_separable: sep,
+        smith_correlated: cor,
+        resolution: None,
+        seconds,
+    };
+    Ok((row, fractions))
+}
+
+/// G2 by rasterization at resolution R (single-tile views: R up to the tile side).
+pub fn raster(
+    r: &mut Rasterizer,
+    s: &Surface,
+    view: Direction,
+    light: Direction,
+    boundary: &facetvis_oracle::Boundary,
+    resolution: u32,
+) -> Result<G2Row> {
+    let t0 = std::time::Instant::now();
+    let (co, ids_o) = r.measure_with_ids(view.omega(), resolution)?;
+    let (ci, ids_i) = r.measure_with_ids(light.omega(), resolution)?;
+    let (go, gi) = (&co.view.grid, &ci.view.grid);
+    let (vo, vi) = (&co.view, &ci.view);
+    let normals: Vec<[f64; 3]> = (0..s.facet_count()).map(|f| s.area_vector(f)).collect();
+    let lit: u64 = (0..go.height as usize)
+        .into_par_iter()
+        .map(|row| {
+            let mut n = 0u64;
+            let v = go.v0 + (go.height as f64 - row as f64 - 0.5) * go.pixel;
+            for x in 0..go.width as usize {
+                let id = ids_o[row * go.width as usize + x];
+                if id == 0 {
+                    continue;
+                }
+                let f = (id - 1) as usize;
+                let u = go.u0 + (x as f64 + 0.5) * go.pixel;
+                // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
+                let q = [
+                    u * vo.r[0] + v * vo.t[0],
+                    u * vo.r[1] + v * vo.t[1],
+                    u * vo.r[2] + v * vo.t[2],
+                ];
+                let nrm = normals[f];
+                let a = s.positions[s.triangles[f][0] as usize];
+                let a = [
+                    a[0] - vo.centre[0],
+                    a[1] - vo.centre[1],
+                    a[2] - vo.centre[2],
+                ];
+                let nw = nrm[0] * vo.w[0] + nrm[1] * vo.w[1] + nrm[2] * vo.w[2];
+                let sd =
+                    (nrm[0] * (a[0] - q[0]) + nrm[1] * (a[1] - q[1]) + nrm[2] * (a[2] - q[2])) / nw;
+                let p = [
+                    q[0] + sd * vo.w[0],
+                    q[1] + sd * vo.w[1],
+                    q[2] + sd * vo.w[2],
+                ];
+                let ul = p[0] * vi.r[0] + p[1] * vi.r[1] + p[2] * vi.r[2];
+                let vl = p[0] * vi.t[0] + p[1] * vi.t[1] + p[2] * vi.t[2];
+                // The light-buffer pixels whose centres surround the point (its 2 × 2 footprint):
+                // lit if the facet is found among them, so that a point near an edge shared with
+                // a neighbour is not taken for shadowed; the error stays on shadow boundaries.
+                let xf = (ul - gi.u0) / gi.pixel - 0.5;
+                let yf = (gi.v0 + gi.height as f64 * gi.pixel - vl) / gi.pixel - 0.5;
+                let (x0, y0) = (xf.floor() as i64, yf.floor() as i64);
+                let found = (y0..=y0 + 1).any(|yy| {
+                    (x0..=x0 + 1).any(|xx| {
+                        xx >= 0
+                            && yy >= 0
+                            && xx < gi.width as i64
+                            && yy < gi.height as i64
+                            && ids_i[yy as usize * gi.width as usize + xx as usize] == id
+                    })
+                });
+                if found {
+                    n += 1;
+                }
+            }
+            n
+        })
+        .sum();
+    let seconds = t0.elapsed().as_secs_f64();
+    let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, boundary));
+    let num = lit as f64 * go.pixel_area();
+    let (po, pi) = (vo.projected_area, vi.projected_area);
+    Ok(G2Row {
+        method: "raster".into(),
+        view_theta_deg: view.theta_deg,
+        view_phi_deg: view.phi_deg,
+        light_theta_deg: light.theta_deg,
+        light_phi_deg: light.phi_deg,
+        g2: (po > 0.0).then(|| num / po),
+        g1_view: (po > 0.0).then(|| co.visible_area() / po),
+        g1_light: (pi > 0.0).then(|| ci.visible_area() / pi),
+        visible_lit_area: num,
+        projected_area: po,
+        light_facing,
+        smith_separable: sep,
+        smith_correlated: cor,
+        resolution: Some(resolution),
+        seconds,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn convex_intersections() {
+        let sq = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
+        let shifted = [[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]];
+        assert_eq!(convex_intersection_area(&sq, &sq), 4.0);
+        assert_eq!(convex_intersection_area(&sq, &shifted), 1.0);
+        let far = [[5.0, 5.0], [6.0, 5.0], [5.0, 6.0]];
+        assert_eq!(convex_intersection_area(&sq, &far), 0.0);
+        let tri = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]];
+        assert_eq!(convex_intersection_area(&tri, &sq), 2.0);
+    }
+}

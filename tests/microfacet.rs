@@ -1,0 +1,201 @@
+//! Microfacet-resolved quantities: binned G1 and distributions, and G2, for both methods.
+
+use facetvis::boundary::BoundaryMode;
+use facetvis::direction::Direction;
+use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::study::normals::{bin_rows, projected_areas, NormalBins};
+use facetvis::study::shadowing::{counted_facets, exact, raster};
+use facetvis::surface::spec::{load, LoadOptions};
+use facetvis_oracle::visible_areas;
+use std::sync::OnceLock;
+
+fn gpu() -> &'static Gpu {
+    static G: OnceLock<Gpu> = OnceLock::new();
+    G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"))
+}
+
+const GAUSS: &str = "gaussian:n=24,alpha=0.7,corr=0.12,seed=6";
+
+fn d(t: f64, p: f64) -> Direction {
+    Direction::new(t, p).unwrap()
+}
+
+#[test]
+fn g2_of_one_direction_is_g1_and_never_exceeds_either_g1() {
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    for mode in [BoundaryMode::Periodic, BoundaryMode::None] {
+        for w in [d(0.0, 0.0), d(45.0, 30.0), d(75.0, -120.0)] {
+            let (r, _) = exact(&s, GAUSS, w, w, mode).unwrap();
+            let (g2, g1) = (r.g2.unwrap(), r.g1_view.unwrap());
+            assert!(
+                (g2 - g1).abs() <= 1e-12,
+                "{mode:?} {w:?}: G2(ω, ω) = {g2} vs G1 = {g1}"
+            );
+        }
+        for (v, l) in [
+            (d(30.0, 0.0), d(60.0, 180.0)),
+            (d(60.0, 0.0), d(40.0, 90.0)),
+            (d(70.0, 45.0), d(70.0, 45.5)),
+            (d(10.0, 0.0), d(80.0, 0.0)),
+        ] {
+            let (r, _) = exact(&s, GAUSS, v, l, mode).unwrap();
+            let g2 = r.g2.unwrap();
+            let (gv, gl) = (r.g1_view.unwrap(), r.g1_light.unwrap());
+            assert!(
+                g2 <= gv.min(gl) + 1e-12,
+                "{mode:?} {v:?} {l:?}: G2 {g2} > min(G1) {gv} {gl}"
+            );
+            assert!(g2 >= 0.0);
+        }
+    }
+}
+
+#[test]
+fn the_visible_and_lit_fraction_is_reciprocal_per_facet() {
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    let (a, b) = (d(35.0, 10.0), d(65.0, 200.0));
+    let (_, fa) = exact(&s, GAUSS, a, b, BoundaryMode::Periodic).unwrap();
+    let (_, fb) = exact(&s, GAUSS, b, a, BoundaryMode::Periodic).unwrap();
+    let worst = fa
+        .iter()
+        .zip(&fb)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst <= 1e-12, "per-facet fractions differ by {worst}");
+    assert!(
+        fa.iter().any(|&x| x > 0.0 && x < 1.0),
+        "some facets are partly shadowed"
+    );
+}
+
+#[test]
+fn raster_g2_converges_to_exact() {
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    let mode = BoundaryMode::Periodic;
+    let b = mode.resolve(&s, GAUSS).unwrap();
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+    for (v, l) in [
+        (d(40.0, 0.0), d(60.0, 150.0)),
+        (d(65.0, 30.0), d(20.0, 0.0)),
+    ] {
+        let (e, _) = exact(&s, GAUSS, v, l, mode).unwrap();
+        let errs: Vec<f64> = [256, 512, 1024, 2048]
+            .iter()
+            .map(|&res| {
+                (raster(&mut r, &s, v, l, &b, res).unwrap().g2.unwrap() - e.g2.unwrap()).abs()
+            })
+            .collect();
+        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R.
+        assert!(
+            errs[3] < errs[1] / 2.0 && errs[2] < errs[0] / 2.0,
+            "{v:?} {l:?}: {errs:?}"
+        );
+        assert!(errs[3] < 1e-2, "{v:?} {l:?}: {errs:?}");
+        // G2(ω, ω) by raster is its G1 up to pixels re-projected onto a neighbour.
+        let same = raster(&mut r, &s, v, v, &b, 1024).unwrap();
+        assert!((same.g2.unwrap() - same.g1_view.unwrap()).abs() < 5e-3);
+    }
+}
+
+#[test]
+fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    let mode = BoundaryMode::Periodic;
+    let b = mode.resolve(&s, GAUSS).unwrap();
+    let bins = NormalBins {
+        n_theta: 6,
+        n_phi: 8,
+    };
+    let w = d(60.0, 20.0);
+    let v = visible_areas(&s.positions, &s.triangles, w.omega(), &b).unwrap();
+    let rows = bin_rows(&s, bins, "exact", &v.visible, &v.projected);
+    let (num, den): (f64, f64) = rows
+        .iter()
+        .filter(|r| r.projected > 0.0)
+        .map(|r| (r.g1.unwrap() * r.projected, r.projected))
+        .fold((0.0, 0.0), |a, x| (a.0 + x.0, a.1 + x.1));
+    assert!(
+        (num / den - v.g1().unwrap()).abs() < 1e-12,
+        "binned G1 weighted back: {} vs {}",
+        num / den,
+        v.g1().unwrap()
+    );
+    // ∫ D cos θm dω = 1 and ∫ D_ωo dω = 1 (bin-centre cosines: a coarse quadrature).
+    let ndf: f64 = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            r.ndf
+                * bins.solid_angle(k / 8, k % 8)
+                * ((r.theta_m_lo + r.theta_m_hi) / 2.0).to_radians().cos()
+        })
+        .sum();
+    assert!((ndf - 1.0).abs() < 0.03, "∫ D cos θm dω = {ndf}");
+    let vndf: f64 = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| r.vndf * bins.solid_angle(k / 8, k % 8))
+        .sum();
+    assert!((vndf - 1.0).abs() < 1e-12);
+    // Raster bins from per-facet pixel counts converge to the exact ones.
+    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+    let counted = counted_facets(&s, &b);
+    let proj = projected_areas(&s, w.omega(), &counted);
+    let mut worst = vec![];
+    for res in [256, 2048] {
+        let c = r.measure(w.omega(), res).unwrap();
+        let vis: Vec<f64> = c
+            .counts
+            .iter()
+            .map(|&k| k as f64 * c.view.grid.pixel_area())
+            .collect();
+        let rr = bin_rows(&s, bins, "raster", &vis, &proj);
+        worst.push(
+            rows.iter()
+                .zip(&rr)
+                .filter(|(a, _)| a.projected > 1e-3)
+                .map(|(a, b)| (a.g1.unwrap() - b.g1.unwrap()).abs())
+                .fold(0.0, f64::max),
+        );
+    }
+    assert!(worst[1] < worst[0] && worst[1] < 0.01, "{worst:?}");
+}
+
+#[test]
+fn vgroove_bins_match_the_v_cavity_closed_form() {
+    let spec = "vgroove:slope=40,periods=4";
+    let s = load(Some(spec), &LoadOptions::default()).unwrap();
+    let b = BoundaryMode::Periodic.resolve(&s, spec).unwrap();
+    let bins = NormalBins {
+        n_theta: 9,
+        n_phi: 4,
+    };
+    let tm = 40f64.to_radians();
+    for theta in [30.0, 55.0, 70.0, 85.0] {
+        let w = d(theta, 0.0);
+        let v = visible_areas(&s.positions, &s.triangles, w.omega(), &b).unwrap();
+        let rows = bin_rows(&s, bins, "exact", &v.visible, &v.projected);
+        let o = w.omega();
+        for r in rows.iter().filter(|r| r.facets > 0) {
+            // The bin's normal: tilted by 40° toward +x (φm = 0) or −x (φm = 180°).
+            let sx = ((r.phi_m_lo + r.phi_m_hi) / 2.0)
+                .to_radians()
+                .cos()
+                .signum();
+            let m = [sx * tm.sin(), 0.0, tm.cos()];
+            let om = o[0] * m[0] + o[2] * m[2];
+            match r.g1 {
+                None => assert!(om <= 1e-12, "θ={theta}: a facing bin has no projected area"),
+                Some(g) => {
+                    let want = (2.0 * tm.cos() * o[2] / om).min(1.0);
+                    assert!(
+                        (g - want).abs() < 1e-12,
+                        "θ={theta} φm∈[{}, {}): G1 {g} vs V-cavity {want}",
+                        r.phi_m_lo,
+                        r.phi_m_hi
+                    );
+                }
+            }
+        }
+    }
+}
