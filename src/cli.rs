@@ -105,6 +105,69 @@ pub enum Command {
         #[arg(long, default_value = "facetvis-out/study")]
         out: std::path::PathBuf,
     },
+    /// Quantities per microfacet normal for one direction: binned G1(ωo, ωm), D, D_ωo, and the
+    /// Smith-independence ratio G1(ωo, ωm)/G1(ωo) with its uncertainty; CSV, JSON, heat maps.
+    Normals {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        #[arg(long, allow_negative_numbers = true)]
+        theta: f64,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        phi: f64,
+        #[arg(long, value_enum, default_value_t = Method::Exact)]
+        method: Method,
+        /// Normal bins in θm over [0°, 90°].
+        #[arg(long, default_value_t = 9)]
+        bins_theta: usize,
+        /// Normal bins in φm over [−180°, 180°).
+        #[arg(long, default_value_t = 12)]
+        bins_phi: usize,
+        #[arg(long, default_value_t = 4096)]
+        resolution: u32,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[command(flatten)]
+        boundary: BoundaryArgs,
+        #[arg(long, default_value = "facetvis-out/normals")]
+        out: std::path::PathBuf,
+    },
+    /// Height-correlated masking–shadowing G2(ωi, ωo) for one light (`--light`), or over a grid
+    /// of lights (`--light-theta`, `--light-phi`, written to `--out`), against both Smith forms.
+    G2 {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        /// The view direction θ,φ in degrees.
+        #[arg(long, value_name = "T,P", allow_hyphen_values = true)]
+        view: String,
+        /// One light direction θ,φ in degrees.
+        #[arg(
+            long,
+            value_name = "T,P",
+            allow_hyphen_values = true,
+            conflicts_with = "light_theta"
+        )]
+        light: Option<String>,
+        /// Light θ values for a sweep (START:STOP:STEP or a list).
+        #[arg(long)]
+        light_theta: Option<String>,
+        /// Light φ values for a sweep.
+        #[arg(long, default_value = "0", allow_hyphen_values = true)]
+        light_phi: String,
+        #[arg(long, value_enum, default_value_t = Method::Exact)]
+        method: Method,
+        /// Raster: side of each ID buffer (both views, single tile).
+        #[arg(long, default_value_t = 2048)]
+        resolution: u32,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[command(flatten)]
+        boundary: BoundaryArgs,
+        /// Print JSON rows (single light).
+        #[arg(long)]
+        json: bool,
+        #[arg(long, default_value = "facetvis-out/g2")]
+        out: std::path::PathBuf,
+    },
     /// Run a batch file of sweeps and studies; finished jobs are skipped on a rerun.
     Batch {
         file: std::path::PathBuf,
@@ -426,6 +489,113 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             }
             writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
         }
+        Command::Normals {
+            surface,
+            theta,
+            phi,
+            method,
+            bins_theta,
+            bins_phi,
+            resolution,
+            adapter,
+            boundary,
+            out: dir,
+        } => {
+            let d = Direction::new(theta, phi)?;
+            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let bins = crate::study::normals::NormalBins {
+                n_theta: bins_theta,
+                n_phi: bins_phi,
+            };
+            let s = surface.load()?;
+            crate::report::atomic::ensure_dir(&dir)?;
+            let rec = crate::study::normals::run(
+                &s,
+                surface.name(),
+                d,
+                methods_of(method),
+                bins,
+                mode,
+                resolution,
+                adapter.as_deref(),
+            )?;
+            for m in &rec.info.methods {
+                let rows: Vec<_> = rec
+                    .rows
+                    .iter()
+                    .filter(|r| &r.method == m && r.ratio.is_some() && r.facets >= 10)
+                    .collect();
+                let worst = rows
+                    .iter()
+                    .map(|r| (r.ratio.unwrap() - 1.0).abs())
+                    .fold(0.0, f64::max);
+                writeln!(out, "{m:<6} {} bins with front-facing facets; largest |G1(ωo, ωm)/G1(ωo) − 1| over bins of ≥ 10 facets: {worst:.4}", rows.len()).map_err(io)?;
+            }
+            let files = crate::report::write_normals(&dir, &rec)?;
+            writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+        }
+        Command::G2 {
+            surface,
+            view,
+            light,
+            light_theta,
+            light_phi,
+            method,
+            resolution,
+            adapter,
+            boundary,
+            json,
+            out: dir,
+        } => {
+            let v = direction_arg("--view", &view)?;
+            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let lights = match (&light, &light_theta) {
+                (Some(l), None) => vec![direction_arg("--light", l)?],
+                (None, Some(t)) => crate::study::grid::directions(
+                    &crate::study::grid::parse_angles("--light-theta", t)?,
+                    &crate::study::grid::parse_angles("--light-phi", &light_phi)?,
+                )?,
+                _ => {
+                    return Err(Error::new(
+                        "--light/--light-theta",
+                        "give one light (--light T,P) or a grid (--light-theta ...)",
+                    ))
+                }
+            };
+            let s = surface.load()?;
+            if light.is_none() {
+                crate::report::atomic::ensure_dir(&dir)?;
+            }
+            let rec = crate::study::shadowing::run(
+                &s,
+                surface.name(),
+                v,
+                &lights,
+                methods_of(method),
+                mode,
+                resolution,
+                adapter.as_deref(),
+            )?;
+            if light.is_some() {
+                for r in &rec.rows {
+                    if json {
+                        writeln!(out, "{}", serde_json::to_string(r).expect("serializable"))
+                            .map_err(io)?;
+                    } else {
+                        let f = |x: Option<f64>| x.map_or("—".to_string(), |g| format!("{g:.6}"));
+                        writeln!(
+                            out,
+                            "{:<6} G2={}  G1(view)={}  G1(light)={}  Smith separable={:.6}  height-correlated={:.6}  (light-facing share {:.4})  {:.3} s",
+                            r.method, f(r.g2), f(r.g1_view), f(r.g1_light), r.smith_separable, r.smith_correlated, r.light_facing, r.seconds
+                        )
+                        .map_err(io)?;
+                    }
+                }
+            } else {
+                let files = crate::report::write_g2(&dir, &rec)?;
+                writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+            }
+        }
         Command::Batch {
             file,
             out: dir,
@@ -446,6 +616,17 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Parses `T,P` (degrees) into a direction.
+fn direction_arg(flag: &str, s: &str) -> Result<Direction> {
+    let bad = || Error::new(format!("{flag} {s}"), "expected θ,φ in degrees, e.g. 45,0");
+    let (t, p) = s.split_once(',').ok_or_else(bad)?;
+    let (t, p) = (
+        t.trim().parse::<f64>().map_err(|_| bad())?,
+        p.trim().parse::<f64>().map_err(|_| bad())?,
+    );
+    Direction::new(t, p).map_err(|e| Error::new(format!("{flag} {s}"), e.problem))
 }
 
 fn methods_of(m: Method) -> crate::study::Methods {

@@ -199,3 +199,108 @@ fn vgroove_bins_match_the_v_cavity_closed_form() {
         }
     }
 }
+
+fn facetvis(args: &[&str]) -> std::process::Output {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn g2_and_normals_commands_write_their_outputs() {
+    // One light: JSON rows carry method and g2.
+    let o = facetvis(&[
+        "g2",
+        "gaussian:n=12,seed=3",
+        "--view",
+        "45,0",
+        "--light",
+        "60,180",
+        "--method",
+        "both",
+        "--resolution",
+        "512",
+        "--periodic",
+        "--json",
+    ]);
+    let rows: Vec<serde_json::Value> = String::from_utf8(o.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(
+        (rows[0]["method"].as_str(), rows[1]["method"].as_str()),
+        (Some("exact"), Some("raster"))
+    );
+    for r in &rows {
+        let g = r["g2"].as_f64().unwrap();
+        assert!(g > 0.0 && g <= 1.0);
+    }
+    // A sweep over lights, and the per-normal quantities.
+    let d = tempfile::tempdir().unwrap();
+    let g2 = d.path().join("g2");
+    facetvis(&[
+        "g2",
+        "gaussian:n=12,seed=3",
+        "--view",
+        "45,0",
+        "--light-theta",
+        "0:80:20",
+        "--light-phi",
+        "0,180",
+        "--method",
+        "exact",
+        "--periodic",
+        "--out",
+        g2.to_str().unwrap(),
+    ]);
+    let rec: facetvis::study::shadowing::G2Record =
+        serde_json::from_slice(&std::fs::read(g2.join("g2.json")).unwrap()).unwrap();
+    assert_eq!(rec.rows.len(), 10);
+    assert_eq!(
+        image::open(g2.join("g2.png")).unwrap().width(),
+        facetvis::report::plot::SIZE.0
+    );
+    let nm = d.path().join("nm");
+    facetvis(&[
+        "normals",
+        "vgroove:slope=30,periods=4",
+        "--theta",
+        "70",
+        "--method",
+        "both",
+        "--resolution",
+        "512",
+        "--periodic",
+        "--bins-phi",
+        "4",
+        "--out",
+        nm.to_str().unwrap(),
+    ]);
+    let rec: facetvis::study::normals::NormalsRecord =
+        serde_json::from_slice(&std::fs::read(nm.join("normals.json")).unwrap()).unwrap();
+    assert_eq!(rec.rows.len(), 2 * 9 * 4);
+    let mut rd = csv::Reader::from_path(nm.join("normals.csv")).unwrap();
+    assert_eq!(
+        rd.deserialize::<facetvis::study::normals::BinRow>().count(),
+        rec.rows.len()
+    );
+    for f in [
+        "ndf.png",
+        "vndf_exact.png",
+        "ratio_exact.png",
+        "vndf_raster.png",
+        "ratio_raster.png",
+    ] {
+        let img = image::open(nm.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert_eq!((img.width(), img.height()), facetvis::report::plot::SIZE);
+    }
+}

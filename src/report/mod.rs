@@ -71,6 +71,83 @@ pub fn write_study(dir: &Path, rec: &StudyRecord) -> Result<Vec<String>> {
     Ok(STUDY_FILES.iter().map(|s| s.to_string()).collect())
 }
 
+/// `normals.csv`, `normals.json`, and heat maps of D, D_ωo and G1(ωo, ωm)/G1(ωo) per method.
+pub fn write_normals(
+    dir: &Path,
+    rec: &crate::study::normals::NormalsRecord,
+) -> Result<Vec<String>> {
+    atomic::ensure_dir(dir)?;
+    let mut files = vec![];
+    let mut methods: Vec<&str> = rec.rows.iter().map(|r| r.method.as_str()).collect();
+    methods.dedup();
+    let d = rec
+        .info
+        .theta_deg
+        .first()
+        .zip(rec.info.phi_deg.first())
+        .map_or(String::new(), |(t, p)| format!("θo = {t}°, φo = {p}°"));
+    for (k, m) in methods.iter().enumerate() {
+        let rows: Vec<&crate::study::normals::BinRow> =
+            rec.rows.iter().filter(|r| r.method == *m).collect();
+        if k == 0 {
+            let v: Vec<Option<f64>> = rows
+                .iter()
+                .map(|r| (r.facets > 0).then_some(r.ndf))
+                .collect();
+            atomic::write(
+                &dir.join("ndf.png"),
+                &plot::heatmap_png(
+                    &format!("D(ωm) of {}", rec.info.surface.surface),
+                    rec.bins,
+                    &v,
+                )?,
+            )?;
+            files.push("ndf.png".to_string());
+        }
+        let v: Vec<Option<f64>> = rows
+            .iter()
+            .map(|r| (r.visible > 0.0).then_some(r.vndf))
+            .collect();
+        let name = format!("vndf_{m}.png");
+        atomic::write(
+            &dir.join(&name),
+            &plot::heatmap_png(&format!("D_ωo(ωm), {m}, {d}"), rec.bins, &v)?,
+        )?;
+        files.push(name);
+        let v: Vec<Option<f64>> = rows.iter().map(|r| r.ratio).collect();
+        let name = format!("ratio_{m}.png");
+        atomic::write(
+            &dir.join(&name),
+            &plot::heatmap_png(
+                &format!("G1(ωo, ωm) / G1(ωo), {m}, {d} (Smith: 1)"),
+                rec.bins,
+                &v,
+            )?,
+        )?;
+        files.push(name);
+    }
+    atomic::write(
+        &dir.join("normals.csv"),
+        &csv_bytes(&rec.rows, "normals.csv")?,
+    )?;
+    atomic::write(&dir.join("normals.json"), &json_bytes(rec))?;
+    files.extend(["normals.csv".to_string(), "normals.json".to_string()]);
+    Ok(files)
+}
+
+/// `g2.csv`, `g2.json` and `g2.png` of a sweep over light directions.
+pub fn write_g2(dir: &Path, rec: &crate::study::shadowing::G2Record) -> Result<Vec<String>> {
+    atomic::ensure_dir(dir)?;
+    let title = format!(
+        "G2 of {}, view θ = {}°, φ = {}°",
+        rec.info.surface.surface, rec.view.theta_deg, rec.view.phi_deg
+    );
+    atomic::write(&dir.join("g2.png"), &plot::g2_png(&title, &rec.rows)?)?;
+    atomic::write(&dir.join("g2.csv"), &csv_bytes(&rec.rows, "g2.csv")?)?;
+    atomic::write(&dir.join("g2.json"), &json_bytes(rec))?;
+    Ok(vec!["g2.csv".into(), "g2.json".into(), "g2.png".into()])
+}
+
 /// Reads every `shard-*.json` of a folder.
 pub fn read_shards(dir: &Path) -> Result<Vec<SweepRecord>> {
     let name = dir.display().to_string();

@@ -342,3 +342,194 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
     }
     Ok((error_png, encode(buf, what)?))
 }
+
+/// A heat map over the normal bins: φm across, θm up, colour by value (blank: no value).
+pub fn heatmap_png(
+    title: &str,
+    bins: crate::study::normals::NormalBins,
+    values: &[Option<f64>],
+) -> Result<Vec<u8>> {
+    fonts();
+    let what = "heat map";
+    let finite: Vec<f64> = values
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let (lo, hi) = finite
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let (lo, hi) = if finite.is_empty() {
+        (0.0, 1.0)
+    } else if hi > lo {
+        (lo, hi)
+    } else {
+        (lo - 0.5, hi + 0.5)
+    };
+    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err(what))?;
+        let (main, bar) = root.split_horizontally(SIZE.0 - 160);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(-180f64..180f64, 0f64..90f64)
+            .map_err(err(what))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("φm (degrees)")
+            .y_desc("θm (degrees)")
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(err(what))?;
+        let (dt, dp) = (90.0 / bins.n_theta as f64, 360.0 / bins.n_phi as f64);
+        let cells = (0..bins.n_theta)
+            .flat_map(|i| (0..bins.n_phi).map(move |j| (i, j)))
+            .filter_map(|(i, j)| {
+                let v = values[i * bins.n_phi + j]?;
+                let x0 = -180.0 + j as f64 * dp;
+                let y0 = i as f64 * dt;
+                Some(Rectangle::new(
+                    [(x0, y0), (x0 + dp, y0 + dt)],
+                    colour((v - lo) / (hi - lo)).filled(),
+                ))
+            });
+        chart.draw_series(cells).map_err(err(what))?;
+        // Colour bar with its range.
+        let bar = bar.margin(60, 60, 20, 20);
+        let (w, h) = bar.dim_in_pixel();
+        for k in 0..h {
+            let t = 1.0 - k as f64 / h.max(1) as f64;
+            bar.draw(&Rectangle::new(
+                [(0, k as i32), (30, k as i32 + 1)],
+                colour(t).filled(),
+            ))
+            .map_err(err(what))?;
+        }
+        let _ = w;
+        bar.draw(&Text::new(format!("{hi:.4}"), (36, 0), ("sans-serif", 14)))
+            .map_err(err(what))?;
+        bar.draw(&Text::new(
+            format!("{lo:.4}"),
+            (36, h as i32 - 14),
+            ("sans-serif", 14),
+        ))
+        .map_err(err(what))?;
+        root.present().map_err(err(what))?;
+    }
+    encode(buf, what)
+}
+
+/// A perceptually ordered colour ramp (dark blue → teal → yellow) for t in [0, 1].
+fn colour(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, [68.0, 1.0, 84.0]),
+        (0.33, [59.0, 82.0, 139.0]),
+        (0.66, [33.0, 145.0, 140.0]),
+        (1.0, [253.0, 231.0, 37.0]),
+    ];
+    let k = stops.iter().position(|s| s.0 >= t).unwrap_or(3).max(1);
+    let (a, b) = (stops[k - 1], stops[k]);
+    let f = (t - a.0) / (b.0 - a.0);
+    let c = |i: usize| (a.1[i] + f * (b.1[i] - a.1[i])) as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
+/// G2 against the light's θ for each light φ and method, with both Smith forms.
+pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Vec<u8>> {
+    fonts();
+    let what = "g2.png";
+    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err(what))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 24))
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..90f64, 0f64..1.02f64)
+            .map_err(err(what))?;
+        chart
+            .configure_mesh()
+            .x_desc("light θ (degrees)")
+            .y_desc("G2")
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(err(what))?;
+        let mut phis: Vec<f64> = rows.iter().map(|r| r.light_phi_deg).collect();
+        phis.sort_by(f64::total_cmp);
+        phis.dedup();
+        for (i, &phi) in phis.iter().enumerate() {
+            let c = Palette99::pick(i).to_rgba();
+            for (m, dash) in [("exact", None), ("raster", Some(()))] {
+                let pts: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| r.light_phi_deg == phi && r.method == m)
+                    .filter_map(|r| r.g2.map(|g| (r.light_theta_deg, g)))
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                if dash.is_none() {
+                    chart
+                        .draw_series(LineSeries::new(pts, c.stroke_width(3)))
+                        .map_err(err(what))?
+                        .label(format!("exact, light φ = {phi}°"))
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                        });
+                } else {
+                    chart
+                        .draw_series(pts.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
+                        .map_err(err(what))?
+                        .label(format!("raster, light φ = {phi}°"))
+                        .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(2)));
+                }
+            }
+            let mut first: Vec<&crate::study::shadowing::G2Row> =
+                rows.iter().filter(|r| r.light_phi_deg == phi).collect();
+            first.dedup_by(|a, b| a.light_theta_deg == b.light_theta_deg);
+            let sep: Vec<(f64, f64)> = first
+                .iter()
+                .map(|r| (r.light_theta_deg, r.smith_separable))
+                .collect();
+            let cor: Vec<(f64, f64)> = first
+                .iter()
+                .map(|r| (r.light_theta_deg, r.smith_correlated))
+                .collect();
+            let s1 = chart
+                .draw_series(DashedLineSeries::new(sep, 5, 5, c.stroke_width(2)))
+                .map_err(err(what))?;
+            if i == 0 {
+                s1.label("Smith separable (short dashes)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            }
+            let s2 = chart
+                .draw_series(DashedLineSeries::new(cor, 12, 6, c.stroke_width(2)))
+                .map_err(err(what))?;
+            if i == 0 {
+                s2.label("Smith height-correlated (long dashes)")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .label_font(("sans-serif", 16))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err(what))?;
+        root.present().map_err(err(what))?;
+    }
+    encode(buf, what)
+}

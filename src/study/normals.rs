@@ -192,3 +192,73 @@ mod tests {
         assert_eq!(b.bin([-1.0, -1e-9, 1e-9]).map(|x| x.1), Some(0));
     }
 }
+
+/// Every parameter and the bins of a `normals` run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NormalsRecord {
+    pub info: crate::report::provenance::RunInfo,
+    pub bins: NormalBins,
+    pub rows: Vec<BinRow>,
+}
+
+/// Bins one direction with the chosen methods.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    s: &Surface,
+    name: &str,
+    dir: crate::direction::Direction,
+    methods: crate::study::Methods,
+    bins: NormalBins,
+    mode: crate::boundary::BoundaryMode,
+    resolution: u32,
+    adapter: Option<&str>,
+) -> crate::error::Result<NormalsRecord> {
+    if bins.n_theta == 0 || bins.n_phi == 0 || bins.n_theta * bins.n_phi > 1 << 20 {
+        return Err(crate::error::Error::new(
+            "--bins-theta/--bins-phi",
+            "need at least one bin each, and at most 2^20 bins",
+        ));
+    }
+    let b = mode.resolve(s, name)?;
+    let mut rows = vec![];
+    if methods.exact {
+        let (_, v) = crate::exact::measure(s, name, dir, mode)?;
+        rows.extend(bin_rows(s, bins, "exact", &v.visible, &v.projected));
+    }
+    let mut adapter_name = None;
+    if methods.raster {
+        let gpu = crate::raster::Gpu::acquire(adapter)?;
+        let mut r = crate::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, b)?;
+        let c = r.measure(dir.omega(), resolution)?;
+        let vis: Vec<f64> = c
+            .counts
+            .iter()
+            .map(|&k| k as f64 * c.view.grid.pixel_area())
+            .collect();
+        let counted = crate::study::shadowing::counted_facets(s, &b);
+        rows.extend(bin_rows(
+            s,
+            bins,
+            "raster",
+            &vis,
+            &projected_areas(s, dir.omega(), &counted),
+        ));
+        adapter_name = Some(gpu.adapter_name.clone());
+    }
+    let info = crate::report::provenance::RunInfo {
+        facetvis_version: crate::report::provenance::version(),
+        command: "normals".into(),
+        surface: crate::report::provenance::SurfaceInfo::new(name, s),
+        boundary: mode,
+        methods: methods.names(),
+        theta_deg: vec![dir.theta_deg],
+        phi_deg: vec![dir.phi_deg],
+        resolutions: if methods.raster {
+            vec![resolution]
+        } else {
+            vec![]
+        },
+        adapter: adapter_name,
+    };
+    Ok(NormalsRecord { info, bins, rows })
+}

@@ -288,3 +288,63 @@ mod tests {
         assert_eq!(convex_intersection_area(&tri, &sq), 2.0);
     }
 }
+
+/// Every parameter and the rows of a `g2` run (one light or a sweep over lights).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct G2Record {
+    pub info: crate::report::provenance::RunInfo,
+    pub view: Direction,
+    pub rows: Vec<G2Row>,
+}
+
+/// G2 for a fixed view and each light, with the chosen methods.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    s: &Surface,
+    name: &str,
+    view: Direction,
+    lights: &[Direction],
+    methods: crate::study::Methods,
+    mode: BoundaryMode,
+    resolution: u32,
+    adapter: Option<&str>,
+) -> Result<G2Record> {
+    let b = mode.resolve(s, name)?;
+    let gpu = if methods.raster {
+        Some(crate::raster::Gpu::acquire(adapter)?)
+    } else {
+        None
+    };
+    let mut r = match &gpu {
+        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, b)?),
+        None => None,
+    };
+    let pb = crate::study::progress(lights.len(), "g2");
+    let mut rows = vec![];
+    for &l in lights {
+        if methods.exact {
+            rows.push(exact(s, name, view, l, mode)?.0);
+        }
+        if let Some(r) = r.as_mut() {
+            rows.push(raster(r, s, view, l, &b, resolution)?);
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    let info = crate::report::provenance::RunInfo {
+        facetvis_version: crate::report::provenance::version(),
+        command: "g2".into(),
+        surface: crate::report::provenance::SurfaceInfo::new(name, s),
+        boundary: mode,
+        methods: methods.names(),
+        theta_deg: lights.iter().map(|d| d.theta_deg).collect(),
+        phi_deg: lights.iter().map(|d| d.phi_deg).collect(),
+        resolutions: if methods.raster {
+            vec![resolution]
+        } else {
+            vec![]
+        },
+        adapter: gpu.map(|g| g.adapter_name.clone()),
+    };
+    Ok(G2Record { info, view, rows })
+}
