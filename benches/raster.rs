@@ -6,7 +6,7 @@
 use divan::counter::ItemsCount;
 use divan::Bencher;
 use facetvis::direction::Direction;
-use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::surface::generate::Gaussian;
 use facetvis::surface::Surface;
 use facetvis_oracle::Boundary;
@@ -75,6 +75,33 @@ fn main() {
                 bs * 1e3,
                 px / total / 1e6,
                 s.facet_count() as f64 / rs / 1e6
+            );
+        }
+    }
+    // Counting choice: run-length (one atomic per run) against one atomic per pixel.
+    println!(
+        "{:>9} {:>7} {:>14} {:>14}",
+        "facets", "R", "runs count ms", "pixel count ms"
+    );
+    for n in [256, 1024] {
+        let s = surface(n);
+        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+        for res in [4096u32, 16384] {
+            let mut t = vec![];
+            for mode in [CountMode::Runs, CountMode::Pixels] {
+                r.set_count_mode(mode);
+                t.push(median(
+                    (0..3)
+                        .map(|_| r.measure(omega, res).unwrap().count_seconds)
+                        .collect(),
+                ));
+            }
+            println!(
+                "{:>9} {:>7} {:>14.1} {:>14.1}",
+                s.facet_count(),
+                res,
+                t[0] * 1e3,
+                t[1] * 1e3
             );
         }
     }

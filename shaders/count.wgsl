@@ -34,3 +34,16 @@ fn count_runs(@builtin(global_invocation_id) gid: vec3<u32>) {
         atomicAdd(&counts[current], run);
     }
 }
+
+// The alternative measured against `count_runs`: one atomic per pixel.
+@compute @workgroup_size(64, 1, 1)
+fn count_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let size = textureDimensions(ids);
+    if (gid.x >= size.x || gid.y >= size.y) {
+        return;
+    }
+    let id = textureLoad(ids, vec2<u32>(gid.x, gid.y), 0).r;
+    if (id != 0u) {
+        atomicAdd(&counts[id], 1u);
+    }
+}

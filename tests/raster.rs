@@ -82,6 +82,13 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
         assert!(c.counts.iter().any(|&k| k > 0));
         let again = r.measure(dir.omega(), 700).unwrap();
         assert_eq!(again.counts, c.counts, "{boundary:?}: two runs differ");
+        // The per-pixel-atomic counter agrees with the run-length one.
+        r.set_count_mode(facetvis::raster::CountMode::Pixels);
+        assert_eq!(
+            r.measure(dir.omega(), 700).unwrap().counts,
+            c.counts,
+            "{boundary:?}: counting modes differ"
+        );
     }
 }
 

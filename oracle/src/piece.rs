@@ -124,6 +124,16 @@ impl Piece {
         l: u32,
         sides: &mut Vec<i32>,
     ) -> (Option<Piece>, Option<Piece>) {
+        self.clone().split_owned(lines, l, sides)
+    }
+
+    /// As [`Piece::split`], moving `self` into whichever part it wholly is (no copy).
+    pub fn split_owned(
+        self,
+        lines: &[Line],
+        l: u32,
+        sides: &mut Vec<i32>,
+    ) -> (Option<Piece>, Option<Piece>) {
         let n = self.verts.len();
         sides.clear();
         sides.extend(self.verts.iter().map(|v| v.side(lines, l)));
@@ -131,8 +141,8 @@ impl Piece {
         let any_neg = sides.iter().any(|&s| s < 0);
         match (any_neg, any_pos) {
             (false, false) => (None, None),
-            (true, false) => (Some(self.clone()), None),
-            (false, true) => (None, Some(self.clone())),
+            (true, false) => (Some(self), None),
+            (false, true) => (None, Some(self)),
             (true, true) => {
                 let mut right = Piece::default();
                 let mut left = Piece::default();

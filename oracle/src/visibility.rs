@@ -472,6 +472,34 @@ impl Ctx<'_> {
             for k in 0..3 {
                 sc.lines.push(Line::through(gp[k], gp[(k + 1) % 3]));
             }
+            let thin = |x: &Front| x.area2 <= 32.0 * self.delta * x.perimeter;
+            // Wholly nearer than f (depth ranges apart by more than the tolerance): whatever
+            // they overlap, g is in front, so the pieces are split in place and what lies
+            // inside g is dropped, without copies or a depth test.
+            if gf.w_min + sh.dw > ff.w_max + self.tau && !thin(&ff) && !thin(&gf) {
+                sc.out.clear();
+                for piece in sc.pieces.drain(..) {
+                    let mut rest = Some(piece);
+                    for k in 0..3 {
+                        let Some(r) = rest.take() else { break };
+                        let (right, left) = r.split_owned(&sc.lines, base + k, &mut sc.sides);
+                        if let Some(o) = right {
+                            sc.out.push(o);
+                        }
+                        rest = left;
+                    }
+                }
+                std::mem::swap(&mut sc.pieces, &mut sc.out);
+                perimeters += gf.perimeter;
+                touched += 1.0;
+                if let Some(p0) = sc.pieces.first() {
+                    vis_box = sc
+                        .pieces
+                        .iter()
+                        .fold(bbox_of(p0), |b, p| b.union(&bbox_of(p)));
+                }
+                continue;
+            }
             sc.out.clear();
             sc.inside.clear();
             for piece in &sc.pieces {
@@ -508,7 +536,6 @@ impl Ctx<'_> {
             // A facet thinner than the snapping noise (nearly edge-on) has no reliable depth
             // plane: decide by the dominant sign, and count the whole contested overlap in
             // the bound, since either answer is within it of the truth.
-            let thin = |x: &Front| x.area2 <= 32.0 * self.delta * x.perimeter;
             let contested = thin(&ff) || thin(&gf);
             if contested {
                 ambiguous += sc

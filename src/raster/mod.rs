@@ -22,7 +22,7 @@ use crate::measurement::Measurement;
 use crate::surface::Surface;
 
 pub use device::Gpu;
-pub use rasterizer::{RasterCounts, Rasterizer};
+pub use rasterizer::{CountMode, RasterCounts, Rasterizer};
 
 /// Measures G1 by rasterization at resolution R.
 pub fn measure(

@@ -31,6 +31,15 @@ struct Instance {
     _pad: u32,
 }
 
+/// How the counting pass reads the ID buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CountMode {
+    /// Runs of equal ids along a row, one atomic per run (the default: fewer atomics).
+    Runs,
+    /// One atomic per pixel (kept to measure the choice against).
+    Pixels,
+}
+
 /// Per-facet pixel counts for one direction, with what produced them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RasterCounts {
@@ -70,7 +79,9 @@ pub struct Rasterizer<'g> {
     readback: wgpu::Buffer,
     uniform: wgpu::Buffer,
     ids_pipeline: wgpu::RenderPipeline,
-    count_pipeline: wgpu::ComputePipeline,
+    count_runs: wgpu::ComputePipeline,
+    count_pixels: wgpu::ComputePipeline,
+    count_mode: CountMode,
     view_group: wgpu::BindGroup,
     count_layout: wgpu::BindGroupLayout,
     targets: Option<Targets>,
@@ -276,11 +287,19 @@ impl<'g> Rasterizer<'g> {
             multiview_mask: None,
             cache: None,
         });
-        let count_pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("count"),
+        let count_runs = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("count runs"),
             layout: Some(&count_pl),
             module: &count_module,
             entry_point: Some("count_runs"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        let count_pixels = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("count pixels"),
+            layout: Some(&count_pl),
+            module: &count_module,
+            entry_point: Some("count_pixels"),
             compilation_options: Default::default(),
             cache: None,
         });
@@ -305,7 +324,9 @@ impl<'g> Rasterizer<'g> {
             readback,
             uniform,
             ids_pipeline,
-            count_pipeline,
+            count_runs,
+            count_pixels,
+            count_mode: CountMode::Runs,
             view_group,
             count_layout,
             targets: None,
@@ -330,6 +351,11 @@ impl<'g> Rasterizer<'g> {
 
     fn tile_side(&self) -> u32 {
         self.tile_side
+    }
+
+    /// Chooses how the counting pass reads the ID buffer (for measuring the choice).
+    pub fn set_count_mode(&mut self, mode: CountMode) {
+        self.count_mode = mode;
     }
 
     /// Renders in tiles of at most `side` pixels (capped by the adapter's limit).
@@ -610,10 +636,18 @@ impl<'g> Rasterizer<'g> {
             let mut enc = self.gpu.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&self.count_pipeline);
                 pass.set_bind_group(0, &count_group, &[]);
-                let chunks = tile.width.div_ceil(64);
-                pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
+                match self.count_mode {
+                    CountMode::Runs => {
+                        pass.set_pipeline(&self.count_runs);
+                        let chunks = tile.width.div_ceil(64);
+                        pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
+                    }
+                    CountMode::Pixels => {
+                        pass.set_pipeline(&self.count_pixels);
+                        pass.dispatch_workgroups(tile.width.div_ceil(64), tile.height, 1);
+                    }
+                }
             }
             self.gpu.queue.submit([enc.finish()]);
             self.gpu.wait()?;
