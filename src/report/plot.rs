@@ -26,6 +26,21 @@ fn err<E: std::fmt::Display>(what: &str) -> impl Fn(E) -> Error + '_ {
     move |e| Error::new(what, format!("cannot draw the plot ({e})"))
 }
 
+/// Draws on a white plot-sized canvas and returns it encoded as PNG.
+fn canvas(
+    what: &str,
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
+) -> Result<Vec<u8>> {
+    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(err(what))?;
+        draw(&root)?;
+        root.present().map_err(err(what))?;
+    }
+    encode(buf, what)
+}
+
 fn encode(buf: Vec<u8>, what: &str) -> Result<Vec<u8>> {
     let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, buf)
         .ok_or_else(|| Error::new(what, "plot buffer of the wrong size"))?;
@@ -47,10 +62,7 @@ type SmithCurve = (
 pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
     fonts();
     let what = "sweep.png";
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(err(what))?;
+    let png = canvas(what, |root| {
         let ys = rec.rows.iter().flat_map(|r| {
             [
                 r.g1.unwrap_or(1.0),
@@ -61,7 +73,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         });
         let ylo = ys.fold(1.0f64, f64::min).max(0.0);
         let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!(
                     "G1 of {} ({})",
@@ -156,9 +168,9 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
             .border_style(BLACK)
             .draw()
             .map_err(err(what))?;
-        root.present().map_err(err(what))?;
-    }
-    encode(buf, what)
+        Ok(())
+    })?;
+    Ok(png)
 }
 
 fn crate_boundary(rec: &SweepRecord) -> String {
@@ -190,11 +202,8 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
     };
 
     let what = "study_error.png";
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(err(what))?;
-        let mut chart = ChartBuilder::on(&root)
+    let png = canvas(what, |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("|G1 raster − G1 exact| on {}", rec.info.surface.surface),
                 ("sans-serif", 24),
@@ -254,15 +263,12 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .border_style(BLACK)
             .draw()
             .map_err(err(what))?;
-        root.present().map_err(err(what))?;
-    }
-    let error_png = encode(buf, what)?;
+        Ok(())
+    })?;
+    let error_png = png;
 
     let what = "study_tradeoff.png";
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(err(what))?;
+    let png = canvas(what, |root| {
         let times: Vec<f64> = rec
             .summary
             .per_resolution
@@ -279,7 +285,7 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
         } else {
             (tlo / 2.0, thi * 2.0)
         };
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(
                 "speed against accuracy (raster by resolution; oracle marked)",
                 ("sans-serif", 24),
@@ -338,9 +344,9 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .border_style(BLACK)
             .draw()
             .map_err(err(what))?;
-        root.present().map_err(err(what))?;
-    }
-    Ok((error_png, encode(buf, what)?))
+        Ok(())
+    })?;
+    Ok((error_png, png))
 }
 
 /// A heat map over the normal bins: φm across, θm up, colour by value (blank: no value).
@@ -369,10 +375,7 @@ pub fn heatmap_png(
     } else {
         (lo - 0.5, hi + 0.5)
     };
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(err(what))?;
+    let png = canvas(what, |root| {
         let (main, bar) = root.split_horizontally(SIZE.0 - 160);
         let mut chart = ChartBuilder::on(&main)
             .caption(title, ("sans-serif", 24))
@@ -422,9 +425,9 @@ pub fn heatmap_png(
             ("sans-serif", 14),
         ))
         .map_err(err(what))?;
-        root.present().map_err(err(what))?;
-    }
-    encode(buf, what)
+        Ok(())
+    })?;
+    Ok(png)
 }
 
 /// A perceptually ordered colour ramp (dark blue → teal → yellow) for t in [0, 1].
@@ -447,11 +450,8 @@ fn colour(t: f64) -> RGBColor {
 pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Vec<u8>> {
     fonts();
     let what = "g2.png";
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        root.fill(&WHITE).map_err(err(what))?;
-        let mut chart = ChartBuilder::on(&root)
+    let png = canvas(what, |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 24))
             .margin(15)
             .x_label_area_size(50)
@@ -529,7 +529,7 @@ pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Ve
             .border_style(BLACK)
             .draw()
             .map_err(err(what))?;
-        root.present().map_err(err(what))?;
-    }
-    encode(buf, what)
+        Ok(())
+    })?;
+    Ok(png)
 }

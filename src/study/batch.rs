@@ -182,12 +182,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256
                 && same_sweep(&r, &cfg)
         });
-        if done {
-            outcomes.push(Outcome::Skipped(job.name.clone()));
-            continue;
-        }
-        if limit.is_some_and(|l| ran >= l) {
-            outcomes.push(Outcome::Deferred(job.name.clone()));
+        if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
         let rec = crate::study::sweep::run(&s, sname, &cfg)?;
@@ -218,12 +213,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
                 && r.info.boundary == cfg.boundary
                 && r.summary.target_error == cfg.target_error
         });
-        if done {
-            outcomes.push(Outcome::Skipped(job.name.clone()));
-            continue;
-        }
-        if limit.is_some_and(|l| ran >= l) {
-            outcomes.push(Outcome::Deferred(job.name.clone()));
+        if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
         let rec = crate::study::resolution::run(&s, sname, &cfg)?;
@@ -232,6 +222,25 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         outcomes.push(Outcome::Done(job.name.clone()));
     }
     Ok(outcomes)
+}
+
+/// Whether a job runs now: not when finished (skipped) or past `--limit` (deferred).
+fn should_run(
+    done: bool,
+    limit: Option<usize>,
+    ran: usize,
+    name: &str,
+    outcomes: &mut Vec<Outcome>,
+) -> bool {
+    if done {
+        outcomes.push(Outcome::Skipped(name.to_string()));
+        false
+    } else if limit.is_some_and(|l| ran >= l) {
+        outcomes.push(Outcome::Deferred(name.to_string()));
+        false
+    } else {
+        true
+    }
 }
 
 fn same_sweep(r: &SweepRecord, c: &SweepConfig) -> bool {
