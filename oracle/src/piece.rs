@@ -118,16 +118,7 @@ impl Piece {
 
     /// Split by line `l`: the part right of it (outside an occluder whose edge it is) and the part
     /// left of it. A part without positive area is `None`. `sides` is scratch space.
-    pub fn split(
-        &self,
-        lines: &[Line],
-        l: u32,
-        sides: &mut Vec<i32>,
-    ) -> (Option<Piece>, Option<Piece>) {
-        self.clone().split_owned(lines, l, sides)
-    }
-
-    /// As [`Piece::split`], moving `self` into whichever part it wholly is (no copy).
+    /// `self` moves into whichever part it wholly is (no copy).
     pub fn split_owned(
         self,
         lines: &[Line],
@@ -208,7 +199,7 @@ mod tests {
         let (mut lines, sq) = square_table();
         lines.push(Line::through([2, -1], [2, 5])); // upward at x = 2: left is x < 2
         let mut s = vec![];
-        let (r, l) = sq.split(&lines, 4, &mut s);
+        let (r, l) = sq.clone().split_owned(&lines, 4, &mut s);
         let (ra, _) = r.unwrap().area();
         let (la, _) = l.unwrap().area();
         assert_eq!((ra, la), (8.0, 8.0));
@@ -220,11 +211,11 @@ mod tests {
         lines.push(Line::through([0, 0], [4, 4])); // the diagonal through two vertices
         lines.push(Line::through([4, -3], [4, 9])); // along the right edge
         let mut s = vec![];
-        let (r, l) = sq.split(&lines, 4, &mut s);
+        let (r, l) = sq.clone().split_owned(&lines, 4, &mut s);
         let (r, l) = (r.unwrap(), l.unwrap());
         assert_eq!((r.area().0, l.area().0), (8.0, 8.0));
         assert_eq!((r.verts.len(), l.verts.len()), (3, 3));
-        let (r2, l2) = sq.split(&lines, 5, &mut s);
+        let (r2, l2) = sq.clone().split_owned(&lines, 5, &mut s);
         assert!(r2.is_none());
         assert_eq!(l2.unwrap(), sq);
     }
@@ -235,10 +226,10 @@ mod tests {
         lines.push(Line::through([-1, 1], [5, 3])); // oblique
         lines.push(Line::through([1, 5], [3, -1])); // another oblique
         let mut s = vec![];
-        let (_, l) = sq.split(&lines, 4, &mut s);
-        let (r2, l2) = l.unwrap().split(&lines, 5, &mut s);
+        let (_, l) = sq.clone().split_owned(&lines, 4, &mut s);
+        let (r2, l2) = l.unwrap().split_owned(&lines, 5, &mut s);
         let total = r2.unwrap().area().0 + l2.unwrap().area().0;
-        let (_, l_only) = sq.split(&lines, 4, &mut s);
+        let (_, l_only) = sq.clone().split_owned(&lines, 4, &mut s);
         assert!((total - l_only.unwrap().area().0).abs() < 1e-12);
     }
 }

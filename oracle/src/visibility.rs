@@ -395,6 +395,7 @@ struct Scratch {
     pieces: Vec<Piece>,
     out: Vec<Piece>,
     inside: Vec<Piece>,
+    parts: Vec<Piece>,
     sides: Vec<i32>,
 }
 
@@ -408,6 +409,7 @@ impl Scratch {
             pieces: vec![],
             out: vec![],
             inside: vec![],
+            parts: vec![],
             sides: vec![],
         }
     }
@@ -479,14 +481,29 @@ impl Ctx<'_> {
             if gf.w_min + sh.dw > ff.w_max + self.tau && !thin(&ff) && !thin(&gf) {
                 sc.out.clear();
                 for piece in sc.pieces.drain(..) {
-                    let mut rest = Some(piece);
+                    // Wholly outside one of g's edges: untouched (splitting it by g's lines would
+                    // only fragment it).
+                    let outside = (0..3)
+                        .any(|k| piece.verts.iter().all(|v| v.side(&sc.lines, base + k) <= 0));
+                    if outside {
+                        sc.out.push(piece);
+                        continue;
+                    }
+                    sc.parts.clear();
+                    let mut rest = Some(piece.clone());
                     for k in 0..3 {
                         let Some(r) = rest.take() else { break };
                         let (right, left) = r.split_owned(&sc.lines, base + k, &mut sc.sides);
                         if let Some(o) = right {
-                            sc.out.push(o);
+                            sc.parts.push(o);
                         }
                         rest = left;
+                    }
+                    if rest.is_some() {
+                        sc.out.append(&mut sc.parts);
+                    } else {
+                        // It missed g after all (near a corner): keep it whole.
+                        sc.out.push(piece);
                     }
                 }
                 std::mem::swap(&mut sc.pieces, &mut sc.out);
@@ -503,17 +520,27 @@ impl Ctx<'_> {
             sc.out.clear();
             sc.inside.clear();
             for piece in &sc.pieces {
+                // Wholly outside one of g's edges: kept whole, not fragmented by g's lines.
+                if (0..3).any(|k| piece.verts.iter().all(|v| v.side(&sc.lines, base + k) <= 0)) {
+                    sc.out.push(piece.clone());
+                    continue;
+                }
+                sc.parts.clear();
                 let mut rest = Some(piece.clone());
                 for k in 0..3 {
                     let Some(r) = rest.take() else { break };
-                    let (right, left) = r.split(&sc.lines, base + k, &mut sc.sides);
+                    let (right, left) = r.split_owned(&sc.lines, base + k, &mut sc.sides);
                     if let Some(o) = right {
-                        sc.out.push(o);
+                        sc.parts.push(o);
                     }
                     rest = left;
                 }
-                if let Some(r) = rest {
-                    sc.inside.push(r);
+                match rest {
+                    Some(r) => {
+                        sc.out.append(&mut sc.parts);
+                        sc.inside.push(r);
+                    }
+                    None => sc.out.push(piece.clone()),
                 }
             }
             if sc.inside.is_empty() {
