@@ -155,7 +155,8 @@ pub enum Command {
         light_phi: String,
         #[arg(long, value_enum, default_value_t = Method::Exact)]
         method: Method,
-        /// Raster: side of each ID buffer (both views, single tile).
+        /// Raster: resolution of each ID buffer (both views; read back whole, so at most the
+        /// adapter's texture limit).
         #[arg(long, default_value_t = 2048)]
         resolution: u32,
         #[arg(long)]

@@ -466,7 +466,12 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
-        let side = self.tile_side();
+        // Reading the ID image back needs it whole: one tile up to the adapter's limit.
+        let side = if want_ids {
+            self.gpu.limits.max_texture_dimension_2d
+        } else {
+            self.tile_side()
+        };
         let tiles = view.tiles(side);
         if want_ids && tiles.len() != 1 {
             return Err(Error::new(
