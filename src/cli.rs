@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::measurement::Measurement;
 use crate::surface::heightmap::HeightmapScale;
 use crate::surface::obj::Up;
-use crate::surface::spec::{self, LoadOptions, DEFAULT_SURFACE, GENERATORS};
+use crate::surface::spec::{self, LoadOptions, DEFAULT_SURFACE};
 use crate::surface::stats::{slope_stats, SlopeStats};
 use crate::surface::Surface;
 
@@ -662,9 +662,4 @@ fn print_measurement(out: &mut dyn Write, m: &Measurement, json: bool) -> std::i
         "{:<6} θ={:<5} φ={:<5} G1={}  visible={:.9e} projected={:.9e}  {}  {:.3} s  [{}; {} facets]",
         m.method, m.theta_deg, m.phi_deg, g1, m.visible_area, m.projected_area, extra, m.seconds, m.boundary, m.counted_facets
     )
-}
-
-/// The generator names, for help texts.
-pub fn generators() -> &'static str {
-    GENERATORS
 }

@@ -448,8 +448,8 @@ impl<'g> Rasterizer<'g> {
         self.run(omega, resolution, false).map(|(c, _)| c)
     }
 
-    /// As [`Rasterizer::measure`], and also reads back the whole ID image (single-tile views
-    /// only): for checking the GPU counts against a CPU recount.
+    /// As [`Rasterizer::measure`], and also reads back the whole ID image (rendered as one tile, so
+    /// up to the adapter's texture limit): for G2 and for checking the counts against a CPU recount.
     pub fn measure_with_ids(
         &mut self,
         omega: [f64; 3],
