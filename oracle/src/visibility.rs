@@ -480,31 +480,15 @@ impl Ctx<'_> {
             // inside g is dropped, without copies or a depth test.
             if gf.w_min + sh.dw > ff.w_max + self.tau && !thin(&ff) && !thin(&gf) {
                 sc.out.clear();
-                for piece in sc.pieces.drain(..) {
-                    // Wholly outside one of g's edges: untouched (splitting it by g's lines would
-                    // only fragment it).
-                    let outside = (0..3)
-                        .any(|k| piece.verts.iter().all(|v| v.side(&sc.lines, base + k) <= 0));
-                    if outside {
-                        sc.out.push(piece);
-                        continue;
-                    }
-                    sc.parts.clear();
-                    let mut rest = Some(piece.clone());
-                    for k in 0..3 {
-                        let Some(r) = rest.take() else { break };
-                        let (right, left) = r.split_owned(&sc.lines, base + k, &mut sc.sides);
-                        if let Some(o) = right {
-                            sc.parts.push(o);
-                        }
-                        rest = left;
-                    }
-                    if rest.is_some() {
-                        sc.out.append(&mut sc.parts);
-                    } else {
-                        // It missed g after all (near a corner): keep it whole.
-                        sc.out.push(piece);
-                    }
+                for piece in &sc.pieces {
+                    cut_by_triangle(
+                        piece,
+                        &sc.lines,
+                        base,
+                        &mut sc.sides,
+                        &mut sc.parts,
+                        &mut sc.out,
+                    );
                 }
                 std::mem::swap(&mut sc.pieces, &mut sc.out);
                 perimeters += gf.perimeter;
@@ -520,27 +504,15 @@ impl Ctx<'_> {
             sc.out.clear();
             sc.inside.clear();
             for piece in &sc.pieces {
-                // Wholly outside one of g's edges: kept whole, not fragmented by g's lines.
-                if (0..3).any(|k| piece.verts.iter().all(|v| v.side(&sc.lines, base + k) <= 0)) {
-                    sc.out.push(piece.clone());
-                    continue;
-                }
-                sc.parts.clear();
-                let mut rest = Some(piece.clone());
-                for k in 0..3 {
-                    let Some(r) = rest.take() else { break };
-                    let (right, left) = r.split_owned(&sc.lines, base + k, &mut sc.sides);
-                    if let Some(o) = right {
-                        sc.parts.push(o);
-                    }
-                    rest = left;
-                }
-                match rest {
-                    Some(r) => {
-                        sc.out.append(&mut sc.parts);
-                        sc.inside.push(r);
-                    }
-                    None => sc.out.push(piece.clone()),
+                if let Some(r) = cut_by_triangle(
+                    piece,
+                    &sc.lines,
+                    base,
+                    &mut sc.sides,
+                    &mut sc.parts,
+                    &mut sc.out,
+                ) {
+                    sc.inside.push(r);
                 }
             }
             if sc.inside.is_empty() {
@@ -647,6 +619,44 @@ impl Ctx<'_> {
             edges,
             regions,
         })
+    }
+}
+
+/// Cuts `piece` by the edge lines `base..base + 3` of a counter-clockwise triangle: the parts
+/// outside it go to `out` and the part inside is returned. A piece that misses the triangle goes
+/// to `out` whole, not fragmented by the triangle's lines.
+fn cut_by_triangle(
+    piece: &Piece,
+    lines: &[Line],
+    base: u32,
+    sides: &mut Vec<i32>,
+    parts: &mut Vec<Piece>,
+    out: &mut Vec<Piece>,
+) -> Option<Piece> {
+    if (0..3).any(|k| piece.verts.iter().all(|v| v.side(lines, base + k) <= 0)) {
+        out.push(piece.clone());
+        return None;
+    }
+    parts.clear();
+    let mut rest = Some(piece.clone());
+    for k in 0..3 {
+        let Some(r) = rest.take() else { break };
+        let (right, left) = r.split_owned(lines, base + k, sides);
+        if let Some(o) = right {
+            parts.push(o);
+        }
+        rest = left;
+    }
+    match rest {
+        Some(inside) => {
+            out.append(parts);
+            Some(inside)
+        }
+        None => {
+            // It missed the triangle after all (near a corner).
+            out.push(piece.clone());
+            None
+        }
     }
 }
 
