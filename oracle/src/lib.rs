@@ -59,4 +59,6 @@ mod visibility;
 pub use boundary::{centroid_xy, Boundary};
 pub use error::OracleError;
 pub use frame::{Frame, GRID_BITS};
-pub use visibility::{estimated_bytes, visible_areas, visible_regions, Regions, Visibility};
+pub use visibility::{
+    bounds, bounds_centre, estimated_bytes, visible_areas, visible_regions, Regions, Visibility,
+};

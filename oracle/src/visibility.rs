@@ -131,19 +131,7 @@ fn compute(
             });
         }
     }
-    let mut lo = [f64::INFINITY; 3];
-    let mut hi = [f64::NEG_INFINITY; 3];
-    for p in positions {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
-    let centre = [
-        0.5 * (lo[0] + hi[0]),
-        0.5 * (lo[1] + hi[1]),
-        0.5 * (lo[2] + hi[2]),
-    ];
+    let centre = bounds_centre(positions);
     let mut frame = Frame::new(omega, centre)?;
 
     // Screen box of the surface (f64 is ample for choosing copies and the scale).
@@ -366,6 +354,29 @@ fn compute(
         },
         regions,
     ))
+}
+
+/// Axis-aligned bounds of positions: (min, max).
+pub fn bounds(positions: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// Centre of the bounds: what both methods subtract before projecting.
+pub fn bounds_centre(positions: &[[f64; 3]]) -> [f64; 3] {
+    let (lo, hi) = bounds(positions);
+    [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ]
 }
 
 /// One facet's result, grid units.

@@ -124,18 +124,7 @@ impl<'g> Rasterizer<'g> {
                 ),
             ));
         }
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in positions {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        let centre = [
-            0.5 * (lo[0] + hi[0]),
-            0.5 * (lo[1] + hi[1]),
-            0.5 * (lo[2] + hi[2]),
-        ];
+        let centre = facetvis_oracle::bounds_centre(positions);
         let counted: Vec<bool> = triangles
             .iter()
             .map(|t| boundary.counts(centroid_xy(t.map(|k| positions[k as usize]))))

@@ -164,11 +164,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     let mut ran = 0;
     for job in &batch.sweep {
         let dir = out.join(&job.name);
-        let s = load(job.surface.as_deref(), &LoadOptions::default())?;
-        let sname = job
-            .surface
-            .as_deref()
-            .unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let (s, sname, sha) = job_surface(job.surface.as_deref())?;
         let cfg = SweepConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,
@@ -178,10 +174,8 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             adapter: None,
             shard: Shard::WHOLE,
         };
-        let done = read_record::<SweepRecord>(&dir.join("sweep.json")).is_some_and(|r| {
-            r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256
-                && same_sweep(&r, &cfg)
-        });
+        let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
+            .is_some_and(|r| r.info.surface.sha256 == sha && same_sweep(&r, &cfg));
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
@@ -192,11 +186,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     }
     for job in &batch.study {
         let dir = out.join(&job.name);
-        let s = load(job.surface.as_deref(), &LoadOptions::default())?;
-        let sname = job
-            .surface
-            .as_deref()
-            .unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+        let (s, sname, sha) = job_surface(job.surface.as_deref())?;
         let cfg = StudyConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,
@@ -206,7 +196,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             target_error: job.target_error,
         };
         let done = read_record::<StudyRecord>(&dir.join("study.json")).is_some_and(|r| {
-            r.info.surface.sha256 == crate::report::provenance::SurfaceInfo::new(sname, &s).sha256
+            r.info.surface.sha256 == sha
                 && r.info.theta_deg == cfg.thetas
                 && r.info.phi_deg == cfg.phis
                 && r.info.resolutions == cfg.resolutions
@@ -222,6 +212,14 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         outcomes.push(Outcome::Done(job.name.clone()));
     }
     Ok(outcomes)
+}
+
+/// A job's surface, the name it is recorded under, and its content hash.
+fn job_surface(spec: Option<&str>) -> Result<(crate::surface::Surface, &str, String)> {
+    let s = load(spec, &LoadOptions::default())?;
+    let name = spec.unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
+    let sha = crate::report::provenance::SurfaceInfo::new(name, &s).sha256;
+    Ok((s, name, sha))
 }
 
 /// Whether a job runs now: not when finished (skipped) or past `--limit` (deferred).

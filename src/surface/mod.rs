@@ -106,15 +106,7 @@ impl Surface {
 
     /// Axis-aligned bounds: (min, max).
     pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
-        let mut lo = [f64::INFINITY; 3];
-        let mut hi = [f64::NEG_INFINITY; 3];
-        for p in &self.positions {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        (lo, hi)
+        facetvis_oracle::bounds(&self.positions)
     }
 
     /// A heightfield: every facet faces up (n_z > 0) and the facets' xy projections tile the
