@@ -77,6 +77,14 @@ impl BoundaryMode {
     }
 }
 
+/// Per facet, whether the boundary counts it (by its xy centroid): the facets whose statistics
+/// and areas a result is about. Front-facing is decided per direction, not here.
+pub fn counted_facets(s: &Surface, b: &Boundary) -> Vec<bool> {
+    (0..s.facet_count())
+        .map(|f| b.counts(facetvis_oracle::centroid_xy(s.corners(f))))
+        .collect()
+}
+
 fn next_up(x: f64) -> f64 {
     if x == 0.0 {
         f64::MIN_POSITIVE

@@ -1,10 +1,11 @@
 //! Microfacet-resolved quantities: binned G1 and distributions, and G2, for both methods.
 
+use facetvis::boundary::counted_facets;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::raster::{Gpu, Rasterizer};
 use facetvis::study::normals::{bin_rows, projected_areas, NormalBins};
-use facetvis::study::shadowing::{counted_facets, exact, raster};
+use facetvis::study::shadowing::{exact, raster};
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis_oracle::visible_areas;
 use std::sync::OnceLock;

@@ -235,7 +235,7 @@ pub fn run(
             .iter()
             .map(|&k| k as f64 * c.view.grid.pixel_area())
             .collect();
-        let counted = crate::study::shadowing::counted_facets(s, &b);
+        let counted = crate::boundary::counted_facets(s, &b);
         rows.extend(bin_rows(
             s,
             bins,

@@ -21,7 +21,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::boundary::BoundaryMode;
+use crate::boundary::{counted_facets, BoundaryMode};
 use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::Rasterizer;
@@ -71,16 +71,9 @@ fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f
         }
     }
     let f = if all > 0.0 { both / all } else { 0.0 };
-    let m = MeshSlopes::new(s);
+    let m = MeshSlopes::new(s, counted);
     let (lo, li) = (m.lambda(view), m.lambda(light));
     (f, f / ((1.0 + lo) * (1.0 + li)), f / (1.0 + lo + li))
-}
-
-/// The facets the boundary counts.
-pub fn counted_facets(s: &Surface, b: &facetvis_oracle::Boundary) -> Vec<bool> {
-    (0..s.facet_count())
-        .map(|f| b.counts(facetvis_oracle::centroid_xy(s.corners(f))))
-        .collect()
 }
 
 /// Area of the intersection of two counter-clockwise convex polygons (Sutherland–Hodgman).

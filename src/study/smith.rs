@@ -13,7 +13,7 @@ pub fn beckmann_lambda(alpha: f64, theta_deg: f64) -> f64 {
         return 0.0;
     }
     let a = 1.0 / (alpha * t);
-    (erf(a) - 1.0) / 2.0 + (-a * a).exp() / (2.0 * a * std::f64::consts::PI.sqrt())
+    (libm::erf(a) - 1.0) / 2.0 + (-a * a).exp() / (2.0 * a * std::f64::consts::PI.sqrt())
 }
 
 /// GGX Λ for a = 1/(α tan θ): (−1 + √(1 + 1/a²))/2.
@@ -24,44 +24,46 @@ pub fn ggx_lambda(alpha: f64, theta_deg: f64) -> f64 {
 }
 
 /// The mesh's own Smith Λ: (1/μ) Σᵢ wᵢ max(0, qᵢ − μ), μ = cot θ, qᵢ the facet's slope rising
-/// toward the viewer's azimuth, wᵢ its share of horizontal area (up-facing facets).
+/// toward the viewer's azimuth, wᵢ its share of horizontal area (up-facing counted facets).
 #[derive(Debug, Clone)]
 pub struct MeshSlopes {
-    /// (∂z/∂x, ∂z/∂y, weight) per up-facing facet, weights summing to 1.
+    /// (∂z/∂x, ∂z/∂y, weight) per up-facing counted facet, weights summing to 1.
     slopes: Vec<(f64, f64, f64)>,
-    /// Per-axis α = √2 · RMS slope (the Beckmann convention).
-    pub alpha_x: f64,
-    pub alpha_y: f64,
+    /// Slope covariance [σxx, σxy, σyy] of the same facets (`surface::stats`).
+    pub covariance: [f64; 3],
 }
 
 impl MeshSlopes {
-    pub fn new(s: &Surface) -> MeshSlopes {
+    /// The slopes of the up-facing facets that `counted` marks (the boundary's facets).
+    pub fn new(s: &Surface, counted: &[bool]) -> MeshSlopes {
         let mut v = Vec::new();
         let mut total = 0.0;
-        for i in 0..s.facet_count() {
+        for i in (0..s.facet_count()).filter(|&i| counted[i]) {
             let a = s.area_vector(i);
             if a[2] > 0.0 {
                 v.push((-a[0] / a[2], -a[1] / a[2], a[2]));
                 total += a[2];
             }
         }
-        let (mut sx, mut sy) = (0.0, 0.0);
         for e in &mut v {
             e.2 /= total.max(f64::MIN_POSITIVE);
-            sx += e.2 * e.0 * e.0;
-            sy += e.2 * e.1 * e.1;
         }
+        let st = crate::surface::stats::slope_stats_where(s, |i| counted[i]);
         MeshSlopes {
             slopes: v,
-            alpha_x: (2.0 * sx).sqrt(),
-            alpha_y: (2.0 * sy).sqrt(),
+            covariance: st.covariance,
         }
     }
 
-    /// α seen along azimuth φ: √(cos²φ αx² + sin²φ αy²).
+    /// The Beckmann α seen along azimuth φ, from the full slope covariance:
+    /// α(φ)² = 2 (cos²φ σxx + 2 cos φ sin φ σxy + sin²φ σyy), twice the variance of the slope
+    /// along φ (an isotropic Beckmann surface has per-axis slope variance α²/2).
     pub fn alpha(&self, phi_deg: f64) -> f64 {
         let (s, c) = phi_deg.to_radians().sin_cos();
-        (c * c * self.alpha_x * self.alpha_x + s * s * self.alpha_y * self.alpha_y).sqrt()
+        let [xx, xy, yy] = self.covariance;
+        (2.0 * (c * c * xx + 2.0 * c * s * xy + s * s * yy))
+            .max(0.0)
+            .sqrt()
     }
 
     pub fn lambda(&self, d: Direction) -> f64 {
@@ -102,48 +104,97 @@ impl SmithG1 {
     }
 }
 
-/// erf by Abramowitz–Stegun 7.1.26 refined with one Newton-free series switch: |error| < 1.2e-7.
-fn erf(x: f64) -> f64 {
-    // W. J. Cody's rational approximations would be tighter; 1e-7 is far below what G1 needs.
-    let t = 1.0 / (1.0 + 0.5 * x.abs());
-    let y = 1.0
-        - t * (-x * x - 1.26551223
-            + t * (1.00002368
-                + t * (0.37409196
-                    + t * (0.09678418
-                        + t * (-0.18628806
-                            + t * (0.27886807
-                                + t * (-1.13520398
-                                    + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
-            .exp();
-    if x >= 0.0 {
-        y
-    } else {
-        -y
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::surface::generate::VGroove;
 
-    #[test]
-    fn analytic_models_behave() {
-        assert_eq!(ggx_lambda(0.5, 0.0), 0.0);
-        assert!(beckmann_lambda(0.5, 0.0).abs() < 1e-12);
-        // Known value: Beckmann α = 1, θ = 45° (a = 1): Λ = (erf 1 − 1)/2 + e⁻¹/(2√π).
-        let want =
-            (0.8427007929497149 - 1.0) / 2.0 + (-1f64).exp() / (2.0 * std::f64::consts::PI.sqrt());
-        assert!((beckmann_lambda(1.0, 45.0) - want).abs() < 1e-6);
-        // GGX α = 1, θ = 45°: (−1 + √2)/2.
-        assert!((ggx_lambda(1.0, 45.0) - (2f64.sqrt() - 1.0) / 2.0).abs() < 1e-12);
-        assert!((erf(0.5) - 0.5204998778130465).abs() < 2e-7);
+    /// Smith's Λ from its definition, by quadrature and not by the closed forms under test:
+    /// Λ(μ) = (1/μ) ∫_μ^∞ (q − μ) P(q) dq with P the 1-D marginal of the slope distribution
+    /// along the azimuth, μ = cot θ. The substitution q = μ + tan u maps the tail onto
+    /// [0, π/2); a midpoint rule of 400 000 points is exact to far below 1e-9 here.
+    fn lambda_by_quadrature(p: impl Fn(f64) -> f64, theta_deg: f64) -> f64 {
+        let mu = 1.0 / theta_deg.to_radians().tan();
+        let n = 400_000;
+        let h = std::f64::consts::FRAC_PI_2 / n as f64;
+        let sum: f64 = (0..n)
+            .map(|k| {
+                let u = (k as f64 + 0.5) * h;
+                let (t, c) = (u.tan(), u.cos());
+                t * p(mu + t) / (c * c)
+            })
+            .sum();
+        sum * h / mu
     }
 
     #[test]
-    fn mesh_smith_equals_the_vgroove_closed_form() {
-        // For a symmetric V-groove, the mesh's own Smith G1 is the V-cavity closed form.
+    fn analytic_lambdas_match_the_smith_integral_by_quadrature() {
+        let pi = std::f64::consts::PI;
+        for alpha in [0.2, 0.5, 1.0] {
+            // Beckmann: P(q) = exp(−q²/α²)/(α√π); GGX: P(q) = α²/(2(α² + q²)^{3/2}).
+            let beck = |q: f64| (-(q * q) / (alpha * alpha)).exp() / (alpha * pi.sqrt());
+            let ggx = |q: f64| alpha * alpha / (2.0 * (alpha * alpha + q * q).powf(1.5));
+            for theta in [20.0, 45.0, 70.0, 85.0, 89.0] {
+                let (b, g) = (beckmann_lambda(alpha, theta), ggx_lambda(alpha, theta));
+                let (bq, gq) = (
+                    lambda_by_quadrature(beck, theta),
+                    lambda_by_quadrature(ggx, theta),
+                );
+                assert!(
+                    (b - bq).abs() <= 1e-9 * (1.0 + bq),
+                    "Beckmann α={alpha} θ={theta}: {b} vs {bq}"
+                );
+                assert!(
+                    (g - gq).abs() <= 1e-9 * (1.0 + gq),
+                    "GGX α={alpha} θ={theta}: {g} vs {gq}"
+                );
+            }
+        }
+        assert_eq!(ggx_lambda(0.5, 0.0), 0.0);
+        assert!(beckmann_lambda(0.5, 0.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rotated_vgrooves_have_the_closed_form_alpha_and_smith() {
+        // Grooves of slope m whose slope direction is the x axis rotated by `angle`: the slope
+        // along azimuth φ is ±m·cos(φ − angle), so α(φ) = √2·m·|cos(φ − angle)|, 0 along the
+        // grooves, and the mesh's own Smith is the V-cavity closed form at φ − angle.
+        let m = 30f64.to_radians().tan();
+        for angle in [0.0, 30.0, 45.0, 60.0, 90.0, 135.0] {
+            let s = VGroove {
+                slope_deg: 30.0,
+                periods: 8,
+                angle_deg: angle,
+            }
+            .build("v")
+            .unwrap();
+            let sl = MeshSlopes::new(&s, &vec![true; s.facet_count()]);
+            for phi in [0.0, 45.0, 90.0, 135.0, 200.0, angle + 90.0] {
+                let want = 2f64.sqrt() * m * (phi - angle).to_radians().cos().abs();
+                let got = sl.alpha(phi);
+                assert!(
+                    (got - want).abs() < 1e-9,
+                    "angle {angle} φ={phi}: α {got} vs {want}"
+                );
+                for theta in [40.0, 75.0] {
+                    let d = Direction::new(theta, phi).unwrap();
+                    let g = SmithG1::of(&sl, d);
+                    let cf = VGroove::closed_form_g1(30.0, theta, phi - angle);
+                    assert!(
+                        (g.mesh - cf).abs() < 1e-9,
+                        "angle {angle} φ={phi} θ={theta}: {} vs {cf}",
+                        g.mesh
+                    );
+                }
+            }
+            // Looking along the grooves nothing is masked, and the analytic models agree.
+            let along = SmithG1::of(&sl, Direction::new(75.0, angle + 90.0).unwrap());
+            assert!((along.beckmann - 1.0).abs() < 1e-9 && (along.ggx - 1.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn mesh_slopes_count_only_the_boundary_facets() {
         let s = VGroove {
             slope_deg: 30.0,
             periods: 4,
@@ -151,13 +202,14 @@ mod tests {
         }
         .build("v")
         .unwrap();
-        let m = MeshSlopes::new(&s);
-        for t in [10.0, 40.0, 70.0, 85.0] {
-            let d = Direction::new(t, 0.0).unwrap();
-            let g = SmithG1::of(&m, d).mesh;
-            let want = VGroove::closed_form_g1(30.0, t, 0.0);
-            assert!((g - want).abs() < 1e-12, "θ={t}: {g} vs {want}");
-        }
-        assert!((m.alpha(0.0) - 2f64.sqrt() * 30f64.to_radians().tan()).abs() < 1e-12);
+        // Keep only the facets rising toward +x: Λ toward −x vanishes, α keeps its value.
+        let rising: Vec<bool> = (0..s.facet_count())
+            .map(|f| s.area_vector(f)[0] < 0.0)
+            .collect();
+        let sl = MeshSlopes::new(&s, &rising);
+        assert_eq!(sl.lambda(Direction::new(70.0, 180.0).unwrap()), 0.0);
+        assert!(sl.lambda(Direction::new(70.0, 0.0).unwrap()) > 0.0);
+        // One slope only: zero variance about its mean.
+        assert!(sl.alpha(0.0) < 1e-9, "{}", sl.alpha(0.0));
     }
 }

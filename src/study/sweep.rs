@@ -66,7 +66,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
         None => None,
     };
-    let slopes = MeshSlopes::new(s);
+    let slopes = MeshSlopes::new(s, &crate::boundary::counted_facets(s, &boundary));
     let mine: Vec<(usize, Direction)> = dirs
         .iter()
         .copied()

@@ -15,6 +15,13 @@ pub struct SlopeStats {
     /// Area-weighted mean slopes (zero for a periodic surface).
     pub mean_slope_x: f64,
     pub mean_slope_y: f64,
+    /// Slope covariance about the mean slopes, [σxx, σxy, σyy] (unit-free): the second
+    /// moments that anisotropic (striated) surfaces differ in.
+    pub covariance: [f64; 3],
+    /// Principal axes of the covariance: RMS slope along each (largest first) and the azimuth
+    /// of the first from +x toward +y, in degrees in (−90, 90].
+    pub principal_rms: [f64; 2],
+    pub principal_azimuth_deg: f64,
     /// Σ horizontal area of the up-facing facets.
     pub horizontal_area: f64,
     /// Facets with n_z ≤ 0 (overhangs, walls), left out of the statistics.
@@ -22,9 +29,14 @@ pub struct SlopeStats {
 }
 
 pub fn slope_stats(s: &Surface) -> SlopeStats {
-    let (mut w, mut sx, mut sy, mut sxx, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    slope_stats_where(s, |_| true)
+}
+
+/// Slope statistics over the up-facing facets that `keep` accepts (those a boundary counts).
+pub fn slope_stats_where(s: &Surface, keep: impl Fn(usize) -> bool) -> SlopeStats {
+    let (mut w, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     let mut skipped = 0;
-    for i in 0..s.facet_count() {
+    for i in (0..s.facet_count()).filter(|&i| keep(i)) {
         let a = s.area_vector(i);
         if a[2] <= 0.0 {
             skipped += 1;
@@ -37,16 +49,54 @@ pub fn slope_stats(s: &Surface) -> SlopeStats {
         sy += a[2] * gy;
         sxx += a[2] * gx * gx;
         syy += a[2] * gy * gy;
+        sxy += a[2] * gx * gy;
     }
     let d = if w > 0.0 { w } else { 1.0 };
     let (rx, ry) = ((sxx / d).sqrt(), (syy / d).sqrt());
+    let (mx, my) = (sx / d, sy / d);
+    let cov = [sxx / d - mx * mx, sxy / d - mx * my, syy / d - my * my];
+    let (l1, l2, az) = principal(cov);
     SlopeStats {
         rms_slope_x: rx,
         rms_slope_y: ry,
         alpha: (rx * rx + ry * ry).sqrt(),
-        mean_slope_x: sx / d,
-        mean_slope_y: sy / d,
+        // (rms_slope_x, rms_slope_y are raw moments; the covariance is central.)
+        mean_slope_x: mx,
+        mean_slope_y: my,
+        covariance: cov,
+        principal_rms: [l1.max(0.0).sqrt(), l2.max(0.0).sqrt()],
+        principal_azimuth_deg: az,
         horizontal_area: w,
         non_upward_facets: skipped,
+    }
+}
+
+/// Eigenvalues (largest first) of the symmetric 2 × 2 matrix [[a, b], [b, c]] and the azimuth
+/// of the first eigenvector in degrees, in (−90, 90].
+fn principal([a, b, c]: [f64; 3]) -> (f64, f64, f64) {
+    let mean = 0.5 * (a + c);
+    let r = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let az = 0.5 * (2.0 * b).atan2(a - c);
+    let mut deg = az.to_degrees();
+    if deg <= -90.0 {
+        deg += 180.0;
+    }
+    (mean + r, mean - r, deg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn principal_axes_of_a_rotated_diagonal_matrix() {
+        // diag(4, 1) rotated by 30°: R diag R^T.
+        let (s, c) = 30f64.to_radians().sin_cos();
+        let m = [4.0 * c * c + s * s, 3.0 * s * c, 4.0 * s * s + c * c];
+        let (l1, l2, az) = principal(m);
+        assert!((l1 - 4.0).abs() < 1e-12 && (l2 - 1.0).abs() < 1e-12);
+        assert!((az - 30.0).abs() < 1e-9, "{az}");
+        let (_, _, az) = principal([1.0, 0.0, 3.0]);
+        assert!((az - 90.0).abs() < 1e-12, "{az}");
     }
 }
