@@ -9,6 +9,7 @@ use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::measurement::Measurement;
+use crate::surface::height_grid::Split;
 use crate::surface::heightmap::HeightmapScale;
 use crate::surface::obj::Up;
 use crate::surface::spec::{self, LoadOptions, DEFAULT_SURFACE};
@@ -169,6 +170,15 @@ pub enum Command {
         #[arg(long, default_value = "facetvis-out/g2")]
         out: std::path::PathBuf,
     },
+    /// Write a surface, generated or read, for other tools: X3P (grid surfaces) or OBJ (any
+    /// mesh), chosen by the extension of --out. Both read back to the same mesh.
+    Export {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        /// The file to write: FILE.x3p or FILE.obj.
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// Run a batch file of sweeps and studies; finished jobs are skipped on a rerun.
     Batch {
         file: std::path::PathBuf,
@@ -202,7 +212,7 @@ pub enum Method {
 pub struct SurfaceArgs {
     /// A generator spec (flat:n=N, vgroove:slope=DEG,periods=K[,angle=DEG],
     /// sinusoid:amplitude=A,wavelength=W,n=N, gaussian:n=N,alpha=A,corr=C,seed=S) or a file
-    /// (.obj, or a .png/.tif heightmap). Default: the built-in Gaussian surface.
+    /// (.obj, a .png/.tif heightmap, or an .x3p scan). Default: the built-in Gaussian surface.
     pub surface: Option<String>,
     /// OBJ files: which axis is up.
     #[arg(long, value_enum, default_value_t = Up::Z)]
@@ -213,6 +223,35 @@ pub struct SurfaceArgs {
     /// Heightmaps: height units per pixel value.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub height_scale: f64,
+    /// Grid files (heightmaps, X3P): cut each cell along (i+1, j)–(i, j+1) (anti), along
+    /// (i, j)–(i+1, j+1) (main), or into four triangles around its centre (centre).
+    #[arg(long, value_enum, default_value_t = SplitArg::Anti)]
+    pub split: SplitArg,
+    /// Grid files: fill missing points by harmonic interpolation instead of leaving out the
+    /// facets that touch them.
+    #[arg(long)]
+    pub fill_missing: bool,
+    /// X3P: read the point data even when its MD5 sum does not match main.xml's.
+    #[arg(long)]
+    pub no_checksum: bool,
+}
+
+/// `--split`, as the command line names the splits.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SplitArg {
+    Anti,
+    Main,
+    Centre,
+}
+
+impl From<SplitArg> for Split {
+    fn from(s: SplitArg) -> Split {
+        match s {
+            SplitArg::Anti => Split::Anti,
+            SplitArg::Main => Split::Main,
+            SplitArg::Centre => Split::Centre,
+        }
+    }
 }
 
 #[derive(Args, Debug, Clone, Copy)]
@@ -265,6 +304,9 @@ impl SurfaceArgs {
                 dy,
                 height_scale: self.height_scale,
             },
+            split: self.split.into(),
+            fill_missing: self.fill_missing,
+            skip_checksum: self.no_checksum,
         })
     }
 
@@ -277,6 +319,14 @@ impl SurfaceArgs {
         }
         if dup > 0 {
             eprintln!("facetvis: warning: {}: {dup} duplicate facets (coplanar overlaps: the lower index is in front)", self.name());
+        }
+        let (left, share) = s.left_out();
+        if left > 0 {
+            eprintln!(
+                "facetvis: warning: {}: {left} facets ({:.2} %) left out: a corner is a missing point (they neither count nor occlude; --fill-missing fills the holes)",
+                self.name(),
+                100.0 * share
+            );
         }
         Ok(s)
     }
@@ -294,6 +344,24 @@ pub struct Info {
     pub periodic: bool,
     pub period: Option<[f64; 2]>,
     pub slopes: SlopeStats,
+    /// The height grid of a grid surface (X3P, heightmap, grid generator).
+    pub grid: Option<GridInfo>,
+    /// What an X3P file says about itself.
+    pub scan: Option<crate::surface::x3p::ScanInfo>,
+}
+
+/// A grid surface's grid, in the file's length unit (metres for X3P).
+#[derive(Debug, Serialize)]
+pub struct GridInfo {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+    pub split: Split,
+    pub missing_points: usize,
+    pub filled_points: usize,
+    pub left_out_facets: usize,
+    pub left_out_share: f64,
 }
 
 pub fn info(name: &str, s: &Surface) -> Info {
@@ -308,6 +376,18 @@ pub fn info(name: &str, s: &Surface) -> Info {
         periodic: s.period.is_some(),
         period: s.period,
         slopes: slope_stats(s),
+        grid: s.grid.as_ref().map(|g| GridInfo {
+            nx: g.grid.nx,
+            ny: g.grid.ny,
+            dx: g.grid.dx,
+            dy: g.grid.dy,
+            split: g.split,
+            missing_points: g.grid.missing(),
+            filled_points: g.filled,
+            left_out_facets: g.left_out,
+            left_out_share: s.left_out().1,
+        }),
+        scan: s.grid.as_ref().and_then(|g| g.scan.clone()),
     }
 }
 
@@ -328,13 +408,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 writeln!(out, "vertices     {}", i.vertices).map_err(io)?;
                 writeln!(
                     out,
-                    "bounds       [{:.6}, {:.6}] × [{:.6}, {:.6}] × [{:.6}, {:.6}]",
-                    lo(&i, 0),
-                    hi(&i, 0),
-                    lo(&i, 1),
-                    hi(&i, 1),
-                    lo(&i, 2),
-                    hi(&i, 2)
+                    "bounds       [{}, {}] × [{}, {}] × [{}, {}]",
+                    length(lo(&i, 0)),
+                    length(hi(&i, 0)),
+                    length(lo(&i, 1)),
+                    length(hi(&i, 1)),
+                    length(lo(&i, 2)),
+                    length(hi(&i, 2))
                 )
                 .map_err(io)?;
                 writeln!(out, "heightfield  {}", yes(i.heightfield)).map_err(io)?;
@@ -344,11 +424,74 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                     }
                     None => writeln!(out, "periodic     no").map_err(io)?,
                 }
+                if let Some(g) = &i.grid {
+                    writeln!(
+                        out,
+                        "grid         {} × {} points, dx {} dy {} ({}), split {}",
+                        g.nx,
+                        g.ny,
+                        g.dx,
+                        g.dy,
+                        if i.scan.is_some() {
+                            "metres"
+                        } else {
+                            "file units"
+                        },
+                        g.split.name()
+                    )
+                    .map_err(io)?;
+                    writeln!(
+                        out,
+                        "missing      {} points ({:.2} %), {} filled; {} facets left out ({:.2} %)",
+                        g.missing_points,
+                        100.0 * g.missing_points as f64 / (g.nx * g.ny) as f64,
+                        g.filled_points,
+                        g.left_out_facets,
+                        100.0 * g.left_out_share
+                    )
+                    .map_err(io)?;
+                }
+                if let Some(sc) = &i.scan {
+                    writeln!(
+                        out,
+                        "x3p          {} (CZ type {}, checksum {}), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
+                        sc.main_xml, sc.data_type, sc.checksum, sc.offset[0], sc.offset[1], sc.offset[2]
+                    )
+                    .map_err(io)?;
+                    for (k, v) in [
+                        ("instrument", &sc.instrument),
+                        ("probe", &sc.probing_system),
+                        ("date", &sc.date),
+                        ("creator", &sc.creator),
+                    ] {
+                        if let Some(v) = v {
+                            writeln!(out, "{k:<12} {v}").map_err(io)?;
+                        }
+                    }
+                    if let Some(m) = &sc.mask {
+                        writeln!(
+                            out,
+                            "mask         {} annotations ({}), background {}, image {} (ignored)",
+                            m.annotations.len(),
+                            m.annotations.join(", "),
+                            m.background.as_deref().unwrap_or("—"),
+                            m.image.as_deref().unwrap_or("—")
+                        )
+                        .map_err(io)?;
+                    }
+                }
                 let st = &i.slopes;
                 writeln!(
                     out,
                     "rms slope    x {:.6}  y {:.6}  (realized Beckmann α = {:.6})",
                     st.rms_slope_x, st.rms_slope_y, st.alpha
+                )
+                .map_err(io)?;
+                let c = st.covariance;
+                writeln!(
+                    out,
+                    "slope cov    σxx {:.6}  σxy {:.6}  σyy {:.6}; principal RMS {:.6} at {:.1}°, {:.6} across",
+                    c[0], c[1], c[2], st.principal_rms[0], st.principal_azimuth_deg, st.principal_rms[1]
                 )
                 .map_err(io)?;
                 if st.non_upward_facets > 0 {
@@ -597,6 +740,25 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
             }
         }
+        Command::Export { surface, out: path } => {
+            let s = surface.load()?;
+            let ext = path
+                .extension()
+                .and_then(|e| e.to_str())
+                .map(str::to_ascii_lowercase);
+            let bytes = match ext.as_deref() {
+                Some("x3p") => crate::surface::export::to_x3p(surface.name(), &s)?,
+                Some("obj") => crate::surface::export::to_obj(surface.name(), &s),
+                _ => {
+                    return Err(Error::new(
+                        format!("--out {}", path.display()),
+                        "the file must end in .x3p or .obj",
+                    ))
+                }
+            };
+            crate::report::atomic::write(&path, &bytes)?;
+            writeln!(out, "wrote {} ({} facets)", path.display(), s.facet_count()).map_err(io)?;
+        }
         Command::Batch {
             file,
             out: dir,
@@ -634,6 +796,16 @@ fn methods_of(m: Method) -> crate::study::Methods {
     crate::study::Methods {
         exact: m != Method::Raster,
         raster: m != Method::Exact,
+    }
+}
+
+/// A length for people: six decimals, or six significant digits when it is small (scans in
+/// metres).
+fn length(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-2 {
+        format!("{x:.6e}")
+    } else {
+        format!("{x:.6}")
     }
 }
 

@@ -353,3 +353,111 @@ fn not_enough_memory() {
     );
     no_files_left(&out);
 }
+
+/// An X3P archive made here: `main.xml` and the point data under `bindata/`.
+fn x3p_archive(xml: &str, data: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut out = std::io::Cursor::new(Vec::new());
+    let mut z = zip::ZipWriter::new(&mut out);
+    let o = zip::write::SimpleFileOptions::default();
+    z.start_file("main.xml", o).unwrap();
+    z.write_all(xml.as_bytes()).unwrap();
+    z.start_file("bindata/data.bin", o).unwrap();
+    z.write_all(data).unwrap();
+    z.finish().unwrap();
+    out.into_inner()
+}
+
+/// main.xml of a 2 × 2 grid of f64 heights, with `fix` applied to the text.
+fn x3p_xml(fix: &[(&str, &str)]) -> String {
+    let mut x = "<?xml version=\"1.0\"?><p:ISO5436_2 xmlns:p=\"http://www.opengps.eu/2008/ISO5436_2\"><Record1><FeatureType>SUR</FeatureType><Axes><CX><AxisType>I</AxisType><DataType>D</DataType><Increment>1e-6</Increment><Offset>0</Offset></CX><CY><AxisType>I</AxisType><DataType>D</DataType><Increment>2e-6</Increment></CY><CZ><AxisType>A</AxisType><DataType>D</DataType></CZ></Axes></Record1><Record3><MatrixDimension><SizeX>2</SizeX><SizeY>2</SizeY><SizeZ>1</SizeZ></MatrixDimension><DataLink><PointDataLink>bindata/data.bin</PointDataLink><MD5ChecksumPointData>SUM</MD5ChecksumPointData></DataLink></Record3></p:ISO5436_2>".to_string();
+    for (a, b) in fix {
+        assert!(x.contains(a), "{a}");
+        x = x.replace(a, b);
+    }
+    x
+}
+
+fn heights() -> Vec<u8> {
+    [0.0f64, 1e-6, 2e-6, 0.5e-6]
+        .iter()
+        .flat_map(|v| v.to_le_bytes())
+        .collect()
+}
+
+/// The MD5 sum of `heights()`, computed once with Python's hashlib.
+const HEIGHTS_MD5: &str = "63f7c997848ff402d8a54ea8b42e1129";
+
+#[test]
+fn corrupted_or_unsupported_x3p_files() {
+    let d = tempfile::tempdir().unwrap();
+    let ok = x3p_archive(&x3p_xml(&[("SUM", HEIGHTS_MD5)]), &heights());
+    let good = file(d.path(), "good.x3p", &ok);
+    let o = run(&["info", &good], &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A truncated archive.
+    let t = file(d.path(), "truncated.x3p", &ok[..ok.len() / 2]);
+    assert_bad(&["info", &t], &t, "not a readable X3P (zip) archive");
+    // Bad XML.
+    let x = file(
+        d.path(),
+        "xml.x3p",
+        &x3p_archive("<p:ISO5436_2><Record1>", &heights()),
+    );
+    assert_bad(&["info", &x], &x, "not well-formed XML");
+    // Point data of the wrong size.
+    let w = file(
+        d.path(),
+        "size.x3p",
+        &x3p_archive(&x3p_xml(&[("SUM", HEIGHTS_MD5)]), &heights()[..24]),
+    );
+    assert_bad(
+        &["info", &w],
+        &w,
+        "holds 24 bytes, but 2 × 2 points of type D need 32",
+    );
+    // A wrong checksum: both sums named; --no-checksum goes on.
+    let bad_sum = "00112233445566778899aabbccddeeff";
+    let c = file(
+        d.path(),
+        "sum.x3p",
+        &x3p_archive(&x3p_xml(&[("SUM", bad_sum)]), &heights()),
+    );
+    assert_bad(
+        &["info", &c],
+        &c,
+        &format!("has MD5 {HEIGHTS_MD5}, main.xml says {bad_sum}"),
+    );
+    assert!(run(&["info", &c, "--no-checksum"], &[]).status.success());
+    // A profile, an absolute x axis, SizeZ 2, no data link, a missing data file.
+    for (n, fix, problem) in [
+        (
+            "prf.x3p",
+            ("<FeatureType>SUR", "<FeatureType>PRF"),
+            "feature type PRF",
+        ),
+        (
+            "abs.x3p",
+            ("<CX><AxisType>I", "<CX><AxisType>A"),
+            "x axis is of type 'A'",
+        ),
+        ("z2.x3p", ("<SizeZ>1", "<SizeZ>2"), "SizeZ is 2"),
+        (
+            "nolink.x3p",
+            ("<PointDataLink>bindata/data.bin</PointDataLink>", ""),
+            "no <PointDataLink>",
+        ),
+        (
+            "nofile.x3p",
+            ("bindata/data.bin</", "bindata/other.bin</"),
+            "bindata/other.bin that main.xml links to is missing",
+        ),
+    ] {
+        let p = file(
+            d.path(),
+            n,
+            &x3p_archive(&x3p_xml(&[fix, ("SUM", HEIGHTS_MD5)]), &heights()),
+        );
+        assert_bad(&["masking", &p, "--theta", "30"], &p, problem);
+    }
+}

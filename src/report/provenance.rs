@@ -21,6 +21,19 @@ pub struct SurfaceInfo {
     pub rms_slope_x: f64,
     pub rms_slope_y: f64,
     pub alpha: f64,
+    /// Grid files: how the grid was meshed and what of it was left out.
+    #[serde(default)]
+    pub grid: Option<GridRecord>,
+}
+
+/// How a grid surface (X3P, heightmap) was meshed: its split, the facets left out because a
+/// corner is a missing point (and their share of the grid's facets), the points filled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GridRecord {
+    pub split: crate::surface::height_grid::Split,
+    pub left_out_facets: usize,
+    pub left_out_share: f64,
+    pub filled_points: usize,
 }
 
 impl SurfaceInfo {
@@ -39,6 +52,12 @@ impl SurfaceInfo {
             rms_slope_x: st.rms_slope_x,
             rms_slope_y: st.rms_slope_y,
             alpha: st.alpha,
+            grid: s.grid.as_ref().map(|g| GridRecord {
+                split: g.split,
+                left_out_facets: g.left_out,
+                left_out_share: s.left_out().1,
+                filled_points: g.filled,
+            }),
         }
     }
 }

@@ -7,7 +7,10 @@
 //!
 //! [[sweep]]
 //! name = "gauss-periodic"
-//! surface = "gaussian:n=64,seed=2"      # a spec or a file; default: the built-in surface
+//! surface = "gaussian:n=64,seed=2"      # a spec or a file (OBJ, heightmap, X3P); default:
+//!                                       # the built-in surface
+//! split = "anti"                        # grid files: anti | main | centre
+//! fill_missing = false                  # grid files: fill missing points
 //! theta = "0:80:10"
 //! phi = "0,45"
 //! method = "both"                       # exact | raster | both
@@ -34,6 +37,7 @@ use crate::study::grid::{parse_angles, Shard};
 use crate::study::resolution::{StudyConfig, StudyRecord};
 use crate::study::sweep::{SweepConfig, SweepRecord};
 use crate::study::Methods;
+use crate::surface::height_grid::Split;
 use crate::surface::spec::{load, LoadOptions};
 
 #[derive(Debug, Deserialize)]
@@ -51,6 +55,10 @@ pub struct BatchFile {
 pub struct SweepJob {
     pub name: String,
     pub surface: Option<String>,
+    #[serde(default)]
+    pub split: Split,
+    #[serde(default)]
+    pub fill_missing: bool,
     pub theta: String,
     #[serde(default = "zero")]
     pub phi: String,
@@ -68,6 +76,10 @@ pub struct SweepJob {
 pub struct StudyJob {
     pub name: String,
     pub surface: Option<String>,
+    #[serde(default)]
+    pub split: Split,
+    #[serde(default)]
+    pub fill_missing: bool,
     pub theta: String,
     #[serde(default = "zero")]
     pub phi: String,
@@ -164,7 +176,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     let mut ran = 0;
     for job in &batch.sweep {
         let dir = out.join(&job.name);
-        let (s, sname, sha) = job_surface(job.surface.as_deref())?;
+        let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
         let cfg = SweepConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,
@@ -175,7 +187,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             shard: Shard::WHOLE,
         };
         let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
-            .is_some_and(|r| r.info.surface.sha256 == sha && same_sweep(&r, &cfg));
+            .is_some_and(|r| r.info.surface == surf && same_sweep(&r, &cfg));
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
@@ -186,7 +198,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     }
     for job in &batch.study {
         let dir = out.join(&job.name);
-        let (s, sname, sha) = job_surface(job.surface.as_deref())?;
+        let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
         let cfg = StudyConfig {
             thetas: parse_angles("theta", &job.theta)?,
             phis: parse_angles("phi", &job.phi)?,
@@ -196,7 +208,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             target_error: job.target_error,
         };
         let done = read_record::<StudyRecord>(&dir.join("study.json")).is_some_and(|r| {
-            r.info.surface.sha256 == sha
+            r.info.surface == surf
                 && r.info.theta_deg == cfg.thetas
                 && r.info.phi_deg == cfg.phis
                 && r.info.resolutions == cfg.resolutions
@@ -214,12 +226,25 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     Ok(outcomes)
 }
 
-/// A job's surface, the name it is recorded under, and its content hash.
-fn job_surface(spec: Option<&str>) -> Result<(crate::surface::Surface, &str, String)> {
-    let s = load(spec, &LoadOptions::default())?;
+/// A job's surface, the name it is recorded under, and its record (content hash, meshing).
+fn job_surface(
+    spec: Option<&str>,
+    split: Split,
+    fill_missing: bool,
+) -> Result<(
+    crate::surface::Surface,
+    &str,
+    crate::report::provenance::SurfaceInfo,
+)> {
+    let opts = LoadOptions {
+        split,
+        fill_missing,
+        ..LoadOptions::default()
+    };
+    let s = load(spec, &opts)?;
     let name = spec.unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
-    let sha = crate::report::provenance::SurfaceInfo::new(name, &s).sha256;
-    Ok((s, name, sha))
+    let info = crate::report::provenance::SurfaceInfo::new(name, &s);
+    Ok((s, name, info))
 }
 
 /// Whether a job runs now: not when finished (skipped) or past `--limit` (deferred).

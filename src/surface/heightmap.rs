@@ -4,13 +4,17 @@
 //! (c·dx, (H − 1 − r)·dy, value·S): the image's **bottom row is y = 0**, so the picture shown
 //! north-up is the surface seen from above with +x right and +y up. 8- and 16-bit values are
 //! taken as integers (0–255, 0–65535) times the height scale S; float values as they are times
-//! S. Cells are split into two counter-clockwise triangles along (c, r+1)–(c+1, r). A heightmap
-//! is a finite patch (not periodic).
+//! S, and a NaN or infinite float value is a missing point. The image becomes the height grid
+//! of point (i, j) = (column c, y) (see [`crate::surface::height_grid`]), meshed by the split
+//! asked for (default `anti`, along (c+1, y)–(c, y+1)), so an image and an X3P scan of the same
+//! heights give the same mesh. A heightmap is a finite patch (not periodic).
 
 use std::io::Cursor;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::surface::height_grid::HeightGrid;
+use crate::surface::spec::LoadOptions;
 use crate::surface::Surface;
 
 /// Grid spacing and vertical scale of a heightmap.
@@ -39,8 +43,17 @@ pub fn read_heightmap(path: &Path, scale: HeightmapScale) -> Result<Surface> {
     read_heightmap_bytes(&name, &bytes, scale)
 }
 
-/// Decodes heightmap bytes (PNG or TIFF); `name` names the input in errors.
+/// Decodes heightmap bytes (PNG or TIFF) with the default split; `name` names the input.
 pub fn read_heightmap_bytes(name: &str, bytes: &[u8], scale: HeightmapScale) -> Result<Surface> {
+    let opts = LoadOptions {
+        heightmap: scale,
+        ..LoadOptions::default()
+    };
+    super::spec::grid_surface(name, heightmap_grid(name, bytes, scale)?, &opts, None)
+}
+
+/// Decodes heightmap bytes (PNG or TIFF) into a height grid (missing points kept as NaN).
+pub fn heightmap_grid(name: &str, bytes: &[u8], scale: HeightmapScale) -> Result<HeightGrid> {
     let (w, h, values) = if bytes.starts_with(b"II*\0") || bytes.starts_with(b"MM\0*") {
         read_tiff(name, bytes)?
     } else {
@@ -52,44 +65,28 @@ pub fn read_heightmap_bytes(name: &str, bytes: &[u8], scale: HeightmapScale) -> 
             format!("a heightmap needs at least 2 × 2 pixels, this one is {w} × {h}"),
         ));
     }
-    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
-        return Err(Error::new(
-            name,
-            format!("pixel {} has a NaN or infinite height", i),
-        ));
-    }
-    from_grid(name, w, h, &values, scale)
-}
-
-/// Builds the mesh from row-major values (row 0 = top of the image).
-pub fn from_grid(
-    name: &str,
-    w: usize,
-    h: usize,
-    values: &[f64],
-    s: HeightmapScale,
-) -> Result<Surface> {
-    let mut pos = Vec::with_capacity(w * h);
-    // Vertex (c, y) with y = 0 at the bottom row.
+    // Grid row y = 0 is the image's bottom row.
+    let mut z = Vec::with_capacity(w * h);
     for y in 0..h {
         let r = h - 1 - y;
-        for c in 0..w {
-            pos.push([
-                c as f64 * s.dx,
-                y as f64 * s.dy,
-                values[r * w + c] * s.height_scale,
-            ]);
-        }
+        z.extend(
+            values[r * w..(r + 1) * w]
+                .iter()
+                .map(|v| v * scale.height_scale),
+        );
     }
-    let id = |c: usize, y: usize| (y * w + c) as u32;
-    let mut tri = Vec::with_capacity(2 * (w - 1) * (h - 1));
-    for y in 0..h - 1 {
-        for c in 0..w - 1 {
-            tri.push([id(c, y), id(c + 1, y), id(c, y + 1)]);
-            tri.push([id(c + 1, y), id(c + 1, y + 1), id(c, y + 1)]);
-        }
+    if let Some(k) =
+        (0..z.len()).find(|&k| !z[k].is_finite() && values[k % w + (h - 1 - k / w) * w].is_finite())
+    {
+        return Err(Error::new(
+            name,
+            format!(
+                "pixel {k}: the height scale {} takes its height past the f64 range",
+                scale.height_scale
+            ),
+        ));
     }
-    Surface::new(name, pos, tri, None)
+    HeightGrid::new(name, w, h, scale.dx, scale.dy, z)
 }
 
 fn read_png(name: &str, bytes: &[u8]) -> Result<(usize, usize, Vec<f64>)> {

@@ -4,13 +4,19 @@
 //! optional periodic extent. Normals and areas are derived on demand, never stored.
 //! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ or heightmap).
 
+pub mod export;
 pub mod generate;
+pub mod height_grid;
 pub mod heightmap;
 pub mod obj;
 pub mod spec;
 pub mod stats;
+pub mod x3p;
+
+use std::sync::Arc;
 
 use crate::error::{Error, Result};
+use height_grid::GridOrigin;
 
 /// A triangle mesh, optionally periodic over `[x0, x0 + lx) × [y0, y0 + ly)`.
 #[derive(Debug, Clone, PartialEq)]
@@ -19,6 +25,9 @@ pub struct Surface {
     pub triangles: Vec<[u32; 3]>,
     /// (lx, ly) when the surface tiles the plane with that period.
     pub period: Option<[f64; 2]>,
+    /// The height grid the mesh was built from (X3P scans, heightmap images, the grid
+    /// generators): what export writes back and what `info` reports of left-out points.
+    pub grid: Option<Arc<GridOrigin>>,
 }
 
 impl Surface {
@@ -58,7 +67,17 @@ impl Surface {
             positions,
             triangles,
             period,
+            grid: None,
         })
+    }
+
+    /// Facets left out of the mesh because a corner was a missing point, and the share of the
+    /// grid's facets that is.
+    pub fn left_out(&self) -> (usize, f64) {
+        match &self.grid {
+            Some(g) if g.left_out > 0 => (g.left_out, g.left_out as f64 / g.full_facets() as f64),
+            _ => (0, 0.0),
+        }
     }
 
     pub fn facet_count(&self) -> usize {
@@ -110,7 +129,8 @@ impl Surface {
     }
 
     /// A heightfield: every facet faces up (n_z > 0) and the facets' xy projections tile the
-    /// xy bounding box (or the period cell) without overlap, as their areas add up to it.
+    /// xy bounding box (or the period cell) without overlap, as their areas add up to it. A
+    /// grid surface's facets never overlap in xy, so there facing up is enough, holes or not.
     pub fn is_heightfield(&self) -> bool {
         let mut xy = 0.0;
         for i in 0..self.facet_count() {
@@ -119,6 +139,9 @@ impl Surface {
                 return false;
             }
             xy += a[2];
+        }
+        if self.grid.is_some() {
+            return true;
         }
         let (lo, hi) = self.bounds();
         let cell = match self.period {

@@ -5,8 +5,10 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 use crate::surface::generate::{Flat, Gaussian, Sinusoid, VGroove};
-use crate::surface::heightmap::{read_heightmap, HeightmapScale};
-use crate::surface::obj::{read_obj, Up};
+use crate::surface::height_grid::{HeightGrid, Split};
+use crate::surface::heightmap::{heightmap_grid, HeightmapScale};
+use crate::surface::obj::{read_obj_bytes, Up};
+use crate::surface::x3p::{read_x3p_bytes, ScanInfo};
 use crate::surface::Surface;
 
 /// The surface used when a command is given none: a Gaussian heightfield of 32 768 facets.
@@ -20,6 +22,13 @@ pub const GENERATORS: &str = "flat, vgroove, sinusoid, gaussian";
 pub struct LoadOptions {
     pub up: Up,
     pub heightmap: HeightmapScale,
+    /// Grid files (heightmaps, X3P): how each cell is cut into triangles.
+    pub split: Split,
+    /// Grid files: fill missing points by harmonic interpolation instead of leaving out the
+    /// triangles that touch them.
+    pub fill_missing: bool,
+    /// X3P: skip the MD5 check of the point data.
+    pub skip_checksum: bool,
 }
 
 /// A parsed generator spec.
@@ -178,25 +187,46 @@ pub fn load(arg: Option<&str>, opts: &LoadOptions) -> Result<Surface> {
             }
         }
     }
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase());
-    match ext.as_deref() {
-        Some("png") | Some("tif") | Some("tiff") => read_heightmap(path, opts.heightmap),
-        Some("obj") => read_obj(path, opts.up),
-        _ => {
-            let head = read_file(path)?;
-            if head.starts_with(b"\x89PNG")
-                || head.starts_with(b"II*\0")
-                || head.starts_with(b"MM\0*")
-            {
-                read_heightmap(path, opts.heightmap)
-            } else {
-                read_obj(path, opts.up)
-            }
-        }
+    let bytes = read_file(path)?;
+    parse_file(arg, &bytes, opts)
+}
+
+/// The kinds of surface file, told by their first bytes.
+fn is_image(b: &[u8]) -> bool {
+    b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*")
+}
+
+/// Parses a surface file's bytes (read once): X3P (a zip archive), heightmap image or OBJ.
+pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surface> {
+    let x3p_name = name.to_ascii_lowercase().ends_with(".x3p");
+    if x3p_name || bytes.starts_with(b"PK\x03\x04") {
+        let scan = read_x3p_bytes(name, bytes, !opts.skip_checksum)?;
+        return grid_surface(name, scan.grid, opts, Some(scan.info));
     }
+    if is_image(bytes) {
+        return grid_surface(
+            name,
+            heightmap_grid(name, bytes, opts.heightmap)?,
+            opts,
+            None,
+        );
+    }
+    read_obj_bytes(name, bytes, opts.up)
+}
+
+/// Meshes a grid file's heights as the options say (fill or leave out missing points, split).
+pub fn grid_surface(
+    name: &str,
+    mut grid: HeightGrid,
+    opts: &LoadOptions,
+    scan: Option<ScanInfo>,
+) -> Result<Surface> {
+    let filled = if opts.fill_missing {
+        grid.fill_missing(name)?
+    } else {
+        0
+    };
+    grid.mesh_with(name, opts.split, filled, scan)
 }
 
 /// Reads a whole file, with messages that say what is wrong with the path.

@@ -1,6 +1,7 @@
 //! A periodic heightfield mesh on a regular grid.
 
 use crate::error::Result;
+use crate::surface::height_grid::{GridOrigin, HeightGrid, Split};
 use crate::surface::Surface;
 
 /// Heights `h[j * nx + i]` on an nx × ny grid over `[0, lx) × [0, ly)`; the mesh has
@@ -40,5 +41,17 @@ pub fn periodic_heightfield(
             tri.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
         }
     }
-    Surface::new(name, pos, tri, Some([lx, ly]))
+    let mut s = Surface::new(name, pos, tri, Some([lx, ly]))?;
+    // As a grid of (nx+1) × (ny+1) points split along the main diagonal (what `export` writes;
+    // read back as a finite patch with `--split main`, it is this mesh up to the rounding of
+    // i·dx against lx·i/nx).
+    let z = s.positions.iter().map(|p| p[2]).collect();
+    s.grid = Some(std::sync::Arc::new(GridOrigin {
+        grid: HeightGrid::new(name, nx + 1, ny + 1, lx / nx as f64, ly / ny as f64, z)?,
+        split: Split::Main,
+        left_out: 0,
+        filled: 0,
+        scan: None,
+    }));
+    Ok(s)
 }

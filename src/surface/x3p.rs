@@ -1,0 +1,400 @@
+//! ISO 25178-72 X3P surface files (the XML/binary container of ISO 5436-2): a zip archive with
+//! `main.xml` (at the root or in one folder) and the point data it links to.
+//!
+//! The container is `zip`'s, the XML `roxmltree`'s and the checksum `md-5`'s; what is written
+//! by hand here is only the X3P semantics:
+//! - the root element is `ISO5436_2` in its namespace, or a bare `ISO5436`; `__MACOSX/` and
+//!   `.DS_Store` entries are ignored, and `PointDataLink` is relative to `main.xml`'s folder;
+//! - only areal surfaces (`FeatureType` SUR) on incremental x and y axes (`AxisType` I, each
+//!   with its own `Increment`, so dx ≠ dy is normal) with `SizeZ` 1 are read;
+//! - CZ data types `D` (f64), `F` (f32), `L` (i32), `I` (i16), little-endian, x varying
+//!   fastest; integer types are scaled by CZ's `Increment` and shifted by its `Offset` (an
+//!   empty or absent element means 1 and 0); NaN or ±inf float values are missing points;
+//! - the axes' `Offset`s would shift the surface; they are reported, not applied (G1 does not
+//!   depend on a translation, and applying them would cost precision);
+//! - `MD5ChecksumPointData` is verified when present (hex, either case).
+//!
+//! [`write_x3p`] writes a height grid back (CZ type D, MD5 sums of the data and of
+//! `main.xml`), so that reading, exporting and reading again gives the same mesh bit for bit.
+
+use std::io::{Cursor, Read, Write};
+
+use md5::{Digest, Md5};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::surface::height_grid::HeightGrid;
+
+/// A scan as read: its heights and what the file says about itself.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scan {
+    pub grid: HeightGrid,
+    pub info: ScanInfo,
+}
+
+/// What an X3P file says about itself, reported by `info`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct ScanInfo {
+    /// The archive entry of `main.xml`.
+    pub main_xml: String,
+    /// CZ's data type: D, F, L or I.
+    pub data_type: String,
+    /// The axes' offsets (x, y, z), in the file's unit (metres): reported, not applied.
+    pub offset: [f64; 3],
+    pub date: Option<String>,
+    pub creator: Option<String>,
+    /// Manufacturer, model and version, as given.
+    pub instrument: Option<String>,
+    pub probing_system: Option<String>,
+    pub comment: Option<String>,
+    /// Whether the point data's MD5 sum was checked: "verified", "absent" or "skipped".
+    pub checksum: String,
+    /// An annotation mask, reported and otherwise ignored.
+    pub mask: Option<MaskInfo>,
+}
+
+/// A `Mask` record: its background colour, annotations, and the mask image in the archive.
+#[derive(Debug, Clone, PartialEq, Default, Serialize)]
+pub struct MaskInfo {
+    pub background: Option<String>,
+    pub annotations: Vec<String>,
+    pub image: Option<String>,
+}
+
+/// Reads an X3P archive's bytes; `name` names the file in errors. `verify` checks the point
+/// data's MD5 sum when the file gives one.
+pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
+    let err = |p: String| Error::new(name, p);
+    let mut zip = zip::ZipArchive::new(Cursor::new(bytes))
+        .map_err(|e| err(format!("not a readable X3P (zip) archive ({e})")))?;
+    let names: Vec<String> = zip
+        .file_names()
+        .filter_map(|n| n.ok())
+        .filter(|n| !ignored(n))
+        .map(|n| n.to_string())
+        .collect();
+    let main = names
+        .iter()
+        .filter(|n| n.rsplit('/').next() == Some("main.xml"))
+        .min_by_key(|n| n.len())
+        .ok_or_else(|| err("no main.xml in the archive: not an X3P file".into()))?
+        .clone();
+    let folder = &main[..main.len() - "main.xml".len()];
+    let xml_bytes = entry(&mut zip, &main).map_err(|e| err(format!("{main}: {e}")))?;
+    let xml =
+        std::str::from_utf8(&xml_bytes).map_err(|_| err(format!("{main} is not UTF-8 text")))?;
+    let doc = roxmltree::Document::parse(xml)
+        .map_err(|e| err(format!("{main} is not well-formed XML ({e})")))?;
+    let root = doc.root_element();
+    if !matches!(root.tag_name().name(), "ISO5436_2" | "ISO5436") {
+        return Err(err(format!(
+            "{main}: root element <{}> is not ISO5436_2",
+            root.tag_name().name()
+        )));
+    }
+    let x = Xml { main: &main, name };
+    let r1 = x.child(root, "Record1")?;
+    let feature = x.text(x.child(r1, "FeatureType")?);
+    if feature != "SUR" {
+        return Err(err(format!(
+            "feature type {feature}: only areal surfaces (SUR) are read, not profiles (PRF) or point clouds (PCL)"
+        )));
+    }
+    let axes = x.child(r1, "Axes")?;
+    let (dx, ox) = x.incremental_axis(x.child(axes, "CX")?, "x")?;
+    let (dy, oy) = x.incremental_axis(x.child(axes, "CY")?, "y")?;
+    let cz = x.child(axes, "CZ")?;
+    let ty = x.text(x.child(cz, "DataType")?).to_string();
+    let width = match ty.as_str() {
+        "D" => 8,
+        "F" | "L" => 4,
+        "I" => 2,
+        other => return Err(err(format!("CZ data type '{other}' is not D, F, L or I"))),
+    };
+    let z_inc = x.number_or(cz, "Increment", 1.0)?;
+    let z_off = x.number_or(cz, "Offset", 0.0)?;
+
+    let r3 = x.child(root, "Record3")?;
+    let dim = x.child(r3, "MatrixDimension")?;
+    let size = |tag: &str| -> Result<usize> {
+        let t = x.text(x.child(dim, tag)?);
+        t.parse::<usize>()
+            .map_err(|_| err(format!("{tag} '{t}' is not a whole number")))
+    };
+    let (nx, ny, nz) = (size("SizeX")?, size("SizeY")?, size("SizeZ")?);
+    if nz != 1 {
+        return Err(err(format!(
+            "SizeZ is {nz}: only single-layer grids (SizeZ 1) are surfaces"
+        )));
+    }
+    let link = x.child(r3, "DataLink").map_err(|_| {
+        err("Record3 has no DataLink (inline DataList point data is not supported)".into())
+    })?;
+    let data_name = format!("{folder}{}", x.text(x.child(link, "PointDataLink")?));
+    let data = entry(&mut zip, &data_name).map_err(|e| {
+        err(format!(
+            "the point data {data_name} that main.xml links to is missing ({e})"
+        ))
+    })?;
+    let points = nx
+        .checked_mul(ny)
+        .filter(|p| p.checked_mul(width).is_some())
+        .ok_or_else(|| err(format!("{nx} × {ny} points is too many")))?;
+    if data.len() != points * width {
+        return Err(err(format!(
+            "{data_name} holds {} bytes, but {nx} × {ny} points of type {ty} need {}",
+            data.len(),
+            points * width
+        )));
+    }
+    let checksum = match x.child(link, "MD5ChecksumPointData") {
+        Ok(n) if !x.text(n).is_empty() => {
+            let want = x.text(n).to_ascii_lowercase();
+            if verify {
+                let got = hex(&Md5::digest(&data));
+                if got != want {
+                    return Err(err(format!(
+                        "checksum mismatch: {data_name} has MD5 {got}, main.xml says {want} (a damaged file; --no-checksum reads it anyway)"
+                    )));
+                }
+                "verified"
+            } else {
+                "skipped"
+            }
+        }
+        _ => "absent",
+    };
+    let z = decode(&data, &ty, z_inc, z_off);
+    let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
+
+    let r2 = x.child(root, "Record2").ok();
+    let get = |path: &[&str]| -> Option<String> {
+        let mut n = r2?;
+        for p in path {
+            n = n.children().find(|c| c.tag_name().name() == *p)?;
+        }
+        let t = x.text(n);
+        (!t.is_empty()).then(|| t.to_string())
+    };
+    let instrument = ["Manufacturer", "Model", "Version"]
+        .iter()
+        .filter_map(|p| get(&["Instrument", p]))
+        .filter(|t| t != "not available")
+        .collect::<Vec<_>>()
+        .join(" ");
+    let mask = root
+        .descendants()
+        .find(|n| n.tag_name().name() == "Mask")
+        .map(|m| MaskInfo {
+            background: m
+                .children()
+                .find(|c| c.tag_name().name() == "Background")
+                .map(|c| x.text(c).to_string()),
+            annotations: m
+                .descendants()
+                .filter(|c| c.tag_name().name() == "Annotation")
+                .map(|c| x.text(c).to_string())
+                .filter(|t| !t.is_empty())
+                .collect(),
+            image: names
+                .iter()
+                .find(|n| n.starts_with(folder) && n.to_ascii_lowercase().ends_with("mask.png"))
+                .cloned(),
+        });
+    let info = ScanInfo {
+        main_xml: main.clone(),
+        data_type: ty,
+        offset: [ox, oy, z_off],
+        date: get(&["Date"]),
+        creator: get(&["Creator"]),
+        instrument: (!instrument.is_empty()).then_some(instrument),
+        probing_system: get(&["ProbingSystem", "Identification"]).filter(|t| t != "not available"),
+        comment: get(&["Comment"]),
+        checksum: checksum.to_string(),
+        mask,
+    };
+    Ok(Scan { grid, info })
+}
+
+/// Archive entries that are not part of the file: macOS resource forks and Finder files.
+fn ignored(n: &str) -> bool {
+    n.starts_with("__MACOSX/")
+        || n.ends_with('/')
+        || n.rsplit('/')
+            .next()
+            .is_some_and(|b| b == ".DS_Store" || b.starts_with("._"))
+}
+
+fn entry(
+    zip: &mut zip::ZipArchive<Cursor<&[u8]>>,
+    n: &str,
+) -> std::result::Result<Vec<u8>, String> {
+    let mut f = zip.by_name(n).map_err(|e| e.to_string())?;
+    let mut out = Vec::with_capacity(f.size().min(1 << 32) as usize);
+    f.read_to_end(&mut out).map_err(|e| e.to_string())?;
+    Ok(out)
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Little-endian point data, x fastest; integer types scaled and shifted.
+fn decode(data: &[u8], ty: &str, inc: f64, off: f64) -> Vec<f64> {
+    match ty {
+        "D" => data
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect(),
+        "F" => data
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().expect("4 bytes")) as f64)
+            .collect(),
+        "L" => data
+            .chunks_exact(4)
+            .map(|c| off + inc * i32::from_le_bytes(c.try_into().expect("4 bytes")) as f64)
+            .collect(),
+        _ => data
+            .chunks_exact(2)
+            .map(|c| off + inc * i16::from_le_bytes(c.try_into().expect("2 bytes")) as f64)
+            .collect(),
+    }
+}
+
+/// Element look-ups by local name (namespaces are ignored: the records are unqualified in
+/// namespaced files and bare in old ones), with errors naming the file and the element.
+struct Xml<'a> {
+    main: &'a str,
+    name: &'a str,
+}
+
+impl Xml<'_> {
+    fn child<'d>(&self, n: roxmltree::Node<'d, 'd>, tag: &str) -> Result<roxmltree::Node<'d, 'd>> {
+        n.children()
+            .find(|c| c.tag_name().name() == tag)
+            .ok_or_else(|| {
+                Error::new(
+                    self.name,
+                    format!(
+                        "{}: <{}> has no <{tag}> element",
+                        self.main,
+                        n.tag_name().name()
+                    ),
+                )
+            })
+    }
+
+    fn text<'d>(&self, n: roxmltree::Node<'d, 'd>) -> &'d str {
+        n.text().unwrap_or("").trim()
+    }
+
+    /// A number child, `default` when it is absent or empty.
+    fn number_or(&self, n: roxmltree::Node, tag: &str, default: f64) -> Result<f64> {
+        let Ok(c) = self.child(n, tag) else {
+            return Ok(default);
+        };
+        let t = self.text(c);
+        if t.is_empty() {
+            return Ok(default);
+        }
+        match t.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(Error::new(
+                self.name,
+                format!(
+                    "{}: <{}> {tag} '{t}' is not a finite number",
+                    self.main,
+                    n.tag_name().name()
+                ),
+            )),
+        }
+    }
+
+    /// An incremental axis: (increment, offset).
+    fn incremental_axis(&self, ax: roxmltree::Node, axis: &str) -> Result<(f64, f64)> {
+        let ty = self.text(self.child(ax, "AxisType")?);
+        if ty != "I" {
+            return Err(Error::new(
+                self.name,
+                format!(
+                    "the {axis} axis is of type '{ty}': only incremental (I) x and y axes, a regular grid, are read"
+                ),
+            ));
+        }
+        let inc = self.number_or(ax, "Increment", f64::NAN)?;
+        if !(inc > 0.0 && inc.is_finite()) {
+            return Err(Error::new(
+                self.name,
+                format!("the {axis} axis has no positive Increment (the grid spacing)"),
+            ));
+        }
+        Ok((inc, self.number_or(ax, "Offset", 0.0)?))
+    }
+}
+
+/// Writes a height grid as an X3P archive (root `p:ISO5436_2`, CZ type D in metres or the
+/// grid's unit, missing points as NaN, MD5 sums of the point data and of `main.xml`).
+/// `offset` are the axes' offsets to record.
+pub fn write_x3p(grid: &HeightGrid, offset: [f64; 3], comment: &str) -> Result<Vec<u8>> {
+    let mut data = Vec::with_capacity(grid.z.len() * 8);
+    for v in &grid.z {
+        data.extend_from_slice(&v.to_le_bytes());
+    }
+    let md5 = hex(&Md5::digest(&data));
+    // `{:e}` writes the shortest decimal that reads back as the same f64.
+    let xml = format!(
+        r#"<?xml version="1.0" encoding="UTF-8" standalone="no" ?>
+<p:ISO5436_2 xmlns:p="http://www.opengps.eu/2008/ISO5436_2">
+  <Record1>
+    <Revision>ISO5436 - 2000</Revision>
+    <FeatureType>SUR</FeatureType>
+    <Axes>
+      <CX><AxisType>I</AxisType><DataType>D</DataType><Increment>{:e}</Increment><Offset>{:e}</Offset></CX>
+      <CY><AxisType>I</AxisType><DataType>D</DataType><Increment>{:e}</Increment><Offset>{:e}</Offset></CY>
+      <CZ><AxisType>A</AxisType><DataType>D</DataType><Increment>1</Increment><Offset>{:e}</Offset></CZ>
+    </Axes>
+  </Record1>
+  <Record2>
+    <Instrument><Manufacturer>facetvis</Manufacturer><Model>export</Model><Version>{}</Version></Instrument>
+    <Comment>{}</Comment>
+  </Record2>
+  <Record3>
+    <MatrixDimension><SizeX>{}</SizeX><SizeY>{}</SizeY><SizeZ>1</SizeZ></MatrixDimension>
+    <DataLink><PointDataLink>bindata/data.bin</PointDataLink><MD5ChecksumPointData>{md5}</MD5ChecksumPointData></DataLink>
+  </Record3>
+  <Record4><ChecksumFile>md5checksum.hex</ChecksumFile></Record4>
+</p:ISO5436_2>
+"#,
+        grid.dx,
+        offset[0],
+        grid.dy,
+        offset[1],
+        offset[2],
+        env!("CARGO_PKG_VERSION"),
+        escape(comment),
+        grid.nx,
+        grid.ny,
+    );
+    let sum = format!("{} *main.xml\n", hex(&Md5::digest(xml.as_bytes())));
+    let mut out = Cursor::new(Vec::new());
+    let mut zip = zip::ZipWriter::new(&mut out);
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated);
+    let bad = |e: String| Error::new("X3P export", e);
+    for (n, b) in [
+        ("main.xml", xml.as_bytes()),
+        ("bindata/data.bin", &data[..]),
+        ("md5checksum.hex", sum.as_bytes()),
+    ] {
+        zip.start_file(n, opts).map_err(|e| bad(e.to_string()))?;
+        zip.write_all(b).map_err(|e| bad(e.to_string()))?;
+    }
+    zip.finish().map_err(|e| bad(e.to_string()))?;
+    Ok(out.into_inner())
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}

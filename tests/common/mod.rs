@@ -1,0 +1,37 @@
+//! Helpers shared by the integration tests: the one GPU, the CLI runner, the real scans.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+use facetvis::raster::Gpu;
+
+/// The Vulkan adapter, acquired once per test binary. A missing adapter fails the test: a
+/// skipped GPU test is never counted as passed.
+pub fn gpu() -> &'static Gpu {
+    static GPU: OnceLock<Gpu> = OnceLock::new();
+    GPU.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter (install mesa-vulkan-drivers)"))
+}
+
+/// Runs the facetvis binary.
+pub fn facetvis(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(args)
+        .env("NODEVICE_SELECT", "1")
+        .output()
+        .unwrap()
+}
+
+/// A real scan in `../shared/scans/` (read there, never copied into the repository).
+pub fn scan(name: &str) -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scans")
+        .join(name);
+    assert!(
+        p.is_file(),
+        "{} is missing: the real scans live in ../shared/scans",
+        p.display()
+    );
+    p
+}
