@@ -65,6 +65,66 @@ fn readers_never_panic_on_mutated_files() {
     }
 }
 
+/// X3P: mutated archive bytes, and archives whose main.xml and point data are mutated inside an
+/// intact container (what reaches the X3P semantics rather than the zip checks).
+#[test]
+fn the_x3p_reader_never_panics_on_mutated_files() {
+    use facetvis::surface::height_grid::HeightGrid;
+    use facetvis::surface::spec::{parse_file, LoadOptions};
+    use facetvis::surface::x3p::write_x3p;
+    use std::io::{Read, Write};
+    let g = HeightGrid::new(
+        "g",
+        4,
+        3,
+        1e-6,
+        2e-6,
+        (0..12).map(|k| k as f64 * 1e-7).collect(),
+    )
+    .unwrap();
+    let archive = write_x3p(&g, [1e-5, 0.0, 0.0], "fuzz").unwrap();
+    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(&archive[..])).unwrap();
+    let mut part = |n: &str| {
+        let mut v = vec![];
+        zip.by_name(n).unwrap().read_to_end(&mut v).unwrap();
+        v
+    };
+    let (xml, data) = (part("main.xml"), part("bindata/data.bin"));
+    let opts = [
+        LoadOptions::default(),
+        LoadOptions {
+            skip_checksum: true,
+            fill_missing: true,
+            ..LoadOptions::default()
+        },
+    ];
+    for seed in seeds(0..300) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let whole = mutate(&mut rng, &archive);
+        let (x, d) = (mutate(&mut rng, &xml), mutate(&mut rng, &data));
+        let mut inner = std::io::Cursor::new(Vec::new());
+        let mut w = zip::ZipWriter::new(&mut inner);
+        let o = zip::write::SimpleFileOptions::default();
+        w.start_file("main.xml", o).unwrap();
+        w.write_all(&x).unwrap();
+        w.start_file("bindata/data.bin", o).unwrap();
+        w.write_all(&d).unwrap();
+        w.finish().unwrap();
+        let inner = inner.into_inner();
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            for o in &opts {
+                for bytes in [&whole, &inner] {
+                    if let Ok(s) = parse_file("fuzz.x3p", bytes, o) {
+                        assert!(s.positions.iter().flatten().all(|c| c.is_finite()));
+                        assert!(s.facet_count() >= 1);
+                    }
+                }
+            }
+        }));
+        assert!(r.is_ok(), "seed {seed}: the X3P reader panicked");
+    }
+}
+
 #[test]
 fn oracle_invariants_on_random_lattice_meshes() {
     for seed in seeds(0..300) {

@@ -80,7 +80,7 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
         .ok_or_else(|| err("no main.xml in the archive: not an X3P file".into()))?
         .clone();
     let folder = &main[..main.len() - "main.xml".len()];
-    let xml_bytes = entry(&mut zip, &main).map_err(|e| err(format!("{main}: {e}")))?;
+    let xml_bytes = entry(&mut zip, &main, 64 << 20).map_err(|e| err(format!("{main}: {e}")))?;
     let xml =
         std::str::from_utf8(&xml_bytes).map_err(|_| err(format!("{main} is not UTF-8 text")))?;
     let doc = roxmltree::Document::parse(xml)
@@ -131,15 +131,26 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
         err("Record3 has no DataLink (inline DataList point data is not supported)".into())
     })?;
     let data_name = format!("{folder}{}", x.text(x.child(link, "PointDataLink")?));
-    let data = entry(&mut zip, &data_name).map_err(|e| {
-        err(format!(
-            "the point data {data_name} that main.xml links to is missing ({e})"
-        ))
-    })?;
     let points = nx
         .checked_mul(ny)
         .filter(|p| p.checked_mul(width).is_some())
         .ok_or_else(|| err(format!("{nx} × {ny} points is too many")))?;
+    // Refuse what cannot fit before reading: the data, the grid and the mesh (about 80 bytes a
+    // point for two triangles a point, vertices and the scratch of meshing).
+    crate::memory::ensure_fits(name, points as u64 * (width as u64 + 80))?;
+    let size = zip.by_name(&data_name).map(|f| f.size()).map_err(|e| {
+        err(format!(
+            "the point data {data_name} that main.xml links to is missing ({e})"
+        ))
+    })?;
+    if size != (points * width) as u64 {
+        return Err(err(format!(
+            "{data_name} holds {size} bytes, but {nx} × {ny} points of type {ty} need {}",
+            points * width
+        )));
+    }
+    let data = entry(&mut zip, &data_name, (points * width) as u64)
+        .map_err(|e| err(format!("{data_name}: {e}")))?;
     if data.len() != points * width {
         return Err(err(format!(
             "{data_name} holds {} bytes, but {nx} × {ny} points of type {ty} need {}",
@@ -225,13 +236,21 @@ fn ignored(n: &str) -> bool {
             .is_some_and(|b| b == ".DS_Store" || b.starts_with("._"))
 }
 
+/// An entry's bytes, at most `limit` of them (one more shows that the entry is longer).
 fn entry(
     zip: &mut zip::ZipArchive<Cursor<&[u8]>>,
     n: &str,
+    limit: u64,
 ) -> std::result::Result<Vec<u8>, String> {
-    let mut f = zip.by_name(n).map_err(|e| e.to_string())?;
-    let mut out = Vec::with_capacity(f.size().min(1 << 32) as usize);
-    f.read_to_end(&mut out).map_err(|e| e.to_string())?;
+    let f = zip.by_name(n).map_err(|e| e.to_string())?;
+    // The declared size is only a hint (a damaged archive may lie): cap the reservation.
+    let mut out = Vec::with_capacity(f.size().min(limit).min(1 << 28) as usize);
+    f.take(limit + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| e.to_string())?;
+    if out.len() as u64 > limit {
+        return Err(format!("longer than the {limit} bytes expected"));
+    }
     Ok(out)
 }
 
