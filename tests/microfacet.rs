@@ -21,34 +21,84 @@ fn d(t: f64, p: f64) -> Direction {
     Direction::new(t, p).unwrap()
 }
 
+/// G2(ω, ω) = G1(ω) within the two certified bounds, on 8 192 facets, up to 89°, in all three
+/// boundary modes; and G2 ≤ G1(ωo) for other lights.
 #[test]
-fn g2_of_one_direction_is_g1_and_never_exceeds_either_g1() {
-    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
-    for mode in [BoundaryMode::Periodic, BoundaryMode::None] {
-        for w in [d(0.0, 0.0), d(45.0, 30.0), d(75.0, -120.0)] {
-            let (r, _) = exact(&s, GAUSS, w, w, mode).unwrap();
-            let (g2, g1) = (r.g2.unwrap(), r.g1_view.unwrap());
+fn g2_of_one_direction_is_g1_within_the_bounds_and_never_exceeds_g1_of_the_view() {
+    let spec = "gaussian:n=64,alpha=0.6,corr=0.1,seed=5";
+    let s = load(Some(spec), &LoadOptions::default()).unwrap();
+    for mode in [
+        BoundaryMode::None,
+        BoundaryMode::Periodic,
+        BoundaryMode::Window { fraction: 0.5 },
+    ] {
+        let b = mode.resolve(&s, spec).unwrap();
+        for w in [
+            d(0.0, 0.0),
+            d(60.0, 45.0),
+            d(80.0, 90.0),
+            d(85.0, -120.0),
+            d(89.0, 10.0),
+        ] {
+            let (r, _) = exact(&s, spec, w, w, mode).unwrap();
+            let g1 = visible_areas(&s.positions, &s.triangles, w.omega(), &b).unwrap();
+            let (g2, e2) = (r.g2.unwrap(), r.error_bound.unwrap());
+            let (g, e1) = (g1.g1().unwrap(), g1.g1_bound().unwrap());
             assert!(
-                (g2 - g1).abs() <= 1e-12,
-                "{mode:?} {w:?}: G2(ω, ω) = {g2} vs G1 = {g1}"
+                (g2 - g).abs() <= e1 + e2,
+                "{mode:?} {w:?}: G2(ω, ω) = {g2} vs G1 = {g} (bounds {e2:e}, {e1:e})"
             );
+            assert!(e2 < 1e-8, "{mode:?} {w:?}: G2 bound {e2:e}");
         }
         for (v, l) in [
             (d(30.0, 0.0), d(60.0, 180.0)),
             (d(60.0, 0.0), d(40.0, 90.0)),
             (d(70.0, 45.0), d(70.0, 45.5)),
             (d(10.0, 0.0), d(80.0, 0.0)),
+            (d(0.0, 0.0), d(89.0, 30.0)),
         ] {
-            let (r, _) = exact(&s, GAUSS, v, l, mode).unwrap();
-            let g2 = r.g2.unwrap();
-            let (gv, gl) = (r.g1_view.unwrap(), r.g1_light.unwrap());
-            assert!(
-                g2 <= gv.min(gl) + 1e-12,
-                "{mode:?} {v:?} {l:?}: G2 {g2} > min(G1) {gv} {gl}"
-            );
-            assert!(g2 >= 0.0);
+            let (r, _) = exact(&s, spec, v, l, mode).unwrap();
+            let (g2, e2) = (r.g2.unwrap(), r.error_bound.unwrap());
+            let gv = r.g1_view.unwrap();
+            assert!(g2 <= gv + e2, "{mode:?} {v:?} {l:?}: G2 {g2} > G1(ωo) {gv}");
+            assert!(g2 >= -e2);
         }
     }
+}
+
+/// G2 is normalized by the viewer's projected area, so it may exceed G1(ωi): seen from above,
+/// the lit mesa tops dominate, while seen from the grazing light the walls' masked feet do.
+#[test]
+fn g2_can_exceed_g1_of_the_light() {
+    // Periodic square mesas of height 0.3 on a 16 × 16 grid of the unit cell.
+    let n = 16;
+    let h: Vec<f64> = (0..n * n)
+        .map(|k| {
+            let (i, j) = (k % n, k / n);
+            if (4..12).contains(&i) && (4..12).contains(&j) {
+                0.3
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let s = facetvis::surface::generate::grid::periodic_heightfield("mesas", n, n, 1.0, 1.0, &h)
+        .unwrap();
+    let (r, _) = exact(
+        &s,
+        "mesas",
+        d(0.0, 0.0),
+        d(80.0, 0.0),
+        BoundaryMode::Periodic,
+    )
+    .unwrap();
+    let (g2, gl, gv) = (r.g2.unwrap(), r.g1_light.unwrap(), r.g1_view.unwrap());
+    let e = r.error_bound.unwrap();
+    assert!(g2 > gl + 0.05, "G2 {g2} vs G1(ωi) {gl}");
+    assert!(
+        g2 <= gv + e && (gv - 1.0).abs() < 1e-9,
+        "G2 {g2}, G1(ωo) {gv}"
+    );
 }
 
 #[test]
@@ -62,7 +112,8 @@ fn the_visible_and_lit_fraction_is_reciprocal_per_facet() {
         .zip(&fb)
         .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max);
-    assert!(worst <= 1e-12, "per-facet fractions differ by {worst}");
+    // Each fraction is exact up to its facet's certified bound (≈ 1e-12 of its area here).
+    assert!(worst <= 1e-9, "per-facet fractions differ by {worst}");
     assert!(
         fa.iter().any(|&x| x > 0.0 && x < 1.0),
         "some facets are partly shadowed"

@@ -11,9 +11,10 @@
 use crate::predicates::P;
 use crate::OracleError;
 
-/// Bits of the largest snapped coordinate: |u|, |v| ≤ 2^59, so differences fit 2^60 and every
-/// predicate of [`crate::predicates`] fits its integer type (i128 and 256-bit).
-pub const GRID_BITS: i32 = 59;
+/// Bits of the largest snapped coordinate: |u|, |v| ≤ 2^52, so every grid coordinate (and every
+/// coordinate within a few units of the grid) is an `f64` integer exactly, differences fit 2^53,
+/// and every predicate of [`crate::predicates`] fits its integer type (i128 and 256-bit).
+pub const GRID_BITS: i32 = 52;
 
 /// A value `hi + lo` with |lo| ≤ ulp(hi)/2.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -30,6 +30,15 @@ impl Rect {
             && o.min[1] <= self.max[1] + margin
     }
 
+    /// The box grown by `m` on every side.
+    #[inline]
+    pub fn grown(&self, m: i64) -> Rect {
+        Rect {
+            min: [self.min[0] - m, self.min[1] - m],
+            max: [self.max[0] + m, self.max[1] + m],
+        }
+    }
+
     #[inline]
     pub fn shifted(&self, o: [i64; 2]) -> Rect {
         Rect {

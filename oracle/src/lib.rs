@@ -54,11 +54,13 @@ mod frame;
 mod index;
 mod piece;
 mod predicates;
+mod shadowing;
 mod visibility;
 
 pub use boundary::{centroid_xy, Boundary};
 pub use error::OracleError;
 pub use frame::{Frame, GRID_BITS};
+pub use shadowing::{visible_and_lit, VisibleLit};
 pub use visibility::{
     bounds, bounds_centre, estimated_bytes, visible_areas, visible_regions, Regions, Visibility,
 };

@@ -1,8 +1,9 @@
 //! Exact orientation predicates on the integer grid.
 //!
-//! Every point the oracle reasons about is either a grid point (`i64` coordinates, |c| ≤ 2^49) or
+//! Every point the oracle reasons about is either a grid point (`i64` coordinates, |c| ≤ 2^52,
+//! [`crate::frame::GRID_BITS`]) or
 //! the crossing of two lines through grid points. Orientation of a grid point is evaluated exactly
-//! in `i128`; orientation of a crossing is a degree-4 polynomial (≤ 2^206), filtered in `f64` with
+//! in `i128`; orientation of a crossing is a degree-4 polynomial (≤ 2^218), filtered in `f64` with
 //! a certified error bound and evaluated exactly in 256-bit integers when the filter cannot decide.
 
 use ethnum::I256;

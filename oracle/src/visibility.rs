@@ -28,8 +28,15 @@ pub struct Visibility {
     pub projected_area: f64,
     /// Σ visible over counted facets (equals the area of the union of their visible parts).
     pub visible_area: f64,
-    /// Certified bound on |visible_area − the exact value for the given input|.
+    /// Certified bound on |visible_area − V*|, V* the exact visible area of the `f64` input mesh
+    /// (see the crate docs, "The bound").
     pub error_bound: f64,
+    /// Certified bound on |projected_area − A*|, A* the exact projected area of the counted
+    /// front-facing facets of the input.
+    pub projected_error_bound: f64,
+    /// Per facet: a certified bound on the area of the symmetric difference between the visible
+    /// region found and the true one (0 for facets not counted).
+    pub facet_bound: Vec<f64>,
 }
 
 impl Visibility {
@@ -37,7 +44,23 @@ impl Visibility {
     pub fn g1(&self) -> Option<f64> {
         (self.projected_area > 0.0).then(|| self.visible_area / self.projected_area)
     }
+
+    /// Certified bound on |g1 − V*/A*|: with |V − V*| ≤ e_v and |A − A*| ≤ e_a (A > e_a),
+    /// |V/A − V*/A*| ≤ (e_v + (V/A)·e_a) / (A − e_a). `None` when the projected area is not
+    /// certainly positive.
+    pub fn g1_bound(&self) -> Option<f64> {
+        let (a, ea) = (self.projected_area, self.projected_error_bound);
+        (a > ea).then(|| {
+            let g = self.visible_area / a;
+            ((self.error_bound + g * ea) / (a - ea)) * (1.0 + 4.0 * f64::EPSILON)
+        })
+    }
 }
+
+/// Margin, in grid units, by which boxes are grown when looking for occluders. Snapping moves a
+/// vertex by at most `delta` ≤ 1.4143 units, so two triangles whose snapped boxes are more than
+/// 2·delta < 3 apart cannot meet before snapping either: no occluder that matters is missed.
+const MARGIN: i64 = 3;
 
 /// A front-facing facet on the grid: vertices, bounding box and depth plane.
 #[derive(Clone, Copy)]
@@ -87,7 +110,7 @@ pub fn visible_areas(
     omega: [f64; 3],
     boundary: &Boundary,
 ) -> Result<Visibility, OracleError> {
-    compute(positions, triangles, omega, boundary, false).map(|(v, _)| v)
+    compute(positions, triangles, omega, boundary, Keep::Nothing).map(|o| o.vis)
 }
 
 /// Per facet, its visible region as convex polygons in the facet's barycentric coordinates
@@ -103,16 +126,50 @@ pub fn visible_regions(
     omega: [f64; 3],
     boundary: &Boundary,
 ) -> Result<(Visibility, Regions), OracleError> {
-    compute(positions, triangles, omega, boundary, true).map(|(v, r)| (v, r.expect("kept")))
+    compute(positions, triangles, omega, boundary, Keep::Regions)
+        .map(|o| (o.vis, o.regions.expect("kept")))
 }
 
-fn compute(
+/// What a run keeps besides the areas.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Keep {
+    Nothing,
+    /// Visible regions in barycentric coordinates.
+    Regions,
+    /// Visible pieces on the grid, with their line tables ([`GridRun`]).
+    Grid,
+}
+
+/// A run's exact pieces on its grid, for work that continues on them (shadowing).
+pub(crate) struct GridRun {
+    /// Per facet: its line table and visible pieces (empty for facets not worked on).
+    pub pieces: Vec<(Vec<Line>, Vec<Piece>)>,
+    /// Per facet: the snapped triangle, and whether it is front-facing.
+    pub tri: Vec<[P; 3]>,
+    pub front: Vec<bool>,
+    /// Per facet: the bound on its visible region's symmetric difference, grid units².
+    pub bound: Vec<f64>,
+    pub delta: f64,
+    /// Grid units² to length units².
+    pub unit2: f64,
+    /// Σ snapping bands of facets that may be wrongly culled (grid units²).
+    pub culled_band: f64,
+}
+
+pub(crate) struct Output {
+    pub vis: Visibility,
+    pub regions: Option<Regions>,
+    pub grid: Option<GridRun>,
+}
+
+pub(crate) fn compute(
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
     omega: [f64; 3],
     boundary: &Boundary,
-    keep_regions: bool,
-) -> Result<(Visibility, Option<Regions>), OracleError> {
+    keep: Keep,
+) -> Result<Output, OracleError> {
+    let keep_regions = keep == Keep::Regions;
     boundary.validate()?;
     if triangles.is_empty() {
         return Err(OracleError::Empty);
@@ -132,6 +189,7 @@ fn compute(
         }
     }
     let centre = bounds_centre(positions);
+    let ctx_input = (positions, triangles);
     let mut frame = Frame::new(omega, centre)?;
 
     // Screen box of the surface (f64 is ample for choosing copies and the scale).
@@ -199,8 +257,22 @@ fn compute(
     // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
     let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
 
-    // Front-facing facets on the grid.
+    // Front-facing facets on the grid. Culling is decided on the snapped triangle; a facet whose
+    // snapped orientation is ≤ 0 may still face the viewer before snapping when its doubled
+    // area |det| is within the snapping band, 2·(2·delta·perimeter + 4·delta²): then its true
+    // projected area, at most that band, may be missing from the total, and it may occlude as
+    // much of others. Both go into the bounds (`culled_band`, counted in `culled_counted`).
     let mut front: Vec<Option<Front>> = vec![None; triangles.len()];
+    let (mut culled_band, mut culled_counted) = (0.0, 0.0);
+    let band = |p: &[P; 3]| {
+        let per: f64 = (0..3)
+            .map(|k| {
+                let q = crate::predicates::sub(p[(k + 1) % 3], p[k]);
+                (q[0].abs() + q[1].abs()) as f64
+            })
+            .sum();
+        2.0 * delta * per + 4.0 * delta * delta
+    };
     for (i, t) in triangles.iter().enumerate() {
         let p = [
             snapped[t[0] as usize],
@@ -209,6 +281,13 @@ fn compute(
         ];
         let det = orient(p[0], p[1], p[2]);
         if det <= 0 {
+            let b = band(&p);
+            if (det.unsigned_abs() as f64) < 2.0 * b {
+                culled_band += b;
+                if boundary.counts(centroid_xy(t.map(|k| positions[k as usize]))) {
+                    culled_counted += b;
+                }
+            }
             continue;
         }
         let w = [
@@ -259,8 +338,20 @@ fn compute(
     if ids.is_empty() {
         let n = triangles.len();
         let regions = keep_regions.then(|| vec![Vec::new(); n]);
-        return Ok((
-            Visibility {
+        let grid = (keep == Keep::Grid).then(|| GridRun {
+            pieces: vec![(Vec::new(), Vec::new()); n],
+            tri: triangles
+                .iter()
+                .map(|t| t.map(|k| snapped[k as usize]))
+                .collect(),
+            front: vec![false; n],
+            bound: vec![0.0; n],
+            delta,
+            unit2,
+            culled_band,
+        });
+        return Ok(Output {
+            vis: Visibility {
                 projected,
                 visible,
                 counted,
@@ -268,10 +359,13 @@ fn compute(
                 visible_edges: vec![0; n],
                 projected_area: 0.0,
                 visible_area: 0.0,
-                error_bound: 0.0,
+                error_bound: culled_band * unit2,
+                projected_error_bound: culled_counted * unit2,
+                facet_bound: vec![0.0; n],
             },
             regions,
-        ));
+            grid,
+        });
     }
     let boxes: Vec<Rect> = ids
         .iter()
@@ -285,6 +379,8 @@ fn compute(
         tau: 1e-9 * (whi - wlo).max(f64::MIN_POSITIVE),
         delta,
         keep_regions,
+        keep_grid: keep == Keep::Grid,
+        input: ctx_input,
     };
 
     let work: Vec<u32> = ids
@@ -306,9 +402,23 @@ fn compute(
         )
         .collect();
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
+    let mut pa_bound = culled_counted;
+    let mut facet_bound = vec![0.0; triangles.len()];
     let mut visible_boundary = vec![0.0; triangles.len()];
     let mut visible_edges = vec![0; triangles.len()];
     let mut regions: Option<Regions> = keep_regions.then(|| vec![Vec::new(); triangles.len()]);
+    let mut grid = (keep == Keep::Grid).then(|| GridRun {
+        pieces: vec![(Vec::new(), Vec::new()); triangles.len()],
+        tri: triangles
+            .iter()
+            .map(|t| t.map(|k| snapped[k as usize]))
+            .collect(),
+        front: front.iter().map(Option::is_some).collect(),
+        bound: vec![0.0; triangles.len()],
+        delta,
+        unit2,
+        culled_band,
+    });
     // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
     let rn = frame.r[0].hypot(frame.r[1]);
     let wn = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
@@ -323,26 +433,38 @@ fn compute(
                 boundary_l1,
                 edges,
                 regions: reg,
+                grid: pieces,
             },
         ) = r?;
         if let Some(all) = regions.as_mut() {
             all[f as usize] = reg;
         }
+        if let Some(g) = grid.as_mut() {
+            g.pieces[f as usize] = pieces;
+            g.bound[f as usize] = b;
+        }
         projected[f as usize] = pa * unit2;
         visible[f as usize] = va * unit2;
         visible_boundary[f as usize] = boundary_l1 * unit1;
         visible_edges[f as usize] = edges;
+        facet_bound[f as usize] = b * unit2 * (1.0 + 4.0 * f64::EPSILON);
         pa_sum.add(pa);
         va_sum.add(va);
         bound_sum += b;
+        // The projected triangle moves within the band of its own boundary.
+        pa_bound += band(&ctx.front[f as usize].unwrap().p);
     }
+    // A facet wrongly culled may hide up to its own area of the others.
+    bound_sum += culled_band;
     let (pa_sum, va_sum) = (pa_sum.sum(), va_sum.sum());
     // Compensated summation of n non-negative terms: error ≤ (2ε + n²ε²)·Σ; the area factor's
     // rounding adds 4ε relative.
     let n = work.len() as f64;
     bound_sum += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * va_sum;
-    Ok((
-        Visibility {
+    // pa terms are exact halves of integers below 2^107; their sum is compensated likewise.
+    pa_bound += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * pa_sum;
+    Ok(Output {
+        vis: Visibility {
             projected,
             visible,
             counted,
@@ -351,9 +473,12 @@ fn compute(
             projected_area: pa_sum * unit2,
             visible_area: va_sum * unit2,
             error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
+            projected_error_bound: pa_bound * unit2 * (1.0 + 4.0 * f64::EPSILON),
+            facet_bound,
         },
         regions,
-    ))
+        grid,
+    })
 }
 
 /// Axis-aligned bounds of positions: (min, max).
@@ -387,6 +512,8 @@ struct Facet {
     edges: u32,
     /// Visible pieces in barycentric coordinates (only when regions are kept).
     regions: Vec<Vec<[f64; 2]>>,
+    /// The line table and the visible pieces on the grid (only when the grid run is kept).
+    grid: (Vec<Line>, Vec<Piece>),
 }
 
 struct Ctx<'a> {
@@ -396,6 +523,9 @@ struct Ctx<'a> {
     tau: f64,
     delta: f64,
     keep_regions: bool,
+    keep_grid: bool,
+    /// The input, to tell true duplicates (identical positions) from near-coplanar facets.
+    input: (&'a [[f64; 3]], &'a [[u32; 3]]),
 }
 
 struct Scratch {
@@ -427,6 +557,21 @@ impl Scratch {
 }
 
 impl Ctx<'_> {
+    /// Whether facets f and g have the same three positions (bit for bit, in any order); a
+    /// periodic copy (si > 0) counts as the same only when g is f itself.
+    fn same_positions(&self, f: u32, g: u32, si: u32) -> bool {
+        if si != 0 {
+            return f == g;
+        }
+        let (pos, tri) = self.input;
+        let key = |i: u32| {
+            let mut k = tri[i as usize].map(|v| pos[v as usize].map(f64::to_bits));
+            k.sort_unstable();
+            k
+        };
+        key(f) == key(g)
+    }
+
     /// Visible area of facet `f`, its error bound and its visible boundary, grid units.
     fn facet(&self, f: u32, sc: &mut Scratch) -> Result<Facet, OracleError> {
         let ff = self.front[f as usize].unwrap();
@@ -438,7 +583,7 @@ impl Ctx<'_> {
                 sc.stamp.iter_mut().for_each(|s| *s = 0);
                 sc.tick = 1;
             }
-            let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]);
+            let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]).grown(MARGIN);
             let (stamp, tick, cands) = (&mut sc.stamp, sc.tick, &mut sc.cands);
             self.index.query(&q, |g| {
                 if (g == f && si == 0) || stamp[g as usize] == tick {
@@ -446,7 +591,7 @@ impl Ctx<'_> {
                 }
                 stamp[g as usize] = tick;
                 let gf = self.front[g as usize].unwrap();
-                if !gf.bbox.meets(&q, 1) {
+                if !gf.bbox.meets(&q, 0) {
                     return;
                 }
                 // Entirely behind f by more than the depth tolerance: cannot occlude.
@@ -478,7 +623,7 @@ impl Ctx<'_> {
             let gf = self.front[g as usize].unwrap();
             let gp = gf.p.map(|q| [q[0] + sh.off[0], q[1] + sh.off[1]]);
             let gbox = gf.bbox.shifted(sh.off);
-            if !gbox.meets(&vis_box, 1) {
+            if !gbox.meets(&vis_box, MARGIN) {
                 continue;
             }
             let base = sc.lines.len() as u32;
@@ -569,7 +714,17 @@ impl Ctx<'_> {
             } else {
                 // Coplanar overlap (duplicate facets): the surface itself before its periodic
                 // copies, then the lower index, in front: the order in which a `Less` depth test
-                // draws them (copy by copy, facets in index order).
+                // draws them (copy by copy, facets in index order). That is the definition for
+                // true duplicates (the same three positions, a copy shifted by a whole period
+                // included); for facets that are merely within τ of coplanar the order is a guess,
+                // and the overlap goes into the bound.
+                if !self.same_positions(f, g, si) {
+                    ambiguous += sc
+                        .inside
+                        .iter()
+                        .map(|p| p.area().0 + p.area().1)
+                        .sum::<f64>();
+                }
                 (si, g) < (0, f)
             };
             if in_front {
@@ -623,12 +778,18 @@ impl Ctx<'_> {
         } else {
             Vec::new()
         };
+        let grid = if self.keep_grid {
+            (sc.lines.clone(), sc.pieces.clone())
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Ok(Facet {
             area,
             bound: geom + err + ambiguous,
             boundary_l1,
             edges,
             regions,
+            grid,
         })
     }
 }
@@ -636,7 +797,7 @@ impl Ctx<'_> {
 /// Cuts `piece` by the edge lines `base..base + 3` of a counter-clockwise triangle: the parts
 /// outside it go to `out` and the part inside is returned. A piece that misses the triangle goes
 /// to `out` whole, not fragmented by the triangle's lines.
-fn cut_by_triangle(
+pub(crate) fn cut_by_triangle(
     piece: &Piece,
     lines: &[Line],
     base: u32,
@@ -687,13 +848,13 @@ fn bbox_of(p: &Piece) -> Rect {
 
 /// Neumaier's compensated sum.
 #[derive(Default)]
-struct Neumaier {
+pub(crate) struct Neumaier {
     s: f64,
     c: f64,
 }
 
 impl Neumaier {
-    fn add(&mut self, x: f64) {
+    pub(crate) fn add(&mut self, x: f64) {
         let t = self.s + x;
         self.c += if self.s.abs() >= x.abs() {
             (self.s - t) + x
@@ -702,7 +863,7 @@ impl Neumaier {
         };
         self.s = t;
     }
-    fn sum(&self) -> f64 {
+    pub(crate) fn sum(&self) -> f64 {
         self.s + self.c
     }
 }

@@ -7,8 +7,9 @@
 //! so reciprocity holds per facet and per normal bin, G2(ωi, ωo, ωm) = G2(ωo, ωi, ωm), while the
 //! whole-surface value is weighted toward the viewer.
 //!
-//! - exact: the oracle's visible regions from ωo and from ωi, in each facet's barycentric
-//!   coordinates, intersected convex piece by convex piece (f64);
+//! - exact: `facetvis_oracle::visible_and_lit`: the lit pieces carried onto the view's grid and
+//!   intersected with the visible pieces by the oracle's exact predicates, with a certified
+//!   bound (its method and proof are in the oracle's `shadowing` module);
 //! - raster: ID buffers from ωo and ωi; a pixel visible from ωo is lit when its surface point,
 //!   re-projected into the light's ID buffer, finds the same facet there — among the 2 × 2
 //!   light pixels whose centres surround the point, so that points near an edge shared with a
@@ -37,6 +38,9 @@ pub struct G2Row {
     pub light_theta_deg: f64,
     pub light_phi_deg: f64,
     pub g2: Option<f64>,
+    /// Exact method: certified bound on |g2 − its exact value for the input mesh|.
+    #[serde(default)]
+    pub error_bound: Option<f64>,
     pub g1_view: Option<f64>,
     pub g1_light: Option<f64>,
     /// Σ visible-and-lit area projected toward ωo, and the G1 denominator it is divided by.
@@ -76,44 +80,6 @@ fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f
     (f, f / ((1.0 + lo) * (1.0 + li)), f / (1.0 + lo + li))
 }
 
-/// Area of the intersection of two counter-clockwise convex polygons (Sutherland–Hodgman).
-pub fn convex_intersection_area(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
-    let mut poly: Vec<[f64; 2]> = a.to_vec();
-    let n = b.len();
-    for k in 0..n {
-        if poly.len() < 3 {
-            return 0.0;
-        }
-        let (p, q) = (b[k], b[(k + 1) % n]);
-        let side = |x: [f64; 2]| (q[0] - p[0]) * (x[1] - p[1]) - (q[1] - p[1]) * (x[0] - p[0]);
-        let mut out = Vec::with_capacity(poly.len() + 2);
-        for i in 0..poly.len() {
-            let (c, d) = (poly[i], poly[(i + 1) % poly.len()]);
-            let (sc, sd) = (side(c), side(d));
-            if sc >= 0.0 {
-                out.push(c);
-            }
-            if (sc > 0.0 && sd < 0.0) || (sc < 0.0 && sd > 0.0) {
-                let t = sc / (sc - sd);
-                out.push([c[0] + t * (d[0] - c[0]), c[1] + t * (d[1] - c[1])]);
-            }
-        }
-        poly = out;
-    }
-    if poly.len() < 3 {
-        return 0.0;
-    }
-    let mut twice = 0.0;
-    for i in 1..poly.len() - 1 {
-        let (u, v) = (
-            [poly[i][0] - poly[0][0], poly[i][1] - poly[0][1]],
-            [poly[i + 1][0] - poly[0][0], poly[i + 1][1] - poly[0][1]],
-        );
-        twice += u[0] * v[1] - u[1] * v[0];
-    }
-    (0.5 * twice).max(0.0)
-}
-
 /// G2 by the exact method, with each facet's visible-and-lit fraction.
 pub fn exact(
     s: &Surface,
@@ -124,30 +90,25 @@ pub fn exact(
 ) -> Result<(G2Row, FacetFractions)> {
     let b = mode.resolve(s, name)?;
     let t0 = std::time::Instant::now();
-    let err = |e: facetvis_oracle::OracleError| Error::new(name, e.to_string());
-    let (vo, ro) = facetvis_oracle::visible_regions(&s.positions, &s.triangles, view.omega(), &b)
-        .map_err(err)?;
-    let (vi, ri) = facetvis_oracle::visible_regions(&s.positions, &s.triangles, light.omega(), &b)
-        .map_err(err)?;
+    let r = facetvis_oracle::visible_and_lit(
+        &s.positions,
+        &s.triangles,
+        view.omega(),
+        light.omega(),
+        &b,
+    )
+    .map_err(|e| Error::new(name, e.to_string()))?;
+    let (vo, vi) = (&r.view, &r.light);
     let fractions: Vec<f64> = (0..s.facet_count())
-        .into_par_iter()
         .map(|f| {
-            if vo.projected[f] <= 0.0 || vi.projected[f] <= 0.0 {
-                return 0.0;
+            if vo.projected[f] > 0.0 {
+                (r.visible_lit[f] / vo.projected[f]).clamp(0.0, 1.0)
+            } else {
+                0.0
             }
-            // The barycentric triangle has area 1/2.
-            let both: f64 = ro[f]
-                .iter()
-                .flat_map(|a| ri[f].iter().map(move |c| convex_intersection_area(a, c)))
-                .sum();
-            (2.0 * both).min(1.0)
         })
         .collect();
-    let lit: f64 = fractions
-        .iter()
-        .zip(&vo.projected)
-        .map(|(fr, p)| fr * p)
-        .sum();
+    let lit = r.visible_lit_area;
     let seconds = t0.elapsed().as_secs_f64();
     let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, &b));
     let row = G2Row {
@@ -156,7 +117,8 @@ pub fn exact(
         view_phi_deg: view.phi_deg,
         light_theta_deg: light.theta_deg,
         light_phi_deg: light.phi_deg,
-        g2: (vo.projected_area > 0.0).then(|| lit / vo.projected_area),
+        g2: r.g2(),
+        error_bound: r.g2_bound(),
         g1_view: vo.g1(),
         g1_light: vi.g1(),
         visible_lit_area: lit,
@@ -253,6 +215,7 @@ pub fn raster(
         light_theta_deg: light.theta_deg,
         light_phi_deg: light.phi_deg,
         g2: (po > 0.0).then(|| num / po),
+        error_bound: None,
         g1_view: (po > 0.0).then(|| co.visible_area() / po),
         g1_light: (pi > 0.0).then(|| ci.visible_area() / pi),
         visible_lit_area: num,
@@ -263,23 +226,6 @@ pub fn raster(
         resolution: Some(resolution),
         seconds,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn convex_intersections() {
-        let sq = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]];
-        let shifted = [[1.0, 1.0], [3.0, 1.0], [3.0, 3.0], [1.0, 3.0]];
-        assert_eq!(convex_intersection_area(&sq, &sq), 4.0);
-        assert_eq!(convex_intersection_area(&sq, &shifted), 1.0);
-        let far = [[5.0, 5.0], [6.0, 5.0], [5.0, 6.0]];
-        assert_eq!(convex_intersection_area(&sq, &far), 0.0);
-        let tri = [[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]];
-        assert_eq!(convex_intersection_area(&tri, &sq), 2.0);
-    }
 }
 
 /// Every parameter and the rows of a `g2` run (one light or a sweep over lights).
