@@ -39,6 +39,7 @@ pub fn measure(
         projected_area: v.projected_area,
         seconds,
         error_bound: Some(v.error_bound),
+        g1_bound: v.g1_bound(),
         resolution: None,
         adapter: None,
         boundary: mode.label(),

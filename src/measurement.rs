@@ -15,9 +15,13 @@ pub struct Measurement {
     pub projected_area: f64,
     /// Wall time of this direction's measurement (no process start, no surface loading).
     pub seconds: f64,
-    /// Exact method: certified bound on |visible_area − exact|.
+    /// Exact method: certified bound on |visible_area − exact|, the exact value being that of
+    /// the f64 input mesh.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error_bound: Option<f64>,
+    /// Exact method: certified bound on |g1 − exact G1|, the denominator's error included.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub g1_bound: Option<f64>,
     /// Raster method: the ID buffer's side in pixels.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resolution: Option<u32>,

@@ -123,6 +123,24 @@ fn nan_and_infinite_coordinates() {
 }
 
 #[test]
+fn surfaces_whose_areas_overflow() {
+    // Finite coordinates whose products overflow f64: bad input, never an "undefined" G1.
+    let spec = "gaussian:alpha=1e300";
+    assert_bad(&["masking", spec, "--theta", "10"], spec, "beyond ±1e150");
+    let d = tempfile::tempdir().unwrap();
+    let big = file(
+        d.path(),
+        "big.obj",
+        b"v 0 0 0\nv 1e200 0 0\nv 0 1 0\nf 1 2 3\n",
+    );
+    assert_bad(
+        &["info", &big],
+        &big,
+        "vertex 2 has a coordinate beyond ±1e150",
+    );
+}
+
+#[test]
 fn zero_area_and_duplicate_facets_warn_and_carry_on() {
     let d = tempfile::tempdir().unwrap();
     let p = file(

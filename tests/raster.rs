@@ -123,6 +123,14 @@ fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f
                 "{name} θ={t} φ={p} R={res}: |ΔG1| = {err:.3e} > C/R bound {bound:.3e}"
             );
             errors.push(err);
+            // The proven bound is loose (it sums every facet edge); this one is what the raster
+            // does today, with a safety factor of 3: a bug costing a fraction of a pixel row
+            // fails it.
+            let today = measured(name, res);
+            assert!(
+                err <= 3.0 * today,
+                "{name} θ={t} φ={p} R={res}: |ΔG1| = {err:.3e}, more than 3 × the {today:.3e} measured"
+            );
         }
         // And it does shrink: the finest resolution beats the coarsest.
         assert!(
@@ -130,6 +138,34 @@ fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f
             "{name} θ={t}: errors {errors:?}"
         );
     }
+}
+
+/// The largest |ΔG1| over the tested directions, measured on lavapipe on 2026-12-14 for each
+/// case and resolution (they do not fall monotonically: edges alias against the pixel grid).
+fn measured(name: &str, res: u32) -> f64 {
+    let table: [(&str, [f64; 5]); 6] = [
+        ("flat", [9.58e-5, 7.51e-5, 1.81e-5, 3.89e-6, 5.61e-7]),
+        ("gaussian", [1.23e-3, 2.95e-4, 4.60e-5, 9.23e-6, 1.79e-5]),
+        (
+            "gaussian none",
+            [1.33e-3, 2.95e-4, 4.66e-5, 2.40e-5, 1.79e-5],
+        ),
+        ("overhang", [1.59e-4, 5.20e-5, 1.90e-5, 1.06e-5, 2.79e-6]),
+        (
+            "sinusoid window",
+            [4.23e-3, 4.82e-4, 4.82e-4, 4.82e-4, 4.02e-4],
+        ),
+        ("vgroove", [4.92e-4, 1.04e-5, 4.38e-5, 2.43e-6, 3.13e-7]),
+    ];
+    let k = [128, 256, 512, 1024, 2048]
+        .iter()
+        .position(|&r| r == res)
+        .expect("a tested resolution");
+    table
+        .iter()
+        .find(|(n, _)| *n == name)
+        .expect("a measured case")
+        .1[k]
 }
 
 #[test]

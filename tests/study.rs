@@ -25,6 +25,11 @@ fn facetvis(args: &[&str]) -> std::process::Output {
     o
 }
 
+fn gpu() -> &'static facetvis::raster::Gpu {
+    static G: std::sync::OnceLock<facetvis::raster::Gpu> = std::sync::OnceLock::new();
+    G.get_or_init(|| facetvis::raster::Gpu::acquire(None).expect("a Vulkan adapter"))
+}
+
 fn record(dir: &Path) -> SweepRecord {
     serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap()
 }
@@ -186,7 +191,22 @@ fn study_reports_errors_fit_and_target() {
         )
         .unwrap();
         assert_eq!(Some(r.g1_exact), v.g1());
-        assert_eq!(r.abs_error, (r.g1_raster - r.g1_exact).abs());
+        // The raster value recorded is what the raster gives for this direction and
+        // resolution, measured again here through the library; its error is within the
+        // raster's proven bound (tests/raster.rs).
+        let mut ras =
+            facetvis::raster::Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+        let c = ras
+            .measure(
+                Direction::new(r.theta_deg, r.phi_deg).unwrap().omega(),
+                r.resolution,
+            )
+            .unwrap();
+        assert_eq!(r.g1_raster, c.visible_area() / c.view.projected_area);
+        let px = c.view.grid.pixel;
+        let l: f64 = v.visible_boundary.iter().sum();
+        let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
+        assert!(r.abs_error <= (px * l + 2.0 * px * px * e) / v.projected_area);
         assert!(r.raster_seconds > 0.0 && r.exact_seconds > 0.0);
     }
     let p = rec.summary.p.expect("a fit");

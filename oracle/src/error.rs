@@ -7,6 +7,8 @@ use std::fmt;
 pub enum OracleError {
     /// A vertex coordinate is NaN or infinite.
     NonFinite { vertex: usize },
+    /// A vertex coordinate is so large (beyond ±1e150) that areas would overflow `f64`.
+    TooLarge { vertex: usize },
     /// A triangle names a vertex that does not exist.
     BadIndex { triangle: usize, index: u32 },
     /// The direction is not a finite non-zero vector, or points below the horizon.
@@ -25,6 +27,10 @@ impl fmt::Display for OracleError {
             OracleError::NonFinite { vertex } => {
                 write!(f, "vertex {vertex} has a NaN or infinite coordinate")
             }
+            OracleError::TooLarge { vertex } => write!(
+                f,
+                "vertex {vertex} has a coordinate beyond ±1e150, where areas overflow f64"
+            ),
             OracleError::BadIndex { triangle, index } => {
                 write!(f, "triangle {triangle} references missing vertex {index}")
             }

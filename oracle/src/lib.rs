@@ -5,37 +5,85 @@
 //! nothing of GPUs or of the main crate.
 //!
 //! ## Method
-//! 1. **Frame.** ω (towards the viewer) gives a right-handed screen frame (r, t, ω); positions are
-//!    centred on their bounding box and projected once in `f64`.
+//! 1. **Frame.** ω (towards the viewer) gives a right-handed screen frame (r, t, ω), exact to
+//!    2^-106 (t as a double-double); positions are centred on their bounding box and projected
+//!    once with error-free transformations (double-double).
 //! 2. **Snap once.** Projected vertices are rounded to an integer grid whose power-of-two scale puts
-//!    the largest coordinate near 2^49. A vertex shared by several facets, or duplicated
-//!    (unwelded), snaps to one point, so shared edges stay shared exactly.
-//! 3. **Exact topology.** Culling is the exact sign of the snapped triangle's orientation
-//!    (n·ω ≤ 0 ⇔ not counter-clockwise). Every point the algorithm creates is the crossing of two
-//!    lines through grid points; which side of a line such a point lies on is one degree-4
-//!    integer polynomial, filtered in `f64` and decided in 256-bit integers (`ethnum`) when the
-//!    filter cannot. Shared vertices, collinear edges, vertex-on-edge and vertex-on-vertex contacts
-//!    (the cases of figures 5 and 6 of the 2023 thesis) are just zero signs, handled exactly.
+//!    the largest coordinate below 2^52 ([`GRID_BITS`]), so every grid coordinate is an exact
+//!    `f64`. A vertex shared by several facets, or duplicated (unwelded), snaps to one point, so
+//!    shared edges stay shared exactly.
+//! 3. **Exact topology.** Culling is the exact sign of the snapped triangle's orientation.
+//!    Every point the algorithm creates is the crossing of two lines through grid points; which
+//!    side of a line such a point lies on is one degree-4 integer polynomial, filtered in `f64`
+//!    and decided in 256-bit integers (`ethnum`) when the filter cannot. Shared vertices,
+//!    collinear edges, vertex-on-edge and vertex-on-vertex contacts (the cases of figures 5 and
+//!    6 of the 2023 thesis) are just zero signs, handled exactly.
 //! 4. **Per facet.** The visible region of a front-facing facet is its projected triangle minus
 //!    the projections of the front-facing facets in front of it. Occluder candidates come from a
 //!    uniform screen grid (and, for periodic surfaces, from the copies shifted by whole periods);
 //!    the region is kept as exact convex pieces, split by each occluder's three edge lines. Two
 //!    facets whose projections overlap have one depth order on the overlap unless they
-//!    interpenetrate, which is reported as [`OracleError::Interpenetrating`]. Coplanar overlapping
-//!    facets (duplicates) resolve to the lower index in front, as a depth test with `Less` does.
-//!    Per-facet visible areas therefore sum to the area of the union of the front-facing
-//!    projections. Facets are independent: rayon runs them in parallel, and the totals are
+//!    interpenetrate, which is reported as [`OracleError::Interpenetrating`]. Coplanar duplicates
+//!    (the same three positions) resolve to the lower index in front, as a depth test with
+//!    `Less` does. Facets are independent: rayon runs them in parallel, and the totals are
 //!    summed in facet order, so results are bit-identical from run to run.
-//! 5. **Bound.** The only losses are the snapping and projection of the input (each vertex moves by
-//!    at most `delta` grid units, which moves every triangle within a band of width `delta` around
-//!    its boundary) and the `f64` evaluation of piece areas; [`Visibility::error_bound`] adds both
-//!    for every facet and every occluder that touched it.
+//! 5. **Bound.** See below; [`visible_and_lit`] (masking and shadowing together) extends it.
+//!
+//! ## The bound (what is certified, and why)
+//! **Statement.** Let the input be the `f64` positions and triangles as given, ω as given, and
+//! B the boundary mode. Call a facet front-facing when n·ω > 0 exactly, and counted when it is
+//! front-facing and B counts its `f64` centroid ([`centroid_xy`], the definition of a window).
+//! Let A* be the exact total projected area of the counted facets, and V* the exact area of
+//! their visible parts (each point of the screen belongs to the nearest front-facing facet over
+//! it; exact duplicates by the lower index). If no two front-facing facets pass through each
+//! other, then
+//! |`visible_area` − V*| ≤ `error_bound`, |`projected_area` − A*| ≤ `projected_error_bound`,
+//! and |`g1` − V*/A*| ≤ [`Visibility::g1_bound`]; per facet, the visible region found and the
+//! true one differ by at most `facet_bound` in area, up to the global terms (culling, sums).
+//!
+//! **Proof**, term by term (each lives next to the code that implements it, in `visibility.rs`):
+//! 1. *Snapping.* The projection is exact to 2^-40 of a grid unit before rounding to nearest, so
+//!    each vertex moves by at most δ = √2/2 + 2^-40 < 0.7072 grid units; a periodic copy's offset
+//!    is rounded too, δ < 1.4143. Grid coordinates stay below 2^52: no `f64` holding one rounds.
+//! 2. *Band lemma.* Moving each corner of a triangle by at most δ keeps the symmetric difference
+//!    of the two triangles inside the δ-neighbourhood of the snapped boundary, of area at most
+//!    2δ·P + 4δ² (P the L1 perimeter ≥ the Euclidean one; π < 4) — the `band` of the facet.
+//! 3. *Exactness on the grid.* Every decision on the snapped mesh is an exact predicate, so the
+//!    pieces are the exact visible region of the snapped mesh except for (5) and (6); the only
+//!    other loss is the `f64` evaluation of piece areas from vertices known to within η
+//!    (`Piece::area`'s error term).
+//! 4. *Occluders.* A facet's true visible region differs from the snapped one only inside the
+//!    bands of the facet and of the occluders that touch it; their perimeters are summed into
+//!    its bound (`geom`). An occluder whose snapped box lies more than `MARGIN` = 3 > 2δ from the
+//!    facet's (or from the remaining pieces' box, padded by η) cannot meet it before snapping
+//!    either, so leaving it out costs nothing.
+//! 5. *Depth order.* Two overlapping facets are ordered by the sign of the difference of their
+//!    depth planes on the overlap. Snapping moves a plane by at most |∇w|·δ (∇w of the snapped
+//!    plane is within 1/32 of the true one unless the facet is *thin*, doubled area
+//!    ≤ 32δ·P); with the `f64` evaluation (32ε of the depths) this gives a tolerance beyond which
+//!    the sign is the true one. Within it the order is a guess unless the facets are exact
+//!    duplicates, and the whole overlap is added to the bound; so is every overlap involving a
+//!    thin facet (`ambiguous`).
+//! 6. *Culling.* A facet whose snapped doubled area is ≤ 0 but below twice its band may face the
+//!    viewer in truth: its band enters the bound twice (its own missing area, and as much of
+//!    the others that it might hide) and the denominator's bound once (`culled_band`). A facet
+//!    kept though truly back-facing has area at most its band, covered by (2) and (4).
+//! 7. *Sums.* Compensated (Neumaier) sums of n non-negative terms err by at most
+//!    (2ε + n²ε²)·Σ; the grid-to-length factor adds 4ε.
+//! 8. *Denominator.* The projected area is the sum of snapped triangle areas (exact halves of
+//!    integers), each within its band of the true one; plus (6) and (7).
+//! 9. *G1.* With |V − V*| ≤ e_v and |A − A*| ≤ e_a < A: |V/A − V*/A*| ≤ (e_v + (V/A)·e_a)/(A − e_a).
+//!
+//! `tests/bound.rs` checks every facet against the exact rational reference on the unsnapped
+//! input, on thousands of adversarial meshes (near-coplanar, edge-on, slivers, far offsets, the
+//! top of the grid range), and reports how tight the bound is.
 //!
 //! ## Why hand-written geometry and not a polygon-boolean crate
-//! `i_overlay` is exact, but on `i32` coordinates: snapping a 512² surface to 2^31 gives a bound
-//! near 10⁻⁶ of the area, far from the 10⁻⁹ this oracle certifies, and its general sweep over
-//! arbitrary polygons is more than a convex facet minus a few triangles needs. The predicates here
-//! are small, exact and tested against an independent rational brute force (`tests/reference.rs`).
+//! `i_overlay` is exact, but on 32-bit integer points (`i_float`'s `IntPoint`): snapping a 512²
+//! surface to ±2^31 would put the bound near 10⁻⁶ of the area, far from the 10⁻¹⁰ certified
+//! here, and its general sweep over arbitrary polygons is more than a convex facet minus a few
+//! triangles needs. The predicates here are small, exact and tested against an independent
+//! rational brute force (`tests/reference.rs`, `tests/bound.rs`).
 //!
 //! ```
 //! use facetvis_oracle::{visible_areas, Boundary};
@@ -63,4 +111,5 @@ pub use frame::{Frame, GRID_BITS};
 pub use shadowing::{visible_and_lit, VisibleLit};
 pub use visibility::{
     bounds, bounds_centre, estimated_bytes, visible_areas, visible_regions, Regions, Visibility,
+    MAX_COORDINATE,
 };

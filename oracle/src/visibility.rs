@@ -62,6 +62,9 @@ impl Visibility {
 /// 2·delta < 3 apart cannot meet before snapping either: no occluder that matters is missed.
 const MARGIN: i64 = 3;
 
+/// Largest coordinate magnitude accepted: products of two differences stay far from overflow.
+pub const MAX_COORDINATE: f64 = 1e150;
+
 /// A front-facing facet on the grid: vertices, bounding box and depth plane.
 #[derive(Clone, Copy)]
 struct Front {
@@ -179,6 +182,12 @@ pub(crate) fn compute(
         .position(|p| p.iter().any(|c| !c.is_finite()))
     {
         return Err(OracleError::NonFinite { vertex: v });
+    }
+    if let Some(v) = positions
+        .iter()
+        .position(|p| p.iter().any(|c| c.abs() > MAX_COORDINATE))
+    {
+        return Err(OracleError::TooLarge { vertex: v });
     }
     for (i, t) in triangles.iter().enumerate() {
         if let Some(&k) = t.iter().find(|&&k| k as usize >= positions.len()) {
@@ -376,7 +385,14 @@ pub(crate) fn compute(
         front: &front,
         index: &index,
         shifts: &shifts,
-        tau: 1e-9 * (whi - wlo).max(f64::MIN_POSITIVE),
+        // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
+        // included) errs by far less than 32ε of their magnitude.
+        tau: 32.0
+            * f64::EPSILON
+            * (wlo.abs().max(whi.abs())
+                + (whi - wlo)
+                + shifts.iter().map(|sh| sh.dw.abs()).fold(0.0, f64::max))
+            + f64::MIN_POSITIVE,
         delta,
         keep_regions,
         keep_grid: keep == Keep::Grid,
@@ -520,6 +536,8 @@ struct Ctx<'a> {
     front: &'a [Option<Front>],
     index: &'a Index,
     shifts: &'a [Shift],
+    /// Depth tolerance of the f64 evaluation alone (length units); a pair's depth comparison
+    /// adds what snapping does to their planes (see `facet`).
     tau: f64,
     delta: f64,
     keep_regions: bool,
@@ -680,14 +698,21 @@ impl Ctx<'_> {
             }
             // Depth order on the overlap: the difference of two planes is affine, so it has one
             // sign on the (convex) overlap unless the facets pass through each other.
-            let (mut dmax, mut dmin) = (f64::NEG_INFINITY, f64::INFINITY);
+            let (mut dmax, mut dmin, mut eta) = (f64::NEG_INFINITY, f64::INFINITY, 0f64);
             for piece in &sc.inside {
                 for v in &piece.verts {
                     let d = gf.depth(v.x, v.y, sh.off, sh.dw) - ff.depth(v.x, v.y, [0, 0], 0.0);
                     dmax = dmax.max(d);
                     dmin = dmin.min(d);
+                    eta = eta.max(v.eta);
                 }
             }
+            // Snapping moves a facet's corners by ≤ delta on the screen, and with them its depth
+            // plane by ≤ |∇w|·delta (∇w = (a, b), within 1/32 of the true gradient unless the
+            // facet is thin); the vertex's own error adds |∇w|·eta. Beyond that tolerance a sign
+            // is the true one.
+            let tau = self.tau
+                + 1.1 * (ff.a.abs() + ff.b.abs() + gf.a.abs() + gf.b.abs()) * (self.delta + eta);
             // A facet thinner than the snapping noise (nearly edge-on) has no reliable depth
             // plane: decide by the dominant sign, and count the whole contested overlap in
             // the bound, since either answer is within it of the truth.
@@ -699,7 +724,7 @@ impl Ctx<'_> {
                     .map(|p| p.area().0 + p.area().1)
                     .sum::<f64>();
             }
-            let in_front = if dmax > self.tau && dmin < -self.tau {
+            let in_front = if dmax > tau && dmin < -tau {
                 if !contested {
                     return Err(OracleError::Interpenetrating {
                         a: f.min(g) as usize,
@@ -707,9 +732,9 @@ impl Ctx<'_> {
                     });
                 }
                 dmax + dmin > 0.0
-            } else if dmax > self.tau {
+            } else if dmax > tau {
                 true
-            } else if dmin < -self.tau {
+            } else if dmin < -tau {
                 false
             } else {
                 // Coplanar overlap (duplicate facets): the surface itself before its periodic

@@ -5,7 +5,7 @@
 mod common;
 
 use common::dir;
-use common::reference::reference_visible;
+use common::reference::{reference_projected, reference_visible};
 use facetvis_oracle::{visible_areas, Boundary};
 use serde::Deserialize;
 
@@ -57,7 +57,9 @@ fn corpus_values_are_the_references_and_the_oracle_meets_them() {
             let omega = dir(t, p);
             let r = reference_visible(&pos, &tri, omega, &Boundary::None, &[]);
             let v = visible_areas(&pos, &tri, omega, &Boundary::None).unwrap();
-            let g_ref = r.iter().sum::<f64>() / v.projected_area;
+            // The reference's own denominator, not the oracle's.
+            let g_ref =
+                r.iter().sum::<f64>() / reference_projected(&pos, &tri, omega, &Boundary::None);
             if print {
                 println!("{} [{t}, {p}, {g_ref:?}]", c.name);
                 continue;
@@ -69,7 +71,7 @@ fn corpus_values_are_the_references_and_the_oracle_meets_them() {
                 c.name
             );
             assert!(
-                (g - want).abs() <= 1e-12 + v.error_bound / v.projected_area,
+                (g - want).abs() <= 1e-12 + v.g1_bound().unwrap(),
                 "{} θ={t} φ={p}: oracle {g}, stored {want}",
                 c.name
             );

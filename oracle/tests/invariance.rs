@@ -45,27 +45,65 @@ fn close(a: &Visibility, b: &Visibility, scale: f64, slack: f64, what: &str) {
     );
 }
 
+/// Translation by about a million with non-dyadic offsets: the translated input is not the
+/// exact translation (each coordinate rounds, by at most half an ulp of 2e6 = 1.2e-10), so the
+/// two runs differ; they must agree within both bounds plus what that rounding can move. A
+/// vertex moved by at most ρ moves each facet's projection within its ρ-band, of area at most
+/// 2ρ·P + 4ρ² (P the facet's perimeter); a facet's visible area changes by at most its own band
+/// and those of its occluders: ≤ 2 Σ_f band(f) over all facets.
 #[test]
 fn translation_by_a_million() {
-    let (pos, tri) = dyadic();
+    let (pos, tri) = bumpy(8, 11, 0.8);
+    let off = [1e6 + 1.0 / 3.0, -1e6 - 0.1, 1e6 + 0.7];
     let moved: Vec<[f64; 3]> = pos
         .iter()
-        .map(|p| [p[0] + 1e6, p[1] - 1e6, p[2] + 1e6])
+        .map(|p| [p[0] + off[0], p[1] + off[1], p[2] + off[2]])
         .collect();
+    assert!(
+        pos.iter()
+            .zip(&moved)
+            .any(|(p, m)| (0..3).any(|k| (m[k] - off[k]).to_bits() != p[k].to_bits())),
+        "the offsets must round (non-dyadic data)"
+    );
+    let rho = 0.5 * f64::EPSILON * 2e6 * 3f64.sqrt();
+    let bands: f64 = tri
+        .iter()
+        .map(|t| {
+            let per: f64 = (0..3)
+                .map(|k| {
+                    let (a, b) = (pos[t[k] as usize], pos[t[(k + 1) % 3] as usize]);
+                    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+                })
+                .sum();
+            2.0 * rho * per + 4.0 * rho * rho
+        })
+        .sum();
+    let (mut runs, mut differ) = (0, 0);
     for b in MODES {
         let bm = match b {
             Boundary::Window { x, y } => Boundary::Window {
-                x: [x[0] + 1e6, x[1] + 1e6],
-                y: [y[0] - 1e6, y[1] - 1e6],
+                x: [x[0] + off[0], x[1] + off[0]],
+                y: [y[0] + off[1], y[1] + off[1]],
             },
             other => other,
         };
         for (t, p) in DIRS {
             let a = visible_areas(&pos, &tri, dir(t, p), &b).unwrap();
             let m = visible_areas(&moved, &tri, dir(t, p), &bm).unwrap();
-            close(&a, &m, 1.0, 0.0, &format!("{b:?} θ={t}"));
+            if matches!(b, Boundary::Window { .. }) {
+                // The window's edges round too: the counted sets must still agree here.
+                assert_eq!(a.counted, m.counted, "{b:?} θ={t}: counted facets differ");
+            }
+            close(&a, &m, 1.0, 2.0 * bands, &format!("{b:?} θ={t}"));
+            runs += 1;
+            differ += usize::from(a.visible_area != m.visible_area);
         }
     }
+    // Bit-identical runs would test nothing (θ = 0 is one: heights do not move areas there).
+    assert!(
+        2 * differ >= runs,
+        "only {differ} of {runs} runs differ at all"
+    );
 }
 
 #[test]

@@ -54,20 +54,21 @@ fn compare(
     let got = visible_areas(pos, tri, omega, b)
         .unwrap_or_else(|e| panic!("seed {seed}: oracle failed: {e}"));
     let want = reference_visible(pos, tri, omega, b, shifts);
-    let slack = 1e-14 * got.projected_area.max(1e-300);
-    let tol = got.error_bound + slack;
+    // Nothing but the certified bounds and the reference's own rounding to f64: a facet within
+    // its bound plus the global part (culling, sums).
+    let global = got.error_bound - got.facet_bound.iter().sum::<f64>();
     let total: f64 = want.iter().sum();
     assert!(
-        (got.visible_area - total).abs() <= tol,
+        (got.visible_area - total).abs() <= got.error_bound + 8.0 * f64::EPSILON * total.abs(),
         "seed {seed}: total visible {} vs reference {total} (bound {})\nomega {omega:?}\npos {pos:?}\ntri {tri:?}",
         got.visible_area,
         got.error_bound
     );
     for (i, (g, w)) in got.visible.iter().zip(&want).enumerate() {
+        let tol = got.facet_bound[i] + global + 4.0 * f64::EPSILON * (g.abs() + w.abs());
         assert!(
             (g - w).abs() <= tol,
-            "seed {seed}: facet {i}: {g} vs reference {w} (bound {})\nomega {omega:?}\npos {pos:?}\ntri {tri:?}",
-            got.error_bound
+            "seed {seed}: facet {i}: {g} vs reference {w} (bound {tol:e})\nomega {omega:?}\npos {pos:?}\ntri {tri:?}",
         );
     }
     // The certified bound stays small on these ordinary inputs.

@@ -61,6 +61,7 @@ pub fn measurement(
         projected_area: projected,
         seconds,
         error_bound: None,
+        g1_bound: None,
         resolution: Some(resolution),
         adapter: Some(gpu.adapter_name.clone()),
         boundary: mode.label(),

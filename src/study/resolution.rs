@@ -79,7 +79,7 @@ pub fn run(s: &Surface, name: &str, cfg: &StudyConfig) -> Result<StudyRecord> {
                 g1_raster: gr,
                 g1_exact: ge,
                 abs_error: (gr - ge).abs(),
-                exact_g1_bound: m.error_bound.unwrap_or(0.0) / m.projected_area,
+                exact_g1_bound: m.g1_bound.unwrap_or(0.0),
                 raster_seconds: secs,
                 exact_seconds: m.seconds,
             });

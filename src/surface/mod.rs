@@ -50,6 +50,18 @@ impl Surface {
                 format!("vertex {} has a NaN or infinite coordinate", v + 1),
             ));
         }
+        if let Some(v) = positions
+            .iter()
+            .position(|p| p.iter().any(|c| c.abs() > facetvis_oracle::MAX_COORDINATE))
+        {
+            return Err(Error::new(
+                input,
+                format!(
+                    "vertex {} has a coordinate beyond ±1e150: areas of such a surface overflow f64",
+                    v + 1
+                ),
+            ));
+        }
         for (i, t) in triangles.iter().enumerate() {
             if let Some(&k) = t.iter().find(|&&k| k as usize >= positions.len()) {
                 return Err(Error::new(

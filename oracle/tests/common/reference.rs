@@ -207,3 +207,35 @@ fn depth_at(t: &Tri, x: &Q, y: &Q) -> Q {
     let l0 = Q::from_integer(BigInt::from(1)) - &l1 - &l2;
     l0 * &t.w[0] + l1 * &t.w[1] + l2 * &t.w[2]
 }
+
+/// Σ exact projected area of the counted front-facing facets, from the exact value of n·ω on
+/// the input (rationals), divided by |ω| in f64 (relative error ≤ 3ε): the reference's own
+/// G1 denominator.
+pub fn reference_projected(
+    pos: &[[f64; 3]],
+    tri: &[[u32; 3]],
+    omega: [f64; 3],
+    boundary: &Boundary,
+) -> f64 {
+    let w = omega.map(q);
+    let mut total = Q::zero();
+    for t in tri {
+        if !boundary.counts(centroid_xy(t.map(|k| pos[k as usize]))) {
+            continue;
+        }
+        let [a, b, c] = t.map(|k| pos[k as usize].map(q));
+        let u = [&b[0] - &a[0], &b[1] - &a[1], &b[2] - &a[2]];
+        let v = [&c[0] - &a[0], &c[1] - &a[1], &c[2] - &a[2]];
+        let n = [
+            &u[1] * &v[2] - &u[2] * &v[1],
+            &u[2] * &v[0] - &u[0] * &v[2],
+            &u[0] * &v[1] - &u[1] * &v[0],
+        ];
+        let nw = &n[0] * &w[0] + &n[1] * &w[1] + &n[2] * &w[2];
+        if nw.is_positive() {
+            total += nw;
+        }
+    }
+    let wn = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+    0.5 * total.to_f64().unwrap() / wn
+}
