@@ -48,8 +48,10 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 
 /// One adversarial mesh: triangles in separate height layers (so none pass through another),
 /// with the case's peculiarity mixed in.
-/// Also returns the near-coplanar offset (0 for the other families).
-fn case(seed: u64) -> (Vec<[f64; 3]>, Vec<[u32; 3]>, [f64; 3], f64) {
+/// A mesh, its direction, and the near-coplanar offset (0 for the other families).
+type Case = (Vec<[f64; 3]>, Vec<[u32; 3]>, [f64; 3], f64);
+
+fn case(seed: u64) -> Case {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let omega = direction(&mut rng);
     let kind = seed % 5;
