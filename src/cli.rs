@@ -179,6 +179,36 @@ pub enum Command {
         #[arg(long)]
         out: std::path::PathBuf,
     },
+    /// A picture: the surface seen from θ, φ, each facet painted by its visible fraction (exact:
+    /// the oracle's visible regions; raster: the ID buffer), or with --relief a shaded-relief top
+    /// view of a height grid with a scale bar. The PNG is R × R pixels.
+    Render {
+        #[command(flatten)]
+        surface: SurfaceArgs,
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            required_unless_present = "relief"
+        )]
+        theta: Option<f64>,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        phi: f64,
+        /// exact or raster.
+        #[arg(long, value_enum, default_value_t = Method::Exact)]
+        method: Method,
+        /// Side of the PNG in pixels.
+        #[arg(long, default_value_t = 1024)]
+        resolution: u32,
+        #[arg(long)]
+        adapter: Option<String>,
+        #[command(flatten)]
+        boundary: BoundaryArgs,
+        /// A shaded-relief top view of the heights instead (grid surfaces).
+        #[arg(long)]
+        relief: bool,
+        #[arg(long, default_value = "view.png")]
+        out: std::path::PathBuf,
+    },
     /// Run a batch file of sweeps and studies; finished jobs are skipped on a rerun.
     Batch {
         file: std::path::PathBuf,
@@ -758,6 +788,77 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             };
             crate::report::atomic::write(&path, &bytes)?;
             writeln!(out, "wrote {} ({} facets)", path.display(), s.facet_count()).map_err(io)?;
+        }
+        Command::Render {
+            surface,
+            theta,
+            phi,
+            method,
+            resolution,
+            adapter,
+            boundary,
+            relief,
+            out: path,
+        } => {
+            crate::report::render::check_size(resolution)?;
+            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let dir = match theta {
+                Some(t) => Some(Direction::new(t, phi)?),
+                None => None,
+            };
+            if method == Method::Both {
+                return Err(Error::new(
+                    "--method both",
+                    "a picture shows one method: exact or raster",
+                ));
+            }
+            let s = surface.load()?;
+            let png = match (relief, dir) {
+                (true, _) => crate::report::render::relief_png(surface.name(), &s, resolution)?,
+                (false, Some(d)) => {
+                    let gpu = if method == Method::Raster {
+                        Some(crate::raster::Gpu::acquire(adapter.as_deref())?)
+                    } else {
+                        None
+                    };
+                    let p = crate::study::picture::measure(
+                        &s,
+                        surface.name(),
+                        d,
+                        mode,
+                        gpu.as_ref(),
+                        crate::report::render::view_area(resolution),
+                    )?;
+                    let painted = match &p.content {
+                        crate::study::picture::Content::Exact(regions) => {
+                            crate::report::render::Painted::Exact {
+                                fraction: &p.fraction,
+                                regions,
+                            }
+                        }
+                        crate::study::picture::Content::Raster(ids) => {
+                            crate::report::render::Painted::Raster {
+                                ids,
+                                fraction: &p.fraction,
+                            }
+                        }
+                    };
+                    let caption = format!(
+                        "{}\n{}\nθ {}° φ {}°\n{}",
+                        crate::report::render::short(surface.name()),
+                        if gpu.is_some() { "raster" } else { "exact" },
+                        d.theta_deg,
+                        d.phi_deg,
+                        mode.label()
+                    );
+                    crate::report::render::view_png(
+                        &s, &p.view, &p.counted, painted, resolution, &caption,
+                    )?
+                }
+                (false, None) => unreachable!("clap requires --theta without --relief"),
+            };
+            crate::report::atomic::write(&path, &png)?;
+            writeln!(out, "wrote {}", path.display()).map_err(io)?;
         }
         Command::Batch {
             file,

@@ -3,6 +3,7 @@
 pub mod atomic;
 pub mod plot;
 pub mod provenance;
+pub mod render;
 pub mod table;
 
 use std::path::Path;

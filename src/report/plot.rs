@@ -4,6 +4,7 @@
 
 use std::sync::Once;
 
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
@@ -15,7 +16,7 @@ pub const SIZE: (u32, u32) = (1200, 800);
 
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
-fn fonts() {
+pub(crate) fn fonts() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -50,7 +51,7 @@ fn encode(buf: Vec<u8>, what: &str) -> Result<Vec<u8>> {
     Ok(out.into_inner())
 }
 
-/// A Smith curve's legend, value per row, and dash pattern (dash, gap).
+/// A Smith curve: its name, value per row, and dash pattern (dash, gap) in pixels.
 type SmithCurve = (
     &'static str,
     fn(&crate::study::sweep::SweepRow) -> f64,
@@ -58,11 +59,31 @@ type SmithCurve = (
     u32,
 );
 
-/// G1 against θ for each φ and method, with the Smith curves (mesh slopes, Beckmann, GGX).
+/// The three Smith predictions: long dashes with hollow circles for the mesh's own slopes
+/// (which on periodic surfaces coincides with exact, so the markers keep it visible), short
+/// dashes for Beckmann, dots for GGX.
+const SMITH: [SmithCurve; 3] = [
+    ("Smith (mesh slopes)", |r| r.smith_mesh, 12, 6),
+    ("Smith Beckmann", |r| r.smith_beckmann, 6, 5),
+    ("Smith GGX", |r| r.smith_ggx, 2, 4),
+];
+
+/// One series of the difference panel: φ index, series name, dash pattern, (θ, pp) points.
+type Difference = (usize, &'static str, u32, u32, Vec<(f64, f64)>);
+
+/// A quiet grid: no light lines, pale bold lines, so the data stays in front.
+const GRID: RGBAColor = RGBAColor(0, 0, 0, 0.08);
+const NO_LINES: RGBAColor = RGBAColor(255, 255, 255, 0.0);
+
+/// G1 against θ for each φ and method, with the Smith curves, and under it the difference to
+/// exact in percentage points (what a reader of such a plot is looking for). Every legend sample
+/// is drawn as its series is: colour per φ, a solid line for exact, crosses for raster, the
+/// dash pattern (and markers) of each Smith model.
 pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
     fonts();
     let what = "sweep.png";
     let png = canvas(what, |root| {
+        let (top, bottom) = root.split_vertically(SIZE.1 * 68 / 100);
         let ys = rec.rows.iter().flat_map(|r| {
             [
                 r.g1.unwrap_or(1.0),
@@ -73,7 +94,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         });
         let ylo = ys.fold(1.0f64, f64::min).max(0.0);
         let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
-        let mut chart = ChartBuilder::on(root)
+        let mut chart = ChartBuilder::on(&top)
             .caption(
                 format!(
                     "G1 of {} ({})",
@@ -83,20 +104,31 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 ("sans-serif", 24),
             )
             .margin(15)
-            .x_label_area_size(50)
+            .x_label_area_size(35)
             .y_label_area_size(70)
             .build_cartesian_2d(0f64..90f64, ylo..1.005f64)
             .map_err(err(what))?;
         chart
             .configure_mesh()
-            .x_desc("θ (degrees)")
-            .y_desc("G1")
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
             .label_style(("sans-serif", 16))
+            .x_labels(10)
+            .y_labels(8)
+            .y_desc("G1")
             .draw()
             .map_err(err(what))?;
         let mut phis: Vec<f64> = rec.rows.iter().map(|r| r.phi_deg).collect();
         phis.sort_by(f64::total_cmp);
         phis.dedup();
+        let exact_of = |phi: f64, theta: f64| {
+            rec.rows
+                .iter()
+                .find(|r| r.phi_deg == phi && r.theta_deg == theta && r.method == "exact")
+                .and_then(|r| r.g1)
+        };
+        // Differences to exact (pp), drawn below once the ranges are known.
+        let mut diffs: Vec<Difference> = vec![];
         for (i, &phi) in phis.iter().enumerate() {
             let c = Palette99::pick(i).to_rgba();
             let at = |m: &str| -> Vec<(f64, f64)> {
@@ -116,6 +148,11 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 v.dedup_by(|a, b| a.0 == b.0);
                 v
             };
+            let minus_exact = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
+                v.iter()
+                    .filter_map(|&(t, g)| exact_of(phi, t).map(|e| (t, 100.0 * (g - e))))
+                    .collect()
+            };
             let exact = at("exact");
             if !exact.is_empty() {
                 chart
@@ -123,7 +160,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                     .map_err(err(what))?
                     .label(format!("exact, φ = {phi}°"))
                     .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
                     });
             }
             let raster = at("raster");
@@ -135,39 +172,102 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                         "raster R = {}, φ = {phi}°",
                         rec.info.resolutions.first().copied().unwrap_or(0)
                     ))
-                    .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(2)));
+                    .legend(move |(x, y)| Cross::new((x + 12, y), 6, c.stroke_width(2)));
+                diffs.push((i, "raster", 0, 0, minus_exact(&raster)));
             }
-            // Smith curves dashed in the φ's colour: long dashes for the mesh's own slopes,
-            // short for Beckmann, dots for GGX.
-            let models: [SmithCurve; 3] = [
-                ("Smith, mesh slopes (dashed)", |r| r.smith_mesh, 12, 6),
-                ("Smith Beckmann (short dashes)", |r| r.smith_beckmann, 5, 5),
-                ("Smith GGX (dots)", |r| r.smith_ggx, 2, 5),
-            ];
-            for (name, f, dash, gap) in models {
-                let series = chart
+            for (k, (name, f, dash, gap)) in SMITH.into_iter().enumerate() {
+                let pts = smith(f);
+                chart
                     .draw_series(DashedLineSeries::new(
-                        smith(f),
+                        pts.clone(),
                         dash,
                         gap,
                         c.stroke_width(2),
                     ))
-                    .map_err(err(what))?;
-                if i == 0 {
-                    series.label(name).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1))
+                    .map_err(err(what))?
+                    .label(format!("{name}, φ = {phi}°"))
+                    .legend(move |(x, y)| {
+                        let line = DashedPathElement::new(
+                            vec![(x, y), (x + 24, y)],
+                            dash,
+                            gap,
+                            c.stroke_width(2),
+                        );
+                        let mark =
+                            Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, c.stroke_width(2));
+                        EmptyElement::at((0, 0)) + line + mark
                     });
+                if k == 0 {
+                    chart
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
+                        .map_err(err(what))?;
                 }
+                diffs.push((i, name, dash, gap, minus_exact(&pts)));
             }
         }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerLeft)
-            .label_font(("sans-serif", 16))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .legend_area_size(36)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.4))
             .draw()
             .map_err(err(what))?;
+
+        // The difference panel.
+        let span = diffs
+            .iter()
+            .flat_map(|d| d.4.iter().map(|p| p.1.abs()))
+            .fold(0.0f64, f64::max)
+            .max(1e-3)
+            * 1.1;
+        let mut lower = ChartBuilder::on(&bottom)
+            .margin(15)
+            .margin_top(0)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..90f64, -span..span)
+            .map_err(err(what))?;
+        lower
+            .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
+            .label_style(("sans-serif", 16))
+            .x_labels(10)
+            .y_labels(5)
+            .x_desc("θ (degrees)")
+            .y_desc("− exact (pp)")
+            .draw()
+            .map_err(err(what))?;
+        lower
+            .draw_series(LineSeries::new(
+                [(0.0, 0.0), (90.0, 0.0)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(err(what))?;
+        for (i, name, dash, gap, pts) in diffs {
+            let c = Palette99::pick(i).to_rgba();
+            if name == "raster" {
+                lower
+                    .draw_series(pts.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
+                    .map_err(err(what))?;
+            } else {
+                lower
+                    .draw_series(DashedLineSeries::new(
+                        pts.clone(),
+                        dash,
+                        gap,
+                        c.stroke_width(2),
+                    ))
+                    .map_err(err(what))?;
+                if name == SMITH[0].0 {
+                    lower
+                        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
+                        .map_err(err(what))?;
+                }
+            }
+        }
         Ok(())
     })?;
     Ok(png)
@@ -218,6 +318,8 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .map_err(err(what))?;
         chart
             .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
             .x_desc("resolution R")
             .y_desc("absolute error")
             .label_style(("sans-serif", 16))
@@ -297,6 +399,8 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .map_err(err(what))?;
         chart
             .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
             .x_desc("seconds per direction")
             .y_desc("largest absolute error")
             .label_style(("sans-serif", 16))
@@ -386,6 +490,8 @@ pub fn heatmap_png(
             .map_err(err(what))?;
         chart
             .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
             .disable_mesh()
             .x_desc("φm (degrees)")
             .y_desc("θm (degrees)")
@@ -460,6 +566,8 @@ pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Ve
             .map_err(err(what))?;
         chart
             .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
             .x_desc("light θ (degrees)")
             .y_desc("G2")
             .label_style(("sans-serif", 16))

@@ -4,6 +4,7 @@
 pub mod batch;
 pub mod grid;
 pub mod normals;
+pub mod picture;
 pub mod resolution;
 pub mod shadowing;
 pub mod smith;

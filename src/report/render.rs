@@ -1,0 +1,427 @@
+//! `facetvis render`: pictures to look at, as PNG.
+//!
+//! - [`view_png`]: the surface seen from ω. Each front-facing facet's visible part is painted by
+//!   its visible fraction on viridis (perceptually uniform; dark = fully masked, yellow = fully
+//!   visible), with a legend bar; back-facing facets, which are culled and hide nothing, are
+//!   neutral grey underneath; facets a window leaves uncounted are light grey. The exact picture
+//!   paints the oracle's visible regions; the raster picture is the ID buffer itself, each pixel
+//!   coloured by its facet's fraction.
+//! - [`relief_png`]: a shaded-relief top view of a height grid (hillshade from the north-west
+//!   over a height tint, missing points red) with a scale bar in the surface's unit.
+//!
+//! The picture is laid out on an R × R canvas: the view fitted into its left part with square
+//! pixels, the legend on the right. Colours come from `plotters`' colour maps, text from the
+//! embedded DejaVu Sans, the encoding from `image`.
+
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+use crate::error::{Error, Result};
+use crate::raster::view::View;
+use crate::surface::Surface;
+
+/// Width of the legend column, pixels.
+const LEGEND: u32 = 120;
+/// Background, back-facing and uncounted colours.
+pub const BACKGROUND: [u8; 3] = [255, 255, 255];
+pub const BACK_FACING: [u8; 3] = [128, 128, 128];
+pub const UNCOUNTED: [u8; 3] = [205, 205, 205];
+
+/// The colour of a visible fraction in [0, 1].
+pub fn fraction_colour(f: f64) -> [u8; 3] {
+    let c = ViridisRGB::get_color(f.clamp(0.0, 1.0) as f32);
+    [c.0, c.1, c.2]
+}
+
+/// What a view picture paints, per pixel of the view's grid.
+pub enum Painted<'a> {
+    /// The exact method: per facet its visible fraction and visible regions (barycentric).
+    Exact {
+        fraction: &'a [f64],
+        regions: &'a facetvis_oracle::Regions,
+    },
+    /// The raster method: the ID image (row 0 on top; 0 = nothing, else facet + 1) and per
+    /// facet its visible fraction.
+    Raster { ids: &'a [u32], fraction: &'a [f64] },
+}
+
+/// The part of an R × R canvas that the view may fill: (width, height) in pixels.
+pub fn view_area(canvas: u32) -> (u32, u32) {
+    (canvas.saturating_sub(LEGEND).max(1), canvas)
+}
+
+/// Checks the canvas side: room for a view and the legend.
+pub fn check_size(canvas: u32) -> Result<()> {
+    if !(LEGEND + 40..=16384).contains(&canvas) {
+        return Err(Error::new(
+            format!("--resolution {canvas}"),
+            format!("a picture must be {}..=16384 pixels wide", LEGEND + 40),
+        ));
+    }
+    Ok(())
+}
+
+/// The view picture: `view` gives the frame and grid (fitted with [`fitted_resolution`]),
+/// `counted` the facets the boundary counts.
+pub fn view_png(
+    s: &Surface,
+    view: &View,
+    counted: &[bool],
+    painted: Painted,
+    canvas: u32,
+    caption: &str,
+) -> Result<Vec<u8>> {
+    let g = &view.grid;
+    let (w, h) = (g.width as usize, g.height as usize);
+    let mut img = vec![BACKGROUND; w * h];
+    let to_px = |p: [f64; 3]| {
+        [
+            (p[0] - g.u0) / g.pixel,
+            (g.height as f64) - (p[1] - g.v0) / g.pixel,
+        ]
+    };
+    // Back-facing facets first: culled, they hide nothing, so whatever faces the viewer is
+    // painted over them.
+    for (f, t) in s.triangles.iter().enumerate() {
+        if !view.front[f] {
+            let tri = t.map(|k| to_px(view.screen[k as usize]));
+            fill_convex(&mut img, w, h, &[tri[0], tri[2], tri[1]], BACK_FACING);
+        }
+    }
+    match painted {
+        Painted::Exact { fraction, regions } => {
+            for (f, t) in s.triangles.iter().enumerate() {
+                if !view.front[f] {
+                    continue;
+                }
+                let [a, b, c] = t.map(|k| to_px(view.screen[k as usize]));
+                if !counted[f] {
+                    fill_convex(&mut img, w, h, &[a, b, c], UNCOUNTED);
+                    continue;
+                }
+                let colour = fraction_colour(fraction[f]);
+                for piece in &regions[f] {
+                    let poly: Vec<[f64; 2]> = piece
+                        .iter()
+                        .map(|l| {
+                            let l0 = 1.0 - l[0] - l[1];
+                            [
+                                l0 * a[0] + l[0] * b[0] + l[1] * c[0],
+                                l0 * a[1] + l[0] * b[1] + l[1] * c[1],
+                            ]
+                        })
+                        .collect();
+                    fill_convex(&mut img, w, h, &poly, colour);
+                }
+            }
+        }
+        Painted::Raster { ids, fraction } => {
+            for (px, &id) in img.iter_mut().zip(ids) {
+                if id == 0 {
+                    continue;
+                }
+                let f = id as usize - 1;
+                *px = if counted[f] {
+                    fraction_colour(fraction[f])
+                } else {
+                    UNCOUNTED
+                };
+            }
+        }
+    }
+    compose(&img, w, h, canvas, caption, Legend::Fraction)
+}
+
+/// Fills a convex polygon (counter-clockwise, pixel coordinates with y down the image) by its
+/// pixel centres.
+fn fill_convex(img: &mut [[u8; 3]], w: usize, h: usize, poly: &[[f64; 2]], colour: [u8; 3]) {
+    if poly.len() < 3 {
+        return;
+    }
+    let (ymin, ymax) = poly
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p[1]), b.max(p[1]))
+        });
+    let r0 = (ymin - 0.5).ceil().max(0.0) as usize;
+    let r1 = ((ymax - 0.5).floor()).min(h as f64 - 1.0);
+    if r1 < 0.0 {
+        return;
+    }
+    for row in r0..=r1 as usize {
+        let y = row as f64 + 0.5;
+        let (mut xl, mut xr) = (f64::INFINITY, f64::NEG_INFINITY);
+        for k in 0..poly.len() {
+            let (p, q) = (poly[k], poly[(k + 1) % poly.len()]);
+            if (p[1] <= y && q[1] > y) || (q[1] <= y && p[1] > y) {
+                let x = p[0] + (y - p[1]) / (q[1] - p[1]) * (q[0] - p[0]);
+                xl = xl.min(x);
+                xr = xr.max(x);
+            }
+        }
+        if xl > xr {
+            continue;
+        }
+        let c0 = (xl - 0.5).ceil().max(0.0) as usize;
+        let c1 = (xr - 0.5).floor().min(w as f64 - 1.0);
+        if c1 < 0.0 {
+            continue;
+        }
+        for col in c0..=c1 as usize {
+            img[row * w + col] = colour;
+        }
+    }
+}
+
+/// What the legend column shows.
+enum Legend {
+    /// Visible fraction on viridis, and the greys.
+    Fraction,
+    /// A scale bar of `len` pixels labelled `label`, and the relief's exaggeration.
+    Scale { len: u32, label: String },
+}
+
+/// The view image centred in the canvas's left part, the legend on the right, as PNG.
+fn compose(
+    img: &[[u8; 3]],
+    w: usize,
+    h: usize,
+    canvas: u32,
+    caption: &str,
+    legend: Legend,
+) -> Result<Vec<u8>> {
+    let what = "render";
+    let bad = |e: &dyn std::fmt::Display| Error::new(what, format!("cannot draw ({e})"));
+    let n = canvas as usize;
+    let mut buf = vec![255u8; n * n * 3];
+    let area = n - LEGEND as usize;
+    let (ox, oy) = ((area.saturating_sub(w)) / 2, (n.saturating_sub(h)) / 2);
+    for y in 0..h.min(n) {
+        for x in 0..w.min(area) {
+            let o = ((y + oy) * n + x + ox) * 3;
+            buf[o..o + 3].copy_from_slice(&img[y * w + x]);
+        }
+    }
+    super::plot::fonts();
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (canvas, canvas)).into_drawing_area();
+        let x0 = canvas as i32 - LEGEND as i32 + 12;
+        let text = |s: &str, x: i32, y: i32, size: u32| {
+            root.draw(&Text::new(
+                s.to_string(),
+                (x, y),
+                ("sans-serif", size).into_font(),
+            ))
+        };
+        let mut y = 10;
+        for line in caption.lines() {
+            text(line, x0, y, 14).map_err(|e| bad(&e))?;
+            y += 18;
+        }
+        match legend {
+            Legend::Fraction => {
+                let (top, bar) = (y + 30, (canvas as i32 - y - 140).clamp(40, 400));
+                text("visible", x0, top - 20, 14).map_err(|e| bad(&e))?;
+                for k in 0..bar {
+                    let f = 1.0 - k as f64 / (bar - 1).max(1) as f64;
+                    let c = fraction_colour(f);
+                    root.draw(&Rectangle::new(
+                        [(x0, top + k), (x0 + 24, top + k + 1)],
+                        RGBColor(c[0], c[1], c[2]).filled(),
+                    ))
+                    .map_err(|e| bad(&e))?;
+                }
+                text("1", x0 + 30, top - 6, 14).map_err(|e| bad(&e))?;
+                text("0.5", x0 + 30, top + bar / 2 - 7, 14).map_err(|e| bad(&e))?;
+                text("0", x0 + 30, top + bar - 8, 14).map_err(|e| bad(&e))?;
+                text("masked", x0, top + bar + 6, 14).map_err(|e| bad(&e))?;
+                let sw = |c: [u8; 3], label: &str, yy: i32| -> Result<()> {
+                    root.draw(&Rectangle::new(
+                        [(x0, yy), (x0 + 24, yy + 14)],
+                        RGBColor(c[0], c[1], c[2]).filled(),
+                    ))
+                    .map_err(|e| bad(&e))?;
+                    text(label, x0 + 30, yy, 12).map_err(|e| bad(&e))
+                };
+                sw(BACK_FACING, "back-facing", top + bar + 32)?;
+                sw(UNCOUNTED, "not counted", top + bar + 52)?;
+            }
+            Legend::Scale { len, label } => {
+                // Just under the picture (over its bottom edge when the canvas is full).
+                let yy = ((oy + h) as i32 + 34).min(canvas as i32 - 12);
+                let xs = ox as i32 + 12;
+                root.draw(&Rectangle::new(
+                    [(xs - 6, yy - 22), (xs + len as i32 + 6, yy + 10)],
+                    WHITE.mix(0.85).filled(),
+                ))
+                .map_err(|e| bad(&e))?;
+                root.draw(&Rectangle::new(
+                    [(xs, yy), (xs + len as i32, yy + 5)],
+                    BLACK.filled(),
+                ))
+                .map_err(|e| bad(&e))?;
+                text(&label, xs, yy - 20, 15).map_err(|e| bad(&e))?;
+            }
+        }
+        root.present().map_err(|e| bad(&e))?;
+    }
+    let img = image::RgbImage::from_raw(canvas, canvas, buf)
+        .ok_or_else(|| Error::new(what, "canvas of the wrong size"))?;
+    let mut out = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| bad(&e))?;
+    Ok(out.into_inner())
+}
+
+/// A shaded-relief top view of the surface's height grid, +x right and +y up, with a scale bar
+/// in the surface's unit (`metres` for X3P scans). Slopes are exaggerated when the surface is
+/// nearly flat (so that the relief reads), and the factor is printed.
+pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
+    let g = s.grid.as_ref().ok_or_else(|| {
+        Error::new(
+            name,
+            "a relief needs a height grid (an X3P scan, a heightmap or a grid generator)",
+        )
+    })?;
+    let grid = &g.grid;
+    let metres = g.scan.is_some();
+    let (lx, ly) = (
+        (grid.nx - 1) as f64 * grid.dx,
+        (grid.ny - 1) as f64 * grid.dy,
+    );
+    let (aw, ah) = ((canvas - LEGEND) as f64, canvas as f64);
+    let scale = (aw / lx).min(ah / ly); // pixels per length unit
+    let (w, h) = (
+        ((lx * scale) as usize).max(1),
+        ((ly * scale) as usize).max(1),
+    );
+    let z = |i: usize, j: usize| grid.z[j * grid.nx + i];
+    let (zlo, zhi) = grid
+        .z
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let rms = crate::surface::stats::slope_stats(s).alpha / std::f64::consts::SQRT_2;
+    let exaggeration = if rms > 0.0 && rms < 0.3 {
+        (0.3 / rms).round().max(1.0)
+    } else {
+        1.0
+    };
+    // Light from the north-west (−x, +y), 45° up.
+    let l = [-0.5, 0.5, std::f64::consts::FRAC_1_SQRT_2];
+    let mut img = vec![BACKGROUND; w * h];
+    for row in 0..h {
+        let y = (h - 1 - row) as f64 / scale;
+        let j = ((y / grid.dy).round() as usize).min(grid.ny - 1);
+        for col in 0..w {
+            let x = col as f64 / scale;
+            let i = ((x / grid.dx).round() as usize).min(grid.nx - 1);
+            let zc = z(i, j);
+            if !zc.is_finite() {
+                img[row * w + col] = [220, 60, 60];
+                continue;
+            }
+            let d = |a: usize, b: usize, c: usize, e: usize, step: f64| {
+                let (p, q) = (z(a, b), z(c, e));
+                if p.is_finite() && q.is_finite() {
+                    (q - p) / step
+                } else {
+                    0.0
+                }
+            };
+            let gx = d(
+                i.saturating_sub(1),
+                j,
+                (i + 1).min(grid.nx - 1),
+                j,
+                grid.dx * 2.0,
+            );
+            let gy = d(
+                i,
+                j.saturating_sub(1),
+                i,
+                (j + 1).min(grid.ny - 1),
+                grid.dy * 2.0,
+            );
+            let (gx, gy) = (gx * exaggeration, gy * exaggeration);
+            let n = (1.0 + gx * gx + gy * gy).sqrt();
+            let shade = ((-gx * l[0] - gy * l[1] + l[2]) / n).clamp(0.0, 1.0);
+            let t = if zhi > zlo {
+                (zc - zlo) / (zhi - zlo)
+            } else {
+                0.5
+            };
+            let c = fraction_colour(t);
+            let k = 0.3 + 0.7 * shade;
+            img[row * w + col] = c.map(|v| (v as f64 * k).round() as u8);
+        }
+    }
+    // A scale bar of a round length near a fifth of the width.
+    let target = lx / 5.0;
+    let p = 10f64.powf(target.log10().floor());
+    let len = [5.0, 2.0, 1.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|&v| v <= target)
+        .unwrap_or(p);
+    let label = if metres {
+        metric(len)
+    } else {
+        format!("{len} units")
+    };
+    let caption = format!(
+        "{}\nrelief{}\nz from {}\nto {}",
+        short(name),
+        if exaggeration > 1.0 {
+            format!(", slopes ×{exaggeration}")
+        } else {
+            String::new()
+        },
+        if metres {
+            metric(zlo)
+        } else {
+            format!("{zlo:.3}")
+        },
+        if metres {
+            metric(zhi)
+        } else {
+            format!("{zhi:.3}")
+        },
+    );
+    compose(
+        &img,
+        w,
+        h,
+        canvas,
+        &caption,
+        Legend::Scale {
+            len: (len * scale).round() as u32,
+            label,
+        },
+    )
+}
+
+/// A length in metres, in the unit that reads best.
+fn metric(x: f64) -> String {
+    let a = x.abs();
+    let (v, u) = if a >= 1e-3 {
+        (x * 1e3, "mm")
+    } else if a >= 1e-6 || a == 0.0 {
+        (x * 1e6, "µm")
+    } else {
+        (x * 1e9, "nm")
+    };
+    format!("{} {u}", (v * 1000.0).round() / 1000.0)
+}
+
+/// The last path component of a surface name, for captions.
+pub fn short(name: &str) -> String {
+    let base = name.rsplit('/').next().unwrap_or(name);
+    let mut s: String = base.chars().take(16).collect();
+    if base.chars().count() > 16 {
+        s.push('…');
+    }
+    s
+}
