@@ -153,7 +153,11 @@ fn shards_merge_into_the_unsharded_sweep() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("2 of 3 shards"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("2 of 3 shards present; missing shard 1") && err.contains("--array=1"),
+        "{err}"
+    );
 }
 
 #[test]

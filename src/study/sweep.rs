@@ -163,10 +163,37 @@ pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
         .shard
         .map(|s| s.count)
         .ok_or_else(|| Error::new("merge", "the first file is not a shard"))?;
+    if shards
+        .iter()
+        .any(|r| r.shard.map(|s| s.count) != Some(count))
+    {
+        return Err(Error::new(
+            "merge",
+            "the shard files are of different splits (I/N with different N)",
+        ));
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|i| !shards.iter().any(|r| r.shard.map(|s| s.index) == Some(*i)))
+        .map(|i| i.to_string())
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::new(
+            "merge",
+            format!(
+                "{} of {count} shards present; missing shard {} (resubmit them, e.g. SHARDS={count} sbatch --array={})",
+                count - missing.len(),
+                missing.join(", "),
+                missing.join(",")
+            ),
+        ));
+    }
     if shards.len() != count {
         return Err(Error::new(
             "merge",
-            format!("{} of {count} shards present", shards.len()),
+            format!(
+                "{} shard files for {count} shards: one is repeated",
+                shards.len()
+            ),
         ));
     }
     let mut rows = Vec::new();
