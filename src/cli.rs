@@ -245,8 +245,8 @@ pub struct SurfaceArgs {
     /// (.obj, a .png/.tif heightmap, or an .x3p scan). Default: the built-in Gaussian surface.
     pub surface: Option<String>,
     /// OBJ files: which axis is up.
-    #[arg(long, value_enum, default_value_t = Up::Z)]
-    pub up: Up,
+    #[arg(long, value_enum, default_value_t = UpArg::Z)]
+    pub up: UpArg,
     /// Heightmaps: pixel spacing DX[,DY] (DY defaults to DX).
     #[arg(long, default_value = "1")]
     pub spacing: String,
@@ -264,6 +264,22 @@ pub struct SurfaceArgs {
     /// X3P: read the point data even when its MD5 sum does not match main.xml's.
     #[arg(long)]
     pub no_checksum: bool,
+}
+
+/// `--up`, as the command line names the axes.
+#[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UpArg {
+    Z,
+    Y,
+}
+
+impl From<UpArg> for Up {
+    fn from(u: UpArg) -> Up {
+        match u {
+            UpArg::Z => Up::Z,
+            UpArg::Y => Up::Y,
+        }
+    }
 }
 
 /// `--split`, as the command line names the splits.
@@ -328,7 +344,7 @@ impl SurfaceArgs {
             ));
         }
         Ok(LoadOptions {
-            up: self.up,
+            up: self.up.into(),
             heightmap: HeightmapScale {
                 dx,
                 dy,
@@ -865,13 +881,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             out: dir,
             limit,
         } => {
-            for o in crate::study::batch::run(&file, dir.as_deref(), limit)? {
+            for o in crate::batch::run(&file, dir.as_deref(), limit)? {
                 match o {
-                    crate::study::batch::Outcome::Done(n) => writeln!(out, "done     {n}"),
-                    crate::study::batch::Outcome::Skipped(n) => {
+                    crate::batch::Outcome::Done(n) => writeln!(out, "done     {n}"),
+                    crate::batch::Outcome::Skipped(n) => {
                         writeln!(out, "finished {n} (skipped)")
                     }
-                    crate::study::batch::Outcome::Deferred(n) => {
+                    crate::batch::Outcome::Deferred(n) => {
                         writeln!(out, "deferred {n} (--limit)")
                     }
                 }

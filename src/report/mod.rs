@@ -2,7 +2,6 @@
 
 pub mod atomic;
 pub mod plot;
-pub mod provenance;
 pub mod render;
 pub mod table;
 

@@ -1,10 +1,11 @@
 //! Studies built on the two methods: angle sweeps with Smith comparisons, accuracy against
-//! resolution, and batch runs of both.
+//! resolution, per-normal quantities, G2, pictures, and the run records (provenance) they
+//! carry. Reports (CSV/JSON/PNG) are written by `report`, above this; batches by `batch`.
 
-pub mod batch;
 pub mod grid;
 pub mod normals;
 pub mod picture;
+pub mod provenance;
 pub mod resolution;
 pub mod shadowing;
 pub mod smith;

@@ -196,7 +196,7 @@ mod tests {
 /// Every parameter and the bins of a `normals` run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NormalsRecord {
-    pub info: crate::report::provenance::RunInfo,
+    pub info: crate::study::provenance::RunInfo,
     pub bins: NormalBins,
     pub rows: Vec<BinRow>,
 }
@@ -245,10 +245,10 @@ pub fn run(
         ));
         adapter_name = Some(gpu.adapter_name.clone());
     }
-    let info = crate::report::provenance::RunInfo {
-        facetvis_version: crate::report::provenance::version(),
+    let info = crate::study::provenance::RunInfo {
+        facetvis_version: crate::study::provenance::version(),
         command: "normals".into(),
-        surface: crate::report::provenance::SurfaceInfo::new(name, s),
+        surface: crate::study::provenance::SurfaceInfo::new(name, s),
         boundary: mode,
         methods: methods.names(),
         theta_deg: vec![dir.theta_deg],

@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::BoundaryMode;
 use crate::error::{Error, Result};
 use crate::raster::{Gpu, Rasterizer};
-use crate::report::provenance::{version, RunInfo, SurfaceInfo};
 use crate::study::grid::directions;
+use crate::study::provenance::{version, RunInfo, SurfaceInfo};
 use crate::surface::Surface;
 
 #[derive(Debug, Clone, PartialEq)]

@@ -231,7 +231,7 @@ pub fn raster(
 /// Every parameter and the rows of a `g2` run (one light or a sweep over lights).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct G2Record {
-    pub info: crate::report::provenance::RunInfo,
+    pub info: crate::study::provenance::RunInfo,
     pub view: Direction,
     pub rows: Vec<G2Row>,
 }
@@ -270,10 +270,10 @@ pub fn run(
         pb.inc(1);
     }
     pb.finish_and_clear();
-    let info = crate::report::provenance::RunInfo {
-        facetvis_version: crate::report::provenance::version(),
+    let info = crate::study::provenance::RunInfo {
+        facetvis_version: crate::study::provenance::version(),
         command: "g2".into(),
-        surface: crate::report::provenance::SurfaceInfo::new(name, s),
+        surface: crate::study::provenance::SurfaceInfo::new(name, s),
         boundary: mode,
         methods: methods.names(),
         theta_deg: lights.iter().map(|d| d.theta_deg).collect(),

@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::surface::Surface;
 
 /// Which axis of the file points up (the macro normal). `Y` converts (x, y, z) → (x, −z, y).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub enum Up {
     #[default]
     Z,

@@ -1,4 +1,5 @@
-//! `facetvis batch FILE.toml`: several surfaces × sweeps/studies into one output folder.
+//! `facetvis batch FILE.toml`, a driver like the CLI (above studies and reports): several
+//! surfaces × sweeps/studies into one output folder.
 //! Each job writes into `OUT/NAME/`; its JSON record is written last (atomically), so a job whose
 //! record exists with the same parameters is finished and skipped on a rerun.
 //!
@@ -234,7 +235,7 @@ fn job_surface(
 ) -> Result<(
     crate::surface::Surface,
     &str,
-    crate::report::provenance::SurfaceInfo,
+    crate::study::provenance::SurfaceInfo,
 )> {
     let opts = LoadOptions {
         split,
@@ -243,7 +244,7 @@ fn job_surface(
     };
     let s = load(spec, &opts)?;
     let name = spec.unwrap_or(crate::surface::spec::DEFAULT_SURFACE);
-    let info = crate::report::provenance::SurfaceInfo::new(name, &s);
+    let info = crate::study::provenance::SurfaceInfo::new(name, &s);
     Ok((s, name, info))
 }
 
