@@ -1,11 +1,22 @@
 // Per-facet pixel counts from the ID buffer, run-length encoded: each invocation walks CHUNK
 // pixels of one row and adds each run of equal ids with one atomic, instead of one atomic per
 // pixel. Id 0 (nothing counted) is skipped; counts[id] accumulates across tiles.
+//
+// The counts of a large mesh exceed one storage binding: they are split into parts of
+// `part.y` ids starting at id `part.x`, one binding (and one pass over the image) each; a pass
+// counts only the ids of its part.
 
 const CHUNK: u32 = 64u;
 
 @group(0) @binding(0) var ids: texture_2d<u32>;
 @group(0) @binding(1) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(2) var<uniform> part: vec4<u32>;
+
+fn add(id: u32, n: u32) {
+    if (id != 0u && id >= part.x && id - part.x < part.y) {
+        atomicAdd(&counts[id - part.x], n);
+    }
+}
 
 @compute @workgroup_size(64, 1, 1)
 fn count_runs(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -23,16 +34,12 @@ fn count_runs(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (id == current) {
             run = run + 1u;
         } else {
-            if (current != 0u) {
-                atomicAdd(&counts[current], run);
-            }
+            add(current, run);
             current = id;
             run = 1u;
         }
     }
-    if (current != 0u) {
-        atomicAdd(&counts[current], run);
-    }
+    add(current, run);
 }
 
 // The alternative measured against `count_runs`: one atomic per pixel.
@@ -43,7 +50,5 @@ fn count_pixels(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let id = textureLoad(ids, vec2<u32>(gid.x, gid.y), 0).r;
-    if (id != 0u) {
-        atomicAdd(&counts[id], 1u);
-    }
+    add(id, 1u);
 }

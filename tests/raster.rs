@@ -89,6 +89,21 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
             c.counts,
             "{boundary:?}: counting modes differ"
         );
+        // Counts bound in many parts (as a mesh beyond one storage binding is) agree too, in
+        // both modes: 2 048 facets in parts of 64 ids.
+        r.set_count_span(64);
+        assert!(r.count_parts() >= 32, "{} parts", r.count_parts());
+        for mode in [
+            facetvis::raster::CountMode::Pixels,
+            facetvis::raster::CountMode::Runs,
+        ] {
+            r.set_count_mode(mode);
+            assert_eq!(
+                r.measure(dir.omega(), 700).unwrap().counts,
+                c.counts,
+                "{boundary:?} {mode:?}: counts split over bindings differ"
+            );
+        }
     }
 }
 

@@ -88,6 +88,15 @@ pub struct Rasterizer<'g> {
     indices: Option<(wgpu::Buffer, u64)>,
     instances: Option<(wgpu::Buffer, u64)>,
     tile_side: u32,
+    /// Ids per counts binding (a multiple of the storage offset alignment).
+    count_span: u64,
+}
+
+/// The most ids one storage binding of the counts holds, aligned for binding offsets.
+fn default_count_span(gpu: &Gpu) -> u64 {
+    let align = (gpu.limits.min_storage_buffer_offset_alignment as u64 / 4).max(1);
+    let span = gpu.limits.max_storage_buffer_binding_size / 4;
+    (span / align * align).max(align)
 }
 
 impl<'g> Rasterizer<'g> {
@@ -100,13 +109,15 @@ impl<'g> Rasterizer<'g> {
         boundary: Boundary,
     ) -> Result<Rasterizer<'g>> {
         let n = triangles.len();
+        // One buffer for all counts; it is bound in parts of at most one storage binding each
+        // (see `count_span`), so the binding size is no ceiling on the facet count.
         let counts_bytes = (n as u64 + 1) * 4;
-        if counts_bytes > gpu.limits.max_storage_buffer_binding_size {
+        if counts_bytes > gpu.limits.max_buffer_size {
             return Err(Error::new(
                 &gpu.adapter_name,
                 format!(
-                    "{n} facets need a {counts_bytes}-byte counts buffer, more than one storage binding holds ({} bytes)",
-                    gpu.limits.max_storage_buffer_binding_size
+                    "{n} facets need a {counts_bytes}-byte counts buffer, above the adapter's largest buffer ({} bytes)",
+                    gpu.limits.max_buffer_size
                 ),
             ));
         }
@@ -210,6 +221,16 @@ impl<'g> Rasterizer<'g> {
                     visibility: wgpu::ShaderStages::COMPUTE,
                     ty: wgpu::BindingType::Buffer {
                         ty: wgpu::BufferBindingType::Storage { read_only: false },
+                        has_dynamic_offset: false,
+                        min_binding_size: None,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::COMPUTE,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
                         has_dynamic_offset: false,
                         min_binding_size: None,
                     },
@@ -322,6 +343,7 @@ impl<'g> Rasterizer<'g> {
             indices: None,
             instances: None,
             tile_side: TILE.min(gpu.limits.max_texture_dimension_2d),
+            count_span: default_count_span(gpu),
         })
     }
 
@@ -345,6 +367,18 @@ impl<'g> Rasterizer<'g> {
     /// Chooses how the counting pass reads the ID buffer (for measuring the choice).
     pub fn set_count_mode(&mut self, mode: CountMode) {
         self.count_mode = mode;
+    }
+
+    /// Binds the counts in parts of `ids` ids (rounded down to the offset alignment, capped by
+    /// one binding): what a mesh larger than one binding gets, here on demand for tests.
+    pub fn set_count_span(&mut self, ids: u64) {
+        let align = (self.gpu.limits.min_storage_buffer_offset_alignment as u64 / 4).max(1);
+        self.count_span = (ids / align * align).clamp(align, default_count_span(self.gpu));
+    }
+
+    /// How many parts the counts are bound in (one counting pass over the image each).
+    pub fn count_parts(&self) -> u64 {
+        (self.triangles.len() as u64 + 1).div_ceil(self.count_span)
     }
 
     /// Renders in tiles of at most `side` pixels (capped by the adapter's limit).
@@ -559,23 +593,53 @@ impl<'g> Rasterizer<'g> {
         let targets = self.targets.as_ref().expect("allocated");
         let ids_view = targets.ids.create_view(&Default::default());
         let depth_view = targets.depth.create_view(&Default::default());
-        let count_group = self
-            .gpu
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("count"),
-                layout: &self.count_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&ids_view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: self.counts.as_entire_binding(),
-                    },
-                ],
-            });
+        // One bind group per part of the counts: its slice of the buffer and its id range.
+        let total = self.triangles.len() as u64 + 1;
+        let parts: Vec<(wgpu::Buffer, u64, u64)> = (0..self.count_parts())
+            .map(|k| {
+                let base = k * self.count_span;
+                let len = self.count_span.min(total - base);
+                use wgpu::util::DeviceExt;
+                let u = self
+                    .gpu
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("count part"),
+                        contents: bytemuck::cast_slice(&[base as u32, len as u32, 0, 0]),
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    });
+                (u, base, len)
+            })
+            .collect();
+        let count_groups: Vec<wgpu::BindGroup> = parts
+            .iter()
+            .map(|(u, base, len)| {
+                self.gpu
+                    .device
+                    .create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("count"),
+                        layout: &self.count_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry {
+                                binding: 0,
+                                resource: wgpu::BindingResource::TextureView(&ids_view),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 1,
+                                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                    buffer: &self.counts,
+                                    offset: base * 4,
+                                    size: std::num::NonZeroU64::new(len * 4),
+                                }),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 2,
+                                resource: u.as_entire_binding(),
+                            },
+                        ],
+                    })
+            })
+            .collect();
         let mut ids_out = None;
         for (ti, tile) in tiles.iter().enumerate() {
             let t0 = Instant::now();
@@ -630,16 +694,18 @@ impl<'g> Rasterizer<'g> {
             let mut enc = self.gpu.device.create_command_encoder(&Default::default());
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_bind_group(0, &count_group, &[]);
-                match self.count_mode {
-                    CountMode::Runs => {
-                        pass.set_pipeline(&self.count_runs);
-                        let chunks = tile.width.div_ceil(64);
-                        pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
-                    }
-                    CountMode::Pixels => {
-                        pass.set_pipeline(&self.count_pixels);
-                        pass.dispatch_workgroups(tile.width.div_ceil(64), tile.height, 1);
+                for group in &count_groups {
+                    pass.set_bind_group(0, group, &[]);
+                    match self.count_mode {
+                        CountMode::Runs => {
+                            pass.set_pipeline(&self.count_runs);
+                            let chunks = tile.width.div_ceil(64);
+                            pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
+                        }
+                        CountMode::Pixels => {
+                            pass.set_pipeline(&self.count_pixels);
+                            pass.dispatch_workgroups(tile.width.div_ceil(64), tile.height, 1);
+                        }
                     }
                 }
             }
