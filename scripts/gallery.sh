@@ -15,6 +15,8 @@ cp "$tmp/finite/sweep.png" "$out/sweep-finite.png"
 cp "$tmp/study/study_error.png" "$tmp/study/study_tradeoff.png" "$out/"
 "$bin" normals --theta 70 --out "$tmp/normals" >/dev/null
 cp "$tmp/normals/ratio_exact.png" "$out/normals-ratio.png"
+"$bin" g2 --view 40,0 --light-theta 0:80:10 --light-phi 180 --method both --resolution 1024 --out "$tmp/g2" >/dev/null
+cp "$tmp/g2/g2.png" "$out/g2.png"
 "$bin" render --theta 75 --phi 30 --resolution 900 --out "$out/view-exact.png" >/dev/null
 "$bin" render --theta 75 --phi 30 --resolution 900 --method raster --out "$out/view-raster.png" >/dev/null
 if [ -d "$scans" ]; then

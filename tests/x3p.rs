@@ -38,6 +38,16 @@ struct Raw {
     z: Vec<f64>,
 }
 
+impl Raw {
+    /// Lowest and highest measured (finite) height.
+    fn measured_range(&self) -> (f64, f64) {
+        self.z
+            .iter()
+            .filter(|v| v.is_finite())
+            .fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)))
+    }
+}
+
 fn raw(name: &str) -> Raw {
     let bytes = std::fs::read(scan(name)).unwrap();
     let mut zip = zip::ZipArchive::new(Cursor::new(bytes)).unwrap();
@@ -122,16 +132,7 @@ fn both_scans_load_as_their_files_say() {
         assert_eq!(s.facet_count(), 2 * (nx - 1) * (ny - 1) - left);
         // Height range: the mesh's z extent is that of the measured points it uses.
         let (lo, hi) = s.bounds();
-        let zmin =
-            r.z.iter()
-                .copied()
-                .filter(|v| v.is_finite())
-                .fold(f64::MAX, f64::min);
-        let zmax =
-            r.z.iter()
-                .copied()
-                .filter(|v| v.is_finite())
-                .fold(f64::MIN, f64::max);
+        let (zmin, zmax) = r.measured_range();
         assert!(lo[2] >= zmin && hi[2] <= zmax, "{name}");
         assert!((hi[2] - lo[2]) > 0.9 * (zmax - zmin), "{name}");
         assert!(
@@ -425,16 +426,7 @@ fn fill_missing_closes_the_holes_and_an_all_missing_file_is_refused() {
     assert_eq!(g.filled, 25292);
     // Filled heights lie within the measured range (a harmonic function's maximum principle).
     let r = raw("sample-land.x3p");
-    let zmin =
-        r.z.iter()
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(f64::MAX, f64::min);
-    let zmax =
-        r.z.iter()
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(f64::MIN, f64::max);
+    let (zmin, zmax) = r.measured_range();
     assert!(g
         .grid
         .z

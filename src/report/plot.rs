@@ -614,19 +614,23 @@ pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Ve
                 .iter()
                 .map(|r| (r.light_theta_deg, r.smith_correlated))
                 .collect();
-            let s1 = chart
-                .draw_series(DashedLineSeries::new(sep, 5, 5, c.stroke_width(2)))
-                .map_err(err(what))?;
-            if i == 0 {
-                s1.label("Smith separable (short dashes)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-            }
-            let s2 = chart
-                .draw_series(DashedLineSeries::new(cor, 12, 6, c.stroke_width(2)))
-                .map_err(err(what))?;
-            if i == 0 {
-                s2.label("Smith height-correlated (long dashes)")
-                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            // Each legend sample is drawn as its series: the φ's colour and the dash pattern.
+            for (name, pts, dash, gap) in [
+                ("Smith separable", sep, 5u32, 5u32),
+                ("Smith height-correlated", cor, 12, 6),
+            ] {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+                    .map_err(err(what))?
+                    .label(format!("{name}, light φ = {phi}°"))
+                    .legend(move |(x, y)| {
+                        DashedPathElement::new(
+                            vec![(x, y), (x + 24, y)],
+                            dash,
+                            gap,
+                            c.stroke_width(2),
+                        )
+                    });
             }
         }
         chart
