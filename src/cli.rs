@@ -775,8 +775,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                         let f = |x: Option<f64>| x.map_or("—".to_string(), |g| format!("{g:.6}"));
                         writeln!(
                             out,
-                            "{:<6} G2={}  G1(view)={}  G1(light)={}  Smith separable={:.6}  height-correlated={:.6}  (light-facing share {:.4})  {:.3} s",
-                            r.method, f(r.g2), f(r.g1_view), f(r.g1_light), r.smith_separable, r.smith_correlated, r.light_facing, r.seconds
+                            "{:<6} G2={}{}  G1(view)={}  G1(light)={}  Smith separable={:.6}  height-correlated={:.6}  (light-facing share {:.4})  {:.3} s",
+                            r.method, f(r.g2), r.error_bound.map_or(String::new(), |b| format!(" (bound {b:.1e})")), f(r.g1_view), f(r.g1_light), r.smith_separable, r.smith_correlated, r.light_facing, r.seconds
                         )
                         .map_err(io)?;
                     }
