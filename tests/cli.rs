@@ -1,14 +1,8 @@
 //! The command line end to end: outputs and the bad-input contract (one line, exit code 2).
 
-use std::process::{Command, Output};
+mod common;
 
-fn facetvis(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_facetvis"))
-        .args(args)
-        .env("NODEVICE_SELECT", "1")
-        .output()
-        .unwrap()
-}
+use common::facetvis;
 
 #[test]
 fn info_reports_the_surface() {

@@ -1,19 +1,16 @@
 //! Microfacet-resolved quantities: binned G1 and distributions, and G2, for both methods.
 
+mod common;
+
+use common::{facetvis_ok as facetvis, gpu};
 use facetvis::boundary::counted_facets;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
-use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::raster::Rasterizer;
 use facetvis::study::normals::{bin_rows, projected_areas, NormalBins};
 use facetvis::study::shadowing::{exact, raster};
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis_oracle::visible_areas;
-use std::sync::OnceLock;
-
-fn gpu() -> &'static Gpu {
-    static G: OnceLock<Gpu> = OnceLock::new();
-    G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"))
-}
 
 const GAUSS: &str = "gaussian:n=24,alpha=0.7,corr=0.12,seed=6";
 
@@ -250,19 +247,6 @@ fn vgroove_bins_match_the_v_cavity_closed_form() {
             }
         }
     }
-}
-
-fn facetvis(args: &[&str]) -> std::process::Output {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_facetvis"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
 }
 
 #[test]

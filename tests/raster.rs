@@ -1,18 +1,15 @@
 //! The raster approximator on lavapipe (or any Vulkan adapter), checked against the exact oracle.
 //! These tests need a Vulkan driver; `make test` installs lavapipe where there is none.
 
+mod common;
+
+use common::gpu;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
-use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::raster::Rasterizer;
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
-use std::sync::OnceLock;
-
-fn gpu() -> &'static Gpu {
-    static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter (install mesa-vulkan-drivers)"))
-}
 
 fn surface(spec: &str) -> Surface {
     load(Some(spec), &LoadOptions::default()).unwrap()

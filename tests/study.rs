@@ -1,9 +1,12 @@
 //! Sweeps, studies, shards and batches end to end on small surfaces: outputs parsed back and
 //! checked against the oracle; plots are valid PNGs of the expected size.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
+use common::{facetvis_ok as facetvis, gpu};
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::study::resolution::StudyRecord;
@@ -11,24 +14,6 @@ use facetvis::study::sweep::{SweepRecord, SweepRow};
 use facetvis::surface::spec::{load, LoadOptions};
 
 const SURFACE: &str = "gaussian:n=16,alpha=0.6,corr=0.15,seed=3";
-
-fn facetvis(args: &[&str]) -> std::process::Output {
-    let o = Command::new(env!("CARGO_BIN_EXE_facetvis"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn gpu() -> &'static facetvis::raster::Gpu {
-    static G: std::sync::OnceLock<facetvis::raster::Gpu> = std::sync::OnceLock::new();
-    G.get_or_init(|| facetvis::raster::Gpu::acquire(None).expect("a Vulkan adapter"))
-}
 
 fn record(dir: &Path) -> SweepRecord {
     serde_json::from_slice(&std::fs::read(dir.join("sweep.json")).unwrap()).unwrap()

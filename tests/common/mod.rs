@@ -23,6 +23,17 @@ pub fn facetvis(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// Runs the facetvis binary and requires success (the failure's stderr in the message).
+pub fn facetvis_ok(args: &[&str]) -> Output {
+    let o = facetvis(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// A real scan in `../shared/scans/` (read there, never copied into the repository).
 pub fn scan(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
