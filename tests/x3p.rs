@@ -105,6 +105,10 @@ fn both_scans_load_as_their_files_say() {
         assert_eq!(nan, missing, "{name}: NaN points in data.bin");
 
         let s = read(name, Split::Anti);
+        // Provenance hashes the bytes that were read, once, at load.
+        use sha2::Digest;
+        let file = std::fs::read(scan(name)).unwrap();
+        assert_eq!(s.sha256, Some(format!("{:x}", sha2::Sha256::digest(&file))));
         let g = s.grid.as_ref().expect("a grid surface");
         assert_eq!(
             (g.grid.nx, g.grid.ny, g.grid.dx, g.grid.dy),

@@ -38,14 +38,15 @@ pub struct GridRecord {
 
 impl SurfaceInfo {
     pub fn new(name: &str, s: &Surface) -> SurfaceInfo {
-        let bytes = match std::fs::read(name) {
-            Ok(b) if std::path::Path::new(name).is_file() => b,
-            _ => name.as_bytes().to_vec(),
-        };
+        // A file's hash was taken from its bytes when it was read; a generator is its spec.
+        let sha256 = s
+            .sha256
+            .clone()
+            .unwrap_or_else(|| format!("{:x}", Sha256::digest(name.as_bytes())));
         let st = slope_stats(s);
         SurfaceInfo {
             surface: name.to_string(),
-            sha256: format!("{:x}", Sha256::digest(&bytes)),
+            sha256,
             facets: s.facet_count(),
             heightfield: s.is_heightfield(),
             period: s.period,

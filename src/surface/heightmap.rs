@@ -39,7 +39,7 @@ impl Default for HeightmapScale {
 /// 32-bit float grayscale that height data needs).
 pub fn read_heightmap(path: &Path, scale: HeightmapScale) -> Result<Surface> {
     let name = path.display().to_string();
-    let bytes = super::spec::read_file(path)?;
+    let bytes = super::file::read(path)?;
     read_heightmap_bytes(&name, &bytes, scale)
 }
 

@@ -5,6 +5,7 @@
 //! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ or heightmap).
 
 pub mod export;
+pub mod file;
 pub mod generate;
 pub mod height_grid;
 pub mod heightmap;
@@ -28,6 +29,9 @@ pub struct Surface {
     /// The height grid the mesh was built from (X3P scans, heightmap images, the grid
     /// generators): what export writes back and what `info` reports of left-out points.
     pub grid: Option<Arc<GridOrigin>>,
+    /// SHA-256 (hex) of the file's bytes the surface was read from, computed from the same bytes
+    /// at load, for provenance; `None` for generated surfaces.
+    pub sha256: Option<String>,
 }
 
 impl Surface {
@@ -80,6 +84,7 @@ impl Surface {
             triangles,
             period,
             grid: None,
+            sha256: None,
         })
     }
 

@@ -16,7 +16,7 @@ pub enum Up {
 
 pub fn read_obj(path: &Path, up: Up) -> Result<Surface> {
     let name = path.display().to_string();
-    let bytes = super::spec::read_file(path)?;
+    let bytes = super::file::read(path)?;
     read_obj_bytes(&name, &bytes, up)
 }
 

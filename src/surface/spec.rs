@@ -187,8 +187,11 @@ pub fn load(arg: Option<&str>, opts: &LoadOptions) -> Result<Surface> {
             }
         }
     }
-    let bytes = read_file(path)?;
-    parse_file(arg, &bytes, opts)
+    let bytes = super::file::read(path)?;
+    let mut s = parse_file(arg, &bytes, opts)?;
+    use sha2::Digest;
+    s.sha256 = Some(format!("{:x}", sha2::Sha256::digest(&bytes)));
+    Ok(s)
 }
 
 /// The kinds of surface file, told by their first bytes.
@@ -227,19 +230,4 @@ pub fn grid_surface(
         0
     };
     grid.mesh_with(name, opts.split, filled, scan)
-}
-
-/// Reads a whole file, with messages that say what is wrong with the path.
-pub fn read_file(path: &Path) -> Result<Vec<u8>> {
-    let name = path.display().to_string();
-    match std::fs::metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(Error::new(name, "no such file"));
-        }
-        Err(e) => return Err(Error::new(name, format!("cannot access ({e})"))),
-        Ok(m) if m.is_dir() => return Err(Error::new(name, "is a directory, not a surface file")),
-        Ok(m) if m.len() == 0 => return Err(Error::new(name, "the file is empty")),
-        Ok(_) => {}
-    }
-    std::fs::read(path).map_err(|e| Error::new(name, format!("cannot read ({e})")))
 }
