@@ -175,6 +175,8 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     report::atomic::ensure_dir(&out)?;
     let mut outcomes = vec![];
     let mut ran = 0;
+    // The device is acquired once, when the first job that rasterizes runs.
+    let mut device = LazyGpu(None);
     for job in &batch.sweep {
         let dir = out.join(&job.name);
         let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
@@ -184,7 +186,6 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             methods: methods(&job.method)?,
             resolution: job.resolution,
             boundary: boundary(&job.name, &job.boundary, job.window)?,
-            adapter: None,
             shard: Shard::WHOLE,
         };
         let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
@@ -192,7 +193,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
-        let rec = crate::study::sweep::run(&s, sname, &cfg)?;
+        let rec = crate::study::sweep::run(&s, sname, &cfg, device.get(cfg.methods.raster)?)?;
         report::write_sweep(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));
@@ -205,7 +206,6 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             phis: parse_angles("phi", &job.phi)?,
             resolutions: job.resolutions.clone(),
             boundary: boundary(&job.name, &job.boundary, job.window)?,
-            adapter: None,
             target_error: job.target_error,
         };
         let done = read_record::<StudyRecord>(&dir.join("study.json")).is_some_and(|r| {
@@ -219,12 +219,25 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
-        let rec = crate::study::resolution::run(&s, sname, &cfg)?;
+        let gpu = device.get(true)?.expect("acquired when needed");
+        let rec = crate::study::resolution::run(&s, sname, &cfg, gpu)?;
         report::write_study(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));
     }
     Ok(outcomes)
+}
+
+/// The batch's one device, acquired on first use.
+struct LazyGpu(Option<crate::raster::Gpu>);
+
+impl LazyGpu {
+    fn get(&mut self, needed: bool) -> Result<Option<&crate::raster::Gpu>> {
+        if needed && self.0.is_none() {
+            self.0 = Some(crate::raster::Gpu::acquire(None)?);
+        }
+        Ok(if needed { self.0.as_ref() } else { None })
+    }
 }
 
 /// A job's surface, the name it is recorded under, and its record (content hash, meshing).

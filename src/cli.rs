@@ -590,7 +590,6 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 methods: methods_of(method),
                 resolution,
                 boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
-                adapter,
                 shard: match shard {
                     Some(s) => crate::study::grid::Shard::parse(&s)?,
                     None => crate::study::grid::Shard::WHOLE,
@@ -598,7 +597,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             };
             crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
             crate::report::atomic::ensure_dir(&dir)?;
-            let rec = crate::study::sweep::run(&s, surface.name(), &cfg)?;
+            let gpu = acquire(cfg.methods.raster, adapter.as_deref())?;
+            let rec = crate::study::sweep::run(&s, surface.name(), &cfg, gpu.as_ref())?;
             let files = crate::report::write_sweep(&dir, &rec)?;
             if rec.shard.is_none() {
                 write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
@@ -646,12 +646,12 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
                 resolutions: res,
                 boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
-                adapter,
                 target_error,
             };
             crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
             crate::report::atomic::ensure_dir(&dir)?;
-            let rec = crate::study::resolution::run(&s, surface.name(), &cfg)?;
+            let gpu = crate::raster::Gpu::acquire(adapter.as_deref())?;
+            let rec = crate::study::resolution::run(&s, surface.name(), &cfg, &gpu)?;
             let files = crate::report::write_study(&dir, &rec)?;
             let sm = &rec.summary;
             writeln!(out, "{:>8} {:>14} {:>12}", "R", "largest |ΔG1|", "raster s").map_err(io)?;
@@ -699,16 +699,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             };
             let s = surface.load()?;
             crate::report::atomic::ensure_dir(&dir)?;
-            let rec = crate::study::normals::run(
-                &s,
-                surface.name(),
-                d,
-                methods_of(method),
+            let cfg = crate::study::normals::NormalsConfig {
+                direction: d,
+                methods: methods_of(method),
                 bins,
-                mode,
+                boundary: mode,
                 resolution,
-                adapter.as_deref(),
-            )?;
+            };
+            let gpu = acquire(cfg.methods.raster, adapter.as_deref())?;
+            let rec = crate::study::normals::run(&s, surface.name(), &cfg, gpu.as_ref())?;
             for m in &rec.info.methods {
                 let rows: Vec<_> = rec
                     .rows
@@ -756,16 +755,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             if light.is_none() {
                 crate::report::atomic::ensure_dir(&dir)?;
             }
-            let rec = crate::study::shadowing::run(
-                &s,
-                surface.name(),
-                v,
-                &lights,
-                methods_of(method),
-                mode,
+            let cfg = crate::study::shadowing::G2Config {
+                view: v,
+                lights: lights.clone(),
+                methods: methods_of(method),
+                boundary: mode,
                 resolution,
-                adapter.as_deref(),
-            )?;
+            };
+            let gpu = acquire(cfg.methods.raster, adapter.as_deref())?;
+            let rec = crate::study::shadowing::run(&s, surface.name(), &cfg, gpu.as_ref())?;
             if light.is_some() {
                 for r in &rec.rows {
                     if json {
@@ -896,6 +894,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The device, acquired here at the edge when a run rasterizes.
+fn acquire(raster: bool, adapter: Option<&str>) -> Result<Option<crate::raster::Gpu>> {
+    if raster {
+        crate::raster::Gpu::acquire(adapter).map(Some)
+    } else {
+        Ok(None)
+    }
 }
 
 /// Parses `T,P` (degrees) into a direction.

@@ -13,6 +13,22 @@ pub mod sweep;
 
 use serde::{Deserialize, Serialize};
 
+/// The GPU a run's raster method uses: the caller acquires it (once, at the edge) and passes it
+/// in; asking for the raster without one is a clear error.
+pub fn raster_gpu(
+    raster: bool,
+    gpu: Option<&crate::raster::Gpu>,
+) -> crate::error::Result<Option<&crate::raster::Gpu>> {
+    match (raster, gpu) {
+        (false, _) => Ok(None),
+        (true, Some(g)) => Ok(Some(g)),
+        (true, None) => Err(crate::error::Error::new(
+            "raster method",
+            "needs a GPU (Vulkan adapter), and none was given",
+        )),
+    }
+}
+
 /// Which methods a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Methods {

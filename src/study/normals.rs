@@ -201,18 +201,31 @@ pub struct NormalsRecord {
     pub rows: Vec<BinRow>,
 }
 
-/// Bins one direction with the chosen methods.
-#[allow(clippy::too_many_arguments)]
+/// What a `normals` run measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NormalsConfig {
+    pub direction: crate::direction::Direction,
+    pub methods: crate::study::Methods,
+    pub bins: NormalBins,
+    pub boundary: crate::boundary::BoundaryMode,
+    /// Raster: the ID buffer's side.
+    pub resolution: u32,
+}
+
+/// Bins one direction with the chosen methods (`gpu` for the raster).
 pub fn run(
     s: &Surface,
     name: &str,
-    dir: crate::direction::Direction,
-    methods: crate::study::Methods,
-    bins: NormalBins,
-    mode: crate::boundary::BoundaryMode,
-    resolution: u32,
-    adapter: Option<&str>,
+    cfg: &NormalsConfig,
+    gpu: Option<&crate::raster::Gpu>,
 ) -> crate::error::Result<NormalsRecord> {
+    let NormalsConfig {
+        direction: dir,
+        methods,
+        bins,
+        boundary: mode,
+        resolution,
+    } = *cfg;
     if bins.n_theta == 0 || bins.n_phi == 0 || bins.n_theta * bins.n_phi > 1 << 20 {
         return Err(crate::error::Error::new(
             "--bins-theta/--bins-phi",
@@ -226,9 +239,8 @@ pub fn run(
         rows.extend(bin_rows(s, bins, "exact", &v.visible, &v.projected));
     }
     let mut adapter_name = None;
-    if methods.raster {
-        let gpu = crate::raster::Gpu::acquire(adapter)?;
-        let mut r = crate::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, b)?;
+    if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {
+        let mut r = crate::raster::Rasterizer::new(gpu, &s.positions, &s.triangles, b)?;
         let c = r.measure(dir.omega(), resolution)?;
         let vis: Vec<f64> = c
             .counts

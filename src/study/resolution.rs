@@ -16,7 +16,6 @@ pub struct StudyConfig {
     pub phis: Vec<f64>,
     pub resolutions: Vec<u32>,
     pub boundary: BoundaryMode,
-    pub adapter: Option<String>,
     pub target_error: Option<f64>,
 }
 
@@ -54,14 +53,13 @@ pub struct StudyRecord {
     pub rows: Vec<StudyRow>,
 }
 
-pub fn run(s: &Surface, name: &str, cfg: &StudyConfig) -> Result<StudyRecord> {
+pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<StudyRecord> {
     if cfg.resolutions.is_empty() {
         return Err(Error::new("--resolutions", "give at least one resolution"));
     }
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
-    let gpu = Gpu::acquire(cfg.adapter.as_deref())?;
-    let mut r = Rasterizer::new(&gpu, &s.positions, &s.triangles, boundary)?;
+    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
     let pb = crate::study::progress(dirs.len(), "study");
     let mut rows = Vec::new();
     for d in &dirs {

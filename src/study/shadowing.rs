@@ -236,31 +236,40 @@ pub struct G2Record {
     pub rows: Vec<G2Row>,
 }
 
-/// G2 for a fixed view and each light, with the chosen methods.
-#[allow(clippy::too_many_arguments)]
+/// What a `g2` run measures: one view, one or more lights.
+#[derive(Debug, Clone, PartialEq)]
+pub struct G2Config {
+    pub view: Direction,
+    pub lights: Vec<Direction>,
+    pub methods: crate::study::Methods,
+    pub boundary: BoundaryMode,
+    /// Raster: the side of each ID buffer.
+    pub resolution: u32,
+}
+
+/// G2 for a fixed view and each light, with the chosen methods (`gpu` for the raster).
 pub fn run(
     s: &Surface,
     name: &str,
-    view: Direction,
-    lights: &[Direction],
-    methods: crate::study::Methods,
-    mode: BoundaryMode,
-    resolution: u32,
-    adapter: Option<&str>,
+    cfg: &G2Config,
+    gpu: Option<&crate::raster::Gpu>,
 ) -> Result<G2Record> {
+    let (view, lights, methods, mode, resolution) = (
+        cfg.view,
+        &cfg.lights,
+        cfg.methods,
+        cfg.boundary,
+        cfg.resolution,
+    );
     let b = mode.resolve(s, name)?;
-    let gpu = if methods.raster {
-        Some(crate::raster::Gpu::acquire(adapter)?)
-    } else {
-        None
-    };
-    let mut r = match &gpu {
+    let gpu = crate::study::raster_gpu(methods.raster, gpu)?;
+    let mut r = match gpu {
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, b)?),
         None => None,
     };
     let pb = crate::study::progress(lights.len(), "g2");
     let mut rows = vec![];
-    for &l in lights {
+    for &l in lights.iter() {
         if methods.exact {
             rows.push(exact(s, name, view, l, mode)?.0);
         }

@@ -20,7 +20,6 @@ pub struct SweepConfig {
     pub methods: Methods,
     pub resolution: u32,
     pub boundary: BoundaryMode,
-    pub adapter: Option<String>,
     pub shard: Shard,
 }
 
@@ -54,15 +53,11 @@ pub struct SweepRecord {
 }
 
 /// Runs a sweep (its shard of directions), reporting progress per direction.
-pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
+pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Result<SweepRecord> {
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
-    let gpu = if cfg.methods.raster {
-        Some(Gpu::acquire(cfg.adapter.as_deref())?)
-    } else {
-        None
-    };
-    let mut raster = match &gpu {
+    let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
+    let mut raster = match gpu {
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
         None => None,
     };
@@ -105,7 +100,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
                 m.seconds,
             ));
         }
-        if let (Some(r), Some(g)) = (raster.as_mut(), gpu.as_ref()) {
+        if let (Some(r), Some(g)) = (raster.as_mut(), gpu) {
             let t0 = std::time::Instant::now();
             let c = r.measure(d.omega(), cfg.resolution)?;
             let m = crate::raster::measurement(
@@ -142,7 +137,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig) -> Result<SweepRecord> {
         } else {
             vec![]
         },
-        adapter: gpu.as_ref().map(|g| g.adapter_name.clone()),
+        adapter: gpu.map(|g| g.adapter_name.clone()),
     };
     Ok(SweepRecord {
         info,
