@@ -3,7 +3,6 @@
 use std::io::Write;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use serde::Serialize;
 
 use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
@@ -13,7 +12,7 @@ use crate::surface::height_grid::Split;
 use crate::surface::heightmap::HeightmapScale;
 use crate::surface::obj::Up;
 use crate::surface::spec::{self, LoadOptions, DEFAULT_SURFACE};
-use crate::surface::stats::{slope_stats, SlopeStats};
+use crate::surface::stats::{info, Info};
 use crate::surface::Surface;
 
 #[derive(Parser, Debug)]
@@ -378,65 +377,6 @@ impl SurfaceArgs {
     }
 }
 
-/// What `info` reports.
-#[derive(Debug, Serialize)]
-pub struct Info {
-    pub surface: String,
-    pub facets: usize,
-    pub vertices: usize,
-    pub bounds_min: [f64; 3],
-    pub bounds_max: [f64; 3],
-    pub heightfield: bool,
-    pub periodic: bool,
-    pub period: Option<[f64; 2]>,
-    pub slopes: SlopeStats,
-    /// The height grid of a grid surface (X3P, heightmap, grid generator).
-    pub grid: Option<GridInfo>,
-    /// What an X3P file says about itself.
-    pub scan: Option<crate::surface::x3p::ScanInfo>,
-}
-
-/// A grid surface's grid, in the file's length unit (metres for X3P).
-#[derive(Debug, Serialize)]
-pub struct GridInfo {
-    pub nx: usize,
-    pub ny: usize,
-    pub dx: f64,
-    pub dy: f64,
-    pub split: Split,
-    pub missing_points: usize,
-    pub filled_points: usize,
-    pub left_out_facets: usize,
-    pub left_out_share: f64,
-}
-
-pub fn info(name: &str, s: &Surface) -> Info {
-    let (lo, hi) = s.bounds();
-    Info {
-        surface: name.to_string(),
-        facets: s.facet_count(),
-        vertices: s.positions.len(),
-        bounds_min: lo,
-        bounds_max: hi,
-        heightfield: s.is_heightfield(),
-        periodic: s.period.is_some(),
-        period: s.period,
-        slopes: slope_stats(s),
-        grid: s.grid.as_ref().map(|g| GridInfo {
-            nx: g.grid.nx,
-            ny: g.grid.ny,
-            dx: g.grid.dx,
-            dy: g.grid.dy,
-            split: g.split,
-            missing_points: g.grid.missing(),
-            filled_points: g.filled,
-            left_out_facets: g.left_out,
-            left_out_share: s.left_out().1,
-        }),
-        scan: s.grid.as_ref().and_then(|g| g.scan.clone()),
-    }
-}
-
 /// Runs a parsed command, writing its output to `out`.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     let io = |e: std::io::Error| Error::new("stdout", e.to_string());
@@ -633,14 +573,6 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                     })
                 })
                 .collect::<Result<_>>()?;
-            if let Some(e) = target_error {
-                if !(e > 0.0 && e.is_finite()) {
-                    return Err(Error::new(
-                        format!("--target-error {e}"),
-                        "must be a positive number",
-                    ));
-                }
-            }
             let cfg = crate::study::resolution::StudyConfig {
                 thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
                 phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
@@ -648,6 +580,12 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
                 target_error,
             };
+            cfg.validate().map_err(|e| match target_error {
+                Some(t) if e.input.starts_with("target error") => {
+                    Error::new(format!("--target-error {t}"), e.problem)
+                }
+                _ => Error::new(format!("--resolutions {resolutions}"), e.problem),
+            })?;
             crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
             crate::report::atomic::ensure_dir(&dir)?;
             let gpu = crate::raster::Gpu::acquire(adapter.as_deref())?;
@@ -708,17 +646,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             };
             let gpu = acquire(cfg.methods.raster, adapter.as_deref())?;
             let rec = crate::study::normals::run(&s, surface.name(), &cfg, gpu.as_ref())?;
-            for m in &rec.info.methods {
-                let rows: Vec<_> = rec
-                    .rows
-                    .iter()
-                    .filter(|r| &r.method == m && r.ratio.is_some() && r.facets >= 10)
-                    .collect();
-                let worst = rows
-                    .iter()
-                    .map(|r| (r.ratio.unwrap() - 1.0).abs())
-                    .fold(0.0, f64::max);
-                writeln!(out, "{m:<6} {} bins with front-facing facets; largest |G1(ωo, ωm)/G1(ωo) − 1| over bins of ≥ 10 facets: {worst:.4}", rows.len()).map_err(io)?;
+            for (m, bins, worst) in rec.worst_ratios(10) {
+                writeln!(out, "{m:<6} {bins} bins with front-facing facets; largest |G1(ωo, ωm)/G1(ωo) − 1| over bins of ≥ 10 facets: {worst:.4}").map_err(io)?;
             }
             let files = crate::report::write_normals(&dir, &rec)?;
             writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;

@@ -343,3 +343,34 @@ fn unwritable_output_folders_are_refused_before_any_work() {
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("output folder"), "{err}");
 }
+
+#[test]
+fn batch_studies_get_the_same_checks_as_the_command_line() {
+    let d = tempfile::tempdir().unwrap();
+    for (bad, problem) in [
+        ("resolutions = []", "give at least one resolution"),
+        (
+            "resolutions = [256]\ntarget_error = -1.0",
+            "must be a positive number",
+        ),
+    ] {
+        let f = d.path().join("b.toml");
+        std::fs::write(
+            &f,
+            format!("[[study]]\nname = \"s\"\nsurface = \"flat:n=2\"\ntheta = \"30\"\n{bad}\n"),
+        )
+        .unwrap();
+        let o = common::facetvis(&[
+            "batch",
+            f.to_str().unwrap(),
+            "--out",
+            d.path().join("o").to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(problem) && err.lines().count() == 1,
+            "{bad}: {err}"
+        );
+    }
+}

@@ -201,6 +201,30 @@ pub struct NormalsRecord {
     pub rows: Vec<BinRow>,
 }
 
+impl NormalsRecord {
+    /// Per method: how many bins hold front-facing facets with a ratio, and the largest
+    /// |G1(ωo, ωm)/G1(ωo) − 1| over the bins of at least `min_facets` facets.
+    pub fn worst_ratios(&self, min_facets: usize) -> Vec<(String, usize, f64)> {
+        self.info
+            .methods
+            .iter()
+            .map(|m| {
+                let rows: Vec<_> = self
+                    .rows
+                    .iter()
+                    .filter(|r| &r.method == m && r.ratio.is_some() && r.facets >= min_facets)
+                    .collect();
+                let worst = rows
+                    .iter()
+                    .filter_map(|r| r.ratio)
+                    .map(|x| (x - 1.0).abs())
+                    .fold(0.0, f64::max);
+                (m.clone(), rows.len(), worst)
+            })
+            .collect()
+    }
+}
+
 /// What a `normals` run measures.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalsConfig {

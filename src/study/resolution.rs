@@ -53,10 +53,30 @@ pub struct StudyRecord {
     pub rows: Vec<StudyRow>,
 }
 
-pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<StudyRecord> {
-    if cfg.resolutions.is_empty() {
-        return Err(Error::new("--resolutions", "give at least one resolution"));
+impl StudyConfig {
+    /// The checks every study gets, from the command line or a batch file: at least one
+    /// resolution, none zero, and a positive finite target error.
+    pub fn validate(&self) -> Result<()> {
+        if self.resolutions.is_empty() || self.resolutions.contains(&0) {
+            return Err(Error::new(
+                "resolutions",
+                "give at least one resolution, each a positive number of pixels",
+            ));
+        }
+        if let Some(e) = self.target_error {
+            if !(e > 0.0 && e.is_finite()) {
+                return Err(Error::new(
+                    format!("target error {e}"),
+                    "must be a positive number",
+                ));
+            }
+        }
+        Ok(())
     }
+}
+
+pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<StudyRecord> {
+    cfg.validate()?;
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
     let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;

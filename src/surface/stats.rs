@@ -28,6 +28,65 @@ pub struct SlopeStats {
     pub non_upward_facets: usize,
 }
 
+/// What `info` reports.
+#[derive(Debug, Serialize)]
+pub struct Info {
+    pub surface: String,
+    pub facets: usize,
+    pub vertices: usize,
+    pub bounds_min: [f64; 3],
+    pub bounds_max: [f64; 3],
+    pub heightfield: bool,
+    pub periodic: bool,
+    pub period: Option<[f64; 2]>,
+    pub slopes: SlopeStats,
+    /// The height grid of a grid surface (X3P, heightmap, grid generator).
+    pub grid: Option<GridInfo>,
+    /// What an X3P file says about itself.
+    pub scan: Option<crate::surface::x3p::ScanInfo>,
+}
+
+/// A grid surface's grid, in the file's length unit (metres for X3P).
+#[derive(Debug, Serialize)]
+pub struct GridInfo {
+    pub nx: usize,
+    pub ny: usize,
+    pub dx: f64,
+    pub dy: f64,
+    pub split: crate::surface::height_grid::Split,
+    pub missing_points: usize,
+    pub filled_points: usize,
+    pub left_out_facets: usize,
+    pub left_out_share: f64,
+}
+
+pub fn info(name: &str, s: &Surface) -> Info {
+    let (lo, hi) = s.bounds();
+    Info {
+        surface: name.to_string(),
+        facets: s.facet_count(),
+        vertices: s.positions.len(),
+        bounds_min: lo,
+        bounds_max: hi,
+        heightfield: s.is_heightfield(),
+        periodic: s.period.is_some(),
+        period: s.period,
+        slopes: slope_stats(s),
+        grid: s.grid.as_ref().map(|g| GridInfo {
+            nx: g.grid.nx,
+            ny: g.grid.ny,
+            dx: g.grid.dx,
+            dy: g.grid.dy,
+            split: g.split,
+            missing_points: g.grid.missing(),
+            filled_points: g.filled,
+            left_out_facets: g.left_out,
+            left_out_share: s.left_out().1,
+        }),
+        scan: s.grid.as_ref().and_then(|g| g.scan.clone()),
+    }
+}
+
 pub fn slope_stats(s: &Surface) -> SlopeStats {
     slope_stats_where(s, |_| true)
 }
