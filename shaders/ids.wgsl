@@ -19,7 +19,7 @@ struct VertexIn {
     @location(1) id: u32,
     // Per instance: the periodic copy's xy shift, and whether its ids count (base copy only).
     @location(2) shift: vec2<f32>,
-    @location(3) keep: u32,
+    @location(3) original: u32,
 }
 
 struct VertexOut {
@@ -32,7 +32,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let p = vec4<f32>(v.position + vec3<f32>(v.shift, 0.0), 1.0);
     var out: VertexOut;
     out.clip = vec4<f32>(dot(view.row_x, p), dot(view.row_y, p), dot(view.row_z, p), 1.0);
-    out.id = select(0u, v.id, v.keep != 0u);
+    out.id = select(0u, v.id, v.original != 0u);
     return out;
 }
 

@@ -68,6 +68,15 @@ impl BoundaryMode {
         }
     }
 
+    /// How a plot's title names the mode.
+    pub fn description(&self) -> String {
+        match self {
+            BoundaryMode::None => "finite patch".into(),
+            BoundaryMode::Window { fraction } => format!("window {fraction}"),
+            BoundaryMode::Periodic => "periodic".into(),
+        }
+    }
+
     pub fn label(&self) -> String {
         match self {
             BoundaryMode::None => "none".into(),

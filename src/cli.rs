@@ -684,7 +684,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             if light.is_none() {
                 crate::report::atomic::ensure_dir(&dir)?;
             }
-            let cfg = crate::study::shadowing::G2Config {
+            let cfg = crate::study::g2::G2Config {
                 view: v,
                 lights: lights.clone(),
                 methods: methods_of(method),
@@ -692,7 +692,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 resolution,
             };
             let gpu = acquire(cfg.methods.raster, adapter.as_deref())?;
-            let rec = crate::study::shadowing::run(&s, surface.name(), &cfg, gpu.as_ref())?;
+            let rec = crate::study::g2::run(&s, surface.name(), &cfg, gpu.as_ref())?;
             if light.is_some() {
                 for r in &rec.rows {
                     if json {

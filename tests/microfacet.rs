@@ -7,8 +7,8 @@ use facetvis::boundary::counted_facets;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::raster::Rasterizer;
+use facetvis::study::g2::{exact, raster};
 use facetvis::study::normals::{bin_rows, projected_areas, NormalBins};
-use facetvis::study::shadowing::{exact, raster};
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis_oracle::visible_areas;
 
@@ -298,7 +298,7 @@ fn g2_and_normals_commands_write_their_outputs() {
         "--out",
         g2.to_str().unwrap(),
     ]);
-    let rec: facetvis::study::shadowing::G2Record =
+    let rec: facetvis::study::g2::G2Record =
         serde_json::from_slice(&std::fs::read(g2.join("g2.json")).unwrap()).unwrap();
     assert_eq!(rec.rows.len(), 10);
     assert_eq!(

@@ -27,7 +27,9 @@ struct Vertex {
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct Instance {
     shift: [f32; 2],
-    keep: u32,
+    /// 1 for the surface itself, whose pixels are counted; 0 for a periodic copy, which only
+    /// occludes.
+    original: u32,
     _pad: u32,
 }
 
@@ -566,7 +568,7 @@ impl<'g> Rasterizer<'g> {
             .enumerate()
             .map(|(i, s)| Instance {
                 shift: [s[0] as f32, s[1] as f32],
-                keep: (i == 0) as u32,
+                original: (i == 0) as u32,
                 _pad: 0,
             })
             .collect();

@@ -136,7 +136,7 @@ pub fn write_normals(
 }
 
 /// `g2.csv`, `g2.json` and `g2.png` of a sweep over light directions.
-pub fn write_g2(dir: &Path, rec: &crate::study::shadowing::G2Record) -> Result<Vec<String>> {
+pub fn write_g2(dir: &Path, rec: &crate::study::g2::G2Record) -> Result<Vec<String>> {
     atomic::ensure_dir(dir)?;
     let title = format!(
         "G2 of {}, view θ = {}°, φ = {}°",

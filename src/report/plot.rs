@@ -99,7 +99,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 format!(
                     "G1 of {} ({})",
                     rec.info.surface.surface,
-                    crate_boundary(rec)
+                    rec.info.boundary.description()
                 ),
                 ("sans-serif", 24),
             )
@@ -271,14 +271,6 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         Ok(())
     })?;
     Ok(png)
-}
-
-fn crate_boundary(rec: &SweepRecord) -> String {
-    match rec.info.boundary {
-        crate::boundary::BoundaryMode::None => "finite patch".into(),
-        crate::boundary::BoundaryMode::Window { fraction } => format!("window {fraction}"),
-        crate::boundary::BoundaryMode::Periodic => "periodic".into(),
-    }
 }
 
 /// Error against resolution (log-log), and raster time against error (the speed/accuracy curve)
@@ -553,7 +545,7 @@ fn colour(t: f64) -> RGBColor {
 }
 
 /// G2 against the light's θ for each light φ and method, with both Smith forms.
-pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Vec<u8>> {
+pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> {
     fonts();
     let what = "g2.png";
     let png = canvas(what, |root| {
@@ -603,7 +595,7 @@ pub fn g2_png(title: &str, rows: &[crate::study::shadowing::G2Row]) -> Result<Ve
                         .legend(move |(x, y)| Cross::new((x + 10, y), 6, c.stroke_width(2)));
                 }
             }
-            let mut first: Vec<&crate::study::shadowing::G2Row> =
+            let mut first: Vec<&crate::study::g2::G2Row> =
                 rows.iter().filter(|r| r.light_phi_deg == phi).collect();
             first.dedup_by(|a, b| a.light_theta_deg == b.light_theta_deg);
             let sep: Vec<(f64, f64)> = first

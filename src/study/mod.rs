@@ -2,12 +2,12 @@
 //! resolution, per-normal quantities, G2, pictures, and the run records (provenance) they
 //! carry. Reports (CSV/JSON/PNG) are written by `report`, above this; batches by `batch`.
 
+pub mod g2;
 pub mod grid;
 pub mod normals;
 pub mod picture;
 pub mod provenance;
 pub mod resolution;
-pub mod shadowing;
 pub mod smith;
 pub mod sweep;
 
