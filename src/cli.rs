@@ -12,7 +12,7 @@ use crate::surface::height_grid::Split;
 use crate::surface::heightmap::HeightmapScale;
 use crate::surface::obj::Up;
 use crate::surface::spec::{self, LoadOptions, DEFAULT_SURFACE};
-use crate::surface::stats::{info, Info};
+use crate::surface::stats::info;
 use crate::surface::Surface;
 
 #[derive(Parser, Debug)]
@@ -388,106 +388,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 writeln!(out, "{}", serde_json::to_string(&i).expect("serializable"))
                     .map_err(io)?;
             } else {
-                let yes = |b: bool| if b { "yes" } else { "no" };
-                writeln!(out, "surface      {}", i.surface).map_err(io)?;
-                writeln!(out, "facets       {}", i.facets).map_err(io)?;
-                writeln!(out, "vertices     {}", i.vertices).map_err(io)?;
-                writeln!(
-                    out,
-                    "bounds       [{}, {}] × [{}, {}] × [{}, {}]",
-                    length(lo(&i, 0)),
-                    length(hi(&i, 0)),
-                    length(lo(&i, 1)),
-                    length(hi(&i, 1)),
-                    length(lo(&i, 2)),
-                    length(hi(&i, 2))
-                )
-                .map_err(io)?;
-                writeln!(out, "heightfield  {}", yes(i.heightfield)).map_err(io)?;
-                match i.period {
-                    Some([lx, ly]) => {
-                        writeln!(out, "periodic     yes, period {lx} × {ly}").map_err(io)?
-                    }
-                    None => writeln!(out, "periodic     no").map_err(io)?,
-                }
-                if let Some(g) = &i.grid {
-                    writeln!(
-                        out,
-                        "grid         {} × {} points, dx {} dy {} ({}), split {}",
-                        g.nx,
-                        g.ny,
-                        g.dx,
-                        g.dy,
-                        if i.scan.is_some() {
-                            "metres"
-                        } else {
-                            "file units"
-                        },
-                        g.split.name()
-                    )
-                    .map_err(io)?;
-                    writeln!(
-                        out,
-                        "missing      {} points ({:.2} %), {} filled; {} facets left out ({:.2} %)",
-                        g.missing_points,
-                        100.0 * g.missing_points as f64 / (g.nx * g.ny) as f64,
-                        g.filled_points,
-                        g.left_out_facets,
-                        100.0 * g.left_out_share
-                    )
-                    .map_err(io)?;
-                }
-                if let Some(sc) = &i.scan {
-                    writeln!(
-                        out,
-                        "x3p          {} (CZ type {}, checksum {}), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
-                        sc.main_xml, sc.data_type, sc.checksum, sc.offset[0], sc.offset[1], sc.offset[2]
-                    )
-                    .map_err(io)?;
-                    for (k, v) in [
-                        ("instrument", &sc.instrument),
-                        ("probe", &sc.probing_system),
-                        ("date", &sc.date),
-                        ("creator", &sc.creator),
-                    ] {
-                        if let Some(v) = v {
-                            writeln!(out, "{k:<12} {v}").map_err(io)?;
-                        }
-                    }
-                    if let Some(m) = &sc.mask {
-                        writeln!(
-                            out,
-                            "mask         {} annotations ({}), background {}, image {} (ignored)",
-                            m.annotations.len(),
-                            m.annotations.join(", "),
-                            m.background.as_deref().unwrap_or("—"),
-                            m.image.as_deref().unwrap_or("—")
-                        )
-                        .map_err(io)?;
-                    }
-                }
-                let st = &i.slopes;
-                writeln!(
-                    out,
-                    "rms slope    x {:.6}  y {:.6}  (realized Beckmann α = {:.6})",
-                    st.rms_slope_x, st.rms_slope_y, st.alpha
-                )
-                .map_err(io)?;
-                let c = st.covariance;
-                writeln!(
-                    out,
-                    "slope cov    σxx {:.6}  σxy {:.6}  σyy {:.6}; principal RMS {:.6} at {:.1}°, {:.6} across",
-                    c[0], c[1], c[2], st.principal_rms[0], st.principal_azimuth_deg, st.principal_rms[1]
-                )
-                .map_err(io)?;
-                if st.non_upward_facets > 0 {
-                    writeln!(
-                        out,
-                        "             {} facets with n_z ≤ 0 left out of the slope statistics",
-                        st.non_upward_facets
-                    )
-                    .map_err(io)?;
-                }
+                write!(out, "{}", crate::report::table::info_text(&i)).map_err(io)?;
             }
         }
         Command::Masking {
@@ -850,23 +751,6 @@ fn methods_of(m: Method) -> crate::study::Methods {
         exact: m != Method::Raster,
         raster: m != Method::Exact,
     }
-}
-
-/// A length for people: six decimals, or six significant digits when it is small (scans in
-/// metres).
-fn length(x: f64) -> String {
-    if x != 0.0 && x.abs() < 1e-2 {
-        format!("{x:.6e}")
-    } else {
-        format!("{x:.6}")
-    }
-}
-
-fn lo(i: &Info, k: usize) -> f64 {
-    i.bounds_min[k]
-}
-fn hi(i: &Info, k: usize) -> f64 {
-    i.bounds_max[k]
 }
 
 fn print_measurement(out: &mut dyn Write, m: &Measurement, json: bool) -> std::io::Result<()> {

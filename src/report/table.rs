@@ -4,6 +4,7 @@
 use std::fmt::Write;
 
 use crate::study::sweep::SweepRecord;
+use crate::surface::stats::Info;
 
 pub fn sweep_table(rec: &SweepRecord) -> String {
     let mut s = String::new();
@@ -57,4 +58,122 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
         );
     }
     s
+}
+
+/// What `info` prints: the surface, its grid and scan record, and its slope statistics.
+pub fn info_text(i: &Info) -> String {
+    let mut s = String::new();
+    let _ = info_lines(i, &mut s);
+    s
+}
+
+fn info_lines(i: &Info, s: &mut String) -> std::fmt::Result {
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    writeln!(s, "surface      {}", i.surface)?;
+    writeln!(s, "facets       {}", i.facets)?;
+    writeln!(s, "vertices     {}", i.vertices)?;
+    writeln!(
+        s,
+        "bounds       [{}, {}] × [{}, {}] × [{}, {}]",
+        length(lo(i, 0)),
+        length(hi(i, 0)),
+        length(lo(i, 1)),
+        length(hi(i, 1)),
+        length(lo(i, 2)),
+        length(hi(i, 2))
+    )?;
+    writeln!(s, "heightfield  {}", yes(i.heightfield))?;
+    match i.period {
+        Some([lx, ly]) => writeln!(s, "periodic     yes, period {lx} × {ly}")?,
+        None => writeln!(s, "periodic     no")?,
+    }
+    if let Some(g) = &i.grid {
+        writeln!(
+            s,
+            "grid         {} × {} points, dx {} dy {} ({}), split {}",
+            g.nx,
+            g.ny,
+            g.dx,
+            g.dy,
+            if i.scan.is_some() {
+                "metres"
+            } else {
+                "file units"
+            },
+            g.split.name()
+        )?;
+        writeln!(
+            s,
+            "missing      {} points ({:.2} %), {} filled; {} facets left out ({:.2} %)",
+            g.missing_points,
+            100.0 * g.missing_points as f64 / (g.nx * g.ny) as f64,
+            g.filled_points,
+            g.left_out_facets,
+            100.0 * g.left_out_share
+        )?;
+    }
+    if let Some(sc) = &i.scan {
+        writeln!(
+            s,
+            "x3p          {} (CZ type {}, checksum {}), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
+            sc.main_xml, sc.data_type, sc.checksum, sc.offset[0], sc.offset[1], sc.offset[2]
+        )?;
+        for (k, v) in [
+            ("instrument", &sc.instrument),
+            ("probe", &sc.probing_system),
+            ("date", &sc.date),
+            ("creator", &sc.creator),
+        ] {
+            if let Some(v) = v {
+                writeln!(s, "{k:<12} {v}")?;
+            }
+        }
+        if let Some(m) = &sc.mask {
+            writeln!(
+                s,
+                "mask         {} annotations ({}), background {}, image {} (ignored)",
+                m.annotations.len(),
+                m.annotations.join(", "),
+                m.background.as_deref().unwrap_or("—"),
+                m.image.as_deref().unwrap_or("—")
+            )?;
+        }
+    }
+    let st = &i.slopes;
+    writeln!(
+        s,
+        "rms slope    x {:.6}  y {:.6}  (realized Beckmann α = {:.6})",
+        st.rms_slope_x, st.rms_slope_y, st.alpha
+    )?;
+    let c = st.covariance;
+    writeln!(
+        s,
+        "slope cov    σxx {:.6}  σxy {:.6}  σyy {:.6}; principal RMS {:.6} at {:.1}°, {:.6} across",
+        c[0], c[1], c[2], st.principal_rms[0], st.principal_azimuth_deg, st.principal_rms[1]
+    )?;
+    if st.non_upward_facets > 0 {
+        writeln!(
+            s,
+            "             {} facets with n_z ≤ 0 left out of the slope statistics",
+            st.non_upward_facets
+        )?;
+    }
+    Ok(())
+}
+
+/// A length for people: six decimals, or six significant digits when it is small (scans in
+/// metres).
+fn length(x: f64) -> String {
+    if x != 0.0 && x.abs() < 1e-2 {
+        format!("{x:.6e}")
+    } else {
+        format!("{x:.6}")
+    }
+}
+
+fn lo(i: &Info, k: usize) -> f64 {
+    i.bounds_min[k]
+}
+fn hi(i: &Info, k: usize) -> f64 {
+    i.bounds_max[k]
 }
