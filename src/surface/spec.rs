@@ -201,12 +201,14 @@ fn is_image(b: &[u8]) -> bool {
 
 /// Parses a surface file's bytes (read once): X3P (a zip archive), heightmap image or OBJ.
 pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surface> {
-    let x3p_name = name.to_ascii_lowercase().ends_with(".x3p");
-    if x3p_name || bytes.starts_with(b"PK\x03\x04") {
+    // The extension decides when it names a kind; otherwise the first bytes do.
+    let lower = name.to_ascii_lowercase();
+    let ext = lower.rsplit_once('.').map(|(_, e)| e).unwrap_or("");
+    if ext == "x3p" || (ext != "obj" && bytes.starts_with(b"PK\x03\x04")) {
         let scan = read_x3p_bytes(name, bytes, !opts.skip_checksum)?;
         return grid_surface(name, scan.grid, opts, Some(scan.info));
     }
-    if is_image(bytes) {
+    if matches!(ext, "png" | "tif" | "tiff") || (ext != "obj" && is_image(bytes)) {
         return grid_surface(
             name,
             heightmap_grid(name, bytes, opts.heightmap)?,
