@@ -88,7 +88,11 @@ fn garbage_bytes() {
     assert_bad(&["info", &png], &png, "heightmap");
     // A .png that is no image at all is still judged as a heightmap, by its name.
     let fake = file(d.path(), "fake.png", b"v 0 0 0\nf 1 1 1\n");
-    assert_bad(&["info", &fake], &fake, "not a readable PNG or TIFF heightmap");
+    assert_bad(
+        &["info", &fake],
+        &fake,
+        "not a readable PNG or TIFF heightmap",
+    );
     let rgb = d.path().join("rgb.png");
     image::RgbImage::new(3, 3).save(&rgb).unwrap();
     let rgb = rgb.to_str().unwrap().to_string();
