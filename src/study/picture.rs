@@ -71,14 +71,7 @@ pub fn measure(
             let (c, ids) = ras.measure_with_ids(omega, r)?;
             let pa = c.view.grid.pixel_area();
             let visible: Vec<f64> = c.counts.iter().map(|&k| k as f64 * pa).collect();
-            let projected: Vec<f64> = s
-                .triangles
-                .iter()
-                .map(|t| {
-                    let [a, b, d] = t.map(|k| c.view.screen[k as usize]);
-                    0.5 * ((b[0] - a[0]) * (d[1] - a[1]) - (b[1] - a[1]) * (d[0] - a[0]))
-                })
-                .collect();
+            let projected = crate::study::normals::projected_areas(s, omega, &counted);
             Ok(Picture {
                 fraction: ratio(&visible, &projected),
                 view: c.view,
