@@ -33,11 +33,11 @@ use serde::Deserialize;
 
 use crate::boundary::BoundaryMode;
 use crate::error::{Error, Result};
+use crate::method::Methods;
 use crate::report;
 use crate::study::grid::{parse_angles, Shard};
 use crate::study::resolution::{StudyConfig, StudyRecord};
 use crate::study::sweep::{SweepConfig, SweepRecord};
-use crate::study::Methods;
 use crate::surface::height_grid::Split;
 use crate::surface::spec::{load, LoadOptions};
 
@@ -102,24 +102,8 @@ fn res() -> u32 {
 }
 
 pub fn methods(s: &str) -> Result<Methods> {
-    match s {
-        "exact" => Ok(Methods {
-            exact: true,
-            raster: false,
-        }),
-        "raster" => Ok(Methods {
-            exact: false,
-            raster: true,
-        }),
-        "both" => Ok(Methods {
-            exact: true,
-            raster: true,
-        }),
-        other => Err(Error::new(
-            format!("method {other}"),
-            "expected exact, raster or both",
-        )),
-    }
+    Methods::from_name(s)
+        .ok_or_else(|| Error::new(format!("method {s}"), "expected exact, raster or both"))
 }
 
 fn boundary(job: &str, b: &Option<String>, window: Option<f64>) -> Result<BoundaryMode> {
@@ -284,7 +268,7 @@ fn same_sweep(r: &SweepRecord, c: &SweepConfig) -> bool {
     r.shard.is_none()
         && r.info.theta_deg == c.thetas
         && r.info.phi_deg == c.phis
-        && r.info.methods == c.methods.names()
+        && r.info.methods == c.methods.list()
         && r.info.boundary == c.boundary
         && (!c.methods.raster || r.info.resolutions == vec![c.resolution])
 }

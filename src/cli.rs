@@ -746,10 +746,11 @@ fn direction_arg(flag: &str, s: &str) -> Result<Direction> {
     Direction::new(t, p).map_err(|e| Error::new(format!("{flag} {s}"), e.problem))
 }
 
-fn methods_of(m: Method) -> crate::study::Methods {
-    crate::study::Methods {
-        exact: m != Method::Raster,
-        raster: m != Method::Exact,
+fn methods_of(m: Method) -> crate::method::Methods {
+    match m {
+        Method::Exact => crate::method::Methods::EXACT,
+        Method::Raster => crate::method::Methods::RASTER,
+        Method::Both => crate::method::Methods::BOTH,
     }
 }
 

@@ -31,7 +31,7 @@ pub fn measure(
         .map_err(|e| Error::new(surface_name, e.to_string()))?;
     let seconds = t0.elapsed().as_secs_f64();
     let m = Measurement {
-        method: "exact",
+        method: crate::method::Method::Exact,
         theta_deg: dir.theta_deg,
         phi_deg: dir.phi_deg,
         g1: v.g1(),

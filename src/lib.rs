@@ -19,6 +19,7 @@ pub mod error;
 pub mod exact;
 pub mod measurement;
 pub mod memory;
+pub mod method;
 pub mod raster;
 pub mod report;
 pub mod study;

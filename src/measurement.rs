@@ -5,8 +5,7 @@ use serde::Serialize;
 /// The result of measuring G1 for one direction with one method.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Measurement {
-    /// "exact" or "raster".
-    pub method: &'static str,
+    pub method: crate::method::Method,
     pub theta_deg: f64,
     pub phi_deg: f64,
     /// Σ visible / Σ projected over counted front-facing facets (null if nothing faces the viewer).

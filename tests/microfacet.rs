@@ -157,7 +157,13 @@ fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
     };
     let w = d(60.0, 20.0);
     let v = visible_areas(&s.positions, &s.triangles, w.omega(), &b).unwrap();
-    let rows = bin_rows(&s, bins, "exact", &v.visible, &v.projected);
+    let rows = bin_rows(
+        &s,
+        bins,
+        facetvis::method::Method::Exact,
+        &v.visible,
+        &v.projected,
+    );
     let (num, den): (f64, f64) = rows
         .iter()
         .filter(|r| r.projected > 0.0)
@@ -198,7 +204,7 @@ fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
             .iter()
             .map(|&k| k as f64 * c.view.grid.pixel_area())
             .collect();
-        let rr = bin_rows(&s, bins, "raster", &vis, &proj);
+        let rr = bin_rows(&s, bins, facetvis::method::Method::Raster, &vis, &proj);
         worst.push(
             rows.iter()
                 .zip(&rr)
@@ -223,7 +229,13 @@ fn vgroove_bins_match_the_v_cavity_closed_form() {
     for theta in [30.0, 55.0, 70.0, 85.0] {
         let w = d(theta, 0.0);
         let v = visible_areas(&s.positions, &s.triangles, w.omega(), &b).unwrap();
-        let rows = bin_rows(&s, bins, "exact", &v.visible, &v.projected);
+        let rows = bin_rows(
+            &s,
+            bins,
+            facetvis::method::Method::Exact,
+            &v.visible,
+            &v.projected,
+        );
         let o = w.omega();
         for r in rows.iter().filter(|r| r.facets > 0) {
             // The bin's normal: tilted by 40° toward +x (φm = 0) or −x (φm = 180°).

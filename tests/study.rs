@@ -9,6 +9,7 @@ use std::process::Command;
 use common::{facetvis_ok as facetvis, gpu};
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
+use facetvis::method::Method;
 use facetvis::study::resolution::StudyRecord;
 use facetvis::study::sweep::{SweepRecord, SweepRow};
 use facetvis::surface::spec::{load, LoadOptions};
@@ -79,7 +80,7 @@ fn sweep_writes_csv_json_and_plot_that_agree_with_the_oracle() {
     let b = BoundaryMode::Periodic.resolve(&s, SURFACE).unwrap();
     for pair in rec.rows.chunks(2) {
         let (e, r) = (&pair[0], &pair[1]);
-        assert_eq!((e.method.as_str(), r.method.as_str()), ("exact", "raster"));
+        assert_eq!((e.method, r.method), (Method::Exact, Method::Raster));
         let dir = Direction::new(e.theta_deg, e.phi_deg).unwrap();
         let v =
             facetvis_oracle::visible_areas(&s.positions, &s.triangles, dir.omega(), &b).unwrap();

@@ -53,7 +53,7 @@ pub fn measurement(
     let visible = c.visible_area();
     let projected = c.view.projected_area;
     Measurement {
-        method: "raster",
+        method: crate::method::Method::Raster,
         theta_deg: dir.theta_deg,
         phi_deg: dir.phi_deg,
         g1: (projected > 0.0).then(|| visible / projected),

@@ -10,6 +10,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::method::Method;
 use crate::study::resolution::StudyRecord;
 use crate::study::sweep::SweepRecord;
 
@@ -78,7 +79,7 @@ pub fn write_normals(
 ) -> Result<Vec<String>> {
     atomic::ensure_dir(dir)?;
     let mut files = vec![];
-    let mut methods: Vec<&str> = rec.rows.iter().map(|r| r.method.as_str()).collect();
+    let mut methods: Vec<Method> = rec.rows.iter().map(|r| r.method).collect();
     methods.dedup();
     let d = rec
         .info

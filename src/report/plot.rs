@@ -8,6 +8,7 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::method::Method;
 use crate::study::resolution::StudyRecord;
 use crate::study::sweep::SweepRecord;
 
@@ -124,14 +125,14 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         let exact_of = |phi: f64, theta: f64| {
             rec.rows
                 .iter()
-                .find(|r| r.phi_deg == phi && r.theta_deg == theta && r.method == "exact")
+                .find(|r| r.phi_deg == phi && r.theta_deg == theta && r.method == Method::Exact)
                 .and_then(|r| r.g1)
         };
         // Differences to exact (pp), drawn below once the ranges are known.
         let mut diffs: Vec<Difference> = vec![];
         for (i, &phi) in phis.iter().enumerate() {
             let c = Palette99::pick(i).to_rgba();
-            let at = |m: &str| -> Vec<(f64, f64)> {
+            let at = |m: Method| -> Vec<(f64, f64)> {
                 rec.rows
                     .iter()
                     .filter(|r| r.phi_deg == phi && r.method == m)
@@ -153,7 +154,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                     .filter_map(|&(t, g)| exact_of(phi, t).map(|e| (t, 100.0 * (g - e))))
                     .collect()
             };
-            let exact = at("exact");
+            let exact = at(Method::Exact);
             if !exact.is_empty() {
                 chart
                     .draw_series(LineSeries::new(exact.clone(), c.stroke_width(3)))
@@ -163,7 +164,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                         PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
                     });
             }
-            let raster = at("raster");
+            let raster = at(Method::Raster);
             if !raster.is_empty() {
                 chart
                     .draw_series(raster.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
@@ -570,7 +571,7 @@ pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> 
         phis.dedup();
         for (i, &phi) in phis.iter().enumerate() {
             let c = Palette99::pick(i).to_rgba();
-            for (m, dash) in [("exact", None), ("raster", Some(()))] {
+            for (m, dash) in [(Method::Exact, None), (Method::Raster, Some(()))] {
                 let pts: Vec<(f64, f64)> = rows
                     .iter()
                     .filter(|r| r.light_phi_deg == phi && r.method == m)

@@ -3,6 +3,7 @@
 
 use std::fmt::Write;
 
+use crate::method::Method;
 use crate::study::sweep::SweepRecord;
 use crate::surface::stats::Info;
 
@@ -29,14 +30,14 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             .take_while(|r| r.direction == d)
             .collect();
         k += group.len();
-        let pct = |m: &str| {
+        let pct = |m: Method| {
             group
                 .iter()
                 .find(|r| r.method == m)
                 .and_then(|r| r.g1)
                 .map(|g| 100.0 * g)
         };
-        let (e, r) = (pct("exact"), pct("raster"));
+        let (e, r) = (pct(Method::Exact), pct(Method::Raster));
         let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.4}"));
         let diff = match (e, r) {
             (Some(a), Some(b)) => format!("{:+.4}", b - a),

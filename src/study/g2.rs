@@ -27,12 +27,13 @@ use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::Rasterizer;
 use crate::study::smith::MeshSlopes;
+use crate::study::{Method, Methods};
 use crate::surface::Surface;
 
 /// One G2 measurement.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct G2Row {
-    pub method: String,
+    pub method: Method,
     pub view_theta_deg: f64,
     pub view_phi_deg: f64,
     pub light_theta_deg: f64,
@@ -112,7 +113,7 @@ pub fn exact(
     let seconds = t0.elapsed().as_secs_f64();
     let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, &b));
     let row = G2Row {
-        method: "exact".into(),
+        method: Method::Exact,
         view_theta_deg: view.theta_deg,
         view_phi_deg: view.phi_deg,
         light_theta_deg: light.theta_deg,
@@ -209,7 +210,7 @@ pub fn raster(
     let num = lit as f64 * go.pixel_area();
     let (po, pi) = (vo.projected_area, vi.projected_area);
     Ok(G2Row {
-        method: "raster".into(),
+        method: Method::Raster,
         view_theta_deg: view.theta_deg,
         view_phi_deg: view.phi_deg,
         light_theta_deg: light.theta_deg,
@@ -241,7 +242,7 @@ pub struct G2Record {
 pub struct G2Config {
     pub view: Direction,
     pub lights: Vec<Direction>,
-    pub methods: crate::study::Methods,
+    pub methods: Methods,
     pub boundary: BoundaryMode,
     /// Raster: the side of each ID buffer.
     pub resolution: u32,
@@ -284,7 +285,7 @@ pub fn run(
         command: "g2".into(),
         surface: crate::study::provenance::SurfaceInfo::new(name, s),
         boundary: mode,
-        methods: methods.names(),
+        methods: methods.list(),
         theta_deg: lights.iter().map(|d| d.theta_deg).collect(),
         phi_deg: lights.iter().map(|d| d.phi_deg).collect(),
         resolutions: if methods.raster {

@@ -11,7 +11,7 @@ pub mod resolution;
 pub mod smith;
 pub mod sweep;
 
-use serde::{Deserialize, Serialize};
+pub use crate::method::{Method, Methods};
 
 /// The GPU a run's raster method uses: the caller acquires it (once, at the edge) and passes it
 /// in; asking for the raster without one is a clear error.
@@ -26,26 +26,6 @@ pub fn raster_gpu(
             "raster method",
             "needs a GPU (Vulkan adapter), and none was given",
         )),
-    }
-}
-
-/// Which methods a run uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Methods {
-    pub exact: bool,
-    pub raster: bool,
-}
-
-impl Methods {
-    pub fn names(&self) -> Vec<String> {
-        let mut v = vec![];
-        if self.exact {
-            v.push("exact".to_string());
-        }
-        if self.raster {
-            v.push("raster".to_string());
-        }
-        v
     }
 }
 

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::study::{Method, Methods};
 use crate::surface::Surface;
 
 /// A hemisphere grid of normal bins: θm in [0°, 90°] in `n_theta` equal steps, φm in
@@ -47,7 +48,7 @@ impl NormalBins {
 /// One normal bin's quantities for one direction and method.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct BinRow {
-    pub method: String,
+    pub method: Method,
     pub theta_m_lo: f64,
     pub theta_m_hi: f64,
     pub phi_m_lo: f64,
@@ -76,7 +77,7 @@ pub struct BinRow {
 pub fn bin_rows(
     s: &Surface,
     bins: NormalBins,
-    method: &str,
+    method: Method,
     visible: &[f64],
     projected: &[f64],
 ) -> Vec<BinRow> {
@@ -129,7 +130,7 @@ pub fn bin_rows(
                 (var / n_eff).sqrt()
             });
             rows.push(BinRow {
-                method: method.to_string(),
+                method,
                 theta_m_lo: t0,
                 theta_m_hi: t1,
                 phi_m_lo: p0,
@@ -204,7 +205,7 @@ pub struct NormalsRecord {
 impl NormalsRecord {
     /// Per method: how many bins hold front-facing facets with a ratio, and the largest
     /// |G1(ωo, ωm)/G1(ωo) − 1| over the bins of at least `min_facets` facets.
-    pub fn worst_ratios(&self, min_facets: usize) -> Vec<(String, usize, f64)> {
+    pub fn worst_ratios(&self, min_facets: usize) -> Vec<(Method, usize, f64)> {
         self.info
             .methods
             .iter()
@@ -212,14 +213,14 @@ impl NormalsRecord {
                 let rows: Vec<_> = self
                     .rows
                     .iter()
-                    .filter(|r| &r.method == m && r.ratio.is_some() && r.facets >= min_facets)
+                    .filter(|r| r.method == *m && r.ratio.is_some() && r.facets >= min_facets)
                     .collect();
                 let worst = rows
                     .iter()
                     .filter_map(|r| r.ratio)
                     .map(|x| (x - 1.0).abs())
                     .fold(0.0, f64::max);
-                (m.clone(), rows.len(), worst)
+                (*m, rows.len(), worst)
             })
             .collect()
     }
@@ -229,7 +230,7 @@ impl NormalsRecord {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NormalsConfig {
     pub direction: crate::direction::Direction,
-    pub methods: crate::study::Methods,
+    pub methods: Methods,
     pub bins: NormalBins,
     pub boundary: crate::boundary::BoundaryMode,
     /// Raster: the ID buffer's side.
@@ -260,7 +261,7 @@ pub fn run(
     let mut rows = vec![];
     if methods.exact {
         let (_, v) = crate::exact::measure(s, name, dir, mode)?;
-        rows.extend(bin_rows(s, bins, "exact", &v.visible, &v.projected));
+        rows.extend(bin_rows(s, bins, Method::Exact, &v.visible, &v.projected));
     }
     let mut adapter_name = None;
     if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {
@@ -275,7 +276,7 @@ pub fn run(
         rows.extend(bin_rows(
             s,
             bins,
-            "raster",
+            Method::Raster,
             &vis,
             &projected_areas(s, dir.omega(), &counted),
         ));
@@ -286,7 +287,7 @@ pub fn run(
         command: "normals".into(),
         surface: crate::study::provenance::SurfaceInfo::new(name, s),
         boundary: mode,
-        methods: methods.names(),
+        methods: methods.list(),
         theta_deg: vec![dir.theta_deg],
         phi_deg: vec![dir.phi_deg],
         resolutions: if methods.raster {

@@ -70,7 +70,7 @@ pub struct RunInfo {
     pub command: String,
     pub surface: SurfaceInfo,
     pub boundary: BoundaryMode,
-    pub methods: Vec<String>,
+    pub methods: Vec<crate::method::Method>,
     pub theta_deg: Vec<f64>,
     pub phi_deg: Vec<f64>,
     /// Raster resolution(s) R (R² square pixels over the measured region).

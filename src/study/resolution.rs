@@ -8,6 +8,7 @@ use crate::error::{Error, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::directions;
 use crate::study::provenance::{version, RunInfo, SurfaceInfo};
+use crate::study::Methods;
 use crate::surface::Surface;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -111,7 +112,7 @@ pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<Stud
         command: "study".into(),
         surface: SurfaceInfo::new(name, s),
         boundary: cfg.boundary,
-        methods: vec!["exact".into(), "raster".into()],
+        methods: Methods::BOTH.list(),
         theta_deg: cfg.thetas.clone(),
         phi_deg: cfg.phis.clone(),
         resolutions: cfg.resolutions.clone(),

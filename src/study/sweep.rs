@@ -9,7 +9,7 @@ use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::{directions, Shard};
 use crate::study::provenance::{version, RunInfo, SurfaceInfo};
 use crate::study::smith::{MeshSlopes, SmithG1};
-use crate::study::Methods;
+use crate::study::{Method, Methods};
 use crate::surface::Surface;
 
 /// What a sweep is asked to do.
@@ -30,7 +30,7 @@ pub struct SweepRow {
     pub direction: usize,
     pub theta_deg: f64,
     pub phi_deg: f64,
-    pub method: String,
+    pub method: Method,
     pub g1: Option<f64>,
     pub visible_area: f64,
     pub projected_area: f64,
@@ -72,11 +72,11 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
     let mut rows = Vec::new();
     for (k, d) in mine {
         let sm = SmithG1::of(&slopes, d);
-        let row = |method: &str, g1, vis, proj, bound, res, secs| SweepRow {
+        let row = |method: Method, g1, vis, proj, bound, res, secs| SweepRow {
             direction: k,
             theta_deg: d.theta_deg,
             phi_deg: d.phi_deg,
-            method: method.to_string(),
+            method,
             g1,
             visible_area: vis,
             projected_area: proj,
@@ -91,7 +91,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
         if cfg.methods.exact {
             let (m, _) = crate::exact::measure(s, name, d, cfg.boundary)?;
             rows.push(row(
-                "exact",
+                Method::Exact,
                 m.g1,
                 m.visible_area,
                 m.projected_area,
@@ -112,7 +112,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
                 t0.elapsed().as_secs_f64(),
             );
             rows.push(row(
-                "raster",
+                Method::Raster,
                 m.g1,
                 m.visible_area,
                 m.projected_area,
@@ -129,7 +129,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
         command: "sweep".into(),
         surface: SurfaceInfo::new(name, s),
         boundary: cfg.boundary,
-        methods: cfg.methods.names(),
+        methods: cfg.methods.list(),
         theta_deg: cfg.thetas.clone(),
         phi_deg: cfg.phis.clone(),
         resolutions: if cfg.methods.raster {
