@@ -32,7 +32,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 
 use crate::boundary::BoundaryMode;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::method::Methods;
 use crate::report;
 use crate::study::grid::{parse_angles, Shard};
@@ -103,17 +103,23 @@ fn res() -> u32 {
 
 pub fn methods(s: &str) -> Result<Methods> {
     Methods::from_name(s)
-        .ok_or_else(|| Error::new(format!("method {s}"), "expected exact, raster or both"))
+        .ok_or_else(|| Error::param(Param::Method, s, "expected exact, raster or both"))
 }
 
-fn boundary(job: &str, b: &Option<String>, window: Option<f64>) -> Result<BoundaryMode> {
-    match b.as_deref() {
-        None | Some("none") if window.is_none() => Ok(BoundaryMode::None),
-        None | Some("window") => BoundaryMode::from_flags(window.or(Some(f64::NAN)), false),
-        Some("periodic") => BoundaryMode::from_flags(None, true),
-        Some(other) => Err(Error::new(
-            format!("job {job}"),
-            format!("boundary '{other}' is not none, periodic or window"),
+fn boundary(b: &Option<String>, window: Option<f64>) -> Result<BoundaryMode> {
+    match (b.as_deref(), window) {
+        (None | Some("none"), None) => Ok(BoundaryMode::None),
+        (None | Some("window"), w) => BoundaryMode::from_settings(w.or(Some(f64::NAN)), false),
+        (Some("periodic"), w) => BoundaryMode::from_settings(w, true),
+        (Some("none"), Some(_)) => Err(Error::param(
+            Param::Boundary,
+            "none",
+            "a window fraction is set, but the boundary is none",
+        )),
+        (Some(other), _) => Err(Error::param(
+            Param::Boundary,
+            other,
+            "expected none, periodic or window",
         )),
     }
 }
@@ -162,36 +168,26 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     // The device is acquired once, when the first job that rasterizes runs.
     let mut device = LazyGpu(None);
     for job in &batch.sweep {
+        let in_job = in_job(&name, &job.name);
         let dir = out.join(&job.name);
         let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
-        let cfg = SweepConfig {
-            thetas: parse_angles("theta", &job.theta)?,
-            phis: parse_angles("phi", &job.phi)?,
-            methods: methods(&job.method)?,
-            resolution: job.resolution,
-            boundary: boundary(&job.name, &job.boundary, job.window)?,
-            shard: Shard::WHOLE,
-        };
+        let cfg = sweep_config(job).map_err(&in_job)?;
         let done = read_record::<SweepRecord>(&dir.join("sweep.json"))
             .is_some_and(|r| r.info.surface == surf && same_sweep(&r, &cfg));
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
-        let rec = crate::study::sweep::run(&s, sname, &cfg, device.get(cfg.methods.raster)?)?;
+        let rec = crate::study::sweep::run(&s, sname, &cfg, device.get(cfg.methods.raster)?)
+            .map_err(&in_job)?;
         report::write_sweep(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));
     }
     for job in &batch.study {
+        let in_job = in_job(&name, &job.name);
         let dir = out.join(&job.name);
         let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
-        let cfg = StudyConfig {
-            thetas: parse_angles("theta", &job.theta)?,
-            phis: parse_angles("phi", &job.phi)?,
-            resolutions: job.resolutions.clone(),
-            boundary: boundary(&job.name, &job.boundary, job.window)?,
-            target_error: job.target_error,
-        };
+        let cfg = study_config(job).map_err(&in_job)?;
         let done = read_record::<StudyRecord>(&dir.join("study.json")).is_some_and(|r| {
             r.info.surface == surf
                 && r.info.theta_deg == cfg.thetas
@@ -204,12 +200,70 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             continue;
         }
         let gpu = device.get(true)?.expect("acquired when needed");
-        let rec = crate::study::resolution::run(&s, sname, &cfg, gpu)?;
+        let rec = crate::study::resolution::run(&s, sname, &cfg, gpu).map_err(&in_job)?;
         report::write_study(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));
     }
     Ok(outcomes)
+}
+
+fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
+    Ok(SweepConfig {
+        thetas: parse_angles(Param::Thetas, &job.theta)?,
+        phis: parse_angles(Param::Phis, &job.phi)?,
+        methods: methods(&job.method)?,
+        resolution: job.resolution,
+        boundary: boundary(&job.boundary, job.window)?,
+        shard: Shard::WHOLE,
+    })
+}
+
+fn study_config(job: &StudyJob) -> Result<StudyConfig> {
+    let cfg = StudyConfig {
+        thetas: parse_angles(Param::Thetas, &job.theta)?,
+        phis: parse_angles(Param::Phis, &job.phi)?,
+        resolutions: job.resolutions.clone(),
+        boundary: boundary(&job.boundary, job.window)?,
+        target_error: job.target_error,
+    };
+    cfg.validate()?;
+    Ok(cfg)
+}
+
+/// A job's errors as the batch file says them: `FILE: job NAME: key value: problem`.
+fn in_job<'a>(file: &'a str, job: &'a str) -> impl Fn(Error) -> Error + 'a {
+    move |e| match e {
+        Error::Param {
+            param,
+            value,
+            problem,
+        } => {
+            let key = key(param);
+            let at = if value.is_empty() {
+                key.to_string()
+            } else {
+                format!("{key} = {value}")
+            };
+            Error::new(format!("{file}: job {job}: {at}"), problem)
+        }
+        other => other,
+    }
+}
+
+/// The batch file's key that sets a parameter.
+fn key(p: Param) -> &'static str {
+    match p {
+        Param::Theta | Param::Thetas => "theta",
+        Param::Phi | Param::Phis => "phi",
+        Param::Resolution => "resolution",
+        Param::Resolutions => "resolutions",
+        Param::TargetError => "target_error",
+        Param::Window => "window",
+        Param::Boundary | Param::Periodic => "boundary",
+        Param::Method => "method",
+        other => other.name(),
+    }
 }
 
 /// The batch's one device, acquired on first use.

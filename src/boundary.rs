@@ -4,7 +4,7 @@
 use facetvis_oracle::Boundary;
 use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::surface::Surface;
 
 /// none: a finite patch; window F: count only facets whose centroid lies in the centred inner
@@ -19,14 +19,17 @@ pub enum BoundaryMode {
 }
 
 impl BoundaryMode {
-    pub fn from_flags(window: Option<f64>, periodic: bool) -> Result<BoundaryMode> {
+    /// The mode from its two settings: a window fraction, or periodic, or neither.
+    pub fn from_settings(window: Option<f64>, periodic: bool) -> Result<BoundaryMode> {
         match (window, periodic) {
-            (Some(_), true) => Err(Error::new(
-                "--window/--periodic",
+            (Some(_), true) => Err(Error::param(
+                Param::Boundary,
+                "",
                 "choose one boundary mode, not both",
             )),
-            (Some(f), false) if !(f > 0.0 && f <= 1.0) => Err(Error::new(
-                format!("--window {f}"),
+            (Some(f), false) if !(f > 0.0 && f <= 1.0) => Err(Error::param(
+                Param::Window,
+                f,
                 "the window fraction must lie in (0, 1]",
             )),
             (Some(f), false) => Ok(BoundaryMode::Window { fraction: f }),
@@ -41,9 +44,10 @@ impl BoundaryMode {
             BoundaryMode::None => Ok(Boundary::None),
             BoundaryMode::Periodic => match s.period {
                 Some([lx, ly]) => Ok(Boundary::Periodic { lx, ly }),
-                None => Err(Error::new(
-                    surface_name,
-                    "--periodic needs a periodic surface, and this one has no period",
+                None => Err(Error::param(
+                    Param::Periodic,
+                    "",
+                    format!("needs a periodic surface, and {surface_name} has no period"),
                 )),
             },
             BoundaryMode::Window { fraction } => {

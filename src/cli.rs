@@ -6,7 +6,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::measurement::Measurement;
 use crate::surface::height_grid::Split;
 use crate::surface::heightmap::HeightmapScale;
@@ -402,7 +402,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             json,
         } => {
             let dir = Direction::new(theta, phi)?;
-            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let mode = BoundaryMode::from_settings(boundary.window, boundary.periodic)?;
             let s = surface.load()?;
             if matches!(method, Method::Exact | Method::Both) {
                 let (m, _) = crate::exact::measure(&s, surface.name(), dir, mode)?;
@@ -426,11 +426,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         } => {
             let s = surface.load()?;
             let cfg = crate::study::sweep::SweepConfig {
-                thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
-                phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
+                thetas: crate::study::grid::parse_angles(Param::Thetas, &grid.theta)?,
+                phis: crate::study::grid::parse_angles(Param::Phis, &grid.phi)?,
                 methods: methods_of(method),
                 resolution,
-                boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
+                boundary: BoundaryMode::from_settings(boundary.window, boundary.periodic)?,
                 shard: match shard {
                     Some(s) => crate::study::grid::Shard::parse(&s)?,
                     None => crate::study::grid::Shard::WHOLE,
@@ -448,7 +448,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         }
         Command::Merge { dir } => {
             let rec = crate::study::sweep::merge(crate::report::read_shards(&dir)?)
-                .map_err(|e| Error::new(dir.display().to_string(), e.problem))?;
+                .map_err(|e| e.about(dir.display().to_string()))?;
             let files = crate::report::write_sweep(&dir, &rec)?;
             write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
             writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
@@ -475,18 +475,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
                 })
                 .collect::<Result<_>>()?;
             let cfg = crate::study::resolution::StudyConfig {
-                thetas: crate::study::grid::parse_angles("--theta", &grid.theta)?,
-                phis: crate::study::grid::parse_angles("--phi", &grid.phi)?,
+                thetas: crate::study::grid::parse_angles(Param::Thetas, &grid.theta)?,
+                phis: crate::study::grid::parse_angles(Param::Phis, &grid.phi)?,
                 resolutions: res,
-                boundary: BoundaryMode::from_flags(boundary.window, boundary.periodic)?,
+                boundary: BoundaryMode::from_settings(boundary.window, boundary.periodic)?,
                 target_error,
             };
-            cfg.validate().map_err(|e| match target_error {
-                Some(t) if e.input.starts_with("target error") => {
-                    Error::new(format!("--target-error {t}"), e.problem)
-                }
-                _ => Error::new(format!("--resolutions {resolutions}"), e.problem),
-            })?;
+            cfg.validate()?;
             crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
             crate::report::atomic::ensure_dir(&dir)?;
             let gpu = crate::raster::Gpu::acquire(adapter.as_deref())?;
@@ -531,7 +526,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             out: dir,
         } => {
             let d = Direction::new(theta, phi)?;
-            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let mode = BoundaryMode::from_settings(boundary.window, boundary.periodic)?;
             let bins = crate::study::normals::NormalBins {
                 n_theta: bins_theta,
                 n_phi: bins_phi,
@@ -567,12 +562,14 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             out: dir,
         } => {
             let v = direction_arg("--view", &view)?;
-            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let mode = BoundaryMode::from_settings(boundary.window, boundary.periodic)?;
             let lights = match (&light, &light_theta) {
                 (Some(l), None) => vec![direction_arg("--light", l)?],
                 (None, Some(t)) => crate::study::grid::directions(
-                    &crate::study::grid::parse_angles("--light-theta", t)?,
-                    &crate::study::grid::parse_angles("--light-phi", &light_phi)?,
+                    &crate::study::grid::parse_angles(Param::Thetas, t)
+                        .map_err(|e| e.about(format!("--light-theta {t}")))?,
+                    &crate::study::grid::parse_angles(Param::Phis, &light_phi)
+                        .map_err(|e| e.about(format!("--light-phi {light_phi}")))?,
                 )?,
                 _ => {
                     return Err(Error::new(
@@ -645,7 +642,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
             out: path,
         } => {
             crate::report::render::check_size(resolution)?;
-            let mode = BoundaryMode::from_flags(boundary.window, boundary.periodic)?;
+            let mode = BoundaryMode::from_settings(boundary.window, boundary.periodic)?;
             let dir = match theta {
                 Some(t) => Some(Direction::new(t, phi)?),
                 None => None,
@@ -726,6 +723,48 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
+/// An error as the command line says it: parameters by their flags, one line.
+pub fn message(e: &Error) -> String {
+    match e {
+        Error::Param {
+            param,
+            value,
+            problem,
+        } => {
+            let f = flag(*param);
+            let problem = problem.replace(['\n', '\r'], " ");
+            if value.is_empty() {
+                format!("{f}: {problem}")
+            } else {
+                format!("{f} {value}: {problem}")
+            }
+        }
+        Error::Checksum { .. } => format!(
+            "{}; --no-checksum reads it anyway)",
+            e.to_string().trim_end_matches(')')
+        ),
+        Error::Input { .. } => e.to_string(),
+    }
+}
+
+/// The flag that sets a parameter.
+fn flag(p: Param) -> &'static str {
+    match p {
+        Param::Theta | Param::Thetas => "--theta",
+        Param::Phi | Param::Phis => "--phi",
+        Param::Resolution => "--resolution",
+        Param::Resolutions => "--resolutions",
+        Param::TargetError => "--target-error",
+        Param::Window => "--window",
+        Param::Boundary => "--window/--periodic",
+        Param::Periodic => "--periodic",
+        Param::NormalBins => "--bins-theta/--bins-phi",
+        Param::Shard => "--shard",
+        Param::Adapter => "--adapter",
+        Param::Method => "--method",
+    }
+}
+
 /// The device, acquired here at the edge when a run rasterizes.
 fn acquire(raster: bool, adapter: Option<&str>) -> Result<Option<crate::raster::Gpu>> {
     if raster {
@@ -743,7 +782,7 @@ fn direction_arg(flag: &str, s: &str) -> Result<Direction> {
         t.trim().parse::<f64>().map_err(|_| bad())?,
         p.trim().parse::<f64>().map_err(|_| bad())?,
     );
-    Direction::new(t, p).map_err(|e| Error::new(format!("{flag} {s}"), e.problem))
+    Direction::new(t, p).map_err(|e| e.about(format!("{flag} {s}")))
 }
 
 fn methods_of(m: Method) -> crate::method::Methods {

@@ -5,7 +5,7 @@
 //! (`exact-visibility-thesis-2023.txt`, Table 1) is an *elevation* above the surface plane:
 //! thesis zenith = 90° − θ, so its "zenith 90°" is our θ = 0 (looking straight down).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// A view direction in degrees.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -18,14 +18,16 @@ impl Direction {
     /// A direction above the surface: θ in [0, 90), φ finite.
     pub fn new(theta_deg: f64, phi_deg: f64) -> Result<Direction> {
         if !(theta_deg.is_finite() && (0.0..90.0).contains(&theta_deg)) {
-            return Err(Error::new(
-                format!("--theta {theta_deg}"),
+            return Err(Error::param(
+                Param::Theta,
+                theta_deg,
                 "θ must lie in [0, 90) degrees",
             ));
         }
         if !phi_deg.is_finite() {
-            return Err(Error::new(
-                format!("--phi {phi_deg}"),
+            return Err(Error::param(
+                Param::Phi,
+                phi_deg,
                 "φ must be a finite number of degrees",
             ));
         }

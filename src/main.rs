@@ -9,7 +9,7 @@ fn main() {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     if let Err(e) = facetvis::cli::run(cli, &mut out) {
-        eprintln!("facetvis: error: {e}");
+        eprintln!("facetvis: error: {}", facetvis::cli::message(&e));
         std::process::exit(2);
     }
 }

@@ -300,6 +300,39 @@ fn unwritable_output_folder() {
 }
 
 #[test]
+fn bad_boundary_modes_name_their_flags() {
+    assert_bad(
+        &[
+            "masking",
+            "flat:n=2",
+            "--theta",
+            "10",
+            "--window",
+            "0.5",
+            "--periodic",
+        ],
+        "--window/--periodic",
+        "choose one boundary mode",
+    );
+    assert_bad(
+        &["masking", "flat:n=2", "--theta", "10", "--window", "1.5"],
+        "--window 1.5",
+        "must lie in (0, 1]",
+    );
+    assert_bad(
+        &[
+            "masking",
+            "vgroove:slope=30,periods=2,angle=10",
+            "--theta",
+            "10",
+            "--periodic",
+        ],
+        "--periodic",
+        "has no period",
+    );
+}
+
+#[test]
 fn no_vulkan_adapter() {
     let env = [
         ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),

@@ -349,10 +349,17 @@ fn unwritable_output_folders_are_refused_before_any_work() {
 fn batch_studies_get_the_same_checks_as_the_command_line() {
     let d = tempfile::tempdir().unwrap();
     for (bad, problem) in [
-        ("resolutions = []", "give at least one resolution"),
+        (
+            "resolutions = []",
+            "job s: resolutions: give at least one resolution",
+        ),
         (
             "resolutions = [256]\ntarget_error = -1.0",
-            "must be a positive number",
+            "job s: target_error = -1: must be a positive number",
+        ),
+        (
+            "resolutions = [256]\nboundary = \"none\"\nwindow = 0.5",
+            "job s: boundary = none: a window fraction is set",
         ),
     ] {
         let f = d.path().join("b.toml");

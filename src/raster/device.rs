@@ -3,7 +3,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// A device ready for work, with the adapter it came from.
 pub struct Gpu {
@@ -37,8 +37,9 @@ impl Gpu {
                     .into_iter()
                     .find(|a| a.get_info().name.to_lowercase().contains(&w))
                     .ok_or_else(|| {
-                        Error::new(
-                            format!("--adapter {want}"),
+                        Error::param(
+                            Param::Adapter,
+                            want,
                             format!("no such Vulkan adapter (found: {})", names.join(", ")),
                         )
                     })?

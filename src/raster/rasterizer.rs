@@ -7,7 +7,7 @@ use bytemuck::{Pod, Zeroable};
 use facetvis_oracle::{centroid_xy, Boundary};
 use rayon::prelude::*;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::raster::device::Gpu;
 use crate::raster::shaders;
 use crate::raster::view::{Tile, View};
@@ -395,10 +395,13 @@ impl<'g> Rasterizer<'g> {
         let n = self.triangles.len() as u64;
         let bytes =
             px * 8 + if ids { px * 8 } else { 0 } + n * 40 + self.positions.len() as u64 * 24;
-        crate::memory::ensure_fits(
-            &format!("--resolution {resolution} ({w} × {h} tile)"),
-            bytes,
-        )
+        crate::memory::ensure_fits("the raster's targets", bytes).map_err(|e| {
+            Error::param(
+                Param::Resolution,
+                format!("{resolution} ({w} × {h} tile)"),
+                e.problem(),
+            )
+        })
     }
 
     fn ensure_targets(&mut self, w: u32, h: u32) -> Result<()> {
@@ -499,8 +502,9 @@ impl<'g> Rasterizer<'g> {
         };
         let tiles = view.tiles(side);
         if want_ids && tiles.len() != 1 {
-            return Err(Error::new(
-                format!("--resolution {resolution}"),
+            return Err(Error::param(
+                Param::Resolution,
+                resolution,
                 "reading back the ID image needs a single tile",
             ));
         }

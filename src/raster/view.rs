@@ -4,7 +4,7 @@
 
 use facetvis_oracle::Boundary;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// Largest effective resolution accepted: (2^17)² pixels, far past the 65536² that tiling must reach.
 pub const MAX_RESOLUTION: u32 = 1 << 17;
@@ -72,8 +72,9 @@ impl View {
         resolution: u32,
     ) -> Result<View> {
         if resolution == 0 || resolution > MAX_RESOLUTION {
-            return Err(Error::new(
-                format!("--resolution {resolution}"),
+            return Err(Error::param(
+                Param::Resolution,
+                resolution,
                 format!("must lie in 1..={MAX_RESOLUTION}"),
             ));
         }
@@ -394,7 +395,16 @@ mod tests {
                 r,
             )
             .unwrap_err();
-            assert!(e.to_string().contains("--resolution"));
+            assert!(
+                matches!(
+                    e,
+                    Error::Param {
+                        param: Param::Resolution,
+                        ..
+                    }
+                ),
+                "{e}"
+            );
         }
     }
 }

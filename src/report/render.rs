@@ -16,7 +16,7 @@
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::raster::view::View;
 use crate::surface::Surface;
 
@@ -53,8 +53,9 @@ pub fn view_area(canvas: u32) -> (u32, u32) {
 /// Checks the canvas side: room for a view and the legend.
 pub fn check_size(canvas: u32) -> Result<()> {
     if !(LEGEND + 40..=16384).contains(&canvas) {
-        return Err(Error::new(
-            format!("--resolution {canvas}"),
+        return Err(Error::param(
+            Param::Resolution,
+            canvas,
             format!("a picture must be {}..=16384 pixels wide", LEGEND + 40),
         ));
     }

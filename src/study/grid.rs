@@ -3,11 +3,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::direction::Direction;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 
 /// Parses `START:STOP:STEP` (inclusive of STOP when it falls on the grid) or a comma list.
-pub fn parse_angles(flag: &str, s: &str) -> Result<Vec<f64>> {
-    let bad = |why: &str| Error::new(format!("{flag} {s}"), why.to_string());
+/// `param` names the list in errors.
+pub fn parse_angles(param: Param, s: &str) -> Result<Vec<f64>> {
+    let bad = |why: &str| Error::param(param, s, why);
     let s = s.trim();
     if s.is_empty() {
         return Err(bad(
@@ -69,8 +70,9 @@ impl Shard {
 
     pub fn parse(s: &str) -> Result<Shard> {
         let bad = || {
-            Error::new(
-                format!("--shard {s}"),
+            Error::param(
+                Param::Shard,
+                s,
                 "expected I/N with 0 ≤ I < N (e.g. $SLURM_ARRAY_TASK_ID/8)",
             )
         };
@@ -96,18 +98,18 @@ mod tests {
 
     #[test]
     fn ranges_and_lists() {
-        assert_eq!(parse_angles("--theta", "0:85:5").unwrap().len(), 18);
+        assert_eq!(parse_angles(Param::Thetas, "0:85:5").unwrap().len(), 18);
         assert_eq!(
-            parse_angles("--theta", "0:10:5").unwrap(),
+            parse_angles(Param::Thetas, "0:10:5").unwrap(),
             vec![0.0, 5.0, 10.0]
         );
         assert_eq!(
-            parse_angles("--phi", "0, 45,90").unwrap(),
+            parse_angles(Param::Phis, "0, 45,90").unwrap(),
             vec![0.0, 45.0, 90.0]
         );
-        assert_eq!(parse_angles("--phi", "30").unwrap(), vec![30.0]);
+        assert_eq!(parse_angles(Param::Phis, "30").unwrap(), vec![30.0]);
         for bad in ["", "a", "0:1", "5:0:1", "0:10:0", "1,x"] {
-            assert!(parse_angles("--theta", bad).is_err(), "{bad}");
+            assert!(parse_angles(Param::Thetas, bad).is_err(), "{bad}");
         }
     }
 

@@ -252,8 +252,9 @@ pub fn run(
         resolution,
     } = *cfg;
     if bins.n_theta == 0 || bins.n_phi == 0 || bins.n_theta * bins.n_phi > 1 << 20 {
-        return Err(crate::error::Error::new(
-            "--bins-theta/--bins-phi",
+        return Err(crate::error::Error::param(
+            crate::error::Param::NormalBins,
+            format!("{} × {}", bins.n_theta, bins.n_phi),
             "need at least one bin each, and at most 2^20 bins",
         ));
     }

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::BoundaryMode;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::directions;
 use crate::study::provenance::{version, RunInfo, SurfaceInfo};
@@ -59,15 +59,21 @@ impl StudyConfig {
     /// resolution, none zero, and a positive finite target error.
     pub fn validate(&self) -> Result<()> {
         if self.resolutions.is_empty() || self.resolutions.contains(&0) {
-            return Err(Error::new(
-                "resolutions",
+            return Err(Error::param(
+                Param::Resolutions,
+                self.resolutions
+                    .iter()
+                    .map(u32::to_string)
+                    .collect::<Vec<_>>()
+                    .join(","),
                 "give at least one resolution, each a positive number of pixels",
             ));
         }
         if let Some(e) = self.target_error {
             if !(e > 0.0 && e.is_finite()) {
-                return Err(Error::new(
-                    format!("target error {e}"),
+                return Err(Error::param(
+                    Param::TargetError,
+                    e,
                     "must be a positive number",
                 ));
             }

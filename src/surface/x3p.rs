@@ -164,9 +164,12 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
             if verify {
                 let got = hex(&Md5::digest(&data));
                 if got != want {
-                    return Err(err(format!(
-                        "checksum mismatch: {data_name} has MD5 {got}, main.xml says {want} (a damaged file; --no-checksum reads it anyway)"
-                    )));
+                    return Err(Error::Checksum {
+                        input: name.to_string(),
+                        entry: data_name,
+                        got,
+                        want,
+                    });
                 }
                 "verified"
             } else {
