@@ -35,6 +35,7 @@ use crate::boundary::BoundaryMode;
 use crate::error::{Error, Param, Result};
 use crate::method::Methods;
 use crate::report;
+use crate::report::progress::Bar;
 use crate::study::grid::{parse_angles, Shard};
 use crate::study::resolution::{StudyConfig, StudyRecord};
 use crate::study::sweep::{SweepConfig, SweepRecord};
@@ -177,8 +178,14 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         if !should_run(done, limit, ran, &job.name, &mut outcomes) {
             continue;
         }
-        let rec = crate::study::sweep::run(&s, sname, &cfg, device.get(cfg.methods.raster)?)
-            .map_err(&in_job)?;
+        let rec = crate::study::sweep::run(
+            &s,
+            sname,
+            &cfg,
+            device.get(cfg.methods.raster)?,
+            &Bar::default(),
+        )
+        .map_err(&in_job)?;
         report::write_sweep(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));
@@ -200,7 +207,8 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
             continue;
         }
         let gpu = device.get(true)?.expect("acquired when needed");
-        let rec = crate::study::resolution::run(&s, sname, &cfg, gpu).map_err(&in_job)?;
+        let rec = crate::study::resolution::run(&s, sname, &cfg, gpu, &Bar::default())
+            .map_err(&in_job)?;
         report::write_study(&dir, &rec)?;
         ran += 1;
         outcomes.push(Outcome::Done(job.name.clone()));

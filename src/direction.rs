@@ -36,12 +36,12 @@ impl Direction {
 
     /// From the thesis's elevation ("zenith") angle and azimuth.
     pub fn from_thesis_zenith(zenith_deg: f64, azimuth_deg: f64) -> Result<Direction> {
-        Direction::new(90.0 - zenith_deg, azimuth_deg)
+        Direction::new(thesis_zenith(zenith_deg), azimuth_deg)
     }
 
     /// The thesis's "zenith" (an elevation): 90° − θ.
     pub fn thesis_zenith(&self) -> f64 {
-        90.0 - self.theta_deg
+        thesis_zenith(self.theta_deg)
     }
 
     /// ω, the unit vector from the surface toward the viewer.
@@ -68,6 +68,12 @@ impl Direction {
             phi_deg: phi,
         })
     }
+}
+
+/// The one conversion between θ and the thesis's "zenith" (an elevation): each is 90° minus
+/// the other.
+pub fn thesis_zenith(theta_deg: f64) -> f64 {
+    90.0 - theta_deg
 }
 
 #[cfg(test)]

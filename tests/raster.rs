@@ -266,10 +266,15 @@ fn resolutions_above_the_texture_limit_are_tiled() {
 fn bad_resolutions_are_refused_before_any_work() {
     let s = surface("flat:n=2");
     let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
-    assert!(r
-        .measure([0.0, 0.0, 1.0], 0)
-        .unwrap_err()
-        .to_string()
-        .contains("--resolution 0"));
-    assert!(r.measure([0.0, 0.0, 1.0], u32::MAX).is_err());
+    for bad in [0, u32::MAX] {
+        let e = r.measure([0.0, 0.0, 1.0], bad).unwrap_err();
+        assert_eq!(
+            e,
+            facetvis::Error::param(
+                facetvis::error::Param::Resolution,
+                bad,
+                format!("must lie in 1..={}", facetvis::raster::view::MAX_RESOLUTION)
+            )
+        );
+    }
 }

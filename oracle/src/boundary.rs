@@ -30,6 +30,34 @@ impl Boundary {
         }
     }
 
+    /// The xy offsets (i·lx, j·ly), (i, j) ≠ (0, 0), of the periodic copies whose screen box
+    /// can meet the surface's; empty unless periodic. The surface spans `extent` = (wu, wv) on
+    /// a screen whose u axis is the unit horizontal `r` (scaled by `scale`) and whose v axis
+    /// foreshortens the horizontal by cos θ (`cos_theta` = ω_z/|ω|): an offset d shows at least
+    /// |d|·scale·cos θ long, so |i·lx|, |j·ly| ≤ reach = √((wu/scale)² + (wv/(scale·cos θ))²).
+    /// Each method keeps the candidates whose box does meet (its own, exact or f64, test).
+    /// Both methods draw their copies from here, so they wrap the same lattice.
+    pub fn copy_offsets(&self, extent: [f64; 2], scale: f64, cos_theta: f64) -> Vec<[f64; 2]> {
+        let Boundary::Periodic { lx, ly } = *self else {
+            return Vec::new();
+        };
+        let reach =
+            ((extent[0] / scale).powi(2) + (extent[1] / (scale * cos_theta)).powi(2)).sqrt();
+        let (ki, kj) = (
+            (reach / lx).ceil() as i64 + 1,
+            (reach / ly).ceil() as i64 + 1,
+        );
+        let mut out = Vec::new();
+        for j in -kj..=kj {
+            for i in -ki..=ki {
+                if i != 0 || j != 0 {
+                    out.push([i as f64 * lx, j as f64 * ly]);
+                }
+            }
+        }
+        out
+    }
+
     pub(crate) fn validate(&self) -> Result<(), OracleError> {
         match *self {
             Boundary::None => Ok(()),

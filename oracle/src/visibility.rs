@@ -172,7 +172,111 @@ pub(crate) fn compute(
     boundary: &Boundary,
     keep: Keep,
 ) -> Result<Output, OracleError> {
-    let keep_regions = keep == Keep::Regions;
+    validate(positions, triangles, boundary)?;
+    let mut frame = Frame::new(omega, bounds_centre(positions))?;
+    let screen = Screen::of(&frame, positions);
+    let (copies, max_off) = periodic_copies(&frame, boundary, &screen);
+    frame.fit_scale(screen.max_abs + max_off);
+    let shifts: Vec<Shift> = copies
+        .iter()
+        .map(|(d, dw)| Shift {
+            off: frame.snap(frame.project_dd(frame.centre, *d)),
+            dw: *dw,
+        })
+        .collect();
+    let snapped: Vec<P> = screen.proj.iter().map(|uv| frame.snap(*uv)).collect();
+    // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
+    // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
+    let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
+    let cull = cull(
+        positions,
+        triangles,
+        boundary,
+        &snapped,
+        &screen.depth,
+        delta,
+    );
+    let front = &cull.front;
+    let counted: Vec<bool> = (0..triangles.len())
+        .map(|i| {
+            front[i].is_some()
+                && boundary.counts(centroid_xy(triangles[i].map(|k| positions[k as usize])))
+        })
+        .collect();
+    let s = frame.scale;
+    let units = Units {
+        area: 1.0 / (s * s * frame.area_factor),
+        // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
+        length: 1.0 / (s * frame.r[0].hypot(frame.r[1]) * norm(omega).min(1.0)) * (1.0 + 1e-12),
+    };
+    let tri: Vec<[P; 3]> = triangles
+        .iter()
+        .map(|t| t.map(|k| snapped[k as usize]))
+        .collect();
+    let ids: Vec<u32> = (0..triangles.len() as u32)
+        .filter(|&i| front[i as usize].is_some())
+        .collect();
+    if ids.is_empty() {
+        // Nothing faces the viewer: only what culling may have got wrong is bounded.
+        return sum_up(Vec::new(), &cull, counted, tri, units, delta, keep);
+    }
+    let boxes: Vec<Rect> = ids
+        .iter()
+        .map(|&i| front[i as usize].unwrap().bbox)
+        .collect();
+    let index = Index::build(&ids, &boxes);
+    let ctx = Ctx {
+        front,
+        index: &index,
+        shifts: &shifts,
+        // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
+        // included) errs by far less than 32ε of their magnitude.
+        tau: 32.0
+            * f64::EPSILON
+            * (screen.wlo.abs().max(screen.whi.abs())
+                + (screen.whi - screen.wlo)
+                + shifts.iter().map(|sh| sh.dw.abs()).fold(0.0, f64::max))
+            + f64::MIN_POSITIVE,
+        delta,
+        keep_regions: keep == Keep::Regions,
+        keep_grid: keep == Keep::Grid,
+        input: (positions, triangles),
+    };
+    let work: Vec<u32> = ids
+        .iter()
+        .copied()
+        .filter(|&i| counted[i as usize])
+        .collect();
+    let results: Vec<Result<(u32, Facet), OracleError>> = work
+        .par_iter()
+        .map_init(
+            || Scratch::new(triangles.len()),
+            |sc, &f| ctx.facet(f, sc).map(|res| (f, res)),
+        )
+        .collect();
+    sum_up(results, &cull, counted, tri, units, delta, keep)
+}
+
+/// Grid units to length units.
+#[derive(Clone, Copy)]
+struct Units {
+    /// Grid units² to length units².
+    area: f64,
+    /// Grid lengths to an upper bound of lengths (for the visible boundary).
+    length: f64,
+}
+
+fn norm(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+/// The input's checks: a boundary that means something, a non-empty mesh, finite coordinates
+/// small enough for the area arithmetic, and indices that exist.
+fn validate(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    boundary: &Boundary,
+) -> Result<(), OracleError> {
     boundary.validate()?;
     if triangles.is_empty() {
         return Err(OracleError::Empty);
@@ -197,124 +301,140 @@ pub(crate) fn compute(
             });
         }
     }
-    let centre = bounds_centre(positions);
-    let ctx_input = (positions, triangles);
-    let mut frame = Frame::new(omega, centre)?;
+    Ok(())
+}
 
-    // Screen box of the surface (f64 is ample for choosing copies and the scale).
-    let proj: Vec<[Dd; 2]> = positions
-        .iter()
-        .map(|&p| frame.project_dd(p, [0.0; 3]))
-        .collect();
-    let depth: Vec<f64> = positions.iter().map(|&p| frame.depth(p)).collect();
-    let mut max_abs = 0f64;
-    let mut bb = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
-    for uv in &proj {
-        for a in 0..2 {
-            max_abs = max_abs.max(uv[a].hi.abs());
-            bb[a][0] = bb[a][0].min(uv[a].hi);
-            bb[a][1] = bb[a][1].max(uv[a].hi);
-        }
-    }
-    let (wlo, whi) = depth
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
-            (a.min(w), b.max(w))
-        });
+/// The vertices on the screen before snapping: double-double projections, depths, and the
+/// screen box (f64 is ample for choosing copies and the scale).
+struct Screen {
+    proj: Vec<[Dd; 2]>,
+    depth: Vec<f64>,
+    max_abs: f64,
+    /// [u, v] × [min, max].
+    bb: [[f64; 2]; 2],
+    wlo: f64,
+    whi: f64,
+}
 
-    // Periodic copies whose screen box can meet the surface's.
-    let mut copies: Vec<([f64; 3], f64)> = vec![([0.0; 3], 0.0)];
-    let mut max_off = 0f64;
-    if let Boundary::Periodic { lx, ly } = *boundary {
-        let (wu, wv) = (bb[0][1] - bb[0][0], bb[1][1] - bb[1][0]);
-        // An offset (i lx, j ly) appears on screen as |r|·(along-u part) and |r||ω|·cos θ·(...)
-        // along v: bound |i lx|, |j ly| by the screen box undone by those factors.
-        let rn = frame.r[0].hypot(frame.r[1]);
-        let cos = frame.w[2];
-        let reach = ((wu / rn).powi(2) + (wv / (rn * cos)).powi(2)).sqrt();
-        let (ki, kj) = (
-            (reach / lx).ceil() as i64 + 1,
-            (reach / ly).ceil() as i64 + 1,
-        );
-        let origin = frame.project_dd(frame.centre, [0.0; 3]);
-        for j in -kj..=kj {
-            for i in -ki..=ki {
-                if i == 0 && j == 0 {
-                    continue;
-                }
-                let d = [i as f64 * lx, j as f64 * ly, 0.0];
-                let o = frame.project_dd(frame.centre, d);
-                let o = [o[0].hi - origin[0].hi, o[1].hi - origin[1].hi];
-                if o[0].abs() <= wu && o[1].abs() <= wv {
-                    max_off = max_off.max(o[0].abs().max(o[1].abs()));
-                    copies.push((d, d[0] * frame.w[0] + d[1] * frame.w[1]));
-                }
+impl Screen {
+    fn of(frame: &Frame, positions: &[[f64; 3]]) -> Screen {
+        let proj: Vec<[Dd; 2]> = positions
+            .iter()
+            .map(|&p| frame.project_dd(p, [0.0; 3]))
+            .collect();
+        let depth: Vec<f64> = positions.iter().map(|&p| frame.depth(p)).collect();
+        let mut max_abs = 0f64;
+        let mut bb = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
+        for uv in &proj {
+            for a in 0..2 {
+                max_abs = max_abs.max(uv[a].hi.abs());
+                bb[a][0] = bb[a][0].min(uv[a].hi);
+                bb[a][1] = bb[a][1].max(uv[a].hi);
             }
         }
+        let (wlo, whi) = depth
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &w| {
+                (a.min(w), b.max(w))
+            });
+        Screen {
+            proj,
+            depth,
+            max_abs,
+            bb,
+            wlo,
+            whi,
+        }
     }
-    frame.fit_scale(max_abs + max_off);
-    let s = frame.scale;
-    let shifts: Vec<Shift> = copies
-        .iter()
-        .map(|(d, dw)| Shift {
-            off: frame.snap(frame.project_dd(frame.centre, *d)),
-            dw: *dw,
-        })
-        .collect();
-    let snapped: Vec<P> = proj.iter().map(|uv| frame.snap(*uv)).collect();
-    // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
-    // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
-    let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
+}
 
-    // Front-facing facets on the grid. Culling is decided on the snapped triangle; a facet whose
-    // snapped orientation is ≤ 0 may still face the viewer before snapping when its doubled
-    // area |det| is within the snapping band, 2·(2·delta·perimeter + 4·delta²): then its true
-    // projected area, at most that band, may be missing from the total, and it may occlude as
-    // much of others. Both go into the bounds (`culled_band`, counted in `culled_counted`).
-    let mut front: Vec<Option<Front>> = vec![None; triangles.len()];
-    let (mut culled_band, mut culled_counted) = (0.0, 0.0);
-    let band = |p: &[P; 3]| {
-        let per: f64 = (0..3)
-            .map(|k| {
-                let q = crate::predicates::sub(p[(k + 1) % 3], p[k]);
-                (q[0].abs() + q[1].abs()) as f64
-            })
-            .sum();
-        2.0 * delta * per + 4.0 * delta * delta
+/// The copies (xyz offset, depth offset) that can occlude: the surface itself first, then the
+/// periodic copies whose screen box meets the surface's; with the largest screen offset.
+fn periodic_copies(
+    frame: &Frame,
+    boundary: &Boundary,
+    screen: &Screen,
+) -> (Vec<([f64; 3], f64)>, f64) {
+    let bb = screen.bb;
+    let (wu, wv) = (bb[0][1] - bb[0][0], bb[1][1] - bb[1][0]);
+    let mut copies: Vec<([f64; 3], f64)> = vec![([0.0; 3], 0.0)];
+    let mut max_off = 0f64;
+    let rn = frame.r[0].hypot(frame.r[1]);
+    let origin = frame.project_dd(frame.centre, [0.0; 3]);
+    for [dx, dy] in boundary.copy_offsets([wu, wv], rn, frame.w[2]) {
+        let d = [dx, dy, 0.0];
+        let o = frame.project_dd(frame.centre, d);
+        let o = [o[0].hi - origin[0].hi, o[1].hi - origin[1].hi];
+        if o[0].abs() <= wu && o[1].abs() <= wv {
+            max_off = max_off.max(o[0].abs().max(o[1].abs()));
+            copies.push((d, d[0] * frame.w[0] + d[1] * frame.w[1]));
+        }
+    }
+    (copies, max_off)
+}
+
+/// Which facets face the viewer on the grid, with their depth planes, and what culling on the
+/// snapped triangles may get wrong.
+struct Culling {
+    front: Vec<Option<Front>>,
+    /// Σ snapping bands of facets that may face the viewer though culled (grid units²), and of
+    /// those among them that are counted.
+    band: f64,
+    band_counted: f64,
+}
+
+/// The snapping band of a snapped triangle: moving each corner by ≤ delta moves the triangle
+/// within 2·delta·perimeter + 4·delta² of its boundary (L1 perimeter, grid units).
+fn snapping_band(p: &[P; 3], delta: f64) -> f64 {
+    2.0 * delta * l1_perimeter(p) + 4.0 * delta * delta
+}
+
+fn l1_perimeter(p: &[P; 3]) -> f64 {
+    (0..3)
+        .map(|k| {
+            let q = crate::predicates::sub(p[(k + 1) % 3], p[k]);
+            (q[0].abs() + q[1].abs()) as f64
+        })
+        .sum()
+}
+
+/// Culling is decided on the snapped triangle; a facet whose snapped orientation is ≤ 0 may
+/// still face the viewer before snapping when its doubled area |det| is within twice its
+/// snapping band: then its true projected area, at most that band, may be missing from the
+/// total, and it may occlude as much of others. Both go into the bounds (`band`, counted in
+/// `band_counted`).
+fn cull(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    boundary: &Boundary,
+    snapped: &[P],
+    depth: &[f64],
+    delta: f64,
+) -> Culling {
+    let mut c = Culling {
+        front: vec![None; triangles.len()],
+        band: 0.0,
+        band_counted: 0.0,
     };
     for (i, t) in triangles.iter().enumerate() {
-        let p = [
-            snapped[t[0] as usize],
-            snapped[t[1] as usize],
-            snapped[t[2] as usize],
-        ];
+        let p = t.map(|k| snapped[k as usize]);
         let det = orient(p[0], p[1], p[2]);
         if det <= 0 {
-            let b = band(&p);
+            let b = snapping_band(&p, delta);
             if (det.unsigned_abs() as f64) < 2.0 * b {
-                culled_band += b;
+                c.band += b;
                 if boundary.counts(centroid_xy(t.map(|k| positions[k as usize]))) {
-                    culled_counted += b;
+                    c.band_counted += b;
                 }
             }
             continue;
         }
-        let w = [
-            depth[t[0] as usize],
-            depth[t[1] as usize],
-            depth[t[2] as usize],
-        ];
+        let w = t.map(|k| depth[k as usize]);
         let (x1, y1) = ((p[1][0] - p[0][0]) as f64, (p[1][1] - p[0][1]) as f64);
         let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
         let detf = det as f64;
         let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
-        let per = (0..3)
-            .map(|k| {
-                let q = crate::predicates::sub(p[(k + 1) % 3], p[k]);
-                (q[0].abs() + q[1].abs()) as f64
-            })
-            .sum();
-        front[i] = Some(Front {
+        c.front[i] = Some(Front {
             p,
             bbox: Rect::of(&p),
             w0: w[0],
@@ -322,163 +442,77 @@ pub(crate) fn compute(
             b: (dw2 * x1 - dw1 * x2) / detf,
             w_min: w[0].min(w[1]).min(w[2]),
             w_max: w[0].max(w[1]).max(w[2]),
-            perimeter: per,
+            perimeter: l1_perimeter(&p),
             area2: detf,
         });
     }
-    let ids: Vec<u32> = (0..triangles.len() as u32)
-        .filter(|&i| front[i as usize].is_some())
-        .collect();
-    let counted: Vec<bool> = (0..triangles.len())
-        .map(|i| {
-            front[i].is_some() && {
-                let t = triangles[i];
-                boundary.counts(centroid_xy([
-                    positions[t[0] as usize],
-                    positions[t[1] as usize],
-                    positions[t[2] as usize],
-                ]))
-            }
-        })
-        .collect();
-    let unit2 = 1.0 / (s * s * frame.area_factor);
-    let mut projected = vec![0.0; triangles.len()];
-    let mut visible = vec![0.0; triangles.len()];
-    if ids.is_empty() {
-        let n = triangles.len();
-        let regions = keep_regions.then(|| vec![Vec::new(); n]);
-        let grid = (keep == Keep::Grid).then(|| GridRun {
-            pieces: vec![(Vec::new(), Vec::new()); n],
-            tri: triangles
-                .iter()
-                .map(|t| t.map(|k| snapped[k as usize]))
-                .collect(),
-            front: vec![false; n],
-            bound: vec![0.0; n],
-            delta,
-            unit2,
-            culled_band,
-        });
-        return Ok(Output {
-            vis: Visibility {
-                projected,
-                visible,
-                counted,
-                visible_boundary: vec![0.0; n],
-                visible_edges: vec![0; n],
-                projected_area: 0.0,
-                visible_area: 0.0,
-                error_bound: culled_band * unit2,
-                projected_error_bound: culled_counted * unit2,
-                facet_bound: vec![0.0; n],
-            },
-            regions,
-            grid,
-        });
-    }
-    let boxes: Vec<Rect> = ids
-        .iter()
-        .map(|&i| front[i as usize].unwrap().bbox)
-        .collect();
-    let index = Index::build(&ids, &boxes);
-    let ctx = Ctx {
-        front: &front,
-        index: &index,
-        shifts: &shifts,
-        // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
-        // included) errs by far less than 32ε of their magnitude.
-        tau: 32.0
-            * f64::EPSILON
-            * (wlo.abs().max(whi.abs())
-                + (whi - wlo)
-                + shifts.iter().map(|sh| sh.dw.abs()).fold(0.0, f64::max))
-            + f64::MIN_POSITIVE,
-        delta,
-        keep_regions,
-        keep_grid: keep == Keep::Grid,
-        input: ctx_input,
-    };
+    c
+}
 
-    let work: Vec<u32> = ids
-        .iter()
-        .copied()
-        .filter(|&i| counted[i as usize])
-        .collect();
-    let results: Vec<Result<(u32, f64, Facet), OracleError>> = work
-        .par_iter()
-        .map_init(
-            || Scratch::new(triangles.len()),
-            |sc, &f| {
-                ctx.facet(f, sc).map(|res| {
-                    let fr = ctx.front[f as usize].unwrap();
-                    let pa = orient(fr.p[0], fr.p[1], fr.p[2]) as f64 * 0.5;
-                    (f, pa, res)
-                })
-            },
-        )
-        .collect();
+/// The totals and their bounds from the per-facet results (grid units → length units).
+fn sum_up(
+    results: Vec<Result<(u32, Facet), OracleError>>,
+    cull: &Culling,
+    counted: Vec<bool>,
+    tri: Vec<[P; 3]>,
+    units: Units,
+    delta: f64,
+    keep: Keep,
+) -> Result<Output, OracleError> {
+    let n_all = counted.len();
+    let mut projected = vec![0.0; n_all];
+    let mut visible = vec![0.0; n_all];
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
-    let mut pa_bound = culled_counted;
-    let mut facet_bound = vec![0.0; triangles.len()];
-    let mut visible_boundary = vec![0.0; triangles.len()];
-    let mut visible_edges = vec![0; triangles.len()];
-    let mut regions: Option<Regions> = keep_regions.then(|| vec![Vec::new(); triangles.len()]);
+    let mut pa_bound = cull.band_counted;
+    let mut facet_bound = vec![0.0; n_all];
+    let mut visible_boundary = vec![0.0; n_all];
+    let mut visible_edges = vec![0; n_all];
+    let mut regions: Option<Regions> = (keep == Keep::Regions).then(|| vec![Vec::new(); n_all]);
     let mut grid = (keep == Keep::Grid).then(|| GridRun {
-        pieces: vec![(Vec::new(), Vec::new()); triangles.len()],
-        tri: triangles
-            .iter()
-            .map(|t| t.map(|k| snapped[k as usize]))
-            .collect(),
-        front: front.iter().map(Option::is_some).collect(),
-        bound: vec![0.0; triangles.len()],
+        pieces: vec![(Vec::new(), Vec::new()); n_all],
+        tri: Vec::new(),
+        front: cull.front.iter().map(Option::is_some).collect(),
+        bound: vec![0.0; n_all],
         delta,
-        unit2,
-        culled_band,
+        unit2: units.area,
+        culled_band: cull.band,
     });
-    // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
-    let rn = frame.r[0].hypot(frame.r[1]);
-    let wn = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
-    let unit1 = 1.0 / (s * rn * wn.min(1.0)) * (1.0 + 1e-12);
+    let n = results.len() as f64;
     for r in results {
-        let (
-            f,
-            pa,
-            Facet {
-                area: va,
-                bound: b,
-                boundary_l1,
-                edges,
-                regions: reg,
-                grid: pieces,
-            },
-        ) = r?;
+        let (f, res) = r?;
+        let fi = f as usize;
+        let fr = cull.front[fi].expect("worked on front-facing facets only");
+        let pa = orient(fr.p[0], fr.p[1], fr.p[2]) as f64 * 0.5;
         if let Some(all) = regions.as_mut() {
-            all[f as usize] = reg;
+            all[fi] = res.regions;
         }
         if let Some(g) = grid.as_mut() {
-            g.pieces[f as usize] = pieces;
-            g.bound[f as usize] = b;
+            g.pieces[fi] = res.grid;
+            g.bound[fi] = res.bound;
         }
-        projected[f as usize] = pa * unit2;
-        visible[f as usize] = va * unit2;
-        visible_boundary[f as usize] = boundary_l1 * unit1;
-        visible_edges[f as usize] = edges;
-        facet_bound[f as usize] = b * unit2 * (1.0 + 4.0 * f64::EPSILON);
+        projected[fi] = pa * units.area;
+        visible[fi] = res.area * units.area;
+        visible_boundary[fi] = res.boundary_l1 * units.length;
+        visible_edges[fi] = res.edges;
+        facet_bound[fi] = res.bound * units.area * (1.0 + 4.0 * f64::EPSILON);
         pa_sum.add(pa);
-        va_sum.add(va);
-        bound_sum += b;
+        va_sum.add(res.area);
+        bound_sum += res.bound;
         // The projected triangle moves within the band of its own boundary.
-        pa_bound += band(&ctx.front[f as usize].unwrap().p);
+        pa_bound += snapping_band(&fr.p, delta);
+    }
+    if let Some(g) = grid.as_mut() {
+        g.tri = tri;
     }
     // A facet wrongly culled may hide up to its own area of the others.
-    bound_sum += culled_band;
+    bound_sum += cull.band;
     let (pa_sum, va_sum) = (pa_sum.sum(), va_sum.sum());
     // Compensated summation of n non-negative terms: error ≤ (2ε + n²ε²)·Σ; the area factor's
     // rounding adds 4ε relative.
-    let n = work.len() as f64;
     bound_sum += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * va_sum;
     // pa terms are exact halves of integers below 2^107; their sum is compensated likewise.
     pa_bound += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * pa_sum;
+    let u = units.area * (1.0 + 4.0 * f64::EPSILON);
     Ok(Output {
         vis: Visibility {
             projected,
@@ -486,10 +520,10 @@ pub(crate) fn compute(
             counted,
             visible_boundary,
             visible_edges,
-            projected_area: pa_sum * unit2,
-            visible_area: va_sum * unit2,
-            error_bound: bound_sum * unit2 * (1.0 + 4.0 * f64::EPSILON),
-            projected_error_bound: pa_bound * unit2 * (1.0 + 4.0 * f64::EPSILON),
+            projected_area: pa_sum * units.area,
+            visible_area: va_sum * units.area,
+            error_bound: bound_sum * u,
+            projected_error_bound: pa_bound * u,
             facet_bound,
         },
         regions,
@@ -590,10 +624,36 @@ impl Ctx<'_> {
         key(f) == key(g)
     }
 
-    /// Visible area of facet `f`, its error bound and its visible boundary, grid units.
+    /// Visible area of facet `f`, its error bound and its visible boundary, grid units: the
+    /// facet's triangle, cut by each candidate occluder in front of it, nearest first.
     fn facet(&self, f: u32, sc: &mut Scratch) -> Result<Facet, OracleError> {
         let ff = self.front[f as usize].unwrap();
-        // Candidates: front-facing facets (and copies) whose boxes meet f's, nearest first.
+        self.candidates(f, &ff, sc);
+        sc.lines.clear();
+        for k in 0..3 {
+            sc.lines.push(Line::through(ff.p[k], ff.p[(k + 1) % 3]));
+        }
+        sc.pieces.clear();
+        sc.pieces.push(Piece::triangle(ff.p, [0, 1, 2]));
+        let mut acc = Accrued {
+            perimeters: ff.perimeter,
+            touched: 1.0,
+            vis_box: ff.bbox,
+            ambiguous: 0.0,
+        };
+        for ci in 0..sc.cands.len() {
+            if sc.pieces.is_empty() {
+                break;
+            }
+            let (_, g, si) = sc.cands[ci];
+            self.occlude(f, &ff, g, si, sc, &mut acc)?;
+        }
+        Ok(self.finish(&ff, sc, &acc))
+    }
+
+    /// Candidates: front-facing facets (and copies) whose boxes meet f's and that are not
+    /// entirely behind it, nearest first (ties by facet, then copy).
+    fn candidates(&self, f: u32, ff: &Front, sc: &mut Scratch) {
         sc.cands.clear();
         for (si, sh) in self.shifts.iter().enumerate() {
             sc.tick = sc.tick.wrapping_add(1);
@@ -621,152 +681,155 @@ impl Ctx<'_> {
         }
         sc.cands
             .sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    }
 
-        sc.lines.clear();
-        for k in 0..3 {
-            sc.lines.push(Line::through(ff.p[k], ff.p[(k + 1) % 3]));
+    /// Whether a facet is thinner than the snapping noise (nearly edge-on): no reliable depth
+    /// plane.
+    fn thin(&self, x: &Front) -> bool {
+        x.area2 <= 32.0 * self.delta * x.perimeter
+    }
+
+    /// Removes from f's visible pieces what candidate g (copy si) hides, keeping the bound's
+    /// terms in `acc`.
+    fn occlude(
+        &self,
+        f: u32,
+        ff: &Front,
+        g: u32,
+        si: u32,
+        sc: &mut Scratch,
+        acc: &mut Accrued,
+    ) -> Result<(), OracleError> {
+        let sh = self.shifts[si as usize];
+        let gf = self.front[g as usize].unwrap();
+        let gp = gf.p.map(|q| [q[0] + sh.off[0], q[1] + sh.off[1]]);
+        let gbox = gf.bbox.shifted(sh.off);
+        if !gbox.meets(&acc.vis_box, MARGIN) {
+            return Ok(());
         }
-        sc.pieces.clear();
-        sc.pieces.push(Piece::triangle(ff.p, [0, 1, 2]));
-        let mut perimeters = ff.perimeter;
-        let mut touched = 1.0;
-        let mut vis_box = ff.bbox;
-        let mut ambiguous = 0.0;
-        for ci in 0..sc.cands.len() {
-            if sc.pieces.is_empty() {
-                break;
-            }
-            let (_, g, si) = sc.cands[ci];
-            let sh = self.shifts[si as usize];
-            let gf = self.front[g as usize].unwrap();
-            let gp = gf.p.map(|q| [q[0] + sh.off[0], q[1] + sh.off[1]]);
-            let gbox = gf.bbox.shifted(sh.off);
-            if !gbox.meets(&vis_box, MARGIN) {
-                continue;
-            }
-            let base = sc.lines.len() as u32;
-            for k in 0..3 {
-                sc.lines.push(Line::through(gp[k], gp[(k + 1) % 3]));
-            }
-            let thin = |x: &Front| x.area2 <= 32.0 * self.delta * x.perimeter;
-            // Wholly nearer than f (depth ranges apart by more than the tolerance): whatever
-            // they overlap, g is in front, so the pieces are split in place and what lies
-            // inside g is dropped, without copies or a depth test.
-            if gf.w_min + sh.dw > ff.w_max + self.tau && !thin(&ff) && !thin(&gf) {
-                sc.out.clear();
-                for piece in &sc.pieces {
-                    cut_by_triangle(
-                        piece,
-                        &sc.lines,
-                        base,
-                        &mut sc.sides,
-                        &mut sc.parts,
-                        &mut sc.out,
-                    );
-                }
-                std::mem::swap(&mut sc.pieces, &mut sc.out);
-                perimeters += gf.perimeter;
-                touched += 1.0;
-                if let Some(p0) = sc.pieces.first() {
-                    vis_box = sc
-                        .pieces
-                        .iter()
-                        .fold(bbox_of(p0), |b, p| b.union(&bbox_of(p)));
-                }
-                continue;
-            }
+        let base = sc.lines.len() as u32;
+        for k in 0..3 {
+            sc.lines.push(Line::through(gp[k], gp[(k + 1) % 3]));
+        }
+        // Wholly nearer than f (depth ranges apart by more than the tolerance): whatever they
+        // overlap, g is in front, so the pieces are split in place and what lies inside g is
+        // dropped, without copies or a depth test.
+        if gf.w_min + sh.dw > ff.w_max + self.tau && !self.thin(ff) && !self.thin(&gf) {
             sc.out.clear();
-            sc.inside.clear();
             for piece in &sc.pieces {
-                if let Some(r) = cut_by_triangle(
+                cut_by_triangle(
                     piece,
                     &sc.lines,
                     base,
                     &mut sc.sides,
                     &mut sc.parts,
                     &mut sc.out,
-                ) {
-                    sc.inside.push(r);
-                }
+                );
             }
-            if sc.inside.is_empty() {
-                // No overlap on the grid; within the snapping tolerance it might overlap.
-                perimeters += gf.perimeter;
-                touched += 1.0;
-                sc.lines.truncate(base as usize);
-                continue;
-            }
-            // Depth order on the overlap: the difference of two planes is affine, so it has one
-            // sign on the (convex) overlap unless the facets pass through each other.
-            let (mut dmax, mut dmin, mut eta) = (f64::NEG_INFINITY, f64::INFINITY, 0f64);
-            for piece in &sc.inside {
-                for v in &piece.verts {
-                    let d = gf.depth(v.x, v.y, sh.off, sh.dw) - ff.depth(v.x, v.y, [0, 0], 0.0);
-                    dmax = dmax.max(d);
-                    dmin = dmin.min(d);
-                    eta = eta.max(v.eta);
-                }
-            }
-            // Snapping moves a facet's corners by ≤ delta on the screen, and with them its depth
-            // plane by ≤ |∇w|·delta (∇w = (a, b), within 1/32 of the true gradient unless the
-            // facet is thin); the vertex's own error adds |∇w|·eta. Beyond that tolerance a sign
-            // is the true one.
-            let tau = self.tau
-                + 1.1 * (ff.a.abs() + ff.b.abs() + gf.a.abs() + gf.b.abs()) * (self.delta + eta);
-            // A facet thinner than the snapping noise (nearly edge-on) has no reliable depth
-            // plane: decide by the dominant sign, and count the whole contested overlap in
-            // the bound, since either answer is within it of the truth.
-            let contested = thin(&ff) || thin(&gf);
-            if contested {
-                ambiguous += sc
-                    .inside
-                    .iter()
-                    .map(|p| p.area().0 + p.area().1)
-                    .sum::<f64>();
-            }
-            let in_front = if dmax > tau && dmin < -tau {
-                if !contested {
-                    return Err(OracleError::Interpenetrating {
-                        a: f.min(g) as usize,
-                        b: f.max(g) as usize,
-                    });
-                }
-                dmax + dmin > 0.0
-            } else if dmax > tau {
-                true
-            } else if dmin < -tau {
-                false
-            } else {
-                // Coplanar overlap (duplicate facets): the surface itself before its periodic
-                // copies, then the lower index, in front: the order in which a `Less` depth test
-                // draws them (copy by copy, facets in index order). That is the definition for
-                // true duplicates (the same three positions, a copy shifted by a whole period
-                // included); for facets that are merely within τ of coplanar the order is a guess,
-                // and the overlap goes into the bound.
-                if !self.same_positions(f, g, si) {
-                    ambiguous += sc
-                        .inside
-                        .iter()
-                        .map(|p| p.area().0 + p.area().1)
-                        .sum::<f64>();
-                }
-                (si, g) < (0, f)
-            };
-            if in_front {
-                perimeters += gf.perimeter;
-                touched += 1.0;
-                std::mem::swap(&mut sc.pieces, &mut sc.out);
-                vis_box = match sc.pieces.first() {
-                    Some(p0) => sc
-                        .pieces
-                        .iter()
-                        .fold(bbox_of(p0), |b, p| b.union(&bbox_of(p))),
-                    None => vis_box,
-                };
-            } else {
-                sc.lines.truncate(base as usize);
+            std::mem::swap(&mut sc.pieces, &mut sc.out);
+            acc.hidden_by(&gf, &sc.pieces);
+            return Ok(());
+        }
+        sc.out.clear();
+        sc.inside.clear();
+        for piece in &sc.pieces {
+            if let Some(r) = cut_by_triangle(
+                piece,
+                &sc.lines,
+                base,
+                &mut sc.sides,
+                &mut sc.parts,
+                &mut sc.out,
+            ) {
+                sc.inside.push(r);
             }
         }
+        if sc.inside.is_empty() {
+            // No overlap on the grid; within the snapping tolerance it might overlap.
+            acc.perimeters += gf.perimeter;
+            acc.touched += 1.0;
+            sc.lines.truncate(base as usize);
+            return Ok(());
+        }
+        if self.in_front(f, ff, g, si, sc, acc)? {
+            std::mem::swap(&mut sc.pieces, &mut sc.out);
+            acc.hidden_by(&gf, &sc.pieces);
+        } else {
+            sc.lines.truncate(base as usize);
+        }
+        Ok(())
+    }
+
+    /// The depth order of g (copy si) and f on their overlap (`sc.inside`): whether g is in
+    /// front. The difference of two planes is affine, so it has one sign on the (convex)
+    /// overlap unless the facets pass through each other.
+    fn in_front(
+        &self,
+        f: u32,
+        ff: &Front,
+        g: u32,
+        si: u32,
+        sc: &Scratch,
+        acc: &mut Accrued,
+    ) -> Result<bool, OracleError> {
+        let sh = self.shifts[si as usize];
+        let gf = &self.front[g as usize].unwrap();
+        let (mut dmax, mut dmin, mut eta) = (f64::NEG_INFINITY, f64::INFINITY, 0f64);
+        for piece in &sc.inside {
+            for v in &piece.verts {
+                let d = gf.depth(v.x, v.y, sh.off, sh.dw) - ff.depth(v.x, v.y, [0, 0], 0.0);
+                dmax = dmax.max(d);
+                dmin = dmin.min(d);
+                eta = eta.max(v.eta);
+            }
+        }
+        // Snapping moves a facet's corners by ≤ delta on the screen, and with them its depth
+        // plane by ≤ |∇w|·delta (∇w = (a, b), within 1/32 of the true gradient unless the
+        // facet is thin); the vertex's own error adds |∇w|·eta. Beyond that tolerance a sign
+        // is the true one.
+        let tau = self.tau
+            + 1.1 * (ff.a.abs() + ff.b.abs() + gf.a.abs() + gf.b.abs()) * (self.delta + eta);
+        let overlap = || {
+            sc.inside
+                .iter()
+                .map(|p| p.area().0 + p.area().1)
+                .sum::<f64>()
+        };
+        // A facet thinner than the snapping noise has no reliable depth plane: decide by the
+        // dominant sign, and count the whole contested overlap in the bound, since either
+        // answer is within it of the truth.
+        let contested = self.thin(ff) || self.thin(gf);
+        if contested {
+            acc.ambiguous += overlap();
+        }
+        Ok(if dmax > tau && dmin < -tau {
+            if !contested {
+                return Err(OracleError::Interpenetrating {
+                    a: f.min(g) as usize,
+                    b: f.max(g) as usize,
+                });
+            }
+            dmax + dmin > 0.0
+        } else if dmax > tau {
+            true
+        } else if dmin < -tau {
+            false
+        } else {
+            // Coplanar overlap (duplicate facets): the surface itself before its periodic
+            // copies, then the lower index, in front: the order in which a `Less` depth test
+            // draws them (copy by copy, facets in index order). That is the definition for
+            // true duplicates (the same three positions, a copy shifted by a whole period
+            // included); for facets that are merely within τ of coplanar the order is a guess,
+            // and the overlap goes into the bound.
+            if !self.same_positions(f, g, si) {
+                acc.ambiguous += overlap();
+            }
+            (si, g) < (0, f)
+        })
+    }
+
+    /// The facet's result from its remaining pieces and the bound's terms.
+    fn finish(&self, ff: &Front, sc: &Scratch, acc: &Accrued) -> Facet {
         let (mut area, mut err, mut boundary_l1, mut edges) = (0.0, 0.0, 0.0, 0);
         for p in &sc.pieces {
             let (a, e) = p.area();
@@ -777,29 +840,9 @@ impl Ctx<'_> {
         }
         // Moving every vertex of the input by at most `delta` moves each triangle within the
         // delta-neighbourhood of its boundary: area ≤ 2·delta·perimeter + 4·delta² per triangle.
-        let geom = 2.0 * self.delta * perimeters + 4.0 * self.delta * self.delta * touched;
+        let geom = 2.0 * self.delta * acc.perimeters + 4.0 * self.delta * self.delta * acc.touched;
         let regions = if self.keep_regions {
-            let (a, b, c) = (ff.p[0], ff.p[1], ff.p[2]);
-            let (e1, e2) = (
-                [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64],
-                [(c[0] - a[0]) as f64, (c[1] - a[1]) as f64],
-            );
-            let det = e1[0] * e2[1] - e1[1] * e2[0];
-            sc.pieces
-                .iter()
-                .map(|p| {
-                    p.verts
-                        .iter()
-                        .map(|v| {
-                            let d = [v.x - a[0] as f64, v.y - a[1] as f64];
-                            [
-                                (d[0] * e2[1] - d[1] * e2[0]) / det,
-                                (e1[0] * d[1] - e1[1] * d[0]) / det,
-                            ]
-                        })
-                        .collect()
-                })
-                .collect()
+            barycentric(ff, &sc.pieces)
         } else {
             Vec::new()
         };
@@ -808,15 +851,60 @@ impl Ctx<'_> {
         } else {
             (Vec::new(), Vec::new())
         };
-        Ok(Facet {
+        Facet {
             area,
-            bound: geom + err + ambiguous,
+            bound: geom + err + acc.ambiguous,
             boundary_l1,
             edges,
             regions,
             grid,
-        })
+        }
     }
+}
+
+/// What one facet's work accrues for its bound: the perimeters and number of the triangles
+/// that shaped its pieces, the box of what is still visible, and contested overlaps.
+struct Accrued {
+    perimeters: f64,
+    touched: f64,
+    vis_box: Rect,
+    ambiguous: f64,
+}
+
+impl Accrued {
+    /// An occluder g cut the pieces: its boundary shapes them, and the visible box shrinks.
+    fn hidden_by(&mut self, gf: &Front, pieces: &[Piece]) {
+        self.perimeters += gf.perimeter;
+        self.touched += 1.0;
+        if let Some(p0) = pieces.first() {
+            self.vis_box = pieces.iter().fold(bbox_of(p0), |b, p| b.union(&bbox_of(p)));
+        }
+    }
+}
+
+/// Pieces on the grid in the barycentric coordinates of the facet's snapped triangle.
+fn barycentric(ff: &Front, pieces: &[Piece]) -> Vec<Vec<[f64; 2]>> {
+    let (a, b, c) = (ff.p[0], ff.p[1], ff.p[2]);
+    let (e1, e2) = (
+        [(b[0] - a[0]) as f64, (b[1] - a[1]) as f64],
+        [(c[0] - a[0]) as f64, (c[1] - a[1]) as f64],
+    );
+    let det = e1[0] * e2[1] - e1[1] * e2[0];
+    pieces
+        .iter()
+        .map(|p| {
+            p.verts
+                .iter()
+                .map(|v| {
+                    let d = [v.x - a[0] as f64, v.y - a[1] as f64];
+                    [
+                        (d[0] * e2[1] - d[1] * e2[0]) / det,
+                        (e1[0] * d[1] - e1[1] * d[0]) / det,
+                    ]
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Cuts `piece` by the edge lines `base..base + 3` of a counter-clockwise triangle: the parts

@@ -13,6 +13,8 @@ pub struct Gpu {
     pub adapter_name: String,
     pub limits: wgpu::Limits,
     errors: Arc<Mutex<Vec<String>>>,
+    /// The raster's programs, created on first use, once per device.
+    pipelines: std::sync::OnceLock<crate::raster::pipelines::Pipelines>,
 }
 
 impl Gpu {
@@ -68,7 +70,14 @@ impl Gpu {
             adapter_name: info.name,
             limits,
             errors,
+            pipelines: std::sync::OnceLock::new(),
         })
+    }
+
+    /// The raster's programs on this device (created on the first call).
+    pub fn pipelines(&self) -> &crate::raster::pipelines::Pipelines {
+        self.pipelines
+            .get_or_init(|| crate::raster::pipelines::Pipelines::new(&self.device))
     }
 
     /// Waits for all submitted work; fails if the device reported an error meanwhile.

@@ -5,10 +5,14 @@
 //!
 //! - [`device`]: acquiring an adapter and a device (kept apart from the work);
 //! - [`view`]: the CPU side of a direction: frame, tight pixel grid, periodic copies, tiles;
+//! - [`binning`]: which facets each tile draws (CPU, tested on its own);
+//! - [`pipelines`]: the GPU programs and layouts, created once per device;
 //! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass, the readback;
 //! - [`shaders`]: the WGSL sources from `shaders/`.
 
+pub mod binning;
 pub mod device;
+pub mod pipelines;
 pub mod rasterizer;
 pub mod shaders;
 pub mod view;

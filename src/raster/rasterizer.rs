@@ -1,37 +1,21 @@
-//! The GPU work: the mesh uploaded once, then per direction an ID buffer rendered tile by tile,
-//! per-facet pixel counts accumulated on the GPU, and only the counts read back.
+//! The GPU work: the mesh uploaded once, then per direction the facets binned per tile
+//! ([`bin_facets`], CPU), an ID buffer rendered tile by tile, per-facet pixel counts
+//! accumulated on the GPU in parts of at most one storage binding, and only the counts read
+//! back. The programs come from the device's [`Pipelines`], created once per device.
 
 use std::time::Instant;
 
-use bytemuck::{Pod, Zeroable};
-use facetvis_oracle::{centroid_xy, Boundary};
-use rayon::prelude::*;
+use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
+use crate::raster::binning::{bin_facets, Bins};
 use crate::raster::device::Gpu;
-use crate::raster::shaders;
+use crate::raster::pipelines::{Instance, Pipelines, Vertex, DEPTH_FORMAT, ID_FORMAT};
 use crate::raster::view::{Tile, View};
 
 /// Tiles are at most this many pixels on a side (and at most the adapter's texture limit):
 /// 8192² × (4 B id + 4 B depth) = 512 MiB of targets.
 pub const TILE: u32 = 8192;
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct Vertex {
-    position: [f32; 3],
-    id: u32,
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Pod, Zeroable)]
-struct Instance {
-    shift: [f32; 2],
-    /// 1 for the surface itself, whose pixels are counted; 0 for a periodic copy, which only
-    /// occludes.
-    original: u32,
-    _pad: u32,
-}
 
 /// How the counting pass reads the ID buffer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -49,6 +33,7 @@ pub struct RasterCounts {
     pub counts: Vec<u32>,
     pub view: View,
     pub tiles: usize,
+    /// Binning and rendering (CPU binning included).
     pub render_seconds: f64,
     pub count_seconds: f64,
     pub readback_seconds: f64,
@@ -71,6 +56,7 @@ struct Targets {
 /// A surface resident on the GPU, ready to be measured from any direction.
 pub struct Rasterizer<'g> {
     gpu: &'g Gpu,
+    pipelines: &'g Pipelines,
     positions: Vec<[f64; 3]>,
     triangles: Vec<[u32; 3]>,
     counted: Vec<bool>,
@@ -80,12 +66,8 @@ pub struct Rasterizer<'g> {
     counts: wgpu::Buffer,
     readback: wgpu::Buffer,
     uniform: wgpu::Buffer,
-    ids_pipeline: wgpu::RenderPipeline,
-    count_runs: wgpu::ComputePipeline,
-    count_pixels: wgpu::ComputePipeline,
     count_mode: CountMode,
     view_group: wgpu::BindGroup,
-    count_layout: wgpu::BindGroupLayout,
     targets: Option<Targets>,
     indices: Option<(wgpu::Buffer, u64)>,
     instances: Option<(wgpu::Buffer, u64)>,
@@ -101,9 +83,34 @@ fn default_count_span(gpu: &Gpu) -> u64 {
     (span / align * align).max(align)
 }
 
+/// Three vertices per facet, relative to `centre`, carrying the facet's id + 1 where the facet
+/// counts and 0 where it only occludes.
+pub fn facet_vertices(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    counted: &[bool],
+    centre: [f64; 3],
+) -> Vec<Vertex> {
+    let mut verts = Vec::with_capacity(3 * triangles.len());
+    for (f, t) in triangles.iter().enumerate() {
+        let id = if counted[f] { f as u32 + 1 } else { 0 };
+        for &k in t {
+            let p = positions[k as usize];
+            verts.push(Vertex {
+                position: [
+                    (p[0] - centre[0]) as f32,
+                    (p[1] - centre[1]) as f32,
+                    (p[2] - centre[2]) as f32,
+                ],
+                id,
+            });
+        }
+    }
+    verts
+}
+
 impl<'g> Rasterizer<'g> {
-    /// Uploads the mesh once: three vertices per facet carrying the facet's id (+1) as a flat
-    /// attribute (0 for facets outside the boundary's window).
+    /// Uploads the mesh once (see [`facet_vertices`]); the programs are the device's.
     pub fn new(
         gpu: &'g Gpu,
         positions: &[[f64; 3]],
@@ -111,52 +118,19 @@ impl<'g> Rasterizer<'g> {
         boundary: Boundary,
     ) -> Result<Rasterizer<'g>> {
         let n = triangles.len();
-        // One buffer for all counts; it is bound in parts of at most one storage binding each
-        // (see `count_span`), so the binding size is no ceiling on the facet count.
         let counts_bytes = (n as u64 + 1) * 4;
-        if counts_bytes > gpu.limits.max_buffer_size {
-            return Err(Error::new(
-                &gpu.adapter_name,
-                format!(
-                    "{n} facets need a {counts_bytes}-byte counts buffer, above the adapter's largest buffer ({} bytes)",
-                    gpu.limits.max_buffer_size
-                ),
-            ));
-        }
         let vbytes = n as u64 * 3 * std::mem::size_of::<Vertex>() as u64;
-        crate::memory::ensure_fits(
-            &format!("raster method ({n} facets)"),
-            vbytes + counts_bytes * 2 + n as u64 * 8,
-        )?;
-        if vbytes > gpu.limits.max_buffer_size {
-            return Err(Error::new(
-                &gpu.adapter_name,
-                format!(
-                    "{n} facets need a {vbytes}-byte vertex buffer, above the adapter's {}",
-                    gpu.limits.max_buffer_size
-                ),
-            ));
-        }
+        check_sizes(gpu, n, counts_bytes, vbytes)?;
         let centre = facetvis_oracle::bounds_centre(positions);
         let counted: Vec<bool> = triangles
             .iter()
-            .map(|t| boundary.counts(centroid_xy(t.map(|k| positions[k as usize]))))
+            .map(|t| {
+                boundary.counts(facetvis_oracle::centroid_xy(
+                    t.map(|k| positions[k as usize]),
+                ))
+            })
             .collect();
-        let mut verts = Vec::with_capacity(3 * n);
-        for (f, t) in triangles.iter().enumerate() {
-            let id = if counted[f] { f as u32 + 1 } else { 0 };
-            for &k in t {
-                let p = positions[k as usize];
-                verts.push(Vertex {
-                    position: [
-                        (p[0] - centre[0]) as f32,
-                        (p[1] - centre[1]) as f32,
-                        (p[2] - centre[2]) as f32,
-                    ],
-                    id,
-                });
-            }
-        }
+        let verts = facet_vertices(positions, triangles, &counted, centre);
         let device = &gpu.device;
         use wgpu::util::DeviceExt;
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -164,160 +138,27 @@ impl<'g> Rasterizer<'g> {
             contents: bytemuck::cast_slice(&verts),
             usage: wgpu::BufferUsages::VERTEX,
         });
-        let counts = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("counts"),
-            size: counts_bytes,
-            usage: wgpu::BufferUsages::STORAGE
-                | wgpu::BufferUsages::COPY_SRC
-                | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let readback = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("counts readback"),
-            size: counts_bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("view"),
-            size: 48,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let ids_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("ids.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(shaders::IDS.into()),
-        });
-        let count_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("count.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(shaders::COUNT.into()),
-        });
-        let view_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("view"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
-        });
-        let count_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("count"),
-            entries: &[
-                wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Uint,
-                        view_dimension: wgpu::TextureViewDimension::D2,
-                        multisampled: false,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 1,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Storage { read_only: false },
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-                wgpu::BindGroupLayoutEntry {
-                    binding: 2,
-                    visibility: wgpu::ShaderStages::COMPUTE,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: false,
-                        min_binding_size: None,
-                    },
-                    count: None,
-                },
-            ],
-        });
-        let ids_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("ids"),
-            bind_group_layouts: &[Some(&view_layout)],
-            immediate_size: 0,
-        });
-        let count_pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("count"),
-            bind_group_layouts: &[Some(&count_layout)],
-            immediate_size: 0,
-        });
-        let vertex_layouts = [
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Vertex>() as u64,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
-            }),
-            Some(wgpu::VertexBufferLayout {
-                array_stride: std::mem::size_of::<Instance>() as u64,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Uint32],
-            }),
-        ];
-        let ids_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("ids"),
-            layout: Some(&ids_layout),
-            vertex: wgpu::VertexState {
-                module: &ids_module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &vertex_layouts,
-            },
-            // Counter-clockwise on screen ⇔ n·ω > 0: back faces are culled, as in the oracle.
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: wgpu::TextureFormat::Depth32Float,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: Default::default(),
-            fragment: Some(wgpu::FragmentState {
-                module: &ids_module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: wgpu::TextureFormat::R32Uint,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
-        let count_runs = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("count runs"),
-            layout: Some(&count_pl),
-            module: &count_module,
-            entry_point: Some("count_runs"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
-        let count_pixels = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("count pixels"),
-            layout: Some(&count_pl),
-            module: &count_module,
-            entry_point: Some("count_pixels"),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        drop(verts);
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let counts = buffer(
+            "counts",
+            counts_bytes,
+            U::STORAGE | U::COPY_SRC | U::COPY_DST,
+        );
+        let readback = buffer("counts readback", counts_bytes, U::MAP_READ | U::COPY_DST);
+        let uniform = buffer("view", 48, U::UNIFORM | U::COPY_DST);
+        let pipelines = gpu.pipelines();
         let view_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("view"),
-            layout: &view_layout,
+            layout: &pipelines.view_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: uniform.as_entire_binding(),
@@ -326,6 +167,7 @@ impl<'g> Rasterizer<'g> {
         gpu.check()?;
         Ok(Rasterizer {
             gpu,
+            pipelines,
             positions: positions.to_vec(),
             triangles: triangles.to_vec(),
             counted,
@@ -335,12 +177,8 @@ impl<'g> Rasterizer<'g> {
             counts,
             readback,
             uniform,
-            ids_pipeline,
-            count_runs,
-            count_pixels,
             count_mode: CountMode::Runs,
             view_group,
-            count_layout,
             targets: None,
             indices: None,
             instances: None,
@@ -429,14 +267,14 @@ impl<'g> Rasterizer<'g> {
         };
         let ids = make(
             "ids",
-            wgpu::TextureFormat::R32Uint,
+            ID_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
         );
         let depth = make(
             "depth",
-            wgpu::TextureFormat::Depth32Float,
+            DEPTH_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
         self.gpu.check()?;
@@ -487,6 +325,7 @@ impl<'g> Rasterizer<'g> {
         Ok((c, ids.expect("requested")))
     }
 
+    /// One direction: bin, then per tile render and count, then read the counts back.
     fn run(
         &mut self,
         omega: [f64; 3],
@@ -494,6 +333,45 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
+        let tiles = self.tiles_of(&view, resolution, want_ids)?;
+        let t_bin = Instant::now();
+        let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
+        let bins = bin_facets(&view, &self.triangles, &rects);
+        self.upload_draws(&view, &bins);
+        let mut render_seconds = t_bin.elapsed().as_secs_f64();
+        let mut count_seconds = 0.0;
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&self.counts, 0, None);
+        self.gpu.queue.submit([enc.finish()]);
+        let count_groups = self.count_groups();
+        let mut ids_out = None;
+        for (ti, tile) in tiles.iter().enumerate() {
+            let t0 = Instant::now();
+            self.render_tile(&view, tile, &bins.draws[ti])?;
+            render_seconds += t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            self.count_tile(tile, &count_groups)?;
+            count_seconds += t1.elapsed().as_secs_f64();
+            if want_ids {
+                ids_out = Some(self.read_ids(tile)?);
+            }
+        }
+        let t2 = Instant::now();
+        let counts = self.read_counts()?;
+        let readback_seconds = t2.elapsed().as_secs_f64();
+        let c = RasterCounts {
+            counts,
+            view,
+            tiles: tiles.len(),
+            render_seconds,
+            count_seconds,
+            readback_seconds,
+        };
+        Ok((c, ids_out))
+    }
+
+    /// The tiles of a view (one when the ID image is read back), with targets to hold them.
+    fn tiles_of(&mut self, view: &View, resolution: u32, want_ids: bool) -> Result<Vec<Tile>> {
         // Reading the ID image back needs it whole: one tile up to the adapter's limit.
         let side = if want_ids {
             self.gpu.limits.max_texture_dimension_2d
@@ -512,60 +390,11 @@ impl<'g> Rasterizer<'g> {
         let th = tiles.iter().map(|t| t.height).max().unwrap_or(1);
         self.check_memory(tw, th, resolution, want_ids)?;
         self.ensure_targets(tw, th)?;
-        let n = self.triangles.len();
+        Ok(tiles)
+    }
 
-        // Bin the facets that can matter (front-facing, box meets the tile) per tile and copy.
-        let t_bin = Instant::now();
-        let mut indices: Vec<u32> = Vec::new();
-        let mut draws: Vec<Vec<(u32, std::ops::Range<u32>)>> = vec![Vec::new(); tiles.len()];
-        let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-        if view.projected_area > 0.0 {
-            let offsets: Vec<[f64; 2]> =
-                view.shifts.iter().map(|s| view.shift_offset(*s)).collect();
-            let buckets = rects.len() * offsets.len();
-            // Chunks of facets in parallel, each filling every (tile, copy) bucket in facet
-            // order; concatenated chunk by chunk, so the draw order is the facet order.
-            let facets: Vec<u32> = (0..n as u32).collect();
-            let parts: Vec<Vec<Vec<u32>>> = facets
-                .par_chunks(1 << 15)
-                .map(|chunk| {
-                    let mut out = vec![Vec::new(); buckets];
-                    for &f in chunk {
-                        if !view.front[f as usize] {
-                            continue;
-                        }
-                        let b = view.facet_box(self.triangles[f as usize]);
-                        for (ti, r) in rects.iter().enumerate() {
-                            for (s, o) in offsets.iter().enumerate() {
-                                if b[0] + o[0] <= r[2]
-                                    && b[2] + o[0] >= r[0]
-                                    && b[1] + o[1] <= r[3]
-                                    && b[3] + o[1] >= r[1]
-                                {
-                                    out[ti * offsets.len() + s].extend_from_slice(&[
-                                        3 * f,
-                                        3 * f + 1,
-                                        3 * f + 2,
-                                    ]);
-                                }
-                            }
-                        }
-                    }
-                    out
-                })
-                .collect();
-            for ti in 0..rects.len() {
-                for s in 0..offsets.len() {
-                    let start = indices.len() as u32;
-                    for p in &parts {
-                        indices.extend_from_slice(&p[ti * offsets.len() + s]);
-                    }
-                    if indices.len() as u32 > start {
-                        draws[ti].push((s as u32, start..indices.len() as u32));
-                    }
-                }
-            }
-        }
+    /// Uploads the direction's index list and its copies (the mesh itself stays resident).
+    fn upload_draws(&mut self, view: &View, bins: &Bins) {
         let instances: Vec<Instance> = view
             .shifts
             .iter()
@@ -579,7 +408,7 @@ impl<'g> Rasterizer<'g> {
         Self::upload(
             &mut self.indices,
             self.gpu,
-            bytemuck::cast_slice(&indices),
+            bytemuck::cast_slice(&bins.indices),
             wgpu::BufferUsages::INDEX,
             "indices",
         );
@@ -590,157 +419,142 @@ impl<'g> Rasterizer<'g> {
             wgpu::BufferUsages::VERTEX,
             "copies",
         );
-        let mut render_seconds = t_bin.elapsed().as_secs_f64();
-        let mut count_seconds = 0.0;
+    }
 
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        enc.clear_buffer(&self.counts, 0, None);
-        self.gpu.queue.submit([enc.finish()]);
-        let targets = self.targets.as_ref().expect("allocated");
-        let ids_view = targets.ids.create_view(&Default::default());
-        let depth_view = targets.depth.create_view(&Default::default());
-        // One bind group per part of the counts: its slice of the buffer and its id range.
+    /// One bind group per part of the counts: the ID texture, its slice of the counts buffer,
+    /// and its id range.
+    fn count_groups(&self) -> Vec<wgpu::BindGroup> {
+        use wgpu::util::DeviceExt;
+        let device = &self.gpu.device;
+        let ids_view = self.targets().ids.create_view(&Default::default());
         let total = self.triangles.len() as u64 + 1;
-        let parts: Vec<(wgpu::Buffer, u64, u64)> = (0..self.count_parts())
+        (0..self.count_parts())
             .map(|k| {
                 let base = k * self.count_span;
                 let len = self.count_span.min(total - base);
-                use wgpu::util::DeviceExt;
-                let u = self
-                    .gpu
-                    .device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("count part"),
-                        contents: bytemuck::cast_slice(&[base as u32, len as u32, 0, 0]),
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    });
-                (u, base, len)
-            })
-            .collect();
-        let count_groups: Vec<wgpu::BindGroup> = parts
-            .iter()
-            .map(|(u, base, len)| {
-                self.gpu
-                    .device
-                    .create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("count"),
-                        layout: &self.count_layout,
-                        entries: &[
-                            wgpu::BindGroupEntry {
-                                binding: 0,
-                                resource: wgpu::BindingResource::TextureView(&ids_view),
-                            },
-                            wgpu::BindGroupEntry {
-                                binding: 1,
-                                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                                    buffer: &self.counts,
-                                    offset: base * 4,
-                                    size: std::num::NonZeroU64::new(len * 4),
-                                }),
-                            },
-                            wgpu::BindGroupEntry {
-                                binding: 2,
-                                resource: u.as_entire_binding(),
-                            },
-                        ],
-                    })
-            })
-            .collect();
-        let mut ids_out = None;
-        for (ti, tile) in tiles.iter().enumerate() {
-            let t0 = Instant::now();
-            let m = view.matrix(tile);
-            self.gpu
-                .queue
-                .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&m));
-            let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("ids"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &ids_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                        view: &depth_view,
-                        depth_ops: Some(wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(1.0),
-                            store: wgpu::StoreOp::Discard,
-                        }),
-                        stencil_ops: None,
-                    }),
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
+                let part = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("count part"),
+                    contents: bytemuck::cast_slice(&[base as u32, len as u32, 0, 0]),
+                    usage: wgpu::BufferUsages::UNIFORM,
                 });
-                pass.set_viewport(0.0, 0.0, tile.width as f32, tile.height as f32, 0.0, 1.0);
-                pass.set_scissor_rect(0, 0, tile.width, tile.height);
-                pass.set_pipeline(&self.ids_pipeline);
-                pass.set_bind_group(0, &self.view_group, &[]);
-                pass.set_vertex_buffer(0, self.vertices.slice(..));
-                pass.set_vertex_buffer(1, self.instances.as_ref().expect("uploaded").0.slice(..));
-                pass.set_index_buffer(
-                    self.indices.as_ref().expect("uploaded").0.slice(..),
-                    wgpu::IndexFormat::Uint32,
-                );
-                for (s, range) in &draws[ti] {
-                    pass.draw_indexed(range.clone(), 0, *s..*s + 1);
-                }
-            }
-            self.gpu.queue.submit([enc.finish()]);
-            self.gpu.wait()?;
-            render_seconds += t0.elapsed().as_secs_f64();
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("count"),
+                    layout: &self.pipelines.count_layout,
+                    entries: &[
+                        wgpu::BindGroupEntry {
+                            binding: 0,
+                            resource: wgpu::BindingResource::TextureView(&ids_view),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 1,
+                            resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                buffer: &self.counts,
+                                offset: base * 4,
+                                size: std::num::NonZeroU64::new(len * 4),
+                            }),
+                        },
+                        wgpu::BindGroupEntry {
+                            binding: 2,
+                            resource: part.as_entire_binding(),
+                        },
+                    ],
+                })
+            })
+            .collect()
+    }
 
-            let t1 = Instant::now();
-            let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                for group in &count_groups {
-                    pass.set_bind_group(0, group, &[]);
-                    match self.count_mode {
-                        CountMode::Runs => {
-                            pass.set_pipeline(&self.count_runs);
-                            let chunks = tile.width.div_ceil(64);
-                            pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
-                        }
-                        CountMode::Pixels => {
-                            pass.set_pipeline(&self.count_pixels);
-                            pass.dispatch_workgroups(tile.width.div_ceil(64), tile.height, 1);
-                        }
+    fn targets(&self) -> &Targets {
+        self.targets.as_ref().expect("allocated by tiles_of")
+    }
+
+    /// The ID pass of one tile: every draw of the tile, nearest fragment wins.
+    fn render_tile(
+        &self,
+        view: &View,
+        tile: &Tile,
+        draws: &[(u32, std::ops::Range<u32>)],
+    ) -> Result<()> {
+        let m = view.matrix(tile);
+        self.gpu
+            .queue
+            .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&m));
+        let targets = self.targets();
+        let ids_view = targets.ids.create_view(&Default::default());
+        let depth_view = targets.depth.create_view(&Default::default());
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("ids"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &ids_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_viewport(0.0, 0.0, tile.width as f32, tile.height as f32, 0.0, 1.0);
+            pass.set_scissor_rect(0, 0, tile.width, tile.height);
+            pass.set_pipeline(&self.pipelines.ids);
+            pass.set_bind_group(0, &self.view_group, &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            pass.set_vertex_buffer(1, self.instances.as_ref().expect("uploaded").0.slice(..));
+            pass.set_index_buffer(
+                self.indices.as_ref().expect("uploaded").0.slice(..),
+                wgpu::IndexFormat::Uint32,
+            );
+            for (s, range) in draws {
+                pass.draw_indexed(range.clone(), 0, *s..*s + 1);
+            }
+        }
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.wait()
+    }
+
+    /// The counting pass of one tile: once per part of the counts.
+    fn count_tile(&self, tile: &Tile, groups: &[wgpu::BindGroup]) -> Result<()> {
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            for group in groups {
+                pass.set_bind_group(0, group, &[]);
+                match self.count_mode {
+                    CountMode::Runs => {
+                        pass.set_pipeline(&self.pipelines.count_runs);
+                        let chunks = tile.width.div_ceil(64);
+                        pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
+                    }
+                    CountMode::Pixels => {
+                        pass.set_pipeline(&self.pipelines.count_pixels);
+                        pass.dispatch_workgroups(tile.width.div_ceil(64), tile.height, 1);
                     }
                 }
             }
-            self.gpu.queue.submit([enc.finish()]);
-            self.gpu.wait()?;
-            count_seconds += t1.elapsed().as_secs_f64();
-            if want_ids {
-                ids_out = Some(self.read_ids(tile)?);
-            }
         }
+        self.gpu.queue.submit([enc.finish()]);
+        self.gpu.wait()
+    }
 
-        let t2 = Instant::now();
+    /// The per-facet counts (id 0, "nothing", dropped).
+    fn read_counts(&self) -> Result<Vec<u32>> {
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(&self.counts, 0, &self.readback, 0, None);
         self.gpu.queue.submit([enc.finish()]);
         let raw = read_mapped(self.gpu, &self.readback)?;
-        let counts: Vec<u32> = bytemuck::cast_slice::<u8, u32>(&raw)[1..].to_vec();
-        let readback_seconds = t2.elapsed().as_secs_f64();
-        Ok((
-            RasterCounts {
-                counts,
-                view,
-                tiles: tiles.len(),
-                render_seconds,
-                count_seconds,
-                readback_seconds,
-            },
-            ids_out,
-        ))
+        Ok(bytemuck::cast_slice::<u8, u32>(&raw)[1..].to_vec())
     }
 
     /// Copies the ID texture (rows padded to 256 bytes) and strips the padding.
@@ -813,4 +627,25 @@ fn read_mapped(gpu: &Gpu, buf: &wgpu::Buffer) -> Result<Vec<u8>> {
         .to_vec();
     buf.unmap();
     Ok(data)
+}
+
+/// Refuses, before uploading, a mesh the adapter's buffers or the machine cannot hold. The
+/// counts are one buffer bound in parts (see `count_span`), so one storage binding is no
+/// ceiling on the facet count.
+fn check_sizes(gpu: &Gpu, n: usize, counts_bytes: u64, vbytes: u64) -> Result<()> {
+    let max = gpu.limits.max_buffer_size;
+    for (what, bytes) in [("counts", counts_bytes), ("vertex", vbytes)] {
+        if bytes > max {
+            return Err(Error::new(
+                &gpu.adapter_name,
+                format!(
+                    "{n} facets need a {bytes}-byte {what} buffer, above the adapter's largest buffer ({max} bytes)"
+                ),
+            ));
+        }
+    }
+    crate::memory::ensure_fits(
+        &format!("raster method ({n} facets)"),
+        vbytes + counts_bytes * 2 + n as u64 * 8,
+    )
 }

@@ -155,7 +155,7 @@ impl View {
             });
         }
         // Whole-surface screen box, for choosing periodic copies.
-        if let Boundary::Periodic { lx, ly } = *boundary {
+        if matches!(boundary, Boundary::Periodic { .. }) {
             let (mut slo, mut shi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
             for s in &screen {
                 for k in 0..2 {
@@ -163,31 +163,21 @@ impl View {
                     shi[k] = shi[k].max(s[k]);
                 }
             }
-            let (wu, wv) = (shi[0] - slo[0], shi[1] - slo[1]);
-            let reach = (wu * wu + (wv / w[2]).powi(2)).sqrt();
-            let (ki, kj) = (
-                (reach / lx).ceil() as i64 + 1,
-                (reach / ly).ceil() as i64 + 1,
-            );
+            let extent = [shi[0] - slo[0], shi[1] - slo[1]];
             let (w0lo, w0hi) = (wlo, whi);
-            for j in -kj..=kj {
-                for i in -ki..=ki {
-                    if i == 0 && j == 0 {
-                        continue;
-                    }
-                    let d = [i as f64 * lx, j as f64 * ly, 0.0];
-                    let o = [dot(d, r), dot(d, t), dot(d, w)];
-                    // The copy's screen box must meet the measured box, and it must not lie
-                    // entirely behind the surface.
-                    let meets = slo[0] + o[0] <= hi[0]
-                        && shi[0] + o[0] >= lo[0]
-                        && slo[1] + o[1] <= hi[1]
-                        && shi[1] + o[1] >= lo[1];
-                    if meets && w0hi + o[2] >= w0lo {
-                        shifts.push([d[0], d[1]]);
-                        wlo = wlo.min(w0lo + o[2]);
-                        whi = whi.max(w0hi + o[2]);
-                    }
+            for [dx, dy] in boundary.copy_offsets(extent, 1.0, w[2]) {
+                let d = [dx, dy, 0.0];
+                let o = [dot(d, r), dot(d, t), dot(d, w)];
+                // The copy's screen box must meet the measured box, and it must not lie
+                // entirely behind the surface.
+                let meets = slo[0] + o[0] <= hi[0]
+                    && shi[0] + o[0] >= lo[0]
+                    && slo[1] + o[1] <= hi[1]
+                    && shi[1] + o[1] >= lo[1];
+                if meets && w0hi + o[2] >= w0lo {
+                    shifts.push([d[0], d[1]]);
+                    wlo = wlo.min(w0lo + o[2]);
+                    whi = whi.max(w0hi + o[2]);
                 }
             }
         }

@@ -2,6 +2,7 @@
 
 pub mod atomic;
 pub mod plot;
+pub mod progress;
 pub mod render;
 pub mod table;
 

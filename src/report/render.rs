@@ -45,6 +45,43 @@ pub enum Painted<'a> {
     Raster { ids: &'a [u32], fraction: &'a [f64] },
 }
 
+/// The picture of one measured view on an R × R canvas, captioned with the surface, the
+/// method, the direction and the boundary mode.
+pub fn picture_png(
+    name: &str,
+    s: &Surface,
+    p: &crate::study::picture::Picture,
+    dir: crate::direction::Direction,
+    mode: crate::boundary::BoundaryMode,
+    canvas: u32,
+) -> Result<Vec<u8>> {
+    use crate::study::picture::Content;
+    let (painted, method) = match &p.content {
+        Content::Exact(regions) => (
+            Painted::Exact {
+                fraction: &p.fraction,
+                regions,
+            },
+            "exact",
+        ),
+        Content::Raster(ids) => (
+            Painted::Raster {
+                ids,
+                fraction: &p.fraction,
+            },
+            "raster",
+        ),
+    };
+    let caption = format!(
+        "{}\n{method}\nθ {}° φ {}°\n{}",
+        short(name),
+        dir.theta_deg,
+        dir.phi_deg,
+        mode.label()
+    );
+    view_png(s, &p.view, &p.counted, painted, canvas, &caption)
+}
+
 /// The part of an R × R canvas that the view may fill: (width, height) in pixels.
 pub fn view_area(canvas: u32) -> (u32, u32) {
     (canvas.saturating_sub(LEGEND).max(1), canvas)

@@ -49,7 +49,7 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             "{:>7.2} {:>7.2} {:>8.2}  {:>10} {:>10} {:>9}  {:>9.4} {:>9.4} {:>9.4}",
             g.theta_deg,
             g.phi_deg,
-            90.0 - g.theta_deg,
+            crate::direction::thesis_zenith(g.theta_deg),
             f(e),
             f(r),
             diff,
@@ -177,4 +177,86 @@ fn lo(i: &Info, k: usize) -> f64 {
 }
 fn hi(i: &Info, k: usize) -> f64 {
     i.bounds_max[k]
+}
+
+/// The resolution study's summary: largest error and time per resolution, the fit, the target.
+pub fn study_text(rec: &crate::study::resolution::StudyRecord) -> String {
+    let sm = &rec.summary;
+    let mut s = format!("{:>8} {:>14} {:>12}\n", "R", "largest |ΔG1|", "raster s");
+    for (r, e, t) in &sm.per_resolution {
+        let _ = writeln!(s, "{r:>8} {e:>14.3e} {t:>12.4}");
+    }
+    let _ = writeln!(
+        s,
+        "oracle: median {:.4} s per direction",
+        sm.median_exact_seconds
+    );
+    let _ = match (sm.p, sm.c) {
+        (Some(p), Some(c)) => writeln!(s, "fit: |ΔG1| ≈ {c:.3e} · R^-{p:.3}"),
+        _ => writeln!(s, "fit: not enough non-zero errors"),
+    };
+    if let Some(e) = sm.target_error {
+        let _ = match sm.resolution_for_target {
+            Some(r) => writeln!(s, "target {e:e}: met from R = {r}"),
+            None => writeln!(s, "target {e:e}: not met by any resolution studied"),
+        };
+    }
+    s
+}
+
+/// Per method, how far the per-normal G1 strays from the Smith-independence ratio 1.
+pub fn normals_text(rec: &crate::study::normals::NormalsRecord) -> String {
+    let mut s = String::new();
+    for (m, bins, worst) in rec.worst_ratios(10) {
+        let _ = writeln!(
+            s,
+            "{m:<6} {bins} bins with front-facing facets; largest |G1(ωo, ωm)/G1(ωo) − 1| over bins of ≥ 10 facets: {worst:.4}"
+        );
+    }
+    s
+}
+
+/// One G2 row on one line.
+pub fn g2_line(r: &crate::study::g2::G2Row) -> String {
+    let f = |x: Option<f64>| x.map_or("—".to_string(), |g| format!("{g:.6}"));
+    let bound = r
+        .error_bound
+        .map_or(String::new(), |b| format!(" (bound {b:.1e})"));
+    format!(
+        "{:<6} G2={}{bound}  G1(view)={}  G1(light)={}  Smith separable={:.6}  height-correlated={:.6}  (light-facing share {:.4})  {:.3} s",
+        r.method,
+        f(r.g2),
+        f(r.g1_view),
+        f(r.g1_light),
+        r.smith_separable,
+        r.smith_correlated,
+        r.light_facing,
+        r.seconds
+    )
+}
+
+/// One measurement on one line.
+pub fn measurement_line(m: &crate::measurement::Measurement) -> String {
+    let g1 =
+        m.g1.map_or("undefined (nothing faces the viewer)".to_string(), |g| {
+            format!("{g:.9}")
+        });
+    let extra = match (m.error_bound, m.resolution) {
+        (Some(b), _) => format!("bound {b:.2e}"),
+        (_, Some(r)) => format!("{r}² on {}", m.adapter.as_deref().unwrap_or("?")),
+        _ => String::new(),
+    };
+    format!(
+        "{:<6} θ={:<5} φ={:<5} G1={}  visible={:.9e} projected={:.9e}  {}  {:.3} s  [{}; {} facets]",
+        m.method,
+        m.theta_deg,
+        m.phi_deg,
+        g1,
+        m.visible_area,
+        m.projected_area,
+        extra,
+        m.seconds,
+        m.boundary,
+        m.counted_facets
+    )
 }

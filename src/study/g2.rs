@@ -254,6 +254,7 @@ pub fn run(
     name: &str,
     cfg: &G2Config,
     gpu: Option<&crate::raster::Gpu>,
+    progress: &dyn crate::study::progress::Progress,
 ) -> Result<G2Record> {
     let (view, lights, methods, mode, resolution) = (
         cfg.view,
@@ -268,7 +269,7 @@ pub fn run(
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, b)?),
         None => None,
     };
-    let pb = crate::study::progress(lights.len(), "g2");
+    progress.begin("g2", lights.len());
     let mut rows = vec![];
     for &l in lights.iter() {
         if methods.exact {
@@ -277,9 +278,9 @@ pub fn run(
         if let Some(r) = r.as_mut() {
             rows.push(raster(r, s, view, l, &b, resolution)?);
         }
-        pb.inc(1);
+        progress.step();
     }
-    pb.finish_and_clear();
+    progress.end();
     let info = crate::study::provenance::RunInfo {
         facetvis_version: crate::study::provenance::version(),
         command: "g2".into(),

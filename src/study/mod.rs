@@ -6,6 +6,7 @@ pub mod g2;
 pub mod grid;
 pub mod normals;
 pub mod picture;
+pub mod progress;
 pub mod provenance;
 pub mod resolution;
 pub mod smith;
@@ -27,21 +28,4 @@ pub fn raster_gpu(
             "needs a GPU (Vulkan adapter), and none was given",
         )),
     }
-}
-
-/// A progress bar with ETA on stderr, or nothing when stderr is not a terminal.
-pub fn progress(len: usize, what: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let pb = indicatif::ProgressBar::new(len as u64);
-    let style = indicatif::ProgressStyle::with_template(
-        "{msg} [{bar:40}] {pos}/{len} directions, ETA {eta}",
-    )
-    .expect("valid template")
-    .progress_chars("=> ");
-    pb.set_style(style);
-    pb.set_message(what.to_string());
-    pb
 }

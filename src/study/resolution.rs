@@ -7,6 +7,7 @@ use crate::boundary::BoundaryMode;
 use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::directions;
+use crate::study::progress::Progress;
 use crate::study::provenance::{version, RunInfo, SurfaceInfo};
 use crate::study::Methods;
 use crate::surface::Surface;
@@ -82,12 +83,19 @@ impl StudyConfig {
     }
 }
 
-pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<StudyRecord> {
+/// Runs a resolution study, telling `progress` after each direction.
+pub fn run(
+    s: &Surface,
+    name: &str,
+    cfg: &StudyConfig,
+    gpu: &Gpu,
+    progress: &dyn Progress,
+) -> Result<StudyRecord> {
     cfg.validate()?;
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
     let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
-    let pb = crate::study::progress(dirs.len(), "study");
+    progress.begin("study", dirs.len());
     let mut rows = Vec::new();
     for d in &dirs {
         let (m, _) = crate::exact::measure(s, name, *d, cfg.boundary)?;
@@ -109,9 +117,9 @@ pub fn run(s: &Surface, name: &str, cfg: &StudyConfig, gpu: &Gpu) -> Result<Stud
                 exact_seconds: m.seconds,
             });
         }
-        pb.inc(1);
+        progress.step();
     }
-    pb.finish_and_clear();
+    progress.end();
     let summary = summarize(&rows, &cfg.resolutions, cfg.target_error);
     let info = RunInfo {
         facetvis_version: version(),

@@ -7,6 +7,7 @@ use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::{directions, Shard};
+use crate::study::progress::Progress;
 use crate::study::provenance::{version, RunInfo, SurfaceInfo};
 use crate::study::smith::{MeshSlopes, SmithG1};
 use crate::study::{Method, Methods};
@@ -53,7 +54,14 @@ pub struct SweepRecord {
 }
 
 /// Runs a sweep (its shard of directions), reporting progress per direction.
-pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Result<SweepRecord> {
+/// Runs a sweep (`gpu` for the raster), telling `progress` after each direction.
+pub fn run(
+    s: &Surface,
+    name: &str,
+    cfg: &SweepConfig,
+    gpu: Option<&Gpu>,
+    progress: &dyn Progress,
+) -> Result<SweepRecord> {
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
@@ -68,7 +76,7 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
         .enumerate()
         .filter(|(k, _)| cfg.shard.takes(*k))
         .collect();
-    let pb = crate::study::progress(mine.len(), "sweep");
+    progress.begin("sweep", mine.len());
     let mut rows = Vec::new();
     for (k, d) in mine {
         let sm = SmithG1::of(&slopes, d);
@@ -121,9 +129,9 @@ pub fn run(s: &Surface, name: &str, cfg: &SweepConfig, gpu: Option<&Gpu>) -> Res
                 m.seconds,
             ));
         }
-        pb.inc(1);
+        progress.step();
     }
-    pb.finish_and_clear();
+    progress.end();
     let info = RunInfo {
         facetvis_version: version(),
         command: "sweep".into(),

@@ -1,0 +1,334 @@
+//! The command line: [`args`] (what clap parses), [`message`] (errors as flags), and here the
+//! commands, one short function each: load, acquire the device at the edge, run the study,
+//! hand the record to `report`.
+
+pub mod args;
+pub mod message;
+
+use std::io::Write;
+
+pub use args::*;
+pub use message::message;
+
+use crate::direction::Direction;
+use crate::error::{Error, Param, Result};
+use crate::measurement::Measurement;
+use crate::report::progress::Bar;
+
+/// Runs a parsed command, writing its output to `out`.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
+    match cli.command {
+        Command::Info(a) => info_cmd(a, out),
+        Command::Masking(a) => masking(a, out),
+        Command::Sweep(a) => sweep(a, out),
+        Command::Merge(a) => merge(a, out),
+        Command::Study(a) => study(a, out),
+        Command::Normals(a) => normals(a, out),
+        Command::G2(a) => g2(a, out),
+        Command::Export(a) => export(a, out),
+        Command::Render(a) => render(a, out),
+        Command::Batch(a) => batch(a, out),
+    }
+}
+
+fn io(e: std::io::Error) -> Error {
+    Error::new("stdout", e.to_string())
+}
+
+fn info_cmd(a: InfoArgs, out: &mut dyn Write) -> Result<()> {
+    let InfoArgs { surface, json } = a;
+    let s = surface.load()?;
+    let i = crate::surface::stats::info(surface.name(), &s);
+    if json {
+        writeln!(out, "{}", serde_json::to_string(&i).expect("serializable")).map_err(io)?;
+    } else {
+        write!(out, "{}", crate::report::table::info_text(&i)).map_err(io)?;
+    }
+    Ok(())
+}
+
+fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
+    let MaskingArgs {
+        surface,
+        direction,
+        method,
+        raster,
+        boundary,
+        json,
+    } = a;
+    let dir = direction.direction()?;
+    let mode = boundary.mode()?;
+    let s = surface.load()?;
+    if matches!(method, Method::Exact | Method::Both) {
+        let (m, _) = crate::exact::measure(&s, surface.name(), dir, mode)?;
+        print_measurement(out, &m, json).map_err(io)?;
+    }
+    if matches!(method, Method::Raster | Method::Both) {
+        let gpu = raster.device.acquire(true)?.expect("acquired");
+        let m = crate::raster::measure(&gpu, &s, surface.name(), dir, mode, raster.resolution)?;
+        print_measurement(out, &m, json).map_err(io)?;
+    }
+    Ok(())
+}
+
+fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
+    let SweepArgs {
+        surface,
+        grid,
+        method,
+        raster,
+        boundary,
+        out: dir,
+        shard,
+    } = a;
+    let s = surface.load()?;
+    let cfg = crate::study::sweep::SweepConfig {
+        thetas: grid.thetas()?,
+        phis: grid.phis()?,
+        methods: method.methods(),
+        resolution: raster.resolution,
+        boundary: boundary.mode()?,
+        shard: match shard {
+            Some(s) => crate::study::grid::Shard::parse(&s)?,
+            None => crate::study::grid::Shard::WHOLE,
+        },
+    };
+    crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+    crate::report::atomic::ensure_dir(&dir)?;
+    let gpu = raster.device.acquire(cfg.methods.raster)?;
+    let rec = crate::study::sweep::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
+    let files = crate::report::write_sweep(&dir, &rec)?;
+    if rec.shard.is_none() {
+        write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
+    }
+    writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    Ok(())
+}
+
+fn merge(a: MergeArgs, out: &mut dyn Write) -> Result<()> {
+    let MergeArgs { dir } = a;
+    let rec = crate::study::sweep::merge(crate::report::read_shards(&dir)?)
+        .map_err(|e| e.about(dir.display().to_string()))?;
+    let files = crate::report::write_sweep(&dir, &rec)?;
+    write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
+    writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    Ok(())
+}
+
+fn study(a: StudyArgs, out: &mut dyn Write) -> Result<()> {
+    let StudyArgs {
+        surface,
+        grid,
+        resolutions,
+        target_error,
+        device,
+        boundary,
+        out: dir,
+    } = a;
+    let s = surface.load()?;
+    let cfg = crate::study::resolution::StudyConfig {
+        thetas: grid.thetas()?,
+        phis: grid.phis()?,
+        resolutions: parse_resolutions(&resolutions)?,
+        boundary: boundary.mode()?,
+        target_error,
+    };
+    cfg.validate()?;
+    crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+    crate::report::atomic::ensure_dir(&dir)?;
+    let gpu = device.acquire(true)?.expect("acquired");
+    let rec = crate::study::resolution::run(&s, surface.name(), &cfg, &gpu, &Bar::default())?;
+    let files = crate::report::write_study(&dir, &rec)?;
+    write!(out, "{}", crate::report::table::study_text(&rec)).map_err(io)?;
+    writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    Ok(())
+}
+
+fn normals(a: NormalsArgs, out: &mut dyn Write) -> Result<()> {
+    let NormalsArgs {
+        surface,
+        direction,
+        method,
+        bins_theta,
+        bins_phi,
+        raster,
+        boundary,
+        out: dir,
+    } = a;
+    let d = direction.direction()?;
+    let mode = boundary.mode()?;
+    let bins = crate::study::normals::NormalBins {
+        n_theta: bins_theta,
+        n_phi: bins_phi,
+    };
+    let s = surface.load()?;
+    crate::report::atomic::ensure_dir(&dir)?;
+    let cfg = crate::study::normals::NormalsConfig {
+        direction: d,
+        methods: method.methods(),
+        bins,
+        boundary: mode,
+        resolution: raster.resolution,
+    };
+    let gpu = raster.device.acquire(cfg.methods.raster)?;
+    let rec = crate::study::normals::run(&s, surface.name(), &cfg, gpu.as_ref())?;
+    write!(out, "{}", crate::report::table::normals_text(&rec)).map_err(io)?;
+    let files = crate::report::write_normals(&dir, &rec)?;
+    writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    Ok(())
+}
+
+fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
+    let G2Args {
+        surface,
+        view,
+        light,
+        light_theta,
+        light_phi,
+        method,
+        resolution,
+        device,
+        boundary,
+        json,
+        out: dir,
+    } = a;
+    let v = direction_arg("--view", &view)?;
+    let mode = boundary.mode()?;
+    let lights = match (&light, &light_theta) {
+        (Some(l), None) => vec![direction_arg("--light", l)?],
+        (None, Some(t)) => crate::study::grid::directions(
+            &crate::study::grid::parse_angles(Param::Thetas, t)
+                .map_err(|e| e.about(format!("--light-theta {t}")))?,
+            &crate::study::grid::parse_angles(Param::Phis, &light_phi)
+                .map_err(|e| e.about(format!("--light-phi {light_phi}")))?,
+        )?,
+        _ => {
+            return Err(Error::new(
+                "--light/--light-theta",
+                "give one light (--light T,P) or a grid (--light-theta ...)",
+            ))
+        }
+    };
+    let s = surface.load()?;
+    if light.is_none() {
+        crate::report::atomic::ensure_dir(&dir)?;
+    }
+    let cfg = crate::study::g2::G2Config {
+        view: v,
+        lights: lights.clone(),
+        methods: method.methods(),
+        boundary: mode,
+        resolution,
+    };
+    let gpu = device.acquire(cfg.methods.raster)?;
+    let rec = crate::study::g2::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
+    if light.is_some() {
+        for r in &rec.rows {
+            if json {
+                writeln!(out, "{}", serde_json::to_string(r).expect("serializable")).map_err(io)?;
+            } else {
+                writeln!(out, "{}", crate::report::table::g2_line(r)).map_err(io)?;
+            }
+        }
+    } else {
+        let files = crate::report::write_g2(&dir, &rec)?;
+        writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    }
+    Ok(())
+}
+
+fn export(a: ExportArgs, out: &mut dyn Write) -> Result<()> {
+    let ExportArgs { surface, out: path } = a;
+    let s = surface.load()?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match ext.as_deref() {
+        Some("x3p") => crate::surface::export::to_x3p(surface.name(), &s)?,
+        Some("obj") => crate::surface::export::to_obj(surface.name(), &s),
+        _ => {
+            return Err(Error::new(
+                format!("--out {}", path.display()),
+                "the file must end in .x3p or .obj",
+            ))
+        }
+    };
+    crate::report::atomic::write(&path, &bytes)?;
+    writeln!(out, "wrote {} ({} facets)", path.display(), s.facet_count()).map_err(io)?;
+    Ok(())
+}
+
+fn render(a: RenderArgs, out: &mut dyn Write) -> Result<()> {
+    let RenderArgs {
+        surface,
+        theta,
+        phi,
+        method,
+        resolution,
+        device,
+        boundary,
+        relief,
+        out: path,
+    } = a;
+    crate::report::render::check_size(resolution)?;
+    let mode = boundary.mode()?;
+    let dir = match theta {
+        Some(t) => Some(Direction::new(t, phi)?),
+        None => None,
+    };
+    if method == Method::Both {
+        return Err(Error::new(
+            "--method both",
+            "a picture shows one method: exact or raster",
+        ));
+    }
+    let s = surface.load()?;
+    let png = match (relief, dir) {
+        (true, _) => crate::report::render::relief_png(surface.name(), &s, resolution)?,
+        (false, Some(d)) => {
+            let gpu = device.acquire(method == Method::Raster)?;
+            let p = crate::study::picture::measure(
+                &s,
+                surface.name(),
+                d,
+                mode,
+                gpu.as_ref(),
+                crate::report::render::view_area(resolution),
+            )?;
+            crate::report::render::picture_png(surface.name(), &s, &p, d, mode, resolution)?
+        }
+        (false, None) => unreachable!("clap requires --theta without --relief"),
+    };
+    crate::report::atomic::write(&path, &png)?;
+    writeln!(out, "wrote {}", path.display()).map_err(io)?;
+    Ok(())
+}
+
+fn batch(a: BatchArgs, out: &mut dyn Write) -> Result<()> {
+    let BatchArgs {
+        file,
+        out: dir,
+        limit,
+    } = a;
+    for o in crate::batch::run(&file, dir.as_deref(), limit)? {
+        match o {
+            crate::batch::Outcome::Done(n) => writeln!(out, "done     {n}"),
+            crate::batch::Outcome::Skipped(n) => {
+                writeln!(out, "finished {n} (skipped)")
+            }
+            crate::batch::Outcome::Deferred(n) => {
+                writeln!(out, "deferred {n} (--limit)")
+            }
+        }
+        .map_err(io)?;
+    }
+    Ok(())
+}
+fn print_measurement(out: &mut dyn Write, m: &Measurement, json: bool) -> std::io::Result<()> {
+    if json {
+        writeln!(out, "{}", serde_json::to_string(m).expect("serializable"))
+    } else {
+        writeln!(out, "{}", crate::report::table::measurement_line(m))
+    }
+}

@@ -1,0 +1,204 @@
+//! The raster's GPU programs, created once per device (they depend on the device, never on a
+//! mesh): the ID pass (vertex + fragment) and the two counting entry points, with their
+//! bind-group layouts. Descriptors are spelled out once, through the small helpers below.
+
+use crate::raster::shaders;
+
+/// One ID-buffer vertex: a facet corner relative to the mesh centre, and the facet's id + 1
+/// (0 for a facet outside the boundary's window).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    pub position: [f32; 3],
+    pub id: u32,
+}
+
+/// One copy of the mesh: its screen shift, and whether its pixels count.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Instance {
+    pub shift: [f32; 2],
+    /// 1 for the surface itself, whose pixels are counted; 0 for a periodic copy, which only
+    /// occludes.
+    pub original: u32,
+    pub _pad: u32,
+}
+
+/// The ID-buffer formats: facet id + 1 (0 = nothing) and depth.
+pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Everything the raster's passes need that depends only on the device.
+pub struct Pipelines {
+    pub ids: wgpu::RenderPipeline,
+    pub count_runs: wgpu::ComputePipeline,
+    pub count_pixels: wgpu::ComputePipeline,
+    /// Binding 0: the view's uniform (the matrix of a tile).
+    pub view_layout: wgpu::BindGroupLayout,
+    /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
+    pub count_layout: wgpu::BindGroupLayout,
+}
+
+impl Pipelines {
+    pub fn new(device: &wgpu::Device) -> Pipelines {
+        let module = |label: &str, src: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(src.into()),
+            })
+        };
+        let ids_module = module("ids.wgsl", shaders::IDS);
+        let count_module = module("count.wgsl", shaders::COUNT);
+        let view_layout = layout(device, "view", &[uniform(0, wgpu::ShaderStages::VERTEX)]);
+        let count_layout = layout(
+            device,
+            "count",
+            &[
+                uint_texture(0),
+                storage(1),
+                uniform(2, wgpu::ShaderStages::COMPUTE),
+            ],
+        );
+        let compute = |entry: &str| {
+            let pl = pipeline_layout(device, entry, &count_layout);
+            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(entry),
+                layout: Some(&pl),
+                module: &count_module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+        };
+        Pipelines {
+            ids: ids_pipeline(device, &ids_module, &view_layout),
+            count_runs: compute("count_runs"),
+            count_pixels: compute("count_pixels"),
+            view_layout,
+            count_layout,
+        }
+    }
+}
+
+/// The ID pass: counter-clockwise on screen ⇔ n·ω > 0, so back faces are culled as in the
+/// oracle; the nearest fragment wins (depth test Less).
+fn ids_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    view_layout: &wgpu::BindGroupLayout,
+) -> wgpu::RenderPipeline {
+    let vertex_layouts = [
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+        }),
+        Some(wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<Instance>() as u64,
+            step_mode: wgpu::VertexStepMode::Instance,
+            attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Uint32],
+        }),
+    ];
+    let pl = pipeline_layout(device, "ids", view_layout);
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("ids"),
+        layout: Some(&pl),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &vertex_layouts,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: ID_FORMAT,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+fn layout(
+    device: &wgpu::Device,
+    label: &str,
+    entries: &[wgpu::BindGroupLayoutEntry],
+) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries,
+    })
+}
+
+fn pipeline_layout(
+    device: &wgpu::Device,
+    label: &str,
+    group: &wgpu::BindGroupLayout,
+) -> wgpu::PipelineLayout {
+    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(group)],
+        immediate_size: 0,
+    })
+}
+
+fn buffer_entry(
+    binding: u32,
+    visibility: wgpu::ShaderStages,
+    ty: wgpu::BufferBindingType,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn uniform(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
+    buffer_entry(binding, visibility, wgpu::BufferBindingType::Uniform)
+}
+
+fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    buffer_entry(
+        binding,
+        wgpu::ShaderStages::COMPUTE,
+        wgpu::BufferBindingType::Storage { read_only: false },
+    )
+}
+
+fn uint_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Uint,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
