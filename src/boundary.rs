@@ -93,9 +93,7 @@ impl BoundaryMode {
 /// Per facet, whether the boundary counts it (by its xy centroid): the facets whose statistics
 /// and areas a result is about. Front-facing is decided per direction, not here.
 pub fn counted_facets(s: &Surface, b: &Boundary) -> Vec<bool> {
-    (0..s.facet_count())
-        .map(|f| b.counts(facetvis_oracle::centroid_xy(s.corners(f))))
-        .collect()
+    b.counted(&s.positions, &s.triangles)
 }
 
 fn next_up(x: f64) -> f64 {

@@ -52,7 +52,7 @@ impl Direction {
 
     /// The direction of a vector with positive z; φ in (−180, 180], and 0 when θ = 0.
     pub fn from_omega(w: [f64; 3]) -> Option<Direction> {
-        let n = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let n = crate::vector::norm(w);
         if !(n.is_finite() && n > 0.0 && w[2] > 0.0) {
             return None;
         }

@@ -24,5 +24,6 @@ pub mod raster;
 pub mod report;
 pub mod study;
 pub mod surface;
+pub mod vector;
 
 pub use error::{Error, Result};

@@ -30,6 +30,15 @@ impl Boundary {
         }
     }
 
+    /// Per facet, whether it is counted ([`Boundary::counts`] of its xy centroid): the one
+    /// definition both methods and every study use.
+    pub fn counted(&self, positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<bool> {
+        triangles
+            .iter()
+            .map(|t| self.counts(centroid_xy(t.map(|k| positions[k as usize]))))
+            .collect()
+    }
+
     /// The xy offsets (i·lx, j·ly), (i, j) ≠ (0, 0), of the periodic copies whose screen box
     /// can meet the surface's; empty unless periodic. The surface spans `extent` = (wu, wv) on
     /// a screen whose u axis is the unit horizontal `r` (scaled by `scale`) and whose v axis

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use crate::boundary::{centroid_xy, Boundary};
+use crate::boundary::Boundary;
 use crate::frame::{Dd, Frame};
 use crate::index::{Index, Rect};
 use crate::piece::Piece;
@@ -188,21 +188,12 @@ pub(crate) fn compute(
     // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
     // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
     let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
-    let cull = cull(
-        positions,
-        triangles,
-        boundary,
-        &snapped,
-        &screen.depth,
-        delta,
-    );
+    let mut counted = boundary.counted(positions, triangles);
+    let cull = cull(triangles, &counted, &snapped, &screen.depth, delta);
     let front = &cull.front;
-    let counted: Vec<bool> = (0..triangles.len())
-        .map(|i| {
-            front[i].is_some()
-                && boundary.counts(centroid_xy(triangles[i].map(|k| positions[k as usize])))
-        })
-        .collect();
+    for (c, fr) in counted.iter_mut().zip(front) {
+        *c &= fr.is_some();
+    }
     let s = frame.scale;
     let units = Units {
         area: 1.0 / (s * s * frame.area_factor),
@@ -404,9 +395,8 @@ fn l1_perimeter(p: &[P; 3]) -> f64 {
 /// total, and it may occlude as much of others. Both go into the bounds (`band`, counted in
 /// `band_counted`).
 fn cull(
-    positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
-    boundary: &Boundary,
+    counted: &[bool],
     snapped: &[P],
     depth: &[f64],
     delta: f64,
@@ -423,7 +413,7 @@ fn cull(
             let b = snapping_band(&p, delta);
             if (det.unsigned_abs() as f64) < 2.0 * b {
                 c.band += b;
-                if boundary.counts(centroid_xy(t.map(|k| positions[k as usize]))) {
+                if counted[i] {
                     c.band_counted += b;
                 }
             }

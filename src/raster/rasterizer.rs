@@ -122,14 +122,7 @@ impl<'g> Rasterizer<'g> {
         let vbytes = n as u64 * 3 * std::mem::size_of::<Vertex>() as u64;
         check_sizes(gpu, n, counts_bytes, vbytes)?;
         let centre = facetvis_oracle::bounds_centre(positions);
-        let counted: Vec<bool> = triangles
-            .iter()
-            .map(|t| {
-                boundary.counts(facetvis_oracle::centroid_xy(
-                    t.map(|k| positions[k as usize]),
-                ))
-            })
-            .collect();
+        let counted = boundary.counted(positions, triangles);
         let verts = facet_vertices(positions, triangles, &counted, centre);
         let device = &gpu.device;
         use wgpu::util::DeviceExt;

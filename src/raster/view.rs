@@ -5,6 +5,7 @@
 use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
+use crate::vector::dot;
 
 /// Largest effective resolution accepted: (2^17)² pixels, far past the 65536² that tiling must reach.
 pub const MAX_RESOLUTION: u32 = 1 << 17;
@@ -78,7 +79,7 @@ impl View {
                 format!("must lie in 1..={MAX_RESOLUTION}"),
             ));
         }
-        let n = (omega[0] * omega[0] + omega[1] * omega[1] + omega[2] * omega[2]).sqrt();
+        let n = crate::vector::norm(omega);
         if !(n.is_finite() && n > 0.0 && omega[2] > 0.0) {
             return Err(Error::new(
                 format!("direction {omega:?}"),
@@ -92,13 +93,9 @@ impl View {
         } else {
             [-w[1] / h, w[0] / h, 0.0]
         };
-        let t = [
-            w[1] * r[2] - w[2] * r[1],
-            w[2] * r[0] - w[0] * r[2],
-            w[0] * r[1] - w[1] * r[0],
-        ];
+        let t = crate::vector::cross(w, r);
         let proj = |p: [f64; 3]| {
-            let d = [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]];
+            let d = crate::vector::sub(p, centre);
             [dot(d, r), dot(d, t), dot(d, w)]
         };
         let screen: Vec<[f64; 3]> = positions.iter().map(|&p| proj(p)).collect();
@@ -289,11 +286,6 @@ impl View {
             s[0] * self.t[0] + s[1] * self.t[1],
         ]
     }
-}
-
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 #[cfg(test)]

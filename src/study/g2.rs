@@ -29,6 +29,7 @@ use crate::raster::Rasterizer;
 use crate::study::smith::MeshSlopes;
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
+use crate::vector::{add, dot, scale, sub};
 
 /// One G2 measurement.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,8 +67,7 @@ fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f
             continue;
         }
         let a = s.area_vector(f);
-        let po = a[0] * wo[0] + a[1] * wo[1] + a[2] * wo[2];
-        let pi = a[0] * wi[0] + a[1] * wi[1] + a[2] * wi[2];
+        let (po, pi) = (dot(a, wo), dot(a, wi));
         if po > 0.0 {
             all += po;
             if pi > 0.0 {
@@ -161,28 +161,12 @@ pub fn raster(
                 let f = (id - 1) as usize;
                 let u = go.u0 + (x as f64 + 0.5) * go.pixel;
                 // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
-                let q = [
-                    u * vo.r[0] + v * vo.t[0],
-                    u * vo.r[1] + v * vo.t[1],
-                    u * vo.r[2] + v * vo.t[2],
-                ];
+                let q = add(scale(vo.r, u), scale(vo.t, v));
                 let nrm = normals[f];
-                let a = s.positions[s.triangles[f][0] as usize];
-                let a = [
-                    a[0] - vo.centre[0],
-                    a[1] - vo.centre[1],
-                    a[2] - vo.centre[2],
-                ];
-                let nw = nrm[0] * vo.w[0] + nrm[1] * vo.w[1] + nrm[2] * vo.w[2];
-                let sd =
-                    (nrm[0] * (a[0] - q[0]) + nrm[1] * (a[1] - q[1]) + nrm[2] * (a[2] - q[2])) / nw;
-                let p = [
-                    q[0] + sd * vo.w[0],
-                    q[1] + sd * vo.w[1],
-                    q[2] + sd * vo.w[2],
-                ];
-                let ul = p[0] * vi.r[0] + p[1] * vi.r[1] + p[2] * vi.r[2];
-                let vl = p[0] * vi.t[0] + p[1] * vi.t[1] + p[2] * vi.t[2];
+                let a = sub(s.positions[s.triangles[f][0] as usize], vo.centre);
+                let sd = dot(nrm, sub(a, q)) / dot(nrm, vo.w);
+                let p = add(q, scale(vo.w, sd));
+                let (ul, vl) = (dot(p, vi.r), dot(p, vi.t));
                 // The light-buffer pixels whose centres surround the point (its 2 × 2 footprint):
                 // lit if the facet is found among them, so that a point near an edge shared with
                 // a neighbour is not taken for shadowed; the error stays on shadow boundaries.

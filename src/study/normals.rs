@@ -91,7 +91,7 @@ pub fn bin_rows(
     let mut horizontal = 0.0;
     for f in 0..s.facet_count() {
         let a = s.area_vector(f);
-        let len = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        let len = crate::vector::norm(a);
         if len == 0.0 {
             continue;
         }
@@ -163,7 +163,7 @@ pub fn projected_areas(s: &Surface, omega: [f64; 3], counted: &[bool]) -> Vec<f6
     (0..s.facet_count())
         .map(|f| {
             let a = s.area_vector(f);
-            let p = a[0] * omega[0] + a[1] * omega[1] + a[2] * omega[2];
+            let p = crate::vector::dot(a, omega);
             if counted[f] && p > 0.0 {
                 p
             } else {

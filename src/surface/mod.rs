@@ -109,14 +109,9 @@ impl Surface {
 
     /// The facet's area vector: normal × area (counter-clockwise ⇒ outward).
     pub fn area_vector(&self, i: usize) -> [f64; 3] {
+        use crate::vector::{cross, scale, sub};
         let [a, b, c] = self.corners(i);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        [
-            0.5 * (u[1] * v[2] - u[2] * v[1]),
-            0.5 * (u[2] * v[0] - u[0] * v[2]),
-            0.5 * (u[0] * v[1] - u[1] * v[0]),
-        ]
+        scale(cross(sub(b, a), sub(c, a)), 0.5)
     }
 
     /// Facets a run carries on with but a user should know of: (zero-area facets, facets that
