@@ -56,7 +56,7 @@ fn main() {
         let s = surface(n);
         let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
         for res in [1024u32, 4096, 16384] {
-            let runs: Vec<_> = (0..3).map(|_| r.measure(omega, res).unwrap()).collect();
+            let runs: Vec<_> = (0..3).map(|_| r.count(omega, res).unwrap()).collect();
             let px = (runs[0].view.grid.width as f64) * (runs[0].view.grid.height as f64);
             let rs = median(runs.iter().map(|c| c.render_seconds).collect());
             let cs = median(runs.iter().map(|c| c.count_seconds).collect());
@@ -92,7 +92,7 @@ fn main() {
                 r.set_count_mode(mode);
                 t.push(median(
                     (0..3)
-                        .map(|_| r.measure(omega, res).unwrap().count_seconds)
+                        .map(|_| r.count(omega, res).unwrap().count_seconds)
                         .collect(),
                 ));
             }
@@ -116,5 +116,5 @@ fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
     let px = r.view(omega, res).unwrap().grid;
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))
-        .bench_local(|| r.measure(omega, res).unwrap());
+        .bench_local(|| r.count(omega, res).unwrap());
 }

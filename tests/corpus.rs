@@ -53,7 +53,7 @@ fn every_corpus_case_holds_for_both_methods() {
                 "{} θ={t} φ={p}: exact {g} vs {want}",
                 c.name
             );
-            let counts = r.measure(omega, 1024).unwrap();
+            let counts = r.count(omega, 1024).unwrap();
             let gr = counts.visible_area() / counts.view.projected_area;
             let px = counts.view.grid.pixel * (1.0 + 1e-5);
             let l: f64 = v.visible_boundary.iter().sum();

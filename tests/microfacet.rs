@@ -198,7 +198,7 @@ fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
     let proj = projected_areas(&s, w.omega(), &counted);
     let mut worst = vec![];
     for res in [256, 2048] {
-        let c = r.measure(w.omega(), res).unwrap();
+        let c = r.count(w.omega(), res).unwrap();
         let vis: Vec<f64> = c
             .counts
             .iter()

@@ -63,7 +63,7 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
         ),
     ] {
         let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary).unwrap();
-        let (c, ids) = r.measure_with_ids(dir.omega(), 700).unwrap();
+        let (c, ids) = r.count_with_ids(dir.omega(), 700).unwrap();
         let g = c.view.grid;
         assert_eq!(ids.len(), (g.width * g.height) as usize);
         let mut recount = vec![0u32; s.facet_count()];
@@ -77,12 +77,12 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
             "{boundary:?}: GPU counts differ from the CPU recount"
         );
         assert!(c.counts.iter().any(|&k| k > 0));
-        let again = r.measure(dir.omega(), 700).unwrap();
+        let again = r.count(dir.omega(), 700).unwrap();
         assert_eq!(again.counts, c.counts, "{boundary:?}: two runs differ");
         // The per-pixel-atomic counter agrees with the run-length one.
         r.set_count_mode(facetvis::raster::CountMode::Pixels);
         assert_eq!(
-            r.measure(dir.omega(), 700).unwrap().counts,
+            r.count(dir.omega(), 700).unwrap().counts,
             c.counts,
             "{boundary:?}: counting modes differ"
         );
@@ -96,7 +96,7 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
         ] {
             r.set_count_mode(mode);
             assert_eq!(
-                r.measure(dir.omega(), 700).unwrap().counts,
+                r.count(dir.omega(), 700).unwrap().counts,
                 c.counts,
                 "{boundary:?} {mode:?}: counts split over bindings differ"
             );
@@ -120,7 +120,7 @@ fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f
         let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
         let mut errors = vec![];
         for res in [128u32, 256, 512, 1024, 2048] {
-            let c = r.measure(dir.omega(), res).unwrap();
+            let c = r.count(dir.omega(), res).unwrap();
             let proj = c.view.projected_area;
             assert!(
                 (proj - exact.projected_area).abs() <= 1e-9 * proj,
@@ -224,11 +224,11 @@ fn tiles_partition_the_image() {
     let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
     let dir = Direction::new(55.0, 35.0).unwrap().omega();
     let mut one = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
-    let whole = one.measure(dir, 1000).unwrap();
+    let whole = one.count(dir, 1000).unwrap();
     assert_eq!(whole.tiles, 1);
     let mut tiled = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
     tiled.set_tile_side(256);
-    let parts = tiled.measure(dir, 1000).unwrap();
+    let parts = tiled.count(dir, 1000).unwrap();
     assert!(parts.tiles >= 16, "{} tiles", parts.tiles);
     assert_eq!(parts.view.grid, whole.view.grid);
     // Each tile maps its own rectangle to NDC in f32: pixels whose centres lie within rounding of
@@ -252,7 +252,7 @@ fn resolutions_above_the_texture_limit_are_tiled() {
     let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
     let limit = gpu().limits.max_texture_dimension_2d;
     let res = limit + 500;
-    let c = r.measure([0.0, 0.0, 1.0], res).unwrap();
+    let c = r.count([0.0, 0.0, 1.0], res).unwrap();
     assert!(c.tiles > 1);
     assert!(c.view.grid.width > limit);
     let g1 = c.visible_area() / c.view.projected_area;
@@ -267,7 +267,7 @@ fn bad_resolutions_are_refused_before_any_work() {
     let s = surface("flat:n=2");
     let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
     for bad in [0, u32::MAX] {
-        let e = r.measure([0.0, 0.0, 1.0], bad).unwrap_err();
+        let e = r.count([0.0, 0.0, 1.0], bad).unwrap_err();
         assert_eq!(
             e,
             facetvis::Error::param(

@@ -190,7 +190,7 @@ fn raster_agrees_with_the_oracle_on_random_surfaces() {
             Direction::new(rng.random_range(0.0..85.0), rng.random_range(-180.0..180.0)).unwrap();
         let v = visible_areas(&s.positions, &s.triangles, d.omega(), &b).unwrap();
         let mut r = facetvis::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, b).unwrap();
-        let c = r.measure(d.omega(), 512).unwrap();
+        let c = r.count(d.omega(), 512).unwrap();
         let px = c.view.grid.pixel * (1.0 + 1e-5);
         let l: f64 = v.visible_boundary.iter().sum();
         let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();

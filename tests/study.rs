@@ -187,7 +187,7 @@ fn study_reports_errors_fit_and_target() {
         let mut ras =
             facetvis::raster::Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
         let c = ras
-            .measure(
+            .count(
                 Direction::new(r.theta_deg, r.phi_deg).unwrap().omega(),
                 r.resolution,
             )

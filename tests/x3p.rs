@@ -215,7 +215,7 @@ fn both_methods_measure_both_scans() {
                 // The raster within the bound its tests establish (tests/raster.rs): a pixel
                 // of side p is misassigned only where it meets a visible boundary.
                 let c = r
-                    .measure(Direction::new(t, p).unwrap().omega(), 1024)
+                    .count(Direction::new(t, p).unwrap().omega(), 1024)
                     .unwrap();
                 let px = c.view.grid.pixel;
                 let l: f64 = v.visible_boundary.iter().sum();

@@ -40,35 +40,7 @@ pub fn measure(
     let boundary = mode.resolve(s, surface_name)?;
     let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
     let t0 = Instant::now();
-    let c = r.measure(dir.omega(), resolution)?;
+    let c = r.count(dir.omega(), resolution)?;
     let seconds = t0.elapsed().as_secs_f64();
-    Ok(measurement(&c, gpu, dir, mode, resolution, seconds))
-}
-
-/// The measurement a set of counts gives.
-pub fn measurement(
-    c: &RasterCounts,
-    gpu: &Gpu,
-    dir: Direction,
-    mode: BoundaryMode,
-    resolution: u32,
-    seconds: f64,
-) -> Measurement {
-    let visible = c.visible_area();
-    let projected = c.view.projected_area;
-    Measurement {
-        method: crate::method::Method::Raster,
-        theta_deg: dir.theta_deg,
-        phi_deg: dir.phi_deg,
-        g1: (projected > 0.0).then(|| visible / projected),
-        visible_area: visible,
-        projected_area: projected,
-        seconds,
-        error_bound: None,
-        g1_bound: None,
-        resolution: Some(resolution),
-        adapter: Some(gpu.adapter_name.clone()),
-        boundary: mode.label(),
-        counted_facets: c.view.counted_front,
-    }
+    Ok(c.measurement(gpu, dir, mode, resolution, seconds))
 }

@@ -44,6 +44,34 @@ impl RasterCounts {
     pub fn visible_area(&self) -> f64 {
         self.counts.iter().map(|&c| c as f64).sum::<f64>() * self.view.grid.pixel_area()
     }
+
+    /// The G1 measurement these counts give (the denominator is the view's analytic one).
+    pub fn measurement(
+        &self,
+        gpu: &Gpu,
+        dir: crate::direction::Direction,
+        mode: crate::boundary::BoundaryMode,
+        resolution: u32,
+        seconds: f64,
+    ) -> crate::measurement::Measurement {
+        let visible = self.visible_area();
+        let projected = self.view.projected_area;
+        crate::measurement::Measurement {
+            method: crate::method::Method::Raster,
+            theta_deg: dir.theta_deg,
+            phi_deg: dir.phi_deg,
+            g1: (projected > 0.0).then(|| visible / projected),
+            visible_area: visible,
+            projected_area: projected,
+            seconds,
+            error_bound: None,
+            g1_bound: None,
+            resolution: Some(resolution),
+            adapter: Some(gpu.adapter_name.clone()),
+            boundary: mode.label(),
+            counted_facets: self.view.counted_front,
+        }
+    }
 }
 
 struct Targets {
@@ -303,23 +331,24 @@ impl<'g> Rasterizer<'g> {
 
     /// Measures one direction: per-facet pixel counts at resolution R (R² square pixels over the
     /// measured region, tiled past the texture limit).
-    pub fn measure(&mut self, omega: [f64; 3], resolution: u32) -> Result<RasterCounts> {
-        self.run(omega, resolution, false).map(|(c, _)| c)
+    pub fn count(&mut self, omega: [f64; 3], resolution: u32) -> Result<RasterCounts> {
+        self.render_and_count(omega, resolution, false)
+            .map(|(c, _)| c)
     }
 
-    /// As [`Rasterizer::measure`], and also reads back the whole ID image (rendered as one tile, so
+    /// As [`Rasterizer::count`], and also reads back the whole ID image (rendered as one tile, so
     /// up to the adapter's texture limit): for G2 and for checking the counts against a CPU recount.
-    pub fn measure_with_ids(
+    pub fn count_with_ids(
         &mut self,
         omega: [f64; 3],
         resolution: u32,
     ) -> Result<(RasterCounts, Vec<u32>)> {
-        let (c, ids) = self.run(omega, resolution, true)?;
+        let (c, ids) = self.render_and_count(omega, resolution, true)?;
         Ok((c, ids.expect("requested")))
     }
 
     /// One direction: bin, then per tile render and count, then read the counts back.
-    fn run(
+    fn render_and_count(
         &mut self,
         omega: [f64; 3],
         resolution: u32,

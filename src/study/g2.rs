@@ -143,8 +143,8 @@ pub fn raster(
     resolution: u32,
 ) -> Result<G2Row> {
     let t0 = std::time::Instant::now();
-    let (co, ids_o) = r.measure_with_ids(view.omega(), resolution)?;
-    let (ci, ids_i) = r.measure_with_ids(light.omega(), resolution)?;
+    let (co, ids_o) = r.count_with_ids(view.omega(), resolution)?;
+    let (ci, ids_i) = r.count_with_ids(light.omega(), resolution)?;
     let (go, gi) = (&co.view.grid, &ci.view.grid);
     let (vo, vi) = (&co.view, &ci.view);
     let normals: Vec<[f64; 3]> = (0..s.facet_count()).map(|f| s.area_vector(f)).collect();

@@ -267,7 +267,7 @@ pub fn run(
     let mut adapter_name = None;
     if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {
         let mut r = crate::raster::Rasterizer::new(gpu, &s.positions, &s.triangles, b)?;
-        let c = r.measure(dir.omega(), resolution)?;
+        let c = r.count(dir.omega(), resolution)?;
         let vis: Vec<f64> = c
             .counts
             .iter()

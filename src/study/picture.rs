@@ -68,7 +68,7 @@ pub fn measure(
         }
         Some(g) => {
             let mut ras = Rasterizer::new(g, &s.positions, &s.triangles, b)?;
-            let (c, ids) = ras.measure_with_ids(omega, r)?;
+            let (c, ids) = ras.count_with_ids(omega, r)?;
             let pa = c.view.grid.pixel_area();
             let visible: Vec<f64> = c.counts.iter().map(|&k| k as f64 * pa).collect();
             let projected = crate::study::normals::projected_areas(s, omega, &counted);

@@ -102,7 +102,7 @@ pub fn run(
         let Some(ge) = m.g1 else { continue };
         for &res in &cfg.resolutions {
             let t0 = std::time::Instant::now();
-            let c = r.measure(d.omega(), res)?;
+            let c = r.count(d.omega(), res)?;
             let secs = t0.elapsed().as_secs_f64();
             let gr = c.visible_area() / c.view.projected_area;
             rows.push(StudyRow {

@@ -110,9 +110,8 @@ pub fn run(
         }
         if let (Some(r), Some(g)) = (raster.as_mut(), gpu) {
             let t0 = std::time::Instant::now();
-            let c = r.measure(d.omega(), cfg.resolution)?;
-            let m = crate::raster::measurement(
-                &c,
+            let c = r.count(d.omega(), cfg.resolution)?;
+            let m = c.measurement(
                 g,
                 d,
                 cfg.boundary,
