@@ -39,10 +39,9 @@ impl MeshSlopes {
         let mut v = Vec::new();
         let mut total = 0.0;
         for i in (0..s.facet_count()).filter(|&i| counted[i]) {
-            let a = s.area_vector(i);
-            if a[2] > 0.0 {
-                v.push((-a[0] / a[2], -a[1] / a[2], a[2]));
-                total += a[2];
+            if let Some(g) = crate::surface::stats::facet_slope(s.area_vector(i)) {
+                total += g.2;
+                v.push(g);
             }
         }
         for e in &mut v {

@@ -91,24 +91,28 @@ pub fn slope_stats(s: &Surface) -> SlopeStats {
     slope_stats_where(s, |_| true)
 }
 
+/// The slopes of a facet's plane and its weight, from its area vector a: ∂z/∂x = −a_x/a_z,
+/// ∂z/∂y = −a_y/a_z, weight a_z (its horizontal area); `None` for a facet that does not face up.
+/// Every slope statistic (here and Smith's α) is built on this one definition.
+pub fn facet_slope(a: [f64; 3]) -> Option<(f64, f64, f64)> {
+    (a[2] > 0.0).then(|| (-a[0] / a[2], -a[1] / a[2], a[2]))
+}
+
 /// Slope statistics over the up-facing facets that `keep` accepts (those a boundary counts).
 pub fn slope_stats_where(s: &Surface, keep: impl Fn(usize) -> bool) -> SlopeStats {
     let (mut w, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     let mut skipped = 0;
     for i in (0..s.facet_count()).filter(|&i| keep(i)) {
-        let a = s.area_vector(i);
-        if a[2] <= 0.0 {
+        let Some((gx, gy, wi)) = facet_slope(s.area_vector(i)) else {
             skipped += 1;
             continue;
-        }
-        // Slopes of the facet's plane: ∂z/∂x = −n_x/n_z, ∂z/∂y = −n_y/n_z; weight = a_z.
-        let (gx, gy) = (-a[0] / a[2], -a[1] / a[2]);
-        w += a[2];
-        sx += a[2] * gx;
-        sy += a[2] * gy;
-        sxx += a[2] * gx * gx;
-        syy += a[2] * gy * gy;
-        sxy += a[2] * gx * gy;
+        };
+        w += wi;
+        sx += wi * gx;
+        sy += wi * gy;
+        sxx += wi * gx * gx;
+        syy += wi * gy * gy;
+        sxy += wi * gx * gy;
     }
     let d = if w > 0.0 { w } else { 1.0 };
     let (rx, ry) = ((sxx / d).sqrt(), (syy / d).sqrt());
