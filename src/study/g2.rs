@@ -265,20 +265,11 @@ pub fn run(
         progress.step();
     }
     progress.end();
-    let info = crate::study::provenance::RunInfo {
-        facetvis_version: crate::study::provenance::version(),
-        command: "g2".into(),
-        surface: crate::study::provenance::SurfaceInfo::new(name, s),
-        boundary: mode,
-        methods: methods.list(),
-        theta_deg: lights.iter().map(|d| d.theta_deg).collect(),
-        phi_deg: lights.iter().map(|d| d.phi_deg).collect(),
-        resolutions: if methods.raster {
-            vec![resolution]
-        } else {
-            vec![]
-        },
-        adapter: gpu.map(|g| g.adapter_name.clone()),
-    };
+    let info =
+        crate::study::provenance::RunInfo::new("g2", name, s, mode, methods, &[resolution], gpu)
+            .directions(
+                lights.iter().map(|d| d.theta_deg).collect(),
+                lights.iter().map(|d| d.phi_deg).collect(),
+            );
     Ok(G2Record { info, view, rows })
 }

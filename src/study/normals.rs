@@ -264,7 +264,6 @@ pub fn run(
         let (_, v) = crate::exact::measure(s, name, dir, mode)?;
         rows.extend(bin_rows(s, bins, Method::Exact, &v.visible, &v.projected));
     }
-    let mut adapter_name = None;
     if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {
         let mut r = crate::raster::Rasterizer::new(gpu, &s.positions, &s.triangles, b)?;
         let c = r.count(dir.omega(), resolution)?;
@@ -281,22 +280,16 @@ pub fn run(
             &vis,
             &projected_areas(s, dir.omega(), &counted),
         ));
-        adapter_name = Some(gpu.adapter_name.clone());
     }
-    let info = crate::study::provenance::RunInfo {
-        facetvis_version: crate::study::provenance::version(),
-        command: "normals".into(),
-        surface: crate::study::provenance::SurfaceInfo::new(name, s),
-        boundary: mode,
-        methods: methods.list(),
-        theta_deg: vec![dir.theta_deg],
-        phi_deg: vec![dir.phi_deg],
-        resolutions: if methods.raster {
-            vec![resolution]
-        } else {
-            vec![]
-        },
-        adapter: adapter_name,
-    };
+    let info = crate::study::provenance::RunInfo::new(
+        "normals",
+        name,
+        s,
+        mode,
+        methods,
+        &[resolution],
+        gpu,
+    )
+    .directions(vec![dir.theta_deg], vec![dir.phi_deg]);
     Ok(NormalsRecord { info, bins, rows })
 }

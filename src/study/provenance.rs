@@ -78,6 +78,46 @@ pub struct RunInfo {
     pub adapter: Option<String>,
 }
 
+impl RunInfo {
+    /// The record of a run of `command` on surface `name`, filled the same way by every
+    /// study: resolutions and adapter only where the raster ran. Directions are added with
+    /// [`RunInfo::directions`].
+    pub fn new(
+        command: &str,
+        name: &str,
+        s: &Surface,
+        boundary: BoundaryMode,
+        methods: crate::method::Methods,
+        resolutions: &[u32],
+        gpu: Option<&crate::raster::Gpu>,
+    ) -> RunInfo {
+        RunInfo {
+            facetvis_version: version(),
+            command: command.into(),
+            surface: SurfaceInfo::new(name, s),
+            boundary,
+            methods: methods.list(),
+            theta_deg: vec![],
+            phi_deg: vec![],
+            resolutions: if methods.raster {
+                resolutions.to_vec()
+            } else {
+                vec![]
+            },
+            adapter: gpu
+                .filter(|_| methods.raster)
+                .map(|g| g.adapter_name.clone()),
+        }
+    }
+
+    /// The θ and φ lists of the run.
+    pub fn directions(mut self, theta_deg: Vec<f64>, phi_deg: Vec<f64>) -> RunInfo {
+        self.theta_deg = theta_deg;
+        self.phi_deg = phi_deg;
+        self
+    }
+}
+
 pub fn version() -> String {
     env!("CARGO_PKG_VERSION").to_string()
 }

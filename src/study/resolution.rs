@@ -8,7 +8,7 @@ use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::directions;
 use crate::study::progress::Progress;
-use crate::study::provenance::{version, RunInfo, SurfaceInfo};
+use crate::study::provenance::RunInfo;
 use crate::study::Methods;
 use crate::surface::Surface;
 
@@ -121,17 +121,16 @@ pub fn run(
     }
     progress.end();
     let summary = summarize(&rows, &cfg.resolutions, cfg.target_error);
-    let info = RunInfo {
-        facetvis_version: version(),
-        command: "study".into(),
-        surface: SurfaceInfo::new(name, s),
-        boundary: cfg.boundary,
-        methods: Methods::BOTH.list(),
-        theta_deg: cfg.thetas.clone(),
-        phi_deg: cfg.phis.clone(),
-        resolutions: cfg.resolutions.clone(),
-        adapter: Some(gpu.adapter_name.clone()),
-    };
+    let info = RunInfo::new(
+        "study",
+        name,
+        s,
+        cfg.boundary,
+        Methods::BOTH,
+        &cfg.resolutions,
+        Some(gpu),
+    )
+    .directions(cfg.thetas.clone(), cfg.phis.clone());
     Ok(StudyRecord {
         info,
         summary,

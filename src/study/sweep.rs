@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::{directions, Shard};
 use crate::study::progress::Progress;
-use crate::study::provenance::{version, RunInfo, SurfaceInfo};
+use crate::study::provenance::RunInfo;
 use crate::study::smith::{MeshSlopes, SmithG1};
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
@@ -131,21 +131,16 @@ pub fn run(
         progress.step();
     }
     progress.end();
-    let info = RunInfo {
-        facetvis_version: version(),
-        command: "sweep".into(),
-        surface: SurfaceInfo::new(name, s),
-        boundary: cfg.boundary,
-        methods: cfg.methods.list(),
-        theta_deg: cfg.thetas.clone(),
-        phi_deg: cfg.phis.clone(),
-        resolutions: if cfg.methods.raster {
-            vec![cfg.resolution]
-        } else {
-            vec![]
-        },
-        adapter: gpu.map(|g| g.adapter_name.clone()),
-    };
+    let info = RunInfo::new(
+        "sweep",
+        name,
+        s,
+        cfg.boundary,
+        cfg.methods,
+        &[cfg.resolution],
+        gpu,
+    )
+    .directions(cfg.thetas.clone(), cfg.phis.clone());
     Ok(SweepRecord {
         info,
         shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard),
