@@ -15,7 +15,7 @@
 //! theta = "0:80:10"
 //! phi = "0,45"
 //! method = "both"                       # exact | raster | both
-//! resolution = 1024
+//! resolution = 1024                     # or target_error = 1e-3: picked by a measured model
 //! boundary = "periodic"                 # none | periodic | window
 //! window = 0.5                          # the fraction, with boundary = "window"
 //!
@@ -68,6 +68,8 @@ pub struct SweepJob {
     pub method: String,
     #[serde(default = "res")]
     pub resolution: u32,
+    /// Pick the raster's resolution for this error instead (a model measured on the surface).
+    pub target_error: Option<f64>,
     #[serde(default)]
     pub boundary: Option<String>,
     pub window: Option<f64>,
@@ -222,6 +224,7 @@ fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
         phis: parse_angles(Param::Phis, &job.phi)?,
         methods: methods(&job.method)?,
         resolution: job.resolution,
+        target_error: job.target_error,
         boundary: boundary(&job.boundary, job.window)?,
         shard: Shard::WHOLE,
     })
@@ -332,7 +335,10 @@ fn same_sweep(r: &SweepRecord, c: &SweepConfig) -> bool {
         && r.info.phi_deg == c.phis
         && r.info.methods == c.methods.list()
         && r.info.boundary == c.boundary
-        && (!c.methods.raster || r.info.resolutions == vec![c.resolution])
+        && r.error_model.as_ref().map(|m| m.target_error) == c.target_error
+        && (!c.methods.raster
+            || c.target_error.is_some()
+            || r.info.resolutions == vec![c.resolution])
 }
 
 fn read_record<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {

@@ -41,6 +41,7 @@ pub fn measure(
         error_bound: Some(v.error_bound),
         g1_bound: v.g1_bound(),
         resolution: None,
+        predicted_error: None,
         adapter: None,
         boundary: mode.label(),
         counted_facets: v.counted.iter().filter(|&&c| c).count(),

@@ -24,6 +24,10 @@ pub struct Measurement {
     /// Raster method: the ID buffer's side in pixels.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resolution: Option<u32>,
+    /// Raster method with a target error: the error the measured model predicts at this
+    /// resolution.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub predicted_error: Option<f64>,
     /// Raster method: the adapter used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adapter: Option<String>,

@@ -51,7 +51,13 @@ fn code(p: &Path) -> String {
 /// The top-level module a file of `src/` belongs to.
 fn module_of(p: &Path) -> String {
     let rel = p.strip_prefix(root().join("src")).unwrap();
-    let first = rel.components().next().unwrap().as_os_str().to_str().unwrap();
+    let first = rel
+        .components()
+        .next()
+        .unwrap()
+        .as_os_str()
+        .to_str()
+        .unwrap();
     first.trim_end_matches(".rs").to_string()
 }
 
@@ -126,7 +132,11 @@ fn the_oracle_knows_nothing_of_wgpu_or_the_main_crate() {
 fn shaders_holds_wgsl_only() {
     for e in std::fs::read_dir(root().join("shaders")).unwrap().flatten() {
         let p = e.path();
-        assert_eq!(p.extension().and_then(|x| x.to_str()), Some("wgsl"), "{p:?}");
+        assert_eq!(
+            p.extension().and_then(|x| x.to_str()),
+            Some("wgsl"),
+            "{p:?}"
+        );
     }
 }
 

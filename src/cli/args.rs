@@ -65,6 +65,10 @@ pub struct InfoArgs {
 /// The arguments of `facetvis masking`.
 #[derive(Args, Debug)]
 pub struct MaskingArgs {
+    /// Raster: pick the resolution whose error, by a model measured now against the exact
+    /// method, is at most E (instead of --resolution).
+    #[arg(long, value_name = "E", conflicts_with = "resolution")]
+    pub target_error: Option<f64>,
     #[command(flatten)]
     pub surface: SurfaceArgs,
     #[command(flatten)]
@@ -83,6 +87,10 @@ pub struct MaskingArgs {
 /// The arguments of `facetvis sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
+    /// Raster: pick the resolution whose error, by a model measured now against the exact
+    /// method on three of the directions, is at most E (instead of --resolution).
+    #[arg(long, value_name = "E", conflicts_with = "resolution")]
+    pub target_error: Option<f64>,
     #[command(flatten)]
     pub surface: SurfaceArgs,
     #[command(flatten)]

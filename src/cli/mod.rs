@@ -55,18 +55,35 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         raster,
         boundary,
         json,
+        target_error,
     } = a;
     let dir = direction.direction()?;
     let mode = boundary.mode()?;
     let s = surface.load()?;
+    let mut rows = vec![];
     if matches!(method, Method::Exact | Method::Both) {
-        let (m, _) = crate::exact::measure(&s, surface.name(), dir, mode)?;
-        print_measurement(out, &m, json).map_err(io)?;
+        rows.push(crate::exact::measure(&s, surface.name(), dir, mode)?.0);
     }
     if matches!(method, Method::Raster | Method::Both) {
         let gpu = raster.device.acquire(true)?.expect("acquired");
-        let m = crate::raster::measure(&gpu, &s, surface.name(), dir, mode, raster.resolution)?;
-        print_measurement(out, &m, json).map_err(io)?;
+        let model = match target_error {
+            Some(e) => Some(crate::study::error_model::fit(
+                &s,
+                surface.name(),
+                e,
+                &[dir],
+                mode,
+                &gpu,
+            )?),
+            None => None,
+        };
+        let res = model.as_ref().map_or(raster.resolution, |m| m.resolution);
+        let mut m = crate::raster::measure(&gpu, &s, surface.name(), dir, mode, res)?;
+        m.predicted_error = model.map(|m| m.predicted_error);
+        rows.push(m);
+    }
+    for m in &rows {
+        print_measurement(out, m, json).map_err(io)?;
     }
     Ok(())
 }
@@ -80,6 +97,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         boundary,
         out: dir,
         shard,
+        target_error,
     } = a;
     let s = surface.load()?;
     let cfg = crate::study::sweep::SweepConfig {
@@ -87,6 +105,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         phis: grid.phis()?,
         methods: method.methods(),
         resolution: raster.resolution,
+        target_error,
         boundary: boundary.mode()?,
         shard: match shard {
             Some(s) => crate::study::grid::Shard::parse(&s)?,

@@ -67,6 +67,7 @@ impl RasterCounts {
             error_bound: None,
             g1_bound: None,
             resolution: Some(resolution),
+            predicted_error: None,
             adapter: Some(gpu.adapter_name.clone()),
             boundary: mode.label(),
             counted_facets: self.view.counted_front,

@@ -243,7 +243,12 @@ pub fn measurement_line(m: &crate::measurement::Measurement) -> String {
         });
     let extra = match (m.error_bound, m.resolution) {
         (Some(b), _) => format!("bound {b:.2e}"),
-        (_, Some(r)) => format!("{r}² on {}", m.adapter.as_deref().unwrap_or("?")),
+        (_, Some(r)) => format!(
+            "{r}² on {}{}",
+            m.adapter.as_deref().unwrap_or("?"),
+            m.predicted_error
+                .map_or(String::new(), |e| format!(" (predicted |ΔG1| {e:.1e})"))
+        ),
         _ => String::new(),
     };
     format!(

@@ -71,13 +71,7 @@ impl StudyConfig {
             ));
         }
         if let Some(e) = self.target_error {
-            if !(e > 0.0 && e.is_finite()) {
-                return Err(Error::param(
-                    Param::TargetError,
-                    e,
-                    "must be a positive number",
-                ));
-            }
+            crate::study::error_model::check_target(e)?;
         }
         Ok(())
     }

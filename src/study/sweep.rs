@@ -4,8 +4,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
-use crate::error::{Error, Result};
+use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
+use crate::study::error_model::{fit, ErrorModel};
 use crate::study::grid::{directions, Shard};
 use crate::study::progress::Progress;
 use crate::study::provenance::RunInfo;
@@ -19,7 +20,9 @@ pub struct SweepConfig {
     pub thetas: Vec<f64>,
     pub phis: Vec<f64>,
     pub methods: Methods,
+    /// The raster's resolution, or with `target_error` the one its measured error model picks.
     pub resolution: u32,
+    pub target_error: Option<f64>,
     pub boundary: BoundaryMode,
     pub shard: Shard,
 }
@@ -37,6 +40,9 @@ pub struct SweepRow {
     pub projected_area: f64,
     pub error_bound: Option<f64>,
     pub resolution: Option<u32>,
+    /// Raster with a target error: the error the measured model predicts at this resolution.
+    #[serde(default)]
+    pub predicted_error: Option<f64>,
     pub seconds: f64,
     pub smith_mesh: f64,
     pub smith_beckmann: f64,
@@ -50,6 +56,9 @@ pub struct SweepRecord {
     pub info: RunInfo,
     /// The shard this record holds, or `None` for a whole sweep.
     pub shard: Option<Shard>,
+    /// With a target error: the measured error model and the resolution it chose.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_model: Option<ErrorModel>,
     pub rows: Vec<SweepRow>,
 }
 
@@ -65,6 +74,19 @@ pub fn run(
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
+    let model = match (cfg.target_error, gpu) {
+        (Some(e), Some(g)) => Some(fit(s, name, e, &dirs, cfg.boundary, g)?),
+        (Some(_), None) => {
+            return Err(Error::param(
+                Param::TargetError,
+                "",
+                "picks the raster's resolution; the run has no raster method",
+            ))
+        }
+        _ => None,
+    };
+    let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
+    let predicted = model.as_ref().map(|m| m.predicted_error);
     let mut raster = match gpu {
         Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
         None => None,
@@ -90,6 +112,7 @@ pub fn run(
             projected_area: proj,
             error_bound: bound,
             resolution: res,
+            predicted_error: res.and(predicted),
             seconds: secs,
             smith_mesh: sm.mesh,
             smith_beckmann: sm.beckmann,
@@ -110,21 +133,15 @@ pub fn run(
         }
         if let (Some(r), Some(g)) = (raster.as_mut(), gpu) {
             let t0 = std::time::Instant::now();
-            let c = r.count(d.omega(), cfg.resolution)?;
-            let m = c.measurement(
-                g,
-                d,
-                cfg.boundary,
-                cfg.resolution,
-                t0.elapsed().as_secs_f64(),
-            );
+            let c = r.count(d.omega(), resolution)?;
+            let m = c.measurement(g, d, cfg.boundary, resolution, t0.elapsed().as_secs_f64());
             rows.push(row(
                 Method::Raster,
                 m.g1,
                 m.visible_area,
                 m.projected_area,
                 None,
-                Some(cfg.resolution),
+                Some(resolution),
                 m.seconds,
             ));
         }
@@ -137,13 +154,14 @@ pub fn run(
         s,
         cfg.boundary,
         cfg.methods,
-        &[cfg.resolution],
+        &[resolution],
         gpu,
     )
     .directions(cfg.thetas.clone(), cfg.phis.clone());
     Ok(SweepRecord {
         info,
         shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard),
+        error_model: model,
         rows,
     })
 }
@@ -214,6 +232,7 @@ pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
     Ok(SweepRecord {
         info: first.info,
         shard: None,
+        error_model: first.error_model,
         rows,
     })
 }
