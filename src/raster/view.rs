@@ -6,6 +6,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::vector::dot;
+use rayon::prelude::*;
 
 /// Largest effective resolution accepted: (2^17)² pixels, far past the 65536² that tiling must reach.
 pub const MAX_RESOLUTION: u32 = 1 << 17;
@@ -98,34 +99,19 @@ impl View {
             let d = crate::vector::sub(p, centre);
             [dot(d, r), dot(d, t), dot(d, w)]
         };
-        let screen: Vec<[f64; 3]> = positions.iter().map(|&p| proj(p)).collect();
+        let screen: Vec<[f64; 3]> = positions.par_iter().map(|&p| proj(p)).collect();
+        // Facets in parallel, in fixed chunks reduced in order: the same sums on any number
+        // of threads.
         let mut front = vec![false; triangles.len()];
-        let mut projected_area = 0.0;
-        let mut counted_front = 0;
-        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-        let (mut wlo, mut whi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (f, tri) in triangles.iter().enumerate() {
-            let [a, b, c] = tri.map(|k| screen[k as usize]);
-            let twice = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-            if twice <= 0.0 {
-                continue;
-            }
-            front[f] = true;
-            counted_front += counted[f] as usize;
-            for p in [a, b, c] {
-                wlo = wlo.min(p[2]);
-                whi = whi.max(p[2]);
-            }
-            if counted[f] {
-                projected_area += 0.5 * twice;
-                for p in [a, b, c] {
-                    for k in 0..2 {
-                        lo[k] = lo[k].min(p[k]);
-                        hi[k] = hi[k].max(p[k]);
-                    }
-                }
-            }
-        }
+        let parts: Vec<Sums> = front
+            .par_chunks_mut(CHUNK)
+            .zip(triangles.par_chunks(CHUNK))
+            .zip(counted.par_chunks(CHUNK))
+            .map(|((fr, tris), cnt)| Sums::of(&screen, tris, cnt, fr))
+            .collect();
+        let all = parts.into_iter().fold(Sums::EMPTY, Sums::then);
+        let (projected_area, counted_front) = (all.projected_area, all.counted_front);
+        let (lo, hi, mut wlo, mut whi) = (all.lo, all.hi, all.wlo, all.whi);
         let mut shifts = vec![[0.0, 0.0]];
         if projected_area == 0.0 {
             // Nothing counted faces the viewer: a 1 × 1 grid, nothing to draw.
@@ -285,6 +271,71 @@ impl View {
             s[0] * self.r[0] + s[1] * self.r[1],
             s[0] * self.t[0] + s[1] * self.t[1],
         ]
+    }
+}
+
+/// Facets per parallel chunk of [`View::new`].
+const CHUNK: usize = 1 << 14;
+
+/// What the facets of one chunk add to a view: projected area and number of the counted
+/// front-facing ones, their screen box, and the depth range of all front-facing ones.
+struct Sums {
+    projected_area: f64,
+    counted_front: usize,
+    lo: [f64; 2],
+    hi: [f64; 2],
+    wlo: f64,
+    whi: f64,
+}
+
+impl Sums {
+    const EMPTY: Sums = Sums {
+        projected_area: 0.0,
+        counted_front: 0,
+        lo: [f64::INFINITY; 2],
+        hi: [f64::NEG_INFINITY; 2],
+        wlo: f64::INFINITY,
+        whi: f64::NEG_INFINITY,
+    };
+
+    /// A chunk's facets: marks the front-facing ones (doubled screen area > 0) in `front`.
+    fn of(screen: &[[f64; 3]], tris: &[[u32; 3]], counted: &[bool], front: &mut [bool]) -> Sums {
+        let mut s = Sums::EMPTY;
+        for (f, tri) in tris.iter().enumerate() {
+            let [a, b, c] = tri.map(|k| screen[k as usize]);
+            let twice = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            if twice <= 0.0 {
+                continue;
+            }
+            front[f] = true;
+            s.counted_front += counted[f] as usize;
+            for p in [a, b, c] {
+                s.wlo = s.wlo.min(p[2]);
+                s.whi = s.whi.max(p[2]);
+            }
+            if counted[f] {
+                s.projected_area += 0.5 * twice;
+                for p in [a, b, c] {
+                    for k in 0..2 {
+                        s.lo[k] = s.lo[k].min(p[k]);
+                        s.hi[k] = s.hi[k].max(p[k]);
+                    }
+                }
+            }
+        }
+        s
+    }
+
+    /// This chunk's sums followed by the next chunk's.
+    fn then(self, o: Sums) -> Sums {
+        Sums {
+            projected_area: self.projected_area + o.projected_area,
+            counted_front: self.counted_front + o.counted_front,
+            lo: [self.lo[0].min(o.lo[0]), self.lo[1].min(o.lo[1])],
+            hi: [self.hi[0].max(o.hi[0]), self.hi[1].max(o.hi[1])],
+            wlo: self.wlo.min(o.wlo),
+            whi: self.whi.max(o.whi),
+        }
     }
 }
 
