@@ -118,19 +118,36 @@ impl Surface {
     /// repeat another's three positions). Zero-area facets have no projected area from any
     /// direction; a repeated facet overlaps its twin coplanarly, and the lower index is in front.
     pub fn degenerate_facets(&self) -> (usize, usize) {
-        let mut zero = 0;
-        let mut seen = std::collections::HashSet::with_capacity(self.facet_count());
+        use rayon::prelude::*;
+        use std::hash::{Hash, Hasher};
+        let n = self.facet_count();
+        // A facet's key: its three positions, bit for bit, in sorted order.
+        let key = |i: usize| {
+            let mut k = self.corners(i).map(|p| p.map(f64::to_bits));
+            k.sort_unstable();
+            k
+        };
+        let zero = (0..n)
+            .into_par_iter()
+            .filter(|&i| self.area_vector(i) == [0.0; 3])
+            .count();
+        // Repeats by sorting 16-byte (hash, facet) pairs, not by a set of 72-byte keys: the
+        // check runs on every load, and a set cost ~90 bytes per facet at the load's peak.
+        let mut hashed: Vec<(u64, u32)> = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                key(i).hash(&mut h);
+                (h.finish(), i as u32)
+            })
+            .collect();
+        hashed.par_sort_unstable();
         let mut dup = 0;
-        for i in 0..self.facet_count() {
-            let a = self.area_vector(i);
-            if a == [0.0; 3] {
-                zero += 1;
-            }
-            let mut key = self.corners(i).map(|p| p.map(f64::to_bits));
-            key.sort_unstable();
-            if !seen.insert(key) {
-                dup += 1;
-            }
+        for group in hashed.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1) {
+            let mut keys: Vec<[[u64; 3]; 3]> = group.iter().map(|g| key(g.1 as usize)).collect();
+            keys.sort_unstable();
+            keys.dedup();
+            dup += group.len() - keys.len();
         }
         (zero, dup)
     }
@@ -161,5 +178,33 @@ impl Surface {
             None => (hi[0] - lo[0]) * (hi[1] - lo[1]),
         };
         (xy - cell).abs() <= 1e-9 * cell
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_area_and_repeated_facets_are_counted_whatever_the_vertex_order() {
+        let positions = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [1.0, 1.0, 0.5],
+            [2.0, 0.0, 0.0],
+            // A second vertex at the same position as vertex 1: a repeat by position.
+            [1.0, 0.0, 0.0],
+        ];
+        let triangles = vec![
+            [0, 1, 2],
+            [1, 2, 0], // the same facet, rotated
+            [0, 5, 2], // the same positions through another vertex
+            [1, 3, 2],
+            [0, 1, 4], // collinear: zero area
+            [2, 1, 3], // the reverse of [1, 3, 2]: same positions
+        ];
+        let s = Surface::new("test", positions, triangles, None).unwrap();
+        assert_eq!(s.degenerate_facets(), (1, 3));
     }
 }
