@@ -1,5 +1,7 @@
 // ID buffer: every front-facing facet writes (its id + 1) where it is nearest; 0 = nothing
-// counted (background, periodic copies, facets outside the window). Depth32Float with Less.
+// (background, periodic copies). Depth32Float with Less. Facet f's corners are vertices 3f,
+// 3f + 1, 3f + 2, so its id is the vertex index / 3; facets a window does not count keep their
+// ids here (they occlude) and are left out when the counts are read.
 //
 // ndc = M · (p + shift, 1): M's rows map a position (relative to the surface centre) to the
 // tile's NDC x, y and to depth 0 (nearest) .. 1 (farthest), so the orthographic view along ω
@@ -15,8 +17,7 @@ struct View {
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
-    // Facet id + 1, or 0 for a facet that is not counted. Flat: one per facet.
-    @location(1) id: u32,
+    @builtin(vertex_index) index: u32,
     // Per instance: the periodic copy's xy shift, and whether its ids count (base copy only).
     @location(2) shift: vec2<f32>,
     @location(3) original: u32,
@@ -32,7 +33,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let p = vec4<f32>(v.position + vec3<f32>(v.shift, 0.0), 1.0);
     var out: VertexOut;
     out.clip = vec4<f32>(dot(view.row_x, p), dot(view.row_y, p), dot(view.row_z, p), 1.0);
-    out.id = select(0u, v.id, v.original != 0u);
+    out.id = select(0u, v.index / 3u + 1u, v.original != 0u);
     return out;
 }
 

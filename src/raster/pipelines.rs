@@ -4,13 +4,12 @@
 
 use crate::raster::shaders;
 
-/// One ID-buffer vertex: a facet corner relative to the mesh centre, and the facet's id + 1
-/// (0 for a facet outside the boundary's window).
+/// One ID-buffer vertex: a facet corner relative to the mesh centre. Facet f's corners are
+/// vertices 3f, 3f + 1, 3f + 2, so the vertex index names the facet.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
     pub position: [f32; 3],
-    pub id: u32,
 }
 
 /// One copy of the mesh: its screen shift, and whether its pixels count.
@@ -91,7 +90,7 @@ fn ids_pipeline(
         Some(wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3],
         }),
         Some(wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Instance>() as u64,

@@ -86,8 +86,8 @@ struct Targets {
 pub struct Rasterizer<'g> {
     gpu: &'g Gpu,
     pipelines: &'g Pipelines,
-    positions: Vec<[f64; 3]>,
-    triangles: Vec<[u32; 3]>,
+    positions: &'g [[f64; 3]],
+    triangles: &'g [[u32; 3]],
     counted: Vec<bool>,
     boundary: Boundary,
     centre: [f64; 3],
@@ -112,38 +112,42 @@ fn default_count_span(gpu: &Gpu) -> u64 {
     (span / align * align).max(align)
 }
 
-/// Three vertices per facet, relative to `centre`, carrying the facet's id + 1 where the facet
-/// counts and 0 where it only occludes.
+/// Three vertices per facet of `triangles`, relative to `centre` and in f32 (built in
+/// parallel). The facet's id is not stored: the vertex shader reads it from the vertex index
+/// (facet f's corners are 3f, 3f + 1, 3f + 2).
 pub fn facet_vertices(
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
-    counted: &[bool],
     centre: [f64; 3],
 ) -> Vec<Vertex> {
-    let mut verts = Vec::with_capacity(3 * triangles.len());
-    for (f, t) in triangles.iter().enumerate() {
-        let id = if counted[f] { f as u32 + 1 } else { 0 };
-        for &k in t {
-            let p = positions[k as usize];
-            verts.push(Vertex {
-                position: [
-                    (p[0] - centre[0]) as f32,
-                    (p[1] - centre[1]) as f32,
-                    (p[2] - centre[2]) as f32,
-                ],
-                id,
-            });
-        }
-    }
-    verts
+    use rayon::prelude::*;
+    triangles
+        .par_iter()
+        .flat_map_iter(|t| {
+            t.map(|k| {
+                let p = positions[k as usize];
+                Vertex {
+                    position: [
+                        (p[0] - centre[0]) as f32,
+                        (p[1] - centre[1]) as f32,
+                        (p[2] - centre[2]) as f32,
+                    ],
+                }
+            })
+        })
+        .collect()
 }
 
+/// Facets per piece of the vertex upload: the host holds one piece at a time.
+const UPLOAD_FACETS: usize = 1 << 18;
+
 impl<'g> Rasterizer<'g> {
-    /// Uploads the mesh once (see [`facet_vertices`]); the programs are the device's.
+    /// Uploads the mesh once, piece by piece into the mapped vertex buffer (see
+    /// [`facet_vertices`]), and borrows it for the views; the programs are the device's.
     pub fn new(
         gpu: &'g Gpu,
-        positions: &[[f64; 3]],
-        triangles: &[[u32; 3]],
+        positions: &'g [[f64; 3]],
+        triangles: &'g [[u32; 3]],
         boundary: Boundary,
     ) -> Result<Rasterizer<'g>> {
         let n = triangles.len();
@@ -152,15 +156,30 @@ impl<'g> Rasterizer<'g> {
         check_sizes(gpu, n, counts_bytes, vbytes)?;
         let centre = facetvis_oracle::bounds_centre(positions);
         let counted = boundary.counted(positions, triangles);
-        let verts = facet_vertices(positions, triangles, &counted, centre);
         let device = &gpu.device;
-        use wgpu::util::DeviceExt;
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("facet vertices"),
-            contents: bytemuck::cast_slice(&verts),
+            size: vbytes.max(16),
             usage: wgpu::BufferUsages::VERTEX,
+            mapped_at_creation: true,
         });
-        drop(verts);
+        {
+            let mut mapped = vertices.slice(..).get_mapped_range_mut().map_err(|e| {
+                Error::new(
+                    &gpu.adapter_name,
+                    format!("cannot map the vertex buffer ({e})"),
+                )
+            })?;
+            let stride = 3 * std::mem::size_of::<Vertex>();
+            for (k, piece) in triangles.chunks(UPLOAD_FACETS).enumerate() {
+                let v = facet_vertices(positions, piece, centre);
+                let at = k * UPLOAD_FACETS * stride;
+                mapped
+                    .slice(at..at + piece.len() * stride)
+                    .copy_from_slice(bytemuck::cast_slice(&v));
+            }
+        }
+        vertices.unmap();
         let buffer = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -190,8 +209,8 @@ impl<'g> Rasterizer<'g> {
         Ok(Rasterizer {
             gpu,
             pipelines,
-            positions: positions.to_vec(),
-            triangles: triangles.to_vec(),
+            positions,
+            triangles,
             counted,
             boundary,
             centre,
@@ -212,8 +231,8 @@ impl<'g> Rasterizer<'g> {
     /// The view for a direction (CPU only).
     pub fn view(&self, omega: [f64; 3], resolution: u32) -> Result<View> {
         View::new(
-            &self.positions,
-            &self.triangles,
+            self.positions,
+            self.triangles,
             &self.counted,
             self.centre,
             omega,
@@ -345,7 +364,13 @@ impl<'g> Rasterizer<'g> {
         resolution: u32,
     ) -> Result<(RasterCounts, Vec<u32>)> {
         let (c, ids) = self.render_and_count(omega, resolution, true)?;
-        Ok((c, ids.expect("requested")))
+        let mut ids = ids.expect("requested");
+        for id in ids.iter_mut().filter(|id| **id != 0) {
+            if !self.counted[*id as usize - 1] {
+                *id = 0;
+            }
+        }
+        Ok((c, ids))
     }
 
     /// One direction: bin, then per tile render and count, then read the counts back.
@@ -359,7 +384,7 @@ impl<'g> Rasterizer<'g> {
         let tiles = self.tiles_of(&view, resolution, want_ids)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-        let bins = bin_facets(&view, &self.triangles, &rects);
+        let bins = bin_facets(&view, self.triangles, &rects);
         self.upload_draws(&view, &bins);
         let mut render_seconds = t_bin.elapsed().as_secs_f64();
         let mut count_seconds = 0.0;
@@ -380,7 +405,13 @@ impl<'g> Rasterizer<'g> {
             }
         }
         let t2 = Instant::now();
-        let counts = self.read_counts()?;
+        let mut counts = self.read_counts()?;
+        // Facets a window does not count drew their ids (they occlude); they own no pixels.
+        for (c, &k) in counts.iter_mut().zip(&self.counted) {
+            if !k {
+                *c = 0;
+            }
+        }
         let readback_seconds = t2.elapsed().as_secs_f64();
         let c = RasterCounts {
             counts,
