@@ -9,63 +9,110 @@ use rayon::prelude::*;
 
 use crate::raster::view::View;
 
-/// The draw lists of one direction.
+/// The draw lists of one direction; the index list itself is handed to a writer as it is
+/// made, piece by piece, so that it never exists twice.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Bins {
-    /// Vertex indices, three per drawn facet (facet f's corners are 3f, 3f+1, 3f+2).
-    pub indices: Vec<u32>,
-    /// Per tile, its draws: (copy, range of `indices`), empty ranges left out.
+    /// Length of the index list (three indices per drawn facet; facet f's corners are 3f,
+    /// 3f + 1, 3f + 2).
+    pub len: usize,
+    /// Per tile, its draws: (copy, range of the index list), empty ranges left out.
     pub draws: Vec<Vec<(u32, Range<u32>)>>,
 }
 
 /// Facets per parallel chunk.
 const CHUNK: usize = 1 << 15;
 
+/// Chunks made at once before their pieces are written (bounds what the host holds).
+const BATCH: usize = 16;
+
+/// Where the index list goes: told its length first, then given it in pieces.
+pub trait IndexSink {
+    fn reserve(&mut self, len: usize);
+    /// A piece of the list at position `at` (in indices); each position comes exactly once.
+    fn write(&mut self, at: usize, piece: &[u32]);
+}
+
 /// Bins the facets of `view` into the tiles whose screen rectangles are `rects`
-/// ([u0, v0, u1, v1] each) for every copy in `view.shifts`.
-pub fn bin_facets(view: &View, triangles: &[[u32; 3]], rects: &[[f64; 4]]) -> Bins {
+/// ([u0, v0, u1, v1] each) for every copy in `view.shifts`, bucket by bucket (tile-major,
+/// then copy) and in facet order within a bucket, handing the index list to `sink`.
+pub fn bin_facets(
+    view: &View,
+    triangles: &[[u32; 3]],
+    rects: &[[f64; 4]],
+    sink: &mut dyn IndexSink,
+) -> Bins {
     let mut bins = Bins {
-        indices: Vec::new(),
+        len: 0,
         draws: vec![Vec::new(); rects.len()],
     };
     if view.projected_area <= 0.0 {
+        sink.reserve(0);
         return bins;
     }
     let offsets: Vec<[f64; 2]> = view.shifts.iter().map(|s| view.shift_offset(*s)).collect();
     let buckets = rects.len() * offsets.len();
-    // Chunks of facets in parallel, each filling every (tile, copy) bucket in facet order;
-    // concatenated chunk by chunk, so each draw is in facet order.
-    let parts: Vec<Vec<Vec<u32>>> = (0..triangles.len())
-        .collect::<Vec<_>>()
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            let mut out = vec![Vec::new(); buckets];
-            for &f in chunk {
-                if !view.front[f] {
-                    continue;
-                }
-                let b = view.facet_box(triangles[f]);
-                for (ti, r) in rects.iter().enumerate() {
-                    for (s, o) in offsets.iter().enumerate() {
-                        if meets(b, *o, r) {
-                            let v = 3 * f as u32;
-                            out[ti * offsets.len() + s].extend_from_slice(&[v, v + 1, v + 2]);
-                        }
-                    }
+    let chunks: Vec<&[[u32; 3]]> = triangles.chunks(CHUNK).collect();
+    // Which buckets facet f goes to.
+    let each = |f: usize, out: &mut dyn FnMut(usize)| {
+        if !view.front[f] {
+            return;
+        }
+        let b = view.facet_box(triangles[f]);
+        for (ti, r) in rects.iter().enumerate() {
+            for (s, o) in offsets.iter().enumerate() {
+                if meets(b, *o, r) {
+                    out(ti * offsets.len() + s);
                 }
             }
-            out
+        }
+    };
+    // Pass 1: facets per chunk and bucket.
+    let counts: Vec<Vec<u32>> = (0..chunks.len())
+        .into_par_iter()
+        .map(|c| {
+            let mut n = vec![0u32; buckets];
+            for f in c * CHUNK..c * CHUNK + chunks[c].len() {
+                each(f, &mut |k| n[k] += 1);
+            }
+            n
         })
         .collect();
-    for ti in 0..rects.len() {
-        for s in 0..offsets.len() {
-            let start = bins.indices.len() as u32;
-            for p in &parts {
-                bins.indices.extend_from_slice(&p[ti * offsets.len() + s]);
-            }
-            let end = bins.indices.len() as u32;
-            if end > start {
-                bins.draws[ti].push((s as u32, start..end));
+    // Where each (chunk, bucket) piece starts, in indices: buckets in order, chunks within.
+    let mut at = vec![vec![0usize; buckets]; chunks.len()];
+    let mut next = 0usize;
+    for k in 0..buckets {
+        let start = next;
+        for c in 0..chunks.len() {
+            at[c][k] = next;
+            next += 3 * counts[c][k] as usize;
+        }
+        if next > start {
+            let (ti, s) = (k / offsets.len(), k % offsets.len());
+            bins.draws[ti].push((s as u32, start as u32..next as u32));
+        }
+    }
+    bins.len = next;
+    sink.reserve(next);
+    // Pass 2: the pieces, a batch of chunks at a time.
+    for batch in (0..chunks.len()).collect::<Vec<_>>().chunks(BATCH) {
+        let pieces: Vec<(usize, Vec<Vec<u32>>)> = batch
+            .par_iter()
+            .map(|&c| {
+                let mut out: Vec<Vec<u32>> = counts[c]
+                    .iter()
+                    .map(|&n| Vec::with_capacity(3 * n as usize))
+                    .collect();
+                for f in c * CHUNK..c * CHUNK + chunks[c].len() {
+                    let v = 3 * f as u32;
+                    each(f, &mut |k| out[k].extend_from_slice(&[v, v + 1, v + 2]));
+                }
+                (c, out)
+            })
+            .collect();
+        for (c, out) in pieces {
+            for (k, piece) in out.iter().enumerate().filter(|(_, p)| !p.is_empty()) {
+                sink.write(at[c][k], piece);
             }
         }
     }
@@ -84,11 +131,45 @@ mod tests {
     use crate::direction::Direction;
     use crate::surface::spec::{load, LoadOptions};
 
+    /// A sink that checks it is told the length before any piece and given every position
+    /// exactly once.
+    #[derive(Default)]
+    struct Checked {
+        indices: Option<Vec<u32>>,
+        written: Vec<bool>,
+    }
+
+    impl IndexSink for Checked {
+        fn reserve(&mut self, len: usize) {
+            assert!(self.indices.is_none(), "reserved twice");
+            self.indices = Some(vec![u32::MAX; len]);
+            self.written = vec![false; len];
+        }
+        fn write(&mut self, at: usize, piece: &[u32]) {
+            let all = self.indices.as_mut().expect("reserved before writing");
+            for (i, &x) in piece.iter().enumerate() {
+                assert!(!self.written[at + i], "position {} written twice", at + i);
+                self.written[at + i] = true;
+                all[at + i] = x;
+            }
+        }
+    }
+
+    /// The bins and the index list as the sink receives it.
+    fn collect(view: &View, tris: &[[u32; 3]], rects: &[[f64; 4]]) -> (Bins, Vec<u32>) {
+        let mut sink = Checked::default();
+        let bins = bin_facets(view, tris, rects, &mut sink);
+        assert!(sink.written.iter().all(|&w| w), "every position written");
+        let indices = sink.indices.expect("reserved");
+        assert_eq!(indices.len(), bins.len);
+        (bins, indices)
+    }
+
     /// Every (tile, copy) draw holds exactly the front-facing facets whose shifted box meets
     /// the tile, in index order, checked facet by facet against the definition.
     #[test]
     fn bins_hold_exactly_the_facets_that_meet_each_tile_in_index_order() {
-        let s = load(Some("gaussian:n=12,seed=5"), &LoadOptions::default()).unwrap();
+        let s = load(Some("gaussian:n=160,seed=5"), &LoadOptions::default()).unwrap();
         for (mode, theta) in [
             (BoundaryMode::Periodic, 75.0),
             (BoundaryMode::None, 40.0),
@@ -103,7 +184,7 @@ mod tests {
             let tiles = view.tiles(20);
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-            let bins = bin_facets(&view, &s.triangles, &rects);
+            let (bins, indices) = collect(&view, &s.triangles, &rects);
             let mut drawn_total = 0;
             for (ti, r) in rects.iter().enumerate() {
                 for (c, shift) in view.shifts.iter().enumerate() {
@@ -122,7 +203,7 @@ mod tests {
                         .iter()
                         .filter(|(copy, _)| *copy as usize == c)
                         .flat_map(|(_, range)| {
-                            bins.indices[range.start as usize..range.end as usize]
+                            indices[range.start as usize..range.end as usize]
                                 .chunks(3)
                                 .map(|v| {
                                     assert_eq!([v[1], v[2]], [v[0] + 1, v[0] + 2]);
@@ -135,14 +216,14 @@ mod tests {
                 }
             }
             assert!(drawn_total > 0, "{mode:?}: something is drawn");
-            assert_eq!(bins.indices.len(), 3 * drawn_total);
+            assert_eq!(bins.len, 3 * drawn_total);
         }
     }
 
     #[test]
     fn a_view_with_nothing_facing_draws_nothing() {
         let nothing = Bins {
-            indices: vec![],
+            len: 0,
             draws: vec![Vec::new(); 2],
         };
         let s = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
@@ -160,6 +241,6 @@ mod tests {
         )
         .unwrap();
         let rects = vec![[-1e9, -1e9, 1e9, 1e9]; 2];
-        assert_eq!(bin_facets(&view, &flipped, &rects), nothing);
+        assert_eq!(collect(&view, &flipped, &rects), (nothing, vec![]));
     }
 }

@@ -98,7 +98,8 @@ pub struct Rasterizer<'g> {
     count_mode: CountMode,
     view_group: wgpu::BindGroup,
     targets: Option<Targets>,
-    indices: Option<(wgpu::Buffer, u64)>,
+    /// The direction's index list (made anew per direction, written through its mapping).
+    indices: Option<wgpu::Buffer>,
     instances: Option<(wgpu::Buffer, u64)>,
     tile_side: u32,
     /// Ids per counts binding (a multiple of the storage offset alignment).
@@ -384,8 +385,7 @@ impl<'g> Rasterizer<'g> {
         let tiles = self.tiles_of(&view, resolution, want_ids)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-        let bins = bin_facets(&view, self.triangles, &rects);
-        self.upload_draws(&view, &bins);
+        let bins = self.bin_and_upload(&view, &rects)?;
         let mut render_seconds = t_bin.elapsed().as_secs_f64();
         let mut count_seconds = 0.0;
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -447,8 +447,25 @@ impl<'g> Rasterizer<'g> {
         Ok(tiles)
     }
 
-    /// Uploads the direction's index list and its copies (the mesh itself stays resident).
-    fn upload_draws(&mut self, view: &View, bins: &Bins) {
+    /// Bins the facets into an index buffer written through its mapping, piece by piece as
+    /// [`bin_facets`] makes them, so the list is never held whole on the host; uploads the
+    /// copies (the mesh itself stays resident).
+    fn bin_and_upload(&mut self, view: &View, rects: &[[f64; 4]]) -> Result<Bins> {
+        self.indices = None;
+        let mut sink = MappedIndices {
+            gpu: self.gpu,
+            buffer: None,
+            mapped: None,
+            error: None,
+        };
+        let bins = bin_facets(view, self.triangles, rects, &mut sink);
+        if let Some(e) = sink.error {
+            return Err(e);
+        }
+        drop(sink.mapped);
+        let buf = sink.buffer.expect("reserved");
+        buf.unmap();
+        self.indices = Some(buf);
         let instances: Vec<Instance> = view
             .shifts
             .iter()
@@ -460,19 +477,13 @@ impl<'g> Rasterizer<'g> {
             })
             .collect();
         Self::upload(
-            &mut self.indices,
-            self.gpu,
-            bytemuck::cast_slice(&bins.indices),
-            wgpu::BufferUsages::INDEX,
-            "indices",
-        );
-        Self::upload(
             &mut self.instances,
             self.gpu,
             bytemuck::cast_slice(&instances),
             wgpu::BufferUsages::VERTEX,
             "copies",
         );
+        Ok(bins)
     }
 
     /// One bind group per part of the counts: the ID texture, its slice of the counts buffer,
@@ -567,7 +578,7 @@ impl<'g> Rasterizer<'g> {
             pass.set_vertex_buffer(0, self.vertices.slice(..));
             pass.set_vertex_buffer(1, self.instances.as_ref().expect("uploaded").0.slice(..));
             pass.set_index_buffer(
-                self.indices.as_ref().expect("uploaded").0.slice(..),
+                self.indices.as_ref().expect("uploaded").slice(..),
                 wgpu::IndexFormat::Uint32,
             );
             for (s, range) in draws {
@@ -607,8 +618,9 @@ impl<'g> Rasterizer<'g> {
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         enc.copy_buffer_to_buffer(&self.counts, 0, &self.readback, 0, None);
         self.gpu.queue.submit([enc.finish()]);
-        let raw = read_mapped(self.gpu, &self.readback)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&raw)[1..].to_vec())
+        read_mapped(self.gpu, &self.readback, |raw| {
+            bytemuck::cast_slice::<u8, u32>(raw)[1..].to_vec()
+        })
     }
 
     /// Copies the ID texture (rows padded to 256 bytes) and strips the padding.
@@ -644,18 +656,56 @@ impl<'g> Rasterizer<'g> {
             },
         );
         self.gpu.queue.submit([enc.finish()]);
-        let raw = read_mapped(self.gpu, &buf)?;
-        let mut out = Vec::with_capacity((tile.width * tile.height) as usize);
-        for y in 0..tile.height as usize {
-            let line = &raw[y * row as usize..y * row as usize + tile.width as usize * 4];
-            out.extend_from_slice(bytemuck::cast_slice::<u8, u32>(line));
-        }
-        Ok(out)
+        read_mapped(self.gpu, &buf, |raw| {
+            let mut out = Vec::with_capacity((tile.width * tile.height) as usize);
+            for y in 0..tile.height as usize {
+                let line = &raw[y * row as usize..y * row as usize + tile.width as usize * 4];
+                out.extend_from_slice(bytemuck::cast_slice::<u8, u32>(line));
+            }
+            out
+        })
     }
 }
 
-/// Maps a buffer for reading (the callback fires inside `poll`) and copies its contents out.
-fn read_mapped(gpu: &Gpu, buf: &wgpu::Buffer) -> Result<Vec<u8>> {
+/// The direction's index buffer, created at the length the binning reports and written
+/// through its mapping.
+struct MappedIndices<'a> {
+    gpu: &'a Gpu,
+    buffer: Option<wgpu::Buffer>,
+    mapped: Option<wgpu::BufferViewMut>,
+    error: Option<Error>,
+}
+
+impl crate::raster::binning::IndexSink for MappedIndices<'_> {
+    fn reserve(&mut self, len: usize) {
+        let buf = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("indices"),
+            size: (4 * len as u64).max(16),
+            usage: wgpu::BufferUsages::INDEX,
+            mapped_at_creation: true,
+        });
+        match buf.slice(..).get_mapped_range_mut() {
+            Ok(m) => self.mapped = Some(m),
+            Err(e) => {
+                self.error = Some(Error::new(
+                    &self.gpu.adapter_name,
+                    format!("cannot map the index buffer ({e})"),
+                ))
+            }
+        }
+        self.buffer = Some(buf);
+    }
+
+    fn write(&mut self, at: usize, piece: &[u32]) {
+        if let Some(m) = self.mapped.as_mut() {
+            m.slice(4 * at..4 * (at + piece.len()))
+                .copy_from_slice(bytemuck::cast_slice(piece));
+        }
+    }
+}
+
+/// Maps a buffer for reading (the callback fires inside `poll`) and reads it in place.
+fn read_mapped<T>(gpu: &Gpu, buf: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) -> Result<T> {
     let slice = buf.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -670,15 +720,12 @@ fn read_mapped(gpu: &Gpu, buf: &wgpu::Buffer) -> Result<Vec<u8>> {
                 format!("cannot map a readback buffer ({e})"),
             )
         })?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| {
-            Error::new(
-                &gpu.adapter_name,
-                format!("cannot read a mapped buffer ({e})"),
-            )
-        })?
-        .to_vec();
+    let data = read(&slice.get_mapped_range().map_err(|e| {
+        Error::new(
+            &gpu.adapter_name,
+            format!("cannot read a mapped buffer ({e})"),
+        )
+    })?);
     buf.unmap();
     Ok(data)
 }
