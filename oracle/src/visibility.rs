@@ -65,7 +65,8 @@ const MARGIN: i64 = 3;
 /// Largest coordinate magnitude accepted: products of two differences stay far from overflow.
 pub const MAX_COORDINATE: f64 = 1e150;
 
-/// A front-facing facet on the grid: vertices, bounding box and depth plane.
+/// A front-facing facet on the grid: vertices, bounding box and depth plane. Made when asked
+/// from [`Facets`], which holds only what cannot be recomputed from the vertices.
 #[derive(Clone, Copy)]
 struct Front {
     p: [P; 3],
@@ -90,6 +91,56 @@ impl Front {
     }
 }
 
+/// The facets on the grid, held per vertex (snapped corners, depths) and, per facet, only
+/// whether it faces the viewer and its depth plane's gradient: 17 bytes a facet, where a
+/// stored [`Front`] took 144. A [`Front`] is made from them when asked, with the same values.
+struct Facets<'a> {
+    triangles: &'a [[u32; 3]],
+    snapped: Vec<P>,
+    depth: Vec<f64>,
+    front: Vec<bool>,
+    /// The depth plane's gradient (a, b) in grid coordinates; (0, 0) for facets not front-facing.
+    grad: Vec<[f64; 2]>,
+}
+
+impl Facets<'_> {
+    fn corners(&self, f: usize) -> [P; 3] {
+        self.triangles[f].map(|k| self.snapped[k as usize])
+    }
+
+    fn depths(&self, f: usize) -> [f64; 3] {
+        self.triangles[f].map(|k| self.depth[k as usize])
+    }
+
+    /// Facet f's bounding box and its largest depth (what the candidate search asks).
+    #[inline]
+    fn reach(&self, f: usize) -> (Rect, f64) {
+        let w = self.depths(f);
+        (Rect::of(&self.corners(f)), w[0].max(w[1]).max(w[2]))
+    }
+
+    /// Facet f as a front-facing facet; f must face the viewer.
+    #[inline]
+    fn get(&self, f: u32) -> Front {
+        let f = f as usize;
+        debug_assert!(self.front[f]);
+        let p = self.corners(f);
+        let w = self.depths(f);
+        let [a, b] = self.grad[f];
+        Front {
+            p,
+            bbox: Rect::of(&p),
+            w0: w[0],
+            a,
+            b,
+            w_min: w[0].min(w[1]).min(w[2]),
+            w_max: w[0].max(w[1]).max(w[2]),
+            perimeter: l1_perimeter(&p),
+            area2: orient(p[0], p[1], p[2]) as f64,
+        }
+    }
+}
+
 /// One periodic copy: grid offset and depth offset.
 #[derive(Clone, Copy)]
 struct Shift {
@@ -98,12 +149,13 @@ struct Shift {
 }
 
 /// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
-/// a mesh of this size: per vertex its projections, per facet its grid triangle, depth plane,
-/// index entries and results, and per worker thread its scratch.
+/// a mesh of this size: per vertex its projections (double-double while snapping, then grid
+/// points and depths), per facet its flags, depth-plane gradient, index entries and results,
+/// per worker thread its scratch, and per periodic copy its candidates' share.
 pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
     let threads = rayon::current_num_threads() as u64;
     let (v, f) = (vertices as u64, facets as u64);
-    v * 96 + f * (160 + 16 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
+    v * 88 + f * (96 + 4 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
 }
 
 /// Computes the exact visible area of every facet seen from `omega` (pointing to the viewer).
@@ -174,7 +226,7 @@ pub(crate) fn compute(
 ) -> Result<Output, OracleError> {
     validate(positions, triangles, boundary)?;
     let mut frame = Frame::new(omega, bounds_centre(positions))?;
-    let screen = Screen::of(&frame, positions);
+    let mut screen = Screen::of(&frame, positions);
     let (copies, max_off) = periodic_copies(&frame, boundary, &screen);
     frame.fit_scale(screen.max_abs + max_off);
     let shifts: Vec<Shift> = copies
@@ -184,68 +236,146 @@ pub(crate) fn compute(
             dw: *dw,
         })
         .collect();
-    let snapped: Vec<P> = screen.proj.iter().map(|uv| frame.snap(*uv)).collect();
+    // The double-double projections are done with once snapped.
+    let snapped: Vec<P> = std::mem::take(&mut screen.proj)
+        .into_iter()
+        .map(|uv| frame.snap(uv))
+        .collect();
     // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
     // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
     let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
     let mut counted = boundary.counted(positions, triangles);
-    let cull = cull(triangles, &counted, &snapped, &screen.depth, delta);
-    let front = &cull.front;
-    for (c, fr) in counted.iter_mut().zip(front) {
-        *c &= fr.is_some();
+    let depth = std::mem::take(&mut screen.depth);
+    let cull = cull(triangles, &counted, &snapped, &depth, delta);
+    for (c, fr) in counted.iter_mut().zip(&cull.front) {
+        *c &= *fr;
     }
+    let facets = Facets {
+        triangles,
+        snapped,
+        depth,
+        front: cull.front,
+        grad: cull.grad,
+    };
     let s = frame.scale;
     let units = Units {
         area: 1.0 / (s * s * frame.area_factor),
         // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
         length: 1.0 / (s * frame.r[0].hypot(frame.r[1]) * norm(omega).min(1.0)) * (1.0 + 1e-12),
     };
-    let tri: Vec<[P; 3]> = triangles
-        .iter()
-        .map(|t| t.map(|k| snapped[k as usize]))
-        .collect();
+    let mut per = PerFacet::new(triangles.len());
     let ids: Vec<u32> = (0..triangles.len() as u32)
-        .filter(|&i| front[i as usize].is_some())
+        .filter(|&i| facets.front[i as usize])
         .collect();
-    if ids.is_empty() {
-        // Nothing faces the viewer: only what culling may have got wrong is bounded.
-        return sum_up(Vec::new(), &cull, counted, tri, units, delta, keep);
+    if !ids.is_empty() {
+        let boxes: Vec<Rect> = ids.iter().map(|&i| facets.reach(i as usize).0).collect();
+        let index = Index::build(&ids, &boxes);
+        drop((boxes, ids));
+        let ctx = Ctx {
+            facets: &facets,
+            index: &index,
+            shifts: &shifts,
+            // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
+            // included) errs by far less than 32ε of their magnitude.
+            tau: 32.0
+                * f64::EPSILON
+                * (screen.wlo.abs().max(screen.whi.abs())
+                    + (screen.whi - screen.wlo)
+                    + shifts.iter().map(|sh| sh.dw.abs()).fold(0.0, f64::max))
+                + f64::MIN_POSITIVE,
+            delta,
+            keep_regions: keep == Keep::Regions,
+            keep_grid: keep == Keep::Grid,
+            input: (positions, triangles),
+        };
+        work(&ctx, &counted, &mut per, keep != Keep::Nothing)?;
     }
-    let boxes: Vec<Rect> = ids
-        .iter()
-        .map(|&i| front[i as usize].unwrap().bbox)
-        .collect();
-    let index = Index::build(&ids, &boxes);
-    let ctx = Ctx {
-        front,
-        index: &index,
-        shifts: &shifts,
-        // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
-        // included) errs by far less than 32ε of their magnitude.
-        tau: 32.0
-            * f64::EPSILON
-            * (screen.wlo.abs().max(screen.whi.abs())
-                + (screen.whi - screen.wlo)
-                + shifts.iter().map(|sh| sh.dw.abs()).fold(0.0, f64::max))
-            + f64::MIN_POSITIVE,
+    // Otherwise nothing faces the viewer: only what culling may have got wrong is bounded.
+    Ok(sum_up(
+        &facets,
+        &cull.bands,
+        counted,
+        per,
+        units,
         delta,
-        keep_regions: keep == Keep::Regions,
-        keep_grid: keep == Keep::Grid,
-        input: (positions, triangles),
-    };
-    let work: Vec<u32> = ids
-        .iter()
-        .copied()
-        .filter(|&i| counted[i as usize])
-        .collect();
-    let results: Vec<Result<(u32, Facet), OracleError>> = work
-        .par_iter()
-        .map_init(
-            || Scratch::new(triangles.len()),
-            |sc, &f| ctx.facet(f, sc).map(|res| (f, res)),
-        )
-        .collect();
-    sum_up(results, &cull, counted, tri, units, delta, keep)
+        keep,
+    ))
+}
+
+/// The per-facet results, grid units until [`sum_up`] turns them into length units.
+struct PerFacet {
+    visible: Vec<f64>,
+    bound: Vec<f64>,
+    boundary: Vec<f64>,
+    edges: Vec<u32>,
+    /// Regions or grid pieces of the facets worked on, when kept.
+    extras: Vec<Extra>,
+}
+
+impl PerFacet {
+    fn new(n: usize) -> PerFacet {
+        PerFacet {
+            visible: vec![0.0; n],
+            bound: vec![0.0; n],
+            boundary: vec![0.0; n],
+            edges: vec![0; n],
+            extras: Vec::new(),
+        }
+    }
+}
+
+/// What a facet keeps besides its numbers (regions or grid pieces, when asked).
+type Extra = (u32, Vec<Vec<[f64; 2]>>, (Vec<Line>, Vec<Piece>));
+
+/// Every counted facet worked on in parallel, its numbers written in place; the error of the
+/// lowest facet that failed, so that a run's answer does not depend on the threads.
+fn work(
+    ctx: &Ctx,
+    counted: &[bool],
+    per: &mut PerFacet,
+    keep_extras: bool,
+) -> Result<(), OracleError> {
+    let n = counted.len();
+    let failed: std::sync::Mutex<Option<(usize, OracleError)>> = Default::default();
+    let extras: std::sync::Mutex<Vec<Extra>> = Default::default();
+    (
+        per.visible.par_iter_mut(),
+        per.bound.par_iter_mut(),
+        per.boundary.par_iter_mut(),
+        per.edges.par_iter_mut(),
+    )
+        .into_par_iter()
+        .enumerate()
+        .with_min_len(256)
+        .for_each_init(
+            || Scratch::new(n),
+            |sc, (f, (visible, bound, boundary, edges))| {
+                if !counted[f] {
+                    return;
+                }
+                match ctx.facet(f as u32, sc) {
+                    Ok(r) => {
+                        (*visible, *bound, *boundary, *edges) =
+                            (r.area, r.bound, r.boundary_l1, r.edges);
+                        if keep_extras {
+                            let mut x = extras.lock().expect("no panics while held");
+                            x.push((f as u32, r.regions, r.grid));
+                        }
+                    }
+                    Err(e) => {
+                        let mut first = failed.lock().expect("no panics while held");
+                        if first.as_ref().is_none_or(|(g, _)| f < *g) {
+                            *first = Some((f, e));
+                        }
+                    }
+                }
+            },
+        );
+    if let Some((_, e)) = failed.into_inner().expect("no panics while held") {
+        return Err(e);
+    }
+    per.extras = extras.into_inner().expect("no panics while held");
+    Ok(())
 }
 
 /// Grid units to length units.
@@ -364,12 +494,18 @@ fn periodic_copies(
     (copies, max_off)
 }
 
-/// Which facets face the viewer on the grid, with their depth planes, and what culling on the
-/// snapped triangles may get wrong.
+/// Which facets face the viewer on the grid, with their depth planes' gradients, and what
+/// culling on the snapped triangles may get wrong.
 struct Culling {
-    front: Vec<Option<Front>>,
-    /// Σ snapping bands of facets that may face the viewer though culled (grid units²), and of
-    /// those among them that are counted.
+    front: Vec<bool>,
+    grad: Vec<[f64; 2]>,
+    bands: Bands,
+}
+
+/// Σ snapping bands of facets that may face the viewer though culled (grid units²), and of
+/// those among them that are counted.
+#[derive(Clone, Copy, Default)]
+struct Bands {
     band: f64,
     band_counted: f64,
 }
@@ -402,9 +538,9 @@ fn cull(
     delta: f64,
 ) -> Culling {
     let mut c = Culling {
-        front: vec![None; triangles.len()],
-        band: 0.0,
-        band_counted: 0.0,
+        front: vec![false; triangles.len()],
+        grad: vec![[0.0; 2]; triangles.len()],
+        bands: Bands::default(),
     };
     for (i, t) in triangles.iter().enumerate() {
         let p = t.map(|k| snapped[k as usize]);
@@ -412,9 +548,9 @@ fn cull(
         if det <= 0 {
             let b = snapping_band(&p, delta);
             if (det.unsigned_abs() as f64) < 2.0 * b {
-                c.band += b;
+                c.bands.band += b;
                 if counted[i] {
-                    c.band_counted += b;
+                    c.bands.band_counted += b;
                 }
             }
             continue;
@@ -424,78 +560,70 @@ fn cull(
         let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
         let detf = det as f64;
         let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
-        c.front[i] = Some(Front {
-            p,
-            bbox: Rect::of(&p),
-            w0: w[0],
-            a: (dw1 * y2 - dw2 * y1) / detf,
-            b: (dw2 * x1 - dw1 * x2) / detf,
-            w_min: w[0].min(w[1]).min(w[2]),
-            w_max: w[0].max(w[1]).max(w[2]),
-            perimeter: l1_perimeter(&p),
-            area2: detf,
-        });
+        c.front[i] = true;
+        c.grad[i] = [(dw1 * y2 - dw2 * y1) / detf, (dw2 * x1 - dw1 * x2) / detf];
     }
     c
 }
 
-/// The totals and their bounds from the per-facet results (grid units → length units).
+/// The totals and their bounds from the per-facet results, which turn from grid units into
+/// length units in place.
 fn sum_up(
-    results: Vec<Result<(u32, Facet), OracleError>>,
-    cull: &Culling,
+    facets: &Facets,
+    bands: &Bands,
     counted: Vec<bool>,
-    tri: Vec<[P; 3]>,
+    per: PerFacet,
     units: Units,
     delta: f64,
     keep: Keep,
-) -> Result<Output, OracleError> {
+) -> Output {
     let n_all = counted.len();
+    let PerFacet {
+        mut visible,
+        bound: mut facet_bound,
+        boundary: mut visible_boundary,
+        edges: visible_edges,
+        extras,
+    } = per;
     let mut projected = vec![0.0; n_all];
-    let mut visible = vec![0.0; n_all];
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
-    let mut pa_bound = cull.band_counted;
-    let mut facet_bound = vec![0.0; n_all];
-    let mut visible_boundary = vec![0.0; n_all];
-    let mut visible_edges = vec![0; n_all];
-    let mut regions: Option<Regions> = (keep == Keep::Regions).then(|| vec![Vec::new(); n_all]);
+    let mut pa_bound = bands.band_counted;
     let mut grid = (keep == Keep::Grid).then(|| GridRun {
         pieces: vec![(Vec::new(), Vec::new()); n_all],
-        tri: Vec::new(),
-        front: cull.front.iter().map(Option::is_some).collect(),
-        bound: vec![0.0; n_all],
+        tri: (0..n_all).map(|f| facets.corners(f)).collect(),
+        front: facets.front.clone(),
+        bound: facet_bound.clone(),
         delta,
         unit2: units.area,
-        culled_band: cull.band,
+        culled_band: bands.band,
     });
-    let n = results.len() as f64;
-    for r in results {
-        let (f, res) = r?;
-        let fi = f as usize;
-        let fr = cull.front[fi].expect("worked on front-facing facets only");
-        let pa = orient(fr.p[0], fr.p[1], fr.p[2]) as f64 * 0.5;
+    let mut regions: Option<Regions> = (keep == Keep::Regions).then(|| vec![Vec::new(); n_all]);
+    for (f, r, g) in extras {
         if let Some(all) = regions.as_mut() {
-            all[fi] = res.regions;
+            all[f as usize] = r;
         }
-        if let Some(g) = grid.as_mut() {
-            g.pieces[fi] = res.grid;
-            g.bound[fi] = res.bound;
+        if let Some(run) = grid.as_mut() {
+            run.pieces[f as usize] = g;
         }
+    }
+    let mut n = 0usize;
+    for fi in (0..n_all).filter(|&f| counted[f]) {
+        let p = facets.corners(fi);
+        let pa = orient(p[0], p[1], p[2]) as f64 * 0.5;
         projected[fi] = pa * units.area;
-        visible[fi] = res.area * units.area;
-        visible_boundary[fi] = res.boundary_l1 * units.length;
-        visible_edges[fi] = res.edges;
-        facet_bound[fi] = res.bound * units.area * (1.0 + 4.0 * f64::EPSILON);
         pa_sum.add(pa);
-        va_sum.add(res.area);
-        bound_sum += res.bound;
+        va_sum.add(visible[fi]);
+        bound_sum += facet_bound[fi];
+        visible[fi] *= units.area;
+        visible_boundary[fi] *= units.length;
+        facet_bound[fi] = facet_bound[fi] * units.area * (1.0 + 4.0 * f64::EPSILON);
         // The projected triangle moves within the band of its own boundary.
-        pa_bound += snapping_band(&fr.p, delta);
+        pa_bound += snapping_band(&p, delta);
+        n += 1;
     }
-    if let Some(g) = grid.as_mut() {
-        g.tri = tri;
-    }
+    let n = n as f64;
     // A facet wrongly culled may hide up to its own area of the others.
-    bound_sum += cull.band;
+    bound_sum += bands.band;
     let (pa_sum, va_sum) = (pa_sum.sum(), va_sum.sum());
     // Compensated summation of n non-negative terms: error ≤ (2ε + n²ε²)·Σ; the area factor's
     // rounding adds 4ε relative.
@@ -503,7 +631,7 @@ fn sum_up(
     // pa terms are exact halves of integers below 2^107; their sum is compensated likewise.
     pa_bound += (8.0 * f64::EPSILON + n * n * f64::EPSILON * f64::EPSILON) * pa_sum;
     let u = units.area * (1.0 + 4.0 * f64::EPSILON);
-    Ok(Output {
+    Output {
         vis: Visibility {
             projected,
             visible,
@@ -518,7 +646,7 @@ fn sum_up(
         },
         regions,
         grid,
-    })
+    }
 }
 
 /// Axis-aligned bounds of positions: (min, max).
@@ -557,7 +685,7 @@ struct Facet {
 }
 
 struct Ctx<'a> {
-    front: &'a [Option<Front>],
+    facets: &'a Facets<'a>,
     index: &'a Index,
     shifts: &'a [Shift],
     /// Depth tolerance of the f64 evaluation alone (length units); a pair's depth comparison
@@ -617,7 +745,7 @@ impl Ctx<'_> {
     /// Visible area of facet `f`, its error bound and its visible boundary, grid units: the
     /// facet's triangle, cut by each candidate occluder in front of it, nearest first.
     fn facet(&self, f: u32, sc: &mut Scratch) -> Result<Facet, OracleError> {
-        let ff = self.front[f as usize].unwrap();
+        let ff = self.facets.get(f);
         self.candidates(f, &ff, sc);
         sc.lines.clear();
         for k in 0..3 {
@@ -658,15 +786,15 @@ impl Ctx<'_> {
                     return;
                 }
                 stamp[g as usize] = tick;
-                let gf = self.front[g as usize].unwrap();
-                if !gf.bbox.meets(&q, 0) {
+                let (g_box, g_max) = self.facets.reach(g as usize);
+                if !g_box.meets(&q, 0) {
                     return;
                 }
                 // Entirely behind f by more than the depth tolerance: cannot occlude.
-                if gf.w_max + sh.dw < ff.w_min - self.tau {
+                if g_max + sh.dw < ff.w_min - self.tau {
                     return;
                 }
-                cands.push((-(gf.w_max + sh.dw), g, si as u32));
+                cands.push((-(g_max + sh.dw), g, si as u32));
             });
         }
         sc.cands
@@ -691,7 +819,7 @@ impl Ctx<'_> {
         acc: &mut Accrued,
     ) -> Result<(), OracleError> {
         let sh = self.shifts[si as usize];
-        let gf = self.front[g as usize].unwrap();
+        let gf = self.facets.get(g);
         let gp = gf.p.map(|q| [q[0] + sh.off[0], q[1] + sh.off[1]]);
         let gbox = gf.bbox.shifted(sh.off);
         if !gbox.meets(&acc.vis_box, MARGIN) {
@@ -741,7 +869,7 @@ impl Ctx<'_> {
             sc.lines.truncate(base as usize);
             return Ok(());
         }
-        if self.in_front(f, ff, g, si, sc, acc)? {
+        if self.in_front(f, ff, (g, &gf), si, sc, acc)? {
             std::mem::swap(&mut sc.pieces, &mut sc.out);
             acc.hidden_by(&gf, &sc.pieces);
         } else {
@@ -757,13 +885,12 @@ impl Ctx<'_> {
         &self,
         f: u32,
         ff: &Front,
-        g: u32,
+        (g, gf): (u32, &Front),
         si: u32,
         sc: &Scratch,
         acc: &mut Accrued,
     ) -> Result<bool, OracleError> {
         let sh = self.shifts[si as usize];
-        let gf = &self.front[g as usize].unwrap();
         let (mut dmax, mut dmin, mut eta) = (f64::NEG_INFINITY, f64::INFINITY, 0f64);
         for piece in &sc.inside {
             for v in &piece.verts {
