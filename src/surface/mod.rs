@@ -119,7 +119,7 @@ impl Surface {
     /// direction; a repeated facet overlaps its twin coplanarly, and the lower index is in front.
     pub fn degenerate_facets(&self) -> (usize, usize) {
         use rayon::prelude::*;
-        use std::hash::{Hash, Hasher};
+        use std::hash::BuildHasher;
         let n = self.facet_count();
         // A facet's key: its three positions, bit for bit, in sorted order.
         let key = |i: usize| {
@@ -131,19 +131,37 @@ impl Surface {
             .into_par_iter()
             .filter(|&i| self.area_vector(i) == [0.0; 3])
             .count();
-        // Repeats by sorting 16-byte (hash, facet) pairs, not by a set of 72-byte keys: the
-        // check runs on every load, and a set cost ~90 bytes per facet at the load's peak.
+        if self.grid.is_some() {
+            // A grid mesh's facets lie in distinct cells or are the two halves of one: no two
+            // share their three (x, y) corners, so none can repeat another's positions.
+            return (zero, 0);
+        }
+        // Repeats: sort the facets' 8-byte hashes (not a set of 72-byte keys: the check runs on
+        // every load), and only when some hash repeats, group the facets that carry one and
+        // compare their keys.
+        let state = foldhash::fast::FixedState::with_seed(0x5eed);
+        let hash = |i: usize| state.hash_one(key(i));
+        let mut hashes: Vec<u64> = (0..n).into_par_iter().map(hash).collect();
+        hashes.par_sort_unstable();
+        let repeated: std::collections::HashSet<u64> = hashes
+            .chunk_by(|a, b| a == b)
+            .filter(|g| g.len() > 1)
+            .map(|g| g[0])
+            .collect();
+        drop(hashes);
+        let mut dup = 0;
+        if repeated.is_empty() {
+            return (zero, dup);
+        }
         let mut hashed: Vec<(u64, u32)> = (0..n)
             .into_par_iter()
-            .map(|i| {
-                let mut h = std::collections::hash_map::DefaultHasher::new();
-                key(i).hash(&mut h);
-                (h.finish(), i as u32)
+            .filter_map(|i| {
+                let h = hash(i);
+                repeated.contains(&h).then_some((h, i as u32))
             })
             .collect();
         hashed.par_sort_unstable();
-        let mut dup = 0;
-        for group in hashed.chunk_by(|a, b| a.0 == b.0).filter(|g| g.len() > 1) {
+        for group in hashed.chunk_by(|a, b| a.0 == b.0) {
             let mut keys: Vec<[[u64; 3]; 3]> = group.iter().map(|g| key(g.1 as usize)).collect();
             keys.sort_unstable();
             keys.dedup();

@@ -11,6 +11,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr_normal::standard_normal;
+use rayon::prelude::*;
 use rustfft::num_complex::Complex64;
 use rustfft::FftPlanner;
 
@@ -39,14 +40,14 @@ impl Gaussian {
         let inv = planner.plan_fft_inverse(n);
         fft2(&mut field, n, &*fwd);
         let c = self.corr;
-        for j in 0..n {
-            for i in 0..n {
+        field.par_chunks_mut(n).enumerate().for_each(|(j, row)| {
+            let ky = std::f64::consts::TAU * wrap(j, n);
+            for (i, z) in row.iter_mut().enumerate() {
                 let kx = std::f64::consts::TAU * wrap(i, n);
-                let ky = std::f64::consts::TAU * wrap(j, n);
                 // √ of the spectrum of exp(−r²/C²) ∝ exp(−k² C² / 4).
-                field[j * n + i] *= (-(kx * kx + ky * ky) * c * c / 8.0).exp();
+                *z *= (-(kx * kx + ky * ky) * c * c / 8.0).exp();
             }
-        }
+        });
         field[0] = Complex64::new(0.0, 0.0);
         fft2(&mut field, n, &*inv);
         let mut h: Vec<f64> = field.iter().map(|z| z.re).collect();
@@ -83,20 +84,33 @@ fn wrap(i: usize, n: usize) -> f64 {
     }
 }
 
+/// The 2-D transform: rows in parallel, then the columns as the rows of the transpose. Each
+/// line's transform is the same whatever thread runs it, so the heights do not depend on the
+/// thread count.
 fn fft2(a: &mut [Complex64], n: usize, fft: &dyn rustfft::Fft<f64>) {
-    for row in a.chunks_mut(n) {
-        fft.process(row);
-    }
-    let mut col = vec![Complex64::new(0.0, 0.0); n];
-    for i in 0..n {
-        for j in 0..n {
-            col[j] = a[j * n + i];
+    rows(a, n, fft);
+    let mut t = transpose(a, n);
+    rows(&mut t, n, fft);
+    a.copy_from_slice(&transpose(&t, n));
+}
+
+fn rows(a: &mut [Complex64], n: usize, fft: &dyn rustfft::Fft<f64>) {
+    let zero = Complex64::new(0.0, 0.0);
+    a.par_chunks_mut(n).for_each_init(
+        || vec![zero; fft.get_inplace_scratch_len()],
+        |scratch, row| fft.process_with_scratch(row, scratch),
+    );
+}
+
+/// The transpose of an n × n row-major matrix.
+fn transpose(a: &[Complex64], n: usize) -> Vec<Complex64> {
+    let mut t = vec![Complex64::new(0.0, 0.0); n * n];
+    t.par_chunks_mut(n).enumerate().for_each(|(i, row)| {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = a[j * n + i];
         }
-        fft.process(&mut col);
-        for j in 0..n {
-            a[j * n + i] = col[j];
-        }
-    }
+    });
+    t
 }
 
 /// A standard normal sample by the Box–Muller transform (keeps the generator's output fixed by
