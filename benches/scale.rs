@@ -1,0 +1,154 @@
+//! Both methods at scale: Gaussian heightfields of 2 M, 8 M and 33.5 M facets (n = 1024, 2048,
+//! 4096), finite patch, θ = 70°, φ = 30°, the raster at 4096². `cargo bench --bench scale`.
+//!
+//! Printed first, per surface: generation time; the exact method's time for the direction and
+//! facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
+//! render, count, readback; the median of 3 after one warm-up) and Mpix/s; |ΔG1|; and each
+//! method's peak resident memory while it ran (the surface included), in bytes per facet.
+//! Rasterizer set-up (upload of the mesh) is timed apart: a sweep pays it once.
+//! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
+//! methods per direction at 2 M facets.
+
+use std::time::Instant;
+
+use divan::counter::ItemsCount;
+use divan::Bencher;
+use facetvis::direction::Direction;
+use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::surface::generate::Gaussian;
+use facetvis::surface::Surface;
+use facetvis_oracle::{visible_areas, Boundary};
+
+const RES: u32 = 4096;
+
+fn gaussian(n: usize) -> Surface {
+    Gaussian {
+        n,
+        alpha: 0.5,
+        corr: 0.0625,
+        seed: 1,
+    }
+    .build("bench")
+    .unwrap()
+}
+
+fn omega() -> [f64; 3] {
+    Direction::new(70.0, 30.0).unwrap().omega()
+}
+
+/// Resident-set high-water mark in bytes (VmHWM), and its reset to the current RSS.
+fn peak_rss() -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    s.lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1)?.parse::<u64>().ok())
+        .map_or(0, |kb| kb * 1024)
+}
+
+fn reset_peak() {
+    // "5" resets the high-water mark (Linux ≥ 4.0); without it the figure is the process's.
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let sizes: Vec<usize> = std::env::var("FACETVIS_BENCH_SIZES")
+        .ok()
+        .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![1024, 2048, 4096]);
+    let gpu = Gpu::acquire(None).expect("a Vulkan adapter");
+    println!(
+        "adapter: {}, {} threads",
+        gpu.adapter_name,
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:>9} {:>7} | {:>8} {:>9} {:>6} | {:>7} {:>8} {:>8} {:>6} | {:>8}",
+        "facets",
+        "gen s",
+        "exact s",
+        "Mfacet/s",
+        "B/fct",
+        "setup s",
+        "raster s",
+        "Mpix/s",
+        "B/fct",
+        "|dG1|"
+    );
+    for n in sizes {
+        let t = Instant::now();
+        let s = gaussian(n);
+        let gen = t.elapsed().as_secs_f64();
+        let f = s.facet_count() as f64;
+        reset_peak();
+        let t = Instant::now();
+        let v = visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap();
+        let exact = t.elapsed().as_secs_f64();
+        let exact_peak = peak_rss();
+        let g_exact = v.g1().unwrap();
+        drop(v);
+        reset_peak();
+        let t = Instant::now();
+        let mut r = Rasterizer::new(&gpu, &s.positions, &s.triangles, Boundary::None).unwrap();
+        let setup = t.elapsed().as_secs_f64();
+        let mut times = vec![];
+        let mut g_raster = 0.0;
+        let mut pixels = 0.0;
+        for k in 0..4 {
+            let t = Instant::now();
+            let c = r.count(omega(), RES).unwrap();
+            let dt = t.elapsed().as_secs_f64();
+            g_raster = c.visible_area() / c.view.projected_area;
+            pixels = c.view.grid.width as f64 * c.view.grid.height as f64;
+            if k > 0 {
+                times.push(dt);
+            }
+        }
+        let raster = median(times);
+        let raster_peak = peak_rss();
+        println!(
+            "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>6.0} | {:>8.1e}",
+            s.facet_count(),
+            gen,
+            exact,
+            f / exact / 1e6,
+            exact_peak as f64 / f,
+            setup,
+            raster,
+            pixels / raster / 1e6,
+            raster_peak as f64 / f,
+            (g_raster - g_exact).abs()
+        );
+    }
+    divan::main();
+}
+
+fn two_million() -> &'static Surface {
+    static S: std::sync::OnceLock<Surface> = std::sync::OnceLock::new();
+    S.get_or_init(|| gaussian(1024))
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn exact_2m(bencher: Bencher) {
+    let s = two_million();
+    bencher
+        .counter(ItemsCount::new(s.facet_count()))
+        .bench(|| visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap());
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn raster_2m_4096(bencher: Bencher) {
+    static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
+    let gpu = G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let s = two_million();
+    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, Boundary::None).unwrap();
+    let px = r.view(omega(), RES).unwrap().grid;
+    r.count(omega(), RES).unwrap();
+    bencher
+        .counter(ItemsCount::new(px.width as usize * px.height as usize))
+        .bench_local(|| r.count(omega(), RES).unwrap());
+}
