@@ -30,6 +30,8 @@
 //! run); the factor 1.1 covers that. A facet thin in the light's grid is nearly edge-on to the
 //! light: its whole view area goes into the bound.
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
 use crate::boundary::Boundary;
@@ -209,9 +211,14 @@ fn facet(go: &GridRun, gi: &GridRun, f: usize, both_counted: bool) -> (f64, f64,
             }
             for a in vis {
                 out.clear();
-                if let Some(inside) =
-                    cut_by_triangle(a, &lines, base, &mut sides, &mut parts, &mut out)
-                {
+                if let Some(inside) = cut_by_triangle(
+                    Cow::Borrowed(a),
+                    &lines,
+                    base,
+                    &mut sides,
+                    &mut parts,
+                    &mut out,
+                ) {
                     let (ar, er) = inside.area();
                     acc += if s > 0 { ar } else { -ar };
                     bound += er + f64::EPSILON * ar.abs();

@@ -1,6 +1,8 @@
 //! Per-facet exact visible projected area: each front-facing facet minus the projections of the
 //! front-facing facets in front of it, computed as exact convex pieces.
 
+use std::borrow::Cow;
+
 use rayon::prelude::*;
 
 use crate::boundary::Boundary;
@@ -78,8 +80,8 @@ struct Front {
     w_min: f64,
     w_max: f64,
     perimeter: f64,
-    /// Twice the projected area, grid units².
-    area2: f64,
+    /// Thinner than the snapping noise (nearly edge-on): no reliable depth plane.
+    thin: bool,
 }
 
 impl Front {
@@ -91,19 +93,29 @@ impl Front {
     }
 }
 
-/// The facets on the grid, held per vertex (snapped corners, depths) and, per facet, only
-/// whether it faces the viewer and its depth plane's gradient: 17 bytes a facet, where a
-/// stored [`Front`] took 144. A [`Front`] is made from them when asked, with the same values.
+/// The facets on the grid, held per vertex (snapped corners, depths) and, per facet, only its
+/// flags ([`FRONT`], [`THIN`]) and its depth plane's gradient: 17 bytes a facet, where a stored
+/// [`Front`] took 144. A [`Front`] is made from them when asked, with the same values.
 struct Facets<'a> {
     triangles: &'a [[u32; 3]],
     snapped: Vec<P>,
     depth: Vec<f64>,
-    front: Vec<bool>,
+    flags: Vec<u8>,
     /// The depth plane's gradient (a, b) in grid coordinates; (0, 0) for facets not front-facing.
     grad: Vec<[f64; 2]>,
 }
 
+/// A facet's flags: it faces the viewer on the grid; it is thinner than the snapping noise
+/// (nearly edge-on: its doubled area is within 32·delta of its L1 perimeter), so its depth
+/// plane is not reliable.
+const FRONT: u8 = 1;
+const THIN: u8 = 2;
+
 impl Facets<'_> {
+    fn is_front(&self, f: usize) -> bool {
+        self.flags[f] & FRONT != 0
+    }
+
     fn corners(&self, f: usize) -> [P; 3] {
         self.triangles[f].map(|k| self.snapped[k as usize])
     }
@@ -112,18 +124,22 @@ impl Facets<'_> {
         self.triangles[f].map(|k| self.depth[k as usize])
     }
 
-    /// Facet f's bounding box and its largest depth (what the candidate search asks).
     #[inline]
-    fn reach(&self, f: usize) -> (Rect, f64) {
+    fn bbox(&self, f: usize) -> Rect {
+        Rect::of(&self.corners(f))
+    }
+
+    #[inline]
+    fn w_max(&self, f: usize) -> f64 {
         let w = self.depths(f);
-        (Rect::of(&self.corners(f)), w[0].max(w[1]).max(w[2]))
+        w[0].max(w[1]).max(w[2])
     }
 
     /// Facet f as a front-facing facet; f must face the viewer.
     #[inline]
     fn get(&self, f: u32) -> Front {
         let f = f as usize;
-        debug_assert!(self.front[f]);
+        debug_assert!(self.is_front(f));
         let p = self.corners(f);
         let w = self.depths(f);
         let [a, b] = self.grad[f];
@@ -136,7 +152,7 @@ impl Facets<'_> {
             w_min: w[0].min(w[1]).min(w[2]),
             w_max: w[0].max(w[1]).max(w[2]),
             perimeter: l1_perimeter(&p),
-            area2: orient(p[0], p[1], p[2]) as f64,
+            thin: self.flags[f] & THIN != 0,
         }
     }
 }
@@ -247,14 +263,14 @@ pub(crate) fn compute(
     let mut counted = boundary.counted(positions, triangles);
     let depth = std::mem::take(&mut screen.depth);
     let cull = cull(triangles, &counted, &snapped, &depth, delta);
-    for (c, fr) in counted.iter_mut().zip(&cull.front) {
-        *c &= *fr;
+    for (c, fl) in counted.iter_mut().zip(&cull.flags) {
+        *c &= fl & FRONT != 0;
     }
     let facets = Facets {
         triangles,
         snapped,
         depth,
-        front: cull.front,
+        flags: cull.flags,
         grad: cull.grad,
     };
     let s = frame.scale;
@@ -265,10 +281,10 @@ pub(crate) fn compute(
     };
     let mut per = PerFacet::new(triangles.len());
     let ids: Vec<u32> = (0..triangles.len() as u32)
-        .filter(|&i| facets.front[i as usize])
+        .filter(|&i| facets.is_front(i as usize))
         .collect();
     if !ids.is_empty() {
-        let boxes: Vec<Rect> = ids.iter().map(|&i| facets.reach(i as usize).0).collect();
+        let boxes: Vec<Rect> = ids.iter().map(|&i| facets.bbox(i as usize)).collect();
         let index = Index::build(&ids, &boxes);
         drop((boxes, ids));
         let ctx = Ctx {
@@ -497,7 +513,7 @@ fn periodic_copies(
 /// Which facets face the viewer on the grid, with their depth planes' gradients, and what
 /// culling on the snapped triangles may get wrong.
 struct Culling {
-    front: Vec<bool>,
+    flags: Vec<u8>,
     grad: Vec<[f64; 2]>,
     bands: Bands,
 }
@@ -538,7 +554,7 @@ fn cull(
     delta: f64,
 ) -> Culling {
     let mut c = Culling {
-        front: vec![false; triangles.len()],
+        flags: vec![0; triangles.len()],
         grad: vec![[0.0; 2]; triangles.len()],
         bands: Bands::default(),
     };
@@ -560,7 +576,12 @@ fn cull(
         let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
         let detf = det as f64;
         let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
-        c.front[i] = true;
+        c.flags[i] = FRONT
+            | if detf <= 32.0 * delta * l1_perimeter(&p) {
+                THIN
+            } else {
+                0
+            };
         c.grad[i] = [(dw1 * y2 - dw2 * y1) / detf, (dw2 * x1 - dw1 * x2) / detf];
     }
     c
@@ -591,7 +612,7 @@ fn sum_up(
     let mut grid = (keep == Keep::Grid).then(|| GridRun {
         pieces: vec![(Vec::new(), Vec::new()); n_all],
         tri: (0..n_all).map(|f| facets.corners(f)).collect(),
-        front: facets.front.clone(),
+        front: facets.flags.iter().map(|&fl| fl & FRONT != 0).collect(),
         bound: facet_bound.clone(),
         delta,
         unit2: units.area,
@@ -786,10 +807,10 @@ impl Ctx<'_> {
                     return;
                 }
                 stamp[g as usize] = tick;
-                let (g_box, g_max) = self.facets.reach(g as usize);
-                if !g_box.meets(&q, 0) {
+                if !self.facets.bbox(g as usize).meets(&q, 0) {
                     return;
                 }
+                let g_max = self.facets.w_max(g as usize);
                 // Entirely behind f by more than the depth tolerance: cannot occlude.
                 if g_max + sh.dw < ff.w_min - self.tau {
                     return;
@@ -799,12 +820,6 @@ impl Ctx<'_> {
         }
         sc.cands
             .sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    }
-
-    /// Whether a facet is thinner than the snapping noise (nearly edge-on): no reliable depth
-    /// plane.
-    fn thin(&self, x: &Front) -> bool {
-        x.area2 <= 32.0 * self.delta * x.perimeter
     }
 
     /// Removes from f's visible pieces what candidate g (copy si) hides, keeping the bound's
@@ -832,11 +847,11 @@ impl Ctx<'_> {
         // Wholly nearer than f (depth ranges apart by more than the tolerance): whatever they
         // overlap, g is in front, so the pieces are split in place and what lies inside g is
         // dropped, without copies or a depth test.
-        if gf.w_min + sh.dw > ff.w_max + self.tau && !self.thin(ff) && !self.thin(&gf) {
+        if gf.w_min + sh.dw > ff.w_max + self.tau && !ff.thin && !gf.thin {
             sc.out.clear();
-            for piece in &sc.pieces {
+            for piece in sc.pieces.drain(..) {
                 cut_by_triangle(
-                    piece,
+                    Cow::Owned(piece),
                     &sc.lines,
                     base,
                     &mut sc.sides,
@@ -852,7 +867,7 @@ impl Ctx<'_> {
         sc.inside.clear();
         for piece in &sc.pieces {
             if let Some(r) = cut_by_triangle(
-                piece,
+                Cow::Borrowed(piece),
                 &sc.lines,
                 base,
                 &mut sc.sides,
@@ -915,7 +930,7 @@ impl Ctx<'_> {
         // A facet thinner than the snapping noise has no reliable depth plane: decide by the
         // dominant sign, and count the whole contested overlap in the bound, since either
         // answer is within it of the truth.
-        let contested = self.thin(ff) || self.thin(gf);
+        let contested = ff.thin || gf.thin;
         if contested {
             acc.ambiguous += overlap();
         }
@@ -1026,9 +1041,9 @@ fn barycentric(ff: &Front, pieces: &[Piece]) -> Vec<Vec<[f64; 2]>> {
 
 /// Cuts `piece` by the edge lines `base..base + 3` of a counter-clockwise triangle: the parts
 /// outside it go to `out` and the part inside is returned. A piece that misses the triangle goes
-/// to `out` whole, not fragmented by the triangle's lines.
+/// to `out` whole, not fragmented by the triangle's lines (moved there when owned, not copied).
 pub(crate) fn cut_by_triangle(
-    piece: &Piece,
+    piece: Cow<'_, Piece>,
     lines: &[Line],
     base: u32,
     sides: &mut Vec<i32>,
@@ -1036,11 +1051,11 @@ pub(crate) fn cut_by_triangle(
     out: &mut Vec<Piece>,
 ) -> Option<Piece> {
     if (0..3).any(|k| piece.verts.iter().all(|v| v.side(lines, base + k) <= 0)) {
-        out.push(piece.clone());
+        out.push(piece.into_owned());
         return None;
     }
     parts.clear();
-    let mut rest = Some(piece.clone());
+    let mut rest = Some(piece.as_ref().clone());
     for k in 0..3 {
         let Some(r) = rest.take() else { break };
         let (right, left) = r.split_owned(lines, base + k, sides);
@@ -1056,7 +1071,7 @@ pub(crate) fn cut_by_triangle(
         }
         None => {
             // It missed the triangle after all (near a corner).
-            out.push(piece.clone());
+            out.push(piece.into_owned());
             None
         }
     }
