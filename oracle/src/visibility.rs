@@ -279,17 +279,20 @@ pub(crate) fn compute(
         // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
         length: 1.0 / (s * frame.r[0].hypot(frame.r[1]) * norm(omega).min(1.0)) * (1.0 + 1e-12),
     };
-    let mut per = PerFacet::new(triangles.len());
     let ids: Vec<u32> = (0..triangles.len() as u32)
         .filter(|&i| facets.is_front(i as usize))
         .collect();
-    if !ids.is_empty() {
+    let index = (!ids.is_empty()).then(|| {
         let boxes: Vec<Rect> = ids.iter().map(|&i| facets.bbox(i as usize)).collect();
-        let index = Index::build(&ids, &boxes);
-        drop((boxes, ids));
+        Index::build(&ids, &boxes)
+    });
+    drop(ids);
+    // Made after the index, so that the results never coexist with the boxes it was built from.
+    let mut per = PerFacet::new(triangles.len());
+    if let Some(index) = &index {
         let ctx = Ctx {
             facets: &facets,
-            index: &index,
+            index,
             shifts: &shifts,
             // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
             // included) errs by far less than 32ε of their magnitude.
@@ -306,6 +309,7 @@ pub(crate) fn compute(
         };
         work(&ctx, &counted, &mut per, keep != Keep::Nothing)?;
     }
+    drop(index);
     // Otherwise nothing faces the viewer: only what culling may have got wrong is bounded.
     Ok(sum_up(
         &facets,
