@@ -409,6 +409,13 @@ fn not_enough_memory() {
         "exact method",
         "MiB (estimated)",
     );
+    // A generator is refused before it generates: 4096² points need about 1 GB.
+    assert_bad_env(
+        &["info", "gaussian:n=4096"],
+        &[("FACETVIS_MEMORY_LIMIT", "100000000")],
+        "gaussian:n=4096",
+        "MiB (estimated)",
+    );
     no_files_left(&out);
 }
 

@@ -77,7 +77,21 @@ impl Generator {
         Ok(Some(g))
     }
 
+    /// An estimate (from above) of the peak memory of generating: per grid point its position,
+    /// height copy and two triangles, and for the Gaussian the FFT's field and its transpose.
+    pub fn estimated_bytes(&self) -> u64 {
+        let points = |n: usize| (n as u64 + 1) * (n as u64 + 1);
+        match self {
+            Generator::Flat(g) => 64 * points(g.n),
+            Generator::Sinusoid(g) => 64 * points(g.n),
+            Generator::Gaussian(g) => 72 * points(g.n),
+            Generator::VGroove(g) => 256 * (g.periods as u64 + 1),
+        }
+    }
+
+    /// Generates the surface, refusing first what would not fit in memory.
     pub fn build(&self, name: &str) -> Result<Surface> {
+        crate::memory::ensure_fits(name, self.estimated_bytes())?;
         match self {
             Generator::Flat(g) => g.build(name),
             Generator::VGroove(g) => g.build(name),
