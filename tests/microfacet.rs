@@ -134,12 +134,15 @@ fn raster_g2_converges_to_exact() {
                 (raster(&mut r, &s, v, l, &b, res).unwrap().g2.unwrap() - e.g2.unwrap()).abs()
             })
             .collect();
-        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R.
+        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R. The exact
+        // occluder test on the light's neighbouring pixels keeps it small from the start: the
+        // 2 × 2 same-facet test it replaced erred by 3.8e-2 at 256² and 4.9e-3 at 2048² on the
+        // first pair (now 3.3e-3 and 2.4e-4).
         assert!(
             errs[3] < errs[1] / 2.0 && errs[2] < errs[0] / 2.0,
             "{v:?} {l:?}: {errs:?}"
         );
-        assert!(errs[3] < 1e-2, "{v:?} {l:?}: {errs:?}");
+        assert!(errs[0] < 5e-3 && errs[3] < 1e-3, "{v:?} {l:?}: {errs:?}");
         // G2(ω, ω) by raster is its G1 up to pixels re-projected onto a neighbour.
         let same = raster(&mut r, &s, v, v, &b, 1024).unwrap();
         assert!((same.g2.unwrap() - same.g1_view.unwrap()).abs() < 5e-3);
@@ -288,10 +291,16 @@ fn g2_and_normals_commands_write_their_outputs() {
         (rows[0]["method"].as_str(), rows[1]["method"].as_str()),
         (Some("exact"), Some("raster"))
     );
+    // G2 ≤ G1(ωo), each method against its own G1 (a raster G1 may exceed 1 by its pixel error:
+    // here it is 1.0002, with G2 just below it).
     for r in &rows {
         let g = r["g2"].as_f64().unwrap();
-        assert!(g > 0.0 && g <= 1.0);
+        assert!(
+            g > 0.0 && g <= r["g1_view"].as_f64().unwrap() + 1e-12,
+            "{r}"
+        );
     }
+    assert!(rows[0]["g2"].as_f64().unwrap() <= 1.0);
     // A sweep over lights, and the per-normal quantities.
     let d = tempfile::tempdir().unwrap();
     let g2 = d.path().join("g2");

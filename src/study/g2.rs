@@ -10,10 +10,14 @@
 //! - exact: `facetvis_oracle::visible_and_lit`: the lit pieces carried onto the view's grid and
 //!   intersected with the visible pieces by the oracle's exact predicates, with a certified
 //!   bound (its method and proof are in the oracle's `shadowing` module);
-//! - raster: ID buffers from ωo and ωi; a pixel visible from ωo is lit when its surface point,
-//!   re-projected into the light's ID buffer, finds the same facet there — among the 2 × 2
-//!   light pixels whose centres surround the point, so that points near an edge shared with a
-//!   neighbouring facet are not taken for shadowed and the error stays on shadow boundaries.
+//! - raster: ID buffers from ωo and ωi; a pixel visible from ωo is lit unless one of the facets
+//!   the light sees in the 3 × 3 pixels around its surface point, re-projected into the light's
+//!   ID buffer, covers the point's light ray nearer the light (an exact ray–triangle test, not a
+//!   comparison of ids or depths at pixel centres), so the error stays in pixel-wide bands on
+//!   shadow boundaries. It replaced a test that looked for the same facet among the 2 × 2
+//!   light pixels around the point: on the default surface (view 40°, light 60° opposite, finite
+//!   patch) 19× and 7.6× smaller errors at 1024² and 4096² (2.0e-3 and 6.2e-4 against 3.7e-2
+//!   and 4.7e-3), better at 1024² than the old one at 4096².
 //!
 //! Smith's Λ models masking only, not a facet facing away from the light, so both Smith forms
 //! are multiplied by F, the share of the viewer's projected area that faces the light:
@@ -145,48 +149,35 @@ pub fn raster(
     let t0 = std::time::Instant::now();
     let (co, ids_o) = r.count_with_ids(view.omega(), resolution)?;
     let (ci, ids_i) = r.count_with_ids(light.omega(), resolution)?;
-    let (go, gi) = (&co.view.grid, &ci.view.grid);
+    let go = &co.view.grid;
     let (vo, vi) = (&co.view, &ci.view);
     let normals: Vec<[f64; 3]> = (0..s.facet_count()).map(|f| s.area_vector(f)).collect();
+    let shadow = Light {
+        s,
+        view: vi,
+        ids: &ids_i,
+        normals: &normals,
+    };
     let lit: u64 = (0..go.height as usize)
         .into_par_iter()
         .map(|row| {
-            let mut n = 0u64;
             let v = go.v0 + (go.height as f64 - row as f64 - 0.5) * go.pixel;
-            for x in 0..go.width as usize {
-                let id = ids_o[row * go.width as usize + x];
-                if id == 0 {
-                    continue;
-                }
-                let f = (id - 1) as usize;
-                let u = go.u0 + (x as f64 + 0.5) * go.pixel;
-                // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
-                let q = add(scale(vo.r, u), scale(vo.t, v));
-                let nrm = normals[f];
-                let a = sub(s.positions[s.triangles[f][0] as usize], vo.centre);
-                let sd = dot(nrm, sub(a, q)) / dot(nrm, vo.w);
-                let p = add(q, scale(vo.w, sd));
-                let (ul, vl) = (dot(p, vi.r), dot(p, vi.t));
-                // The light-buffer pixels whose centres surround the point (its 2 × 2 footprint):
-                // lit if the facet is found among them, so that a point near an edge shared with
-                // a neighbour is not taken for shadowed; the error stays on shadow boundaries.
-                let xf = (ul - gi.u0) / gi.pixel - 0.5;
-                let yf = (gi.v0 + gi.height as f64 * gi.pixel - vl) / gi.pixel - 0.5;
-                let (x0, y0) = (xf.floor() as i64, yf.floor() as i64);
-                let found = (y0..=y0 + 1).any(|yy| {
-                    (x0..=x0 + 1).any(|xx| {
-                        xx >= 0
-                            && yy >= 0
-                            && xx < gi.width as i64
-                            && yy < gi.height as i64
-                            && ids_i[yy as usize * gi.width as usize + xx as usize] == id
-                    })
-                });
-                if found {
-                    n += 1;
-                }
-            }
-            n
+            (0..go.width as usize)
+                .filter(|&x| {
+                    let id = ids_o[row * go.width as usize + x];
+                    if id == 0 {
+                        return false;
+                    }
+                    let f = (id - 1) as usize;
+                    let u = go.u0 + (x as f64 + 0.5) * go.pixel;
+                    // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
+                    let q = add(scale(vo.r, u), scale(vo.t, v));
+                    let nrm = normals[f];
+                    let a = sub(s.positions[s.triangles[f][0] as usize], vo.centre);
+                    let sd = dot(nrm, sub(a, q)) / dot(nrm, vo.w);
+                    shadow.lights(id, add(add(q, scale(vo.w, sd)), vo.centre))
+                })
+                .count() as u64
         })
         .sum();
     let seconds = t0.elapsed().as_secs_f64();
@@ -211,6 +202,98 @@ pub fn raster(
         resolution: Some(resolution),
         seconds,
     })
+}
+
+/// The light's side of the raster shadow test: its view, ID buffer and the facets' normals.
+struct Light<'a> {
+    s: &'a Surface,
+    view: &'a crate::raster::view::View,
+    ids: &'a [u32],
+    normals: &'a [[f64; 3]],
+}
+
+impl Light<'_> {
+    /// The id (facet + 1, 0 for nothing or a periodic copy) of the light's pixel (x, y).
+    fn id(&self, x: i64, y: i64) -> u32 {
+        let g = &self.view.grid;
+        if x >= 0 && y >= 0 && x < g.width as i64 && y < g.height as i64 {
+            self.ids[y as usize * g.width as usize + x as usize]
+        } else {
+            0
+        }
+    }
+
+    /// Whether the point `p` (world coordinates) of the facet with this id, visible from the
+    /// view, is lit. A facet facing away from the light is unlit. Otherwise the facets the
+    /// light sees in the 3 × 3 pixels around the point are tested exactly: the point is in
+    /// shadow when one of them covers its light ray (the point's projection inside the facet's)
+    /// nearer the light. The nearest surface along that ray shows at a pixel centre that close
+    /// unless it is thinner than a pixel there, so the error lies in bands a pixel wide along
+    /// shadow boundaries and falls as 1/R. Where the light sees the facet itself at the point
+    /// it is lit; where it sees nothing or a periodic copy (id 0, no facet to test) the point
+    /// is lit when the facet shows among the 2 × 2 pixels whose centres surround it.
+    fn lights(&self, id: u32, p: [f64; 3]) -> bool {
+        let v = self.view;
+        let g = &v.grid;
+        if dot(self.normals[(id - 1) as usize], v.w) <= 0.0 {
+            return false;
+        }
+        let pl = sub(p, v.centre);
+        let q = [dot(pl, v.r), dot(pl, v.t)];
+        let xf = (q[0] - g.u0) / g.pixel;
+        let yf = (g.v0 + g.height as f64 * g.pixel - q[1]) / g.pixel;
+        let (cx, cy) = (xf.floor() as i64, yf.floor() as i64);
+        match self.id(cx, cy) {
+            h if h == id => true,
+            0 => {
+                let (x0, y0) = ((xf - 0.5).floor() as i64, (yf - 0.5).floor() as i64);
+                (y0..=y0 + 1).any(|y| (x0..=x0 + 1).any(|x| self.id(x, y) == id))
+            }
+            _ => {
+                let mut seen = [0u32; 9];
+                let mut k = 0;
+                for y in cy - 1..=cy + 1 {
+                    for x in cx - 1..=cx + 1 {
+                        let h = self.id(x, y);
+                        if h == 0 || h == id || seen[..k].contains(&h) {
+                            continue;
+                        }
+                        seen[k] = h;
+                        k += 1;
+                        if self.occludes((h - 1) as usize, pl, q) {
+                            return false;
+                        }
+                    }
+                }
+                true
+            }
+        }
+    }
+
+    /// Whether facet h covers the light ray through `pl` (centre-relative; `q` its light-screen
+    /// position) and lies nearer the light there.
+    fn occludes(&self, h: usize, pl: [f64; 3], q: [f64; 2]) -> bool {
+        let v = self.view;
+        let corner = |k: u32| sub(self.s.positions[k as usize], v.centre);
+        let c = self.s.triangles[h].map(|k| {
+            let x = corner(k);
+            [dot(x, v.r), dot(x, v.t)]
+        });
+        // Counter-clockwise on the light's screen, as every facet facing it is.
+        let inside = (0..3).all(|j| {
+            let (a, b) = (c[j], c[(j + 1) % 3]);
+            (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) > 0.0
+        });
+        if !inside {
+            return false;
+        }
+        let n = self.normals[h];
+        let a = corner(self.s.triangles[h][0]);
+        // How far along the light's ray from the point the facet's plane lies; ties (the point
+        // on the facet's own plane, up to rounding) are not occlusion.
+        let ahead = dot(n, sub(a, pl)) / dot(n, v.w);
+        ahead > 1e-9 * (dot(a, a).sqrt() + dot(pl, pl).sqrt())
+    }
 }
 
 /// Every parameter and the rows of a `g2` run (one light or a sweep over lights).
