@@ -19,7 +19,7 @@ use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::view::MAX_RESOLUTION;
 use crate::raster::{Gpu, Rasterizer};
-use crate::study::resolution::{summarize, StudyRow};
+use crate::study::resolution::{direction_rows, summarize};
 use crate::surface::Surface;
 
 /// The resolutions the model is measured at (cheap next to the run it serves).
@@ -89,23 +89,14 @@ pub fn fit(
     let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
     let mut rows = Vec::new();
     for d in &calibration {
-        let (m, _) = crate::exact::measure(s, name, *d, mode)?;
-        let Some(ge) = m.g1 else { continue };
-        for &res in &CALIBRATION_RESOLUTIONS {
-            let c = r.count(d.omega(), res)?;
-            let gr = c.visible_area() / c.view.projected_area;
-            rows.push(StudyRow {
-                theta_deg: d.theta_deg,
-                phi_deg: d.phi_deg,
-                resolution: res,
-                g1_raster: gr,
-                g1_exact: ge,
-                abs_error: (gr - ge).abs(),
-                exact_g1_bound: m.g1_bound.unwrap_or(f64::NAN),
-                raster_seconds: 0.0,
-                exact_seconds: m.seconds,
-            });
-        }
+        rows.extend(direction_rows(
+            s,
+            name,
+            &mut r,
+            mode,
+            *d,
+            &CALIBRATION_RESOLUTIONS,
+        )?);
     }
     let sm = summarize(&rows, &CALIBRATION_RESOLUTIONS, Some(target));
     let measured: Vec<(u32, f64)> = sm.per_resolution.iter().map(|x| (x.0, x.1)).collect();

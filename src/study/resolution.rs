@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::BoundaryMode;
+use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::grid::directions;
@@ -77,6 +78,41 @@ impl StudyConfig {
     }
 }
 
+/// One direction's rows: the exact G1 once, then the raster's at each resolution, timed; none
+/// when nothing counted faces the viewer.
+pub fn direction_rows(
+    s: &Surface,
+    name: &str,
+    r: &mut Rasterizer,
+    mode: BoundaryMode,
+    d: Direction,
+    resolutions: &[u32],
+) -> Result<Vec<StudyRow>> {
+    let (m, _) = crate::exact::measure(s, name, d, mode)?;
+    let Some(ge) = m.g1 else {
+        return Ok(Vec::new());
+    };
+    let mut rows = Vec::with_capacity(resolutions.len());
+    for &res in resolutions {
+        let t0 = std::time::Instant::now();
+        let c = r.count(d.omega(), res)?;
+        let secs = t0.elapsed().as_secs_f64();
+        let gr = c.visible_area() / c.view.projected_area;
+        rows.push(StudyRow {
+            theta_deg: d.theta_deg,
+            phi_deg: d.phi_deg,
+            resolution: res,
+            g1_raster: gr,
+            g1_exact: ge,
+            abs_error: (gr - ge).abs(),
+            exact_g1_bound: m.g1_bound.unwrap_or(0.0),
+            raster_seconds: secs,
+            exact_seconds: m.seconds,
+        });
+    }
+    Ok(rows)
+}
+
 /// Runs a resolution study, telling `progress` after each direction.
 pub fn run(
     s: &Surface,
@@ -92,25 +128,14 @@ pub fn run(
     progress.begin("study", dirs.len());
     let mut rows = Vec::new();
     for d in &dirs {
-        let (m, _) = crate::exact::measure(s, name, *d, cfg.boundary)?;
-        let Some(ge) = m.g1 else { continue };
-        for &res in &cfg.resolutions {
-            let t0 = std::time::Instant::now();
-            let c = r.count(d.omega(), res)?;
-            let secs = t0.elapsed().as_secs_f64();
-            let gr = c.visible_area() / c.view.projected_area;
-            rows.push(StudyRow {
-                theta_deg: d.theta_deg,
-                phi_deg: d.phi_deg,
-                resolution: res,
-                g1_raster: gr,
-                g1_exact: ge,
-                abs_error: (gr - ge).abs(),
-                exact_g1_bound: m.g1_bound.unwrap_or(0.0),
-                raster_seconds: secs,
-                exact_seconds: m.seconds,
-            });
-        }
+        rows.extend(direction_rows(
+            s,
+            name,
+            &mut r,
+            cfg.boundary,
+            *d,
+            &cfg.resolutions,
+        )?);
         progress.step();
     }
     progress.end();
