@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::facetvis;
+use common::{facetvis, json_lines};
 
 #[test]
 fn info_reports_the_surface() {
@@ -73,11 +73,7 @@ fn both_methods_print_one_line_each_with_their_fields() {
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let rows: Vec<serde_json::Value> = String::from_utf8(o.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let rows = json_lines(&o);
     assert_eq!(rows.len(), 2);
     assert_eq!(rows[0]["method"], "exact");
     assert_eq!(rows[1]["method"], "raster");

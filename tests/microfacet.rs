@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{facetvis_ok as facetvis, gpu};
+use common::{facetvis_ok as facetvis, gpu, json_lines};
 use facetvis::boundary::counted_facets;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
@@ -281,11 +281,7 @@ fn g2_and_normals_commands_write_their_outputs() {
         "--periodic",
         "--json",
     ]);
-    let rows: Vec<serde_json::Value> = String::from_utf8(o.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let rows = json_lines(&o);
     assert_eq!(rows.len(), 2);
     assert_eq!(
         (rows[0]["method"].as_str(), rows[1]["method"].as_str()),

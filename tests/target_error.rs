@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{facetvis, facetvis_ok};
+use common::{facetvis, facetvis_ok, json_lines};
 use facetvis::method::Method;
 use facetvis::study::sweep::SweepRecord;
 
@@ -87,11 +87,7 @@ fn masking_reports_the_chosen_resolution_and_the_predicted_error() {
         "3e-4",
         "--json",
     ]);
-    let rows: Vec<serde_json::Value> = String::from_utf8(o.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let rows = json_lines(&o);
     let (e, r) = (&rows[0], &rows[1]);
     assert_eq!(r["method"], "raster");
     let predicted = r["predicted_error"].as_f64().unwrap();

@@ -149,9 +149,8 @@ impl Surface {
             .map(|g| g[0])
             .collect();
         drop(hashes);
-        let mut dup = 0;
         if repeated.is_empty() {
-            return (zero, dup);
+            return (zero, 0);
         }
         let mut hashed: Vec<(u64, u32)> = (0..n)
             .into_par_iter()
@@ -161,6 +160,7 @@ impl Surface {
             })
             .collect();
         hashed.par_sort_unstable();
+        let mut dup = 0;
         for group in hashed.chunk_by(|a, b| a.0 == b.0) {
             let mut keys: Vec<[[u64; 3]; 3]> = group.iter().map(|g| key(g.1 as usize)).collect();
             keys.sort_unstable();

@@ -34,6 +34,14 @@ pub fn facetvis_ok(args: &[&str]) -> Output {
     o
 }
 
+/// The JSON objects a `--json` run printed, one per line.
+pub fn json_lines(o: &Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// A real scan in `../shared/scans/` (read there, never copied into the repository).
 pub fn scan(name: &str) -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
