@@ -66,6 +66,9 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
     }
     if matches!(method, Method::Raster | Method::Both) {
         let gpu = raster.device.acquire(true)?.expect("acquired");
+        let boundary = mode.resolve(&s, surface.name())?;
+        // One rasterizer (one upload of the mesh) for the calibration and the measurement.
+        let mut r = crate::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, boundary)?;
         let model = match target_error {
             Some(e) => Some(crate::study::error_model::fit(
                 &s,
@@ -73,12 +76,12 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
                 e,
                 &[dir],
                 mode,
-                &gpu,
+                &mut r,
             )?),
             None => None,
         };
         let res = model.as_ref().map_or(raster.resolution, |m| m.resolution);
-        let mut m = crate::raster::measure(&gpu, &s, surface.name(), dir, mode, res)?;
+        let mut m = crate::raster::measure_with(&mut r, &gpu, dir, mode, res)?;
         m.predicted_error = model.map(|m| m.predicted_error);
         rows.push(m);
     }

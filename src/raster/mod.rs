@@ -39,6 +39,17 @@ pub fn measure(
 ) -> Result<Measurement> {
     let boundary = mode.resolve(s, surface_name)?;
     let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
+    measure_with(&mut r, gpu, dir, mode, resolution)
+}
+
+/// As [`measure`], with a rasterizer that already holds the surface.
+pub fn measure_with(
+    r: &mut Rasterizer,
+    gpu: &Gpu,
+    dir: Direction,
+    mode: BoundaryMode,
+    resolution: u32,
+) -> Result<Measurement> {
     let t0 = Instant::now();
     let c = r.count(dir.omega(), resolution)?;
     let seconds = t0.elapsed().as_secs_f64();

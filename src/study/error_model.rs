@@ -18,7 +18,7 @@ use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::view::MAX_RESOLUTION;
-use crate::raster::{Gpu, Rasterizer};
+use crate::raster::Rasterizer;
 use crate::study::resolution::{direction_rows, summarize};
 use crate::surface::Surface;
 
@@ -81,18 +81,16 @@ pub fn fit(
     target: f64,
     dirs: &[Direction],
     mode: BoundaryMode,
-    gpu: &Gpu,
+    r: &mut Rasterizer,
 ) -> Result<ErrorModel> {
     check_target(target)?;
     let calibration = calibration_directions(dirs);
-    let boundary = mode.resolve(s, name)?;
-    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
     let mut rows = Vec::new();
     for d in &calibration {
         rows.extend(direction_rows(
             s,
             name,
-            &mut r,
+            r,
             mode,
             *d,
             &CALIBRATION_RESOLUTIONS,

@@ -74,8 +74,12 @@ pub fn run(
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
-    let model = match (cfg.target_error, gpu) {
-        (Some(e), Some(g)) => Some(fit(s, name, e, &dirs, cfg.boundary, g)?),
+    let mut raster = match gpu {
+        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
+        None => None,
+    };
+    let model = match (cfg.target_error, raster.as_mut()) {
+        (Some(e), Some(r)) => Some(fit(s, name, e, &dirs, cfg.boundary, r)?),
         (Some(_), None) => {
             return Err(Error::param(
                 Param::TargetError,
@@ -87,10 +91,6 @@ pub fn run(
     };
     let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
     let predicted = model.as_ref().map(|m| m.predicted_error);
-    let mut raster = match gpu {
-        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
-        None => None,
-    };
     let slopes = MeshSlopes::new(s, &crate::boundary::counted_facets(s, &boundary));
     let mine: Vec<(usize, Direction)> = dirs
         .iter()
