@@ -22,10 +22,29 @@ pub fn sub(a: P, b: P) -> P {
     [a[0] - b[0], a[1] - b[1]]
 }
 
+#[inline]
+pub fn add(a: P, b: P) -> P {
+    [a[0] + b[0], a[1] + b[1]]
+}
+
 /// Twice the signed area of triangle (a, b, c): positive when counter-clockwise. Exact.
 #[inline]
 pub fn orient(a: P, b: P, c: P) -> i128 {
     cross(sub(b, a), sub(c, a))
+}
+
+/// Whether two counter-clockwise triangles have disjoint interiors (they may touch). Exact.
+/// Two convex polygons with disjoint interiors have a separating line through an edge of one
+/// of them, so it is enough that every corner of one lies on or right of an edge of the other.
+#[inline]
+pub fn apart(a: &[P; 3], b: &[P; 3]) -> bool {
+    let outside = |s: &[P; 3], t: &[P; 3]| {
+        (0..3).any(|k| {
+            let (p, d) = (s[k], sub(s[(k + 1) % 3], s[k]));
+            t.iter().all(|&q| cross(d, sub(q, p)) <= 0)
+        })
+    };
+    outside(a, b) || outside(b, a)
 }
 
 /// The line through grid point `p` with direction `d` (itself a difference of grid points).
@@ -102,6 +121,25 @@ mod tests {
         assert!(orient([0, 0], [1, 0], [0, 1]) > 0);
         assert!(orient([0, 0], [0, 1], [1, 0]) < 0);
         assert_eq!(orient([0, 0], [1, 1], [2, 2]), 0);
+    }
+
+    #[test]
+    fn apart_triangles() {
+        let a = [[0, 0], [4, 0], [0, 4]];
+        // Sharing the edge (4, 0)–(0, 4) from the other side: apart.
+        assert!(apart(&a, &[[4, 0], [4, 4], [0, 4]]));
+        // Sharing a corner, wedges apart.
+        assert!(apart(&a, &[[0, 0], [-1, -3], [3, -1]]));
+        assert!(apart(&[[0, 0], [-1, -3], [3, -1]], &a));
+        // Sharing a corner, wedges overlapping.
+        assert!(!apart(&a, &[[0, 0], [3, -1], [1, 1]]));
+        // Crossing without any corner inside the other (a star of David).
+        let up = [[0, 0], [6, 0], [3, 6]];
+        let down = [[0, 4], [3, -2], [6, 4]];
+        assert!(!apart(&up, &down) && !apart(&down, &up));
+        // Far apart, and one inside the other.
+        assert!(apart(&a, &[[10, 10], [12, 10], [10, 12]]));
+        assert!(!apart(&a, &[[1, 1], [2, 1], [1, 2]]));
     }
 
     #[test]

@@ -9,7 +9,7 @@ use crate::boundary::Boundary;
 use crate::frame::{Dd, Frame};
 use crate::index::{Index, Rect};
 use crate::piece::Piece;
-use crate::predicates::{orient, Line, P};
+use crate::predicates::{add, apart, orient, Line, P};
 use crate::OracleError;
 
 /// What the oracle measured for one direction.
@@ -726,7 +726,7 @@ struct Ctx<'a> {
 struct Scratch {
     stamp: Vec<u32>,
     tick: u32,
-    cands: Vec<(f64, u32, u32)>,
+    cands: Vec<(f64, u32, u32, bool)>,
     lines: Vec<Line>,
     pieces: Vec<Piece>,
     out: Vec<Piece>,
@@ -788,14 +788,19 @@ impl Ctx<'_> {
             if sc.pieces.is_empty() {
                 break;
             }
-            let (_, g, si) = sc.cands[ci];
-            self.occlude(f, &ff, g, si, sc, &mut acc)?;
+            let (_, g, si, apart) = sc.cands[ci];
+            if apart {
+                self.touch(g, si, &mut acc);
+            } else {
+                self.occlude(f, &ff, g, si, sc, &mut acc)?;
+            }
         }
         Ok(self.finish(&ff, sc, &acc))
     }
 
     /// Candidates: front-facing facets (and copies) whose boxes meet f's and that are not
-    /// entirely behind it, nearest first (ties by facet, then copy).
+    /// entirely behind it, nearest first (ties by facet, then copy); each with whether its
+    /// snapped triangle lies apart from f's (no overlap of positive area on the grid).
     fn candidates(&self, f: u32, ff: &Front, sc: &mut Scratch) {
         sc.cands.clear();
         for (si, sh) in self.shifts.iter().enumerate() {
@@ -816,14 +821,58 @@ impl Ctx<'_> {
                 }
                 let g_max = self.facets.w_max(g as usize);
                 // Entirely behind f by more than the depth tolerance: cannot occlude.
-                if g_max + sh.dw < ff.w_min - self.tau {
+                if g_max + sh.dw < ff.w_min - self.tau || self.behind_plane(ff, g, sh) {
                     return;
                 }
-                cands.push((-(g_max + sh.dw), g, si as u32));
+                let gp = self.facets.corners(g as usize).map(|q| add(q, sh.off));
+                cands.push((-(g_max + sh.dw), g, si as u32, apart(&ff.p, &gp)));
             });
         }
+        // (g, copy) is unique, so the order is total.
         sc.cands
-            .sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+            .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    }
+
+    /// Whether g (copy `sh`) lies behind f's depth plane at each of its corners by more than
+    /// `T = 2τ + 2.2·(|∇w_f|₁ + |∇w_g|₁)·(delta + 16)`; neither may be thin. Then g hides
+    /// nothing of f and is left out, with no term in f's bound:
+    /// - *Sound.* The difference of the snapped planes, d = w_g − w_f, is affine, so on g and
+    ///   within delta of it d < −T + |∇|·delta. Snapping moves each plane by at most
+    ///   1.1·|∇w|·delta near its triangle, and the `f64` evaluation by τ (see `in_front`), so
+    ///   on wherever the true f and g overlap, the true g is behind the true f.
+    /// - *No area changes.* An overlap vertex lies on g within its error η (< 16 grid units
+    ///   for any crossing on the grid): `in_front` would have found every d there below
+    ///   −(τ + 1.1·|∇|·(delta + η)) and answered that g is behind.
+    #[inline]
+    fn behind_plane(&self, ff: &Front, g: u32, sh: &Shift) -> bool {
+        let gi = g as usize;
+        if ff.thin || self.facets.flags[gi] & THIN != 0 {
+            return false;
+        }
+        let [ag, bg] = self.facets.grad[gi];
+        let t = 2.0 * self.tau
+            + 2.2 * (ff.a.abs() + ff.b.abs() + ag.abs() + bg.abs()) * (self.delta + 16.0);
+        let (p, w) = (self.facets.corners(gi), self.facets.depths(gi));
+        (0..3).all(|k| {
+            let x = (p[k][0] + sh.off[0] - ff.p[0][0]) as f64;
+            let y = (p[k][1] + sh.off[1] - ff.p[0][1]) as f64;
+            w[k] + sh.dw - (ff.w0 + ff.a * x + ff.b * y) < -t
+        })
+    }
+
+    /// A candidate apart from f on the grid hides nothing; before snapping it may still overlap
+    /// f within the bands, so while its box meets what is still visible its perimeter enters
+    /// the bound, as for any occluder that touches f (what `occlude` finds for it, without
+    /// cutting).
+    fn touch(&self, g: u32, si: u32, acc: &mut Accrued) {
+        let p = self.facets.corners(g as usize);
+        if Rect::of(&p)
+            .shifted(self.shifts[si as usize].off)
+            .meets(&acc.vis_box, MARGIN)
+        {
+            acc.perimeters += l1_perimeter(&p);
+            acc.touched += 1.0;
+        }
     }
 
     /// Removes from f's visible pieces what candidate g (copy si) hides, keeping the bound's
