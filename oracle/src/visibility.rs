@@ -726,7 +726,9 @@ struct Ctx<'a> {
 struct Scratch {
     stamp: Vec<u32>,
     tick: u32,
-    cands: Vec<(f64, u32, u32, bool)>,
+    cands: Vec<(f64, u32, u32)>,
+    /// Candidates apart from the facet on the grid: (facet, copy).
+    apart: Vec<(u32, u32)>,
     lines: Vec<Line>,
     pieces: Vec<Piece>,
     out: Vec<Piece>,
@@ -741,6 +743,7 @@ impl Scratch {
             stamp: vec![0; n],
             tick: 0,
             cands: vec![],
+            apart: vec![],
             lines: vec![],
             pieces: vec![],
             out: vec![],
@@ -788,21 +791,26 @@ impl Ctx<'_> {
             if sc.pieces.is_empty() {
                 break;
             }
-            let (_, g, si, apart) = sc.cands[ci];
-            if apart {
+            let (_, g, si) = sc.cands[ci];
+            self.occlude(f, &ff, g, si, sc, &mut acc)?;
+        }
+        // Apart candidates hide nothing on the grid; only what is still visible can be
+        // reached by them within the snapping bands.
+        if !sc.pieces.is_empty() {
+            for &(g, si) in &sc.apart {
                 self.touch(g, si, &mut acc);
-            } else {
-                self.occlude(f, &ff, g, si, sc, &mut acc)?;
             }
         }
         Ok(self.finish(&ff, sc, &acc))
     }
 
     /// Candidates: front-facing facets (and copies) whose boxes meet f's and that are not
-    /// entirely behind it, nearest first (ties by facet, then copy); each with whether its
-    /// snapped triangle lies apart from f's (no overlap of positive area on the grid).
+    /// entirely behind it. Those whose snapped triangle lies apart from f's (no overlap of
+    /// positive area on the grid) go to `sc.apart`, the others to `sc.cands`, nearest first
+    /// (ties by facet, then copy).
     fn candidates(&self, f: u32, ff: &Front, sc: &mut Scratch) {
         sc.cands.clear();
+        sc.apart.clear();
         for (si, sh) in self.shifts.iter().enumerate() {
             sc.tick = sc.tick.wrapping_add(1);
             if sc.tick == 0 {
@@ -810,7 +818,8 @@ impl Ctx<'_> {
                 sc.tick = 1;
             }
             let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]).grown(MARGIN);
-            let (stamp, tick, cands) = (&mut sc.stamp, sc.tick, &mut sc.cands);
+            let (stamp, tick) = (&mut sc.stamp, sc.tick);
+            let (cands, apart_ones) = (&mut sc.cands, &mut sc.apart);
             self.index.query(&q, |g| {
                 if (g == f && si == 0) || stamp[g as usize] == tick {
                     return;
@@ -821,11 +830,15 @@ impl Ctx<'_> {
                 }
                 let g_max = self.facets.w_max(g as usize);
                 // Entirely behind f by more than the depth tolerance: cannot occlude.
-                if g_max + sh.dw < ff.w_min - self.tau || self.behind_plane(ff, g, sh) {
+                if g_max + sh.dw < ff.w_min - self.tau {
                     return;
                 }
                 let gp = self.facets.corners(g as usize).map(|q| add(q, sh.off));
-                cands.push((-(g_max + sh.dw), g, si as u32, apart(&ff.p, &gp)));
+                if apart(&ff.p, &gp) {
+                    apart_ones.push((g, si as u32));
+                } else if !self.behind_plane(ff, g, sh) {
+                    cands.push((-(g_max + sh.dw), g, si as u32));
+                }
             });
         }
         // (g, copy) is unique, so the order is total.
@@ -861,9 +874,10 @@ impl Ctx<'_> {
     }
 
     /// A candidate apart from f on the grid hides nothing; before snapping it may still overlap
-    /// f within the bands, so while its box meets what is still visible its perimeter enters
-    /// the bound, as for any occluder that touches f (what `occlude` finds for it, without
-    /// cutting).
+    /// f within the bands, so when its box meets what is left visible (after every occluder
+    /// has cut) its perimeter enters the bound, as for any occluder that touches f. That the
+    /// final visible box suffices: the true visible region lies within delta of the pieces
+    /// found, outside the bands already counted, and g's box is more than `MARGIN` from them.
     fn touch(&self, g: u32, si: u32, acc: &mut Accrued) {
         let p = self.facets.corners(g as usize);
         if Rect::of(&p)
