@@ -70,26 +70,32 @@ impl Line {
     pub fn side_of_meet(&self, l1: &Line, l2: &Line) -> i32 {
         // x = l1.p + t l1.d with t = N / D, N = cross(l2.d, l2.p − l1.p), D = cross(l2.d, l1.d).
         // cross(d3, x − p3) · D = D · cross(d3, l1.p − p3) + N · cross(d3, l1.d).
-        let n = cross(l2.d, sub(l2.p, l1.p));
-        let dd = cross(l2.d, l1.d);
-        let a = cross(self.d, sub(l1.p, self.p));
-        let b = cross(self.d, l1.d);
-        let (nf, df, af, bf) = (n as f64, dd as f64, a as f64, b as f64);
-        let t1 = df * af;
-        let t2 = nf * bf;
-        let e = t1 + t2;
-        // Each of the four conversions and two products rounds by at most ε/2 relative, the sum
-        // by ε/2: |e − E| ≤ ((1+ε/2)^4 − 1)(|t1| + |t2|) + ε/2 |e| < 2.5ε (|t1| + |t2|).
-        let err = 2.5 * f64::EPSILON * (t1.abs() + t2.abs()) + f64::MIN_POSITIVE;
+        let (l1p, l2p) = (sub(l2.p, l1.p), sub(l1.p, self.p));
+        let (n, mn) = cross_f64(l2.d, l1p);
+        let (dd, md) = cross_f64(l2.d, l1.d);
+        let (a, ma) = cross_f64(self.d, l2p);
+        let (b, mb) = cross_f64(self.d, l1.d);
+        let e = dd * a + n * b;
+        // Filter. Each integer converts to f64 with a relative error ≤ u = ε/2 (none below
+        // 2^53); a cross c = x1·y2 − y1·x2 from them, two products and a difference, errs by
+        // ≤ ((1+u)^3 − 1)·M + u·(1 + 3.0001u)·M ≤ 2.0001ε·M, M = |x1·y2| + |y1·x2| (`cross_f64`
+        // returns M as computed, ≥ (1 − 4u)·M). For D·A: |D̂Â − DA| ≤
+        // |D̂ − D||Â| + |D||Â − A| ≤ 4.0003ε·M_D·M_A, and its rounding ≤ u(1 + 4.1ε)·M_D·M_A;
+        // likewise N·B, and the sum rounds by ≤ u·(|t1| + |t2|). In all
+        // |e − E| ≤ 5.0006ε·(M_D·M_A + M_N·M_B), evaluated (with the M's own rounding, ≤ 14u
+        // relative in all) below 5.1ε times the computed magnitudes. Integers cannot underflow: a zero
+        // magnitude means an exact zero, which the strict comparisons send to the exact path.
+        let err = 5.1 * f64::EPSILON * (md * ma + mn * mb);
         let s = if e > err {
             1
         } else if e < -err {
             -1
         } else {
-            let exact = I256::from(dd) * I256::from(a) + I256::from(n) * I256::from(b);
+            let exact = I256::from(cross(l2.d, l1.d)) * I256::from(cross(self.d, l2p))
+                + I256::from(cross(l2.d, l1p)) * I256::from(cross(self.d, l1.d));
             exact.signum128() as i32
         };
-        s * sign128(dd)
+        s * sign128(cross(l2.d, l1.d))
     }
 
     /// `f64` coordinates of the crossing of `self` and `other`, with a bound on their error.
@@ -105,6 +111,14 @@ impl Line {
         let eta = 2.5 * f64::EPSILON * td + 0.5 * f64::EPSILON * x.abs().max(y.abs());
         ([x, y], eta)
     }
+}
+
+/// `cross(a, b)` evaluated in `f64`, and the magnitude |a0·b1| + |a1·b0| as computed, for the
+/// filters' error bounds.
+#[inline]
+fn cross_f64(a: P, b: P) -> (f64, f64) {
+    let (p, q) = (a[0] as f64 * b[1] as f64, a[1] as f64 * b[0] as f64);
+    (p - q, p.abs() + q.abs())
 }
 
 #[inline]
@@ -157,6 +171,44 @@ mod tests {
         assert_eq!(left.side_of_meet(&l1, &l2), 1);
         let left_up = Line::through([big - 1, -big], [big - 1, big]);
         assert_eq!(left_up.side_of_meet(&l1, &l2), -1);
+    }
+
+    #[test]
+    fn meet_side_filter_agrees_with_point_side_at_random_grid_crossings() {
+        // Lines through a common grid point c, each given by two other grid points on it (a
+        // point and its mirror image in c), at every scale up to the top of the grid range: the
+        // crossing is c, so its side is the exact point predicate's. Probes through c and one
+        // unit beside it make |E| tiny against the filter's magnitudes.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mirror = |p: P, c: P| [2 * c[0] - p[0], 2 * c[1] - p[1]];
+        let (mut zeros, mut total) = (0, 0);
+        for bits in [4u32, 20, 40, 48, 50] {
+            let r = 1i64 << bits;
+            let pick =
+                |rng: &mut rand_chacha::ChaCha8Rng| [rng.gen_range(-r..r), rng.gen_range(-r..r)];
+            for _ in 0..3000 {
+                let [c, a, b, q] = [0; 4].map(|_| pick(&mut rng));
+                if orient(c, a, b) == 0 || a == c || b == c || q == c {
+                    continue;
+                }
+                let (l1, l2) = (
+                    Line::through(a, mirror(a, c)),
+                    Line::through(mirror(b, c), b),
+                );
+                for probe in [
+                    Line::through(q, mirror(q, c)),
+                    Line::through(q, add(mirror(q, c), [1, 0])),
+                    Line::through(add(q, [0, -1]), mirror(q, c)),
+                ] {
+                    let s = probe.side_of_point(c);
+                    assert_eq!(probe.side_of_meet(&l1, &l2), s, "{c:?} {a:?} {b:?} {q:?}");
+                    zeros += (s == 0) as u32;
+                    total += 1;
+                }
+            }
+        }
+        assert!(zeros > total / 4, "{zeros} of {total} on the line");
     }
 
     #[test]
