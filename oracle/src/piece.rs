@@ -33,8 +33,15 @@ impl Vertex {
         }
     }
 
+    /// The crossing of lines a and b; a grid vertex when they share an end point (edges of
+    /// one mesh meet at their shared corners), so that its position is exact and its sides
+    /// are point predicates, which need no wide arithmetic when they are zero.
     fn meet(lines: &[Line], a: u32, b: u32) -> Vertex {
-        let ([x, y], eta) = lines[a as usize].meet_f64(&lines[b as usize]);
+        let (la, lb) = (&lines[a as usize], &lines[b as usize]);
+        if let Some(p) = la.shared_end(lb) {
+            return Vertex::grid(p);
+        }
+        let ([x, y], eta) = la.meet_f64(lb);
         Vertex {
             kind: Kind::Meet(a, b),
             x,
@@ -218,6 +225,24 @@ mod tests {
         let (r2, l2) = sq.clone().split_owned(&lines, 5, &mut s);
         assert!(r2.is_none());
         assert_eq!(l2.unwrap(), sq);
+    }
+
+    #[test]
+    fn crossing_at_a_shared_end_is_a_grid_vertex() {
+        let (mut lines, sq) = square_table();
+        // Two occluder edges that meet at (2, 2), inside the square: the piece left of both
+        // (x > 2 and x + y > 4) has that corner, made from the shared end, exactly.
+        lines.push(Line::through([2, 2], [2, -1]));
+        lines.push(Line::through([-1, 5], [2, 2]));
+        let mut s = vec![];
+        let (_, l) = sq.split_owned(&lines, 4, &mut s);
+        let (_, l) = l.unwrap().split_owned(&lines, 5, &mut s);
+        let l = l.unwrap();
+        assert_eq!(l.area().0, 6.0);
+        let corner = l.verts.iter().find(|v| (v.x, v.y) == (2.0, 2.0)).unwrap();
+        assert_eq!((corner.kind, corner.eta), (Kind::Grid([2, 2]), 0.0));
+        // A crossing away from the ends stays a crossing.
+        assert!(l.verts.iter().any(|v| matches!(v.kind, Kind::Meet(..))));
     }
 
     #[test]

@@ -60,6 +60,14 @@ impl Line {
         Line { p: a, d: sub(b, a) }
     }
 
+    /// An end point (`p` or `p + d`) that the two lines share, if any. Two lines that are
+    /// not parallel and share a point cross there.
+    #[inline]
+    pub fn shared_end(&self, o: &Line) -> Option<P> {
+        let (a, b) = ([self.p, add(self.p, self.d)], [o.p, add(o.p, o.d)]);
+        a.into_iter().find(|q| b.contains(q))
+    }
+
     /// Sign of the side of grid point `x`: +1 left of the line, −1 right, 0 on it.
     #[inline]
     pub fn side_of_point(&self, x: P) -> i32 {

@@ -1150,12 +1150,27 @@ fn bbox_of(p: &Piece) -> Rect {
         max: [i64::MIN; 2],
     };
     for v in &p.verts {
-        let (x0, x1) = ((v.x - v.eta).floor() as i64, (v.x + v.eta).ceil() as i64);
-        let (y0, y1) = ((v.y - v.eta).floor() as i64, (v.y + v.eta).ceil() as i64);
+        let (x0, x1) = (floor_i64(v.x - v.eta), ceil_i64(v.x + v.eta));
+        let (y0, y1) = (floor_i64(v.y - v.eta), ceil_i64(v.y + v.eta));
         r.min = [r.min[0].min(x0), r.min[1].min(y0)];
         r.max = [r.max[0].max(x1), r.max[1].max(y1)];
     }
     r
+}
+
+/// ⌊x⌋ and ⌈x⌉ as integers, for |x| < 2^63, without a call to libm's `floor`/`ceil` (which
+/// the baseline x86-64 target does not inline): truncation is exact there, and an `f64` above
+/// 2^52 is an integer, so `t as f64` is exact whenever it matters.
+#[inline]
+fn floor_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t - ((t as f64) > x) as i64
+}
+
+#[inline]
+fn ceil_i64(x: f64) -> i64 {
+    let t = x as i64;
+    t + ((t as f64) < x) as i64
 }
 
 /// Neumaier's compensated sum.
@@ -1177,5 +1192,38 @@ impl Neumaier {
     }
     pub(crate) fn sum(&self) -> f64 {
         self.s + self.c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_and_ceil_as_libm() {
+        let big = (1u64 << 53) as f64;
+        for x in [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.75,
+            -2.75,
+            1e-300,
+            -1e-300,
+            4503599627370495.5,
+            -4503599627370495.5,
+            big,
+            -big,
+            3.0 * big,
+            -3.0 * big,
+            9.2e18,
+            -9.2e18,
+        ] {
+            assert_eq!(floor_i64(x), x.floor() as i64, "{x}");
+            assert_eq!(ceil_i64(x), x.ceil() as i64, "{x}");
+        }
     }
 }
