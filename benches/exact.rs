@@ -7,6 +7,10 @@ use facetvis::direction::Direction;
 use facetvis::surface::generate::Gaussian;
 use facetvis_oracle::{visible_areas, Boundary};
 
+/// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     divan::main();
 }

@@ -12,6 +12,10 @@ use facetvis::surface::Surface;
 use facetvis_oracle::Boundary;
 use std::sync::OnceLock;
 
+/// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn gpu() -> &'static Gpu {
     static G: OnceLock<Gpu> = OnceLock::new();
     G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"))

@@ -19,6 +19,10 @@ use facetvis::surface::generate::Gaussian;
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
 
+/// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 const RES: u32 = 4096;
 
 fn gaussian(n: usize) -> Surface {

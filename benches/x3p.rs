@@ -7,6 +7,10 @@ use divan::Bencher;
 use facetvis::surface::height_grid::HeightGrid;
 use facetvis::surface::spec::{load, LoadOptions};
 
+/// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     divan::main();
 }

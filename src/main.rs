@@ -1,5 +1,10 @@
 use clap::Parser;
 
+/// mimalloc: the exact method allocates and frees small piece vectors at a high rate, where
+/// glibc malloc took ~9 % of its instructions.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() {
     // Mesa's device-select layer warns about XDG_RUNTIME_DIR on headless machines; harmless.
     if std::env::var_os("NODEVICE_SELECT").is_none() {
