@@ -59,6 +59,8 @@ impl Vertex {
             Kind::Meet(a, b) => {
                 if a == l || b == l {
                     0
+                } else if let Some(s) = line.side_of_near(self.x, self.y, self.eta) {
+                    s
                 } else {
                     line.side_of_meet(&lines[a as usize], &lines[b as usize])
                 }

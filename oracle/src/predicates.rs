@@ -74,6 +74,28 @@ impl Line {
         sign128(cross(self.d, sub(x, self.p)))
     }
 
+    /// Sign of the side of a point known to lie within `eta` of (x, y) in each coordinate,
+    /// when that position decides it; `None` when it is too close to the line to tell.
+    /// Filter: with d and p exact in f64 (grid differences below 2^53), the true value
+    /// cross(d, X − p) differs from cross(d, (x, y) − p) by ≤ (|d0| + |d1|)·eta; evaluating the
+    /// latter rounds each difference, product and the final difference by ≤ u = ε/2, so by
+    /// ≤ ((1+u)^2 − 1 + u(1+u)^2)·M ≤ 1.51ε·M, M = |d0·(y − p1)| + |d1·(x − p0)| as computed
+    /// (≥ (1 − 2u)·M); 2ε·M covers it with the evaluation of the bound.
+    #[inline]
+    pub fn side_of_near(&self, x: f64, y: f64, eta: f64) -> Option<i32> {
+        let (d0, d1) = (self.d[0] as f64, self.d[1] as f64);
+        let (a, b) = (d0 * (y - self.p[1] as f64), d1 * (x - self.p[0] as f64));
+        let s = a - b;
+        let err = (d0.abs() + d1.abs()) * eta + 2.0 * f64::EPSILON * (a.abs() + b.abs());
+        if s > err {
+            Some(1)
+        } else if s < -err {
+            Some(-1)
+        } else {
+            None
+        }
+    }
+
     /// Sign of the side of the crossing point of lines `l1` and `l2` (not parallel).
     pub fn side_of_meet(&self, l1: &Line, l2: &Line) -> i32 {
         // x = l1.p + t l1.d with t = N / D, N = cross(l2.d, l2.p − l1.p), D = cross(l2.d, l1.d).
@@ -182,41 +204,61 @@ mod tests {
     }
 
     #[test]
-    fn meet_side_filter_agrees_with_point_side_at_random_grid_crossings() {
-        // Lines through a common grid point c, each given by two other grid points on it (a
-        // point and its mirror image in c), at every scale up to the top of the grid range: the
-        // crossing is c, so its side is the exact point predicate's. Probes through c and one
-        // unit beside it make |E| tiny against the filter's magnitudes.
+    fn meet_side_filters_agree_with_point_side_at_random_grid_crossings() {
+        // Lines through a common grid point c, each given by two other grid points on it,
+        // c − e and c + m·e (m in 1..16, so that c is not at a round parameter), at every
+        // scale up to the top of the grid range: the crossing is c, so its side is the exact
+        // point predicate's. Probes through c and one unit beside it make |E| tiny against
+        // the filters' magnitudes; the position filter gets the rounded crossing.
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let mirror = |p: P, c: P| [2 * c[0] - p[0], 2 * c[1] - p[1]];
-        let (mut zeros, mut total) = (0, 0);
-        for bits in [4u32, 20, 40, 48, 50] {
+        let (mut zeros, mut total, mut decided) = (0, 0, 0);
+        for bits in [4u32, 20, 40, 47] {
             let r = 1i64 << bits;
-            let pick =
-                |rng: &mut rand_chacha::ChaCha8Rng| [rng.gen_range(-r..r), rng.gen_range(-r..r)];
             for _ in 0..3000 {
-                let [c, a, b, q] = [0; 4].map(|_| pick(&mut rng));
-                if orient(c, a, b) == 0 || a == c || b == c || q == c {
+                let c = [rng.gen_range(-r..r), rng.gen_range(-r..r)];
+                let mut line = |rng: &mut rand_chacha::ChaCha8Rng| {
+                    let e = [rng.gen_range(-r..r) >> 4, rng.gen_range(-r..r) >> 4];
+                    let m = rng.gen_range(1..16);
+                    (Line::through(sub(c, e), add(c, [m * e[0], m * e[1]])), e)
+                };
+                let ((l1, e1), (l2, e2), (probe, e3)) =
+                    (line(&mut rng), line(&mut rng), line(&mut rng));
+                if cross(e1, e2) == 0 || e3 == [0, 0] {
                     continue;
                 }
-                let (l1, l2) = (
-                    Line::through(a, mirror(a, c)),
-                    Line::through(mirror(b, c), b),
-                );
+                let ([x, y], eta) = l1.meet_f64(&l2);
                 for probe in [
-                    Line::through(q, mirror(q, c)),
-                    Line::through(q, add(mirror(q, c), [1, 0])),
-                    Line::through(add(q, [0, -1]), mirror(q, c)),
+                    probe,
+                    Line {
+                        p: add(probe.p, [1, 0]),
+                        ..probe
+                    },
+                    Line {
+                        p: add(probe.p, [0, -1]),
+                        ..probe
+                    },
                 ] {
                     let s = probe.side_of_point(c);
-                    assert_eq!(probe.side_of_meet(&l1, &l2), s, "{c:?} {a:?} {b:?} {q:?}");
+                    assert_eq!(
+                        probe.side_of_meet(&l1, &l2),
+                        s,
+                        "{c:?} {l1:?} {l2:?} {probe:?}"
+                    );
+                    if let Some(near) = probe.side_of_near(x, y, eta) {
+                        assert_eq!(near, s, "near: {c:?} {l1:?} {l2:?} {probe:?}");
+                        decided += 1;
+                    }
                     zeros += (s == 0) as u32;
                     total += 1;
                 }
             }
         }
         assert!(zeros > total / 4, "{zeros} of {total} on the line");
+        assert!(
+            decided > total / 4,
+            "the position decided {decided} of {total}"
+        );
     }
 
     #[test]
