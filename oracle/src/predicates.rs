@@ -216,10 +216,10 @@ mod tests {
         for bits in [4u32, 20, 40, 47] {
             let r = 1i64 << bits;
             for _ in 0..3000 {
-                let c = [rng.gen_range(-r..r), rng.gen_range(-r..r)];
-                let mut line = |rng: &mut rand_chacha::ChaCha8Rng| {
-                    let e = [rng.gen_range(-r..r) >> 4, rng.gen_range(-r..r) >> 4];
-                    let m = rng.gen_range(1..16);
+                let c = [rng.random_range(-r..r), rng.random_range(-r..r)];
+                let line = |rng: &mut rand_chacha::ChaCha8Rng| {
+                    let e = [rng.random_range(-r..r) >> 4, rng.random_range(-r..r) >> 4];
+                    let m = rng.random_range(1..16);
                     (Line::through(sub(c, e), add(c, [m * e[0], m * e[1]])), e)
                 };
                 let ((l1, e1), (l2, e2), (probe, e3)) =
