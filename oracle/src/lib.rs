@@ -56,7 +56,11 @@
 //!    bands of the facet and of the occluders that touch it; their perimeters are summed into
 //!    its bound (`geom`). An occluder whose snapped box lies more than `MARGIN` = 3 > 2δ from the
 //!    facet's (or from the remaining pieces' box, padded by η) cannot meet it before snapping
-//!    either, so leaving it out costs nothing.
+//!    either, so leaving it out costs nothing. A candidate whose snapped triangle is apart from
+//!    the facet's (an exact separating edge, `predicates::apart`) hides nothing on the grid;
+//!    its band is counted when its box meets the final visible box. A candidate behind the
+//!    facet's depth plane at all its corners by more than the tolerance of (5), doubled, is
+//!    behind the facet before snapping too and hides nothing in either world: it has no term.
 //! 5. *Depth order.* Two overlapping facets are ordered by the sign of the difference of their
 //!    depth planes on the overlap. Snapping moves a plane by at most |∇w|·δ (∇w of the snapped
 //!    plane is within 1/32 of the true one unless the facet is *thin*, doubled area
