@@ -39,10 +39,7 @@ pub fn orient(a: P, b: P, c: P) -> i128 {
 #[inline]
 pub fn apart(a: &[P; 3], b: &[P; 3]) -> bool {
     let outside = |s: &[P; 3], t: &[P; 3]| {
-        (0..3).any(|k| {
-            let (p, d) = (s[k], sub(s[(k + 1) % 3], s[k]));
-            t.iter().all(|&q| cross(d, sub(q, p)) <= 0)
-        })
+        (0..3).any(|k| t.iter().all(|&q| orient(s[k], s[(k + 1) % 3], q) <= 0))
     };
     outside(a, b) || outside(b, a)
 }
@@ -100,10 +97,10 @@ impl Line {
     pub fn side_of_meet(&self, l1: &Line, l2: &Line) -> i32 {
         // x = l1.p + t l1.d with t = N / D, N = cross(l2.d, l2.p − l1.p), D = cross(l2.d, l1.d).
         // cross(d3, x − p3) · D = D · cross(d3, l1.p − p3) + N · cross(d3, l1.d).
-        let (l1p, l2p) = (sub(l2.p, l1.p), sub(l1.p, self.p));
-        let (n, mn) = cross_f64(l2.d, l1p);
+        let (p21, p13) = (sub(l2.p, l1.p), sub(l1.p, self.p));
+        let (n, mn) = cross_f64(l2.d, p21);
         let (dd, md) = cross_f64(l2.d, l1.d);
-        let (a, ma) = cross_f64(self.d, l2p);
+        let (a, ma) = cross_f64(self.d, p13);
         let (b, mb) = cross_f64(self.d, l1.d);
         let e = dd * a + n * b;
         // Filter. Each integer converts to f64 with a relative error ≤ u = ε/2 (none below
@@ -113,19 +110,21 @@ impl Line {
         // |D̂ − D||Â| + |D||Â − A| ≤ 4.0003ε·M_D·M_A, and its rounding ≤ u(1 + 4.1ε)·M_D·M_A;
         // likewise N·B, and the sum rounds by ≤ u·(|t1| + |t2|). In all
         // |e − E| ≤ 5.0006ε·(M_D·M_A + M_N·M_B), evaluated (with the M's own rounding, ≤ 14u
-        // relative in all) below 5.1ε times the computed magnitudes. Integers cannot underflow: a zero
-        // magnitude means an exact zero, which the strict comparisons send to the exact path.
+        // relative in all) below 5.1ε times the computed magnitudes. Integers cannot underflow:
+        // a zero magnitude means an exact zero, which the strict comparisons send to the exact
+        // path.
         let err = 5.1 * f64::EPSILON * (md * ma + mn * mb);
+        let d_exact = cross(l2.d, l1.d);
         let s = if e > err {
             1
         } else if e < -err {
             -1
         } else {
-            let exact = I256::from(cross(l2.d, l1.d)) * I256::from(cross(self.d, l2p))
-                + I256::from(cross(l2.d, l1p)) * I256::from(cross(self.d, l1.d));
+            let exact = I256::from(d_exact) * I256::from(cross(self.d, p13))
+                + I256::from(cross(l2.d, p21)) * I256::from(cross(self.d, l1.d));
             exact.signum128() as i32
         };
-        s * sign128(cross(l2.d, l1.d))
+        s * sign128(d_exact)
     }
 
     /// `f64` coordinates of the crossing of `self` and `other`, with a bound on their error.

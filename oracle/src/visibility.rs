@@ -825,7 +825,9 @@ impl Ctx<'_> {
                     return;
                 }
                 stamp[g as usize] = tick;
-                if !self.facets.bbox(g as usize).meets(&q, 0) {
+                // g's corners, fetched once for its box, the apart test and its depth plane.
+                let corners = self.facets.corners(g as usize);
+                if !Rect::of(&corners).meets(&q, 0) {
                     return;
                 }
                 let g_max = self.facets.w_max(g as usize);
@@ -833,10 +835,10 @@ impl Ctx<'_> {
                 if g_max + sh.dw < ff.w_min - self.tau {
                     return;
                 }
-                let gp = self.facets.corners(g as usize).map(|q| add(q, sh.off));
+                let gp = corners.map(|q| add(q, sh.off));
                 if apart(&ff.p, &gp) {
                     apart_ones.push((g, si as u32));
-                } else if !self.behind_plane(ff, g, sh) {
+                } else if !self.behind_plane(ff, g, &gp, sh.dw) {
                     cands.push((-(g_max + sh.dw), g, si as u32));
                 }
             });
@@ -846,18 +848,19 @@ impl Ctx<'_> {
             .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
     }
 
-    /// Whether g (copy `sh`) lies behind f's depth plane at each of its corners by more than
+    /// Whether g (copy shifted by `dw` in depth, its corners `gp` on f's screen) lies behind
+    /// f's depth plane at each of its corners by more than
     /// `T = 2τ + 2.2·(|∇w_f|₁ + |∇w_g|₁)·(delta + 16)`; neither may be thin. Then g hides
     /// nothing of f and is left out, with no term in f's bound:
     /// - *Sound.* The difference of the snapped planes, d = w_g − w_f, is affine, so on g and
     ///   within delta of it d < −T + |∇|·delta. Snapping moves each plane by at most
     ///   1.1·|∇w|·delta near its triangle, and the `f64` evaluation by τ (see `in_front`), so
-    ///   on wherever the true f and g overlap, the true g is behind the true f.
+    ///   wherever the true f and g overlap, the true g is behind the true f.
     /// - *No area changes.* An overlap vertex lies on g within its error η (< 16 grid units
     ///   for any crossing on the grid): `in_front` would have found every d there below
     ///   −(τ + 1.1·|∇|·(delta + η)) and answered that g is behind.
     #[inline]
-    fn behind_plane(&self, ff: &Front, g: u32, sh: &Shift) -> bool {
+    fn behind_plane(&self, ff: &Front, g: u32, gp: &[P; 3], dw: f64) -> bool {
         let gi = g as usize;
         if ff.thin || self.facets.flags[gi] & THIN != 0 {
             return false;
@@ -865,11 +868,10 @@ impl Ctx<'_> {
         let [ag, bg] = self.facets.grad[gi];
         let t = 2.0 * self.tau
             + 2.2 * (ff.a.abs() + ff.b.abs() + ag.abs() + bg.abs()) * (self.delta + 16.0);
-        let (p, w) = (self.facets.corners(gi), self.facets.depths(gi));
+        let w = self.facets.depths(gi);
         (0..3).all(|k| {
-            let x = (p[k][0] + sh.off[0] - ff.p[0][0]) as f64;
-            let y = (p[k][1] + sh.off[1] - ff.p[0][1]) as f64;
-            w[k] + sh.dw - (ff.w0 + ff.a * x + ff.b * y) < -t
+            let (x, y) = (gp[k][0] as f64, gp[k][1] as f64);
+            w[k] + dw - ff.depth(x, y, [0, 0], 0.0) < -t
         })
     }
 

@@ -33,7 +33,7 @@ use crate::raster::Rasterizer;
 use crate::study::smith::MeshSlopes;
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
-use crate::vector::{add, dot, scale, sub};
+use crate::vector::{add, dot, norm, scale, sub};
 
 /// One G2 measurement.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -274,11 +274,8 @@ impl Light<'_> {
     /// position) and lies nearer the light there.
     fn occludes(&self, h: usize, pl: [f64; 3], q: [f64; 2]) -> bool {
         let v = self.view;
-        let corner = |k: u32| sub(self.s.positions[k as usize], v.centre);
-        let c = self.s.triangles[h].map(|k| {
-            let x = corner(k);
-            [dot(x, v.r), dot(x, v.t)]
-        });
+        let corners = self.s.triangles[h].map(|k| sub(self.s.positions[k as usize], v.centre));
+        let c = corners.map(|x| [dot(x, v.r), dot(x, v.t)]);
         // Counter-clockwise on the light's screen, as every facet facing it is.
         let inside = (0..3).all(|j| {
             let (a, b) = (c[j], c[(j + 1) % 3]);
@@ -287,12 +284,11 @@ impl Light<'_> {
         if !inside {
             return false;
         }
-        let n = self.normals[h];
-        let a = corner(self.s.triangles[h][0]);
+        let (n, a) = (self.normals[h], corners[0]);
         // How far along the light's ray from the point the facet's plane lies; ties (the point
         // on the facet's own plane, up to rounding) are not occlusion.
         let ahead = dot(n, sub(a, pl)) / dot(n, v.w);
-        ahead > 1e-9 * (dot(a, a).sqrt() + dot(pl, pl).sqrt())
+        ahead > 1e-9 * (norm(a) + norm(pl))
     }
 }
 
