@@ -7,6 +7,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
+use crate::raster::order::DirectionOrder;
 use crate::raster::view::View;
 
 /// The draw lists of one direction; the index list itself is handed to a writer as it is
@@ -35,11 +36,13 @@ pub trait IndexSink {
 
 /// Bins the facets of `view` into the tiles whose screen rectangles are `rects`
 /// ([u0, v0, u1, v1] each) for every copy in `view.shifts`, bucket by bucket (tile-major,
-/// then copy) and in facet order within a bucket, handing the index list to `sink`.
+/// then copy) and in facet order within a bucket (or in `order`, when given: a front-to-back
+/// order of the facets), handing the index list to `sink`.
 pub fn bin_facets(
     view: &View,
     triangles: &[[u32; 3]],
     rects: &[[f64; 4]],
+    order: Option<&DirectionOrder>,
     sink: &mut dyn IndexSink,
 ) -> Bins {
     let mut bins = Bins {
@@ -53,6 +56,7 @@ pub fn bin_facets(
     let offsets: Vec<[f64; 2]> = view.shifts.iter().map(|s| view.shift_offset(*s)).collect();
     let buckets = rects.len() * offsets.len();
     let chunks: Vec<&[[u32; 3]]> = triangles.chunks(CHUNK).collect();
+    let facet = |k: usize| order.map_or(k, |o| o.facet(k));
     // Which buckets facet f goes to.
     let each = |f: usize, out: &mut dyn FnMut(usize)| {
         if !view.front[f] {
@@ -72,8 +76,8 @@ pub fn bin_facets(
         .into_par_iter()
         .map(|c| {
             let mut n = vec![0u32; buckets];
-            for f in c * CHUNK..c * CHUNK + chunks[c].len() {
-                each(f, &mut |k| n[k] += 1);
+            for k in c * CHUNK..c * CHUNK + chunks[c].len() {
+                each(facet(k), &mut |b| n[b] += 1);
             }
             n
         })
@@ -103,9 +107,10 @@ pub fn bin_facets(
                     .iter()
                     .map(|&n| Vec::with_capacity(3 * n as usize))
                     .collect();
-                for f in c * CHUNK..c * CHUNK + chunks[c].len() {
+                for k in c * CHUNK..c * CHUNK + chunks[c].len() {
+                    let f = facet(k);
                     let v = 3 * f as u32;
-                    each(f, &mut |k| out[k].extend_from_slice(&[v, v + 1, v + 2]));
+                    each(f, &mut |b| out[b].extend_from_slice(&[v, v + 1, v + 2]));
                 }
                 (c, out)
             })
@@ -156,9 +161,14 @@ mod tests {
     }
 
     /// The bins and the index list as the sink receives it.
-    fn collect(view: &View, tris: &[[u32; 3]], rects: &[[f64; 4]]) -> (Bins, Vec<u32>) {
+    fn collect(
+        view: &View,
+        tris: &[[u32; 3]],
+        rects: &[[f64; 4]],
+        order: Option<&DirectionOrder>,
+    ) -> (Bins, Vec<u32>) {
         let mut sink = Checked::default();
-        let bins = bin_facets(view, tris, rects, &mut sink);
+        let bins = bin_facets(view, tris, rects, order, &mut sink);
         assert!(sink.written.iter().all(|&w| w), "every position written");
         let indices = sink.indices.expect("reserved");
         assert_eq!(indices.len(), bins.len);
@@ -166,7 +176,8 @@ mod tests {
     }
 
     /// Every (tile, copy) draw holds exactly the front-facing facets whose shifted box meets
-    /// the tile, in index order, checked facet by facet against the definition.
+    /// the tile, in index order (or in the order given), checked facet by facet against the
+    /// definition.
     #[test]
     fn bins_hold_exactly_the_facets_that_meet_each_tile_in_index_order() {
         let s = load(Some("gaussian:n=160,seed=5"), &LoadOptions::default()).unwrap();
@@ -184,39 +195,43 @@ mod tests {
             let tiles = view.tiles(20);
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-            let (bins, indices) = collect(&view, &s.triangles, &rects);
-            let mut drawn_total = 0;
-            for (ti, r) in rects.iter().enumerate() {
-                for (c, shift) in view.shifts.iter().enumerate() {
-                    let o = view.shift_offset(*shift);
-                    let want: Vec<usize> = (0..s.triangles.len())
-                        .filter(|&f| view.front[f])
-                        .filter(|&f| {
-                            let fb = view.facet_box(s.triangles[f]);
-                            fb[0] + o[0] <= r[2]
-                                && fb[2] + o[0] >= r[0]
-                                && fb[1] + o[1] <= r[3]
-                                && fb[3] + o[1] >= r[1]
-                        })
-                        .collect();
-                    let got: Vec<usize> = bins.draws[ti]
-                        .iter()
-                        .filter(|(copy, _)| *copy as usize == c)
-                        .flat_map(|(_, range)| {
-                            indices[range.start as usize..range.end as usize]
-                                .chunks(3)
-                                .map(|v| {
-                                    assert_eq!([v[1], v[2]], [v[0] + 1, v[0] + 2]);
-                                    v[0] as usize / 3
-                                })
-                        })
-                        .collect();
-                    assert_eq!(got, want, "{mode:?} tile {ti} copy {c}");
-                    drawn_total += got.len();
+            let grid = crate::raster::order::GridOrder::of(&s).expect("a grid surface");
+            for order in [None, Some(grid.along(omega))] {
+                let (bins, indices) = collect(&view, &s.triangles, &rects, order.as_ref());
+                let mut drawn_total = 0;
+                for (ti, r) in rects.iter().enumerate() {
+                    for (c, shift) in view.shifts.iter().enumerate() {
+                        let o = view.shift_offset(*shift);
+                        let want: Vec<usize> = (0..s.triangles.len())
+                            .map(|k| order.map_or(k, |o| o.facet(k)))
+                            .filter(|&f| view.front[f])
+                            .filter(|&f| {
+                                let fb = view.facet_box(s.triangles[f]);
+                                fb[0] + o[0] <= r[2]
+                                    && fb[2] + o[0] >= r[0]
+                                    && fb[1] + o[1] <= r[3]
+                                    && fb[3] + o[1] >= r[1]
+                            })
+                            .collect();
+                        let got: Vec<usize> = bins.draws[ti]
+                            .iter()
+                            .filter(|(copy, _)| *copy as usize == c)
+                            .flat_map(|(_, range)| {
+                                indices[range.start as usize..range.end as usize]
+                                    .chunks(3)
+                                    .map(|v| {
+                                        assert_eq!([v[1], v[2]], [v[0] + 1, v[0] + 2]);
+                                        v[0] as usize / 3
+                                    })
+                            })
+                            .collect();
+                        assert_eq!(got, want, "{mode:?} tile {ti} copy {c}");
+                        drawn_total += got.len();
+                    }
                 }
+                assert!(drawn_total > 0, "{mode:?}: something is drawn");
+                assert_eq!(bins.len, 3 * drawn_total);
             }
-            assert!(drawn_total > 0, "{mode:?}: something is drawn");
-            assert_eq!(bins.len, 3 * drawn_total);
         }
     }
 
@@ -241,6 +256,6 @@ mod tests {
         )
         .unwrap();
         let rects = vec![[-1e9, -1e9, 1e9, 1e9]; 2];
-        assert_eq!(collect(&view, &flipped, &rects), (nothing, vec![]));
+        assert_eq!(collect(&view, &flipped, &rects, None), (nothing, vec![]));
     }
 }

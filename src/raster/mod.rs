@@ -12,6 +12,7 @@
 
 pub mod binning;
 pub mod device;
+pub mod order;
 pub mod pipelines;
 pub mod rasterizer;
 pub mod shaders;
@@ -38,7 +39,7 @@ pub fn measure(
     resolution: u32,
 ) -> Result<Measurement> {
     let boundary = mode.resolve(s, surface_name)?;
-    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
+    let mut r = Rasterizer::of_surface(gpu, s, boundary)?;
     measure_with(&mut r, gpu, dir, mode, resolution)
 }
 

@@ -1,0 +1,214 @@
+//! A front-to-back draw order for grid heightfields, so that the first fragment drawn at a
+//! pixel is the nearest one and the pixels can be counted as they are drawn (no ID buffer, no
+//! counting pass over the image).
+//!
+//! **Why it is front to back.** Let a point p of a front-facing facet be hidden by a point
+//! q = p + λω (λ > 0) of another. On a heightfield over a regular grid, q's xy is p's moved by
+//! λ·(ω_x, ω_y), so q lies in a cell whose i is ≥ p's when ω_x > 0 (≤ when ω_x < 0), and
+//! likewise j with ω_y: cells are drawn row by row and column by column from the viewer's
+//! side, a linear extension of that partial order. Within one cell the ray crosses from one
+//! triangle into another only through a shared inner edge e, and only along its normal n_e
+//! (d · n_e > 0 with d = (ω_x, ω_y)); the cell's triangles are drawn by decreasing key, where
+//! each key differs from its neighbour's by d · n_e, so the crossing goes to an earlier one.
+//! (Keys, spacing dx × dy: `main` (lower right, upper left) = (0, d·(−dy, dx)); `anti`
+//! (lower left, upper right) = (0, d·(dy, dx)); `centre` (bottom, right, top, left)
+//! = (−dx·d_y, dy·d_x, dx·d_y, −dy·d_x).) A facet with n·ω ≤ 0 is not drawn at all, which
+//! changes no order among the others. Periodic copies only occlude: they are drawn first, in
+//! any order, and the surface itself after them.
+//!
+//! The order holds for the exact geometry; with `f32` depths a later fragment can pass the
+//! depth test only where two facets are within rounding of each other along the ray, which is
+//! where the ID buffer's winner is a coin toss too.
+
+use crate::surface::height_grid::Split;
+use crate::surface::Surface;
+
+/// The layout of a grid heightfield's facets: `cells[0] × cells[1]` cells, row by row (i
+/// fastest), `slots` facets per cell in the split's order.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GridOrder {
+    cells: [usize; 2],
+    spacing: [f64; 2],
+    split: Split,
+}
+
+impl GridOrder {
+    /// The surface's order when its facets are its whole grid in cell order (no point left
+    /// out); `None` for any other mesh, which the raster then draws with an ID buffer.
+    pub fn of(s: &Surface) -> Option<GridOrder> {
+        let g = s.grid.as_ref()?;
+        if g.left_out != 0 || s.triangles.len() != g.full_facets() {
+            return None;
+        }
+        Some(GridOrder {
+            cells: [g.grid.nx - 1, g.grid.ny - 1],
+            spacing: [g.grid.dx, g.grid.dy],
+            split: g.split,
+        })
+    }
+
+    fn slots(&self) -> usize {
+        if self.split == Split::Centre {
+            4
+        } else {
+            2
+        }
+    }
+
+    /// The order for a view along ω: position k → the facet drawn k-th.
+    pub fn along(&self, omega: [f64; 3]) -> DirectionOrder {
+        let d = [omega[0], omega[1]];
+        let [dx, dy] = self.spacing;
+        let keys: Vec<f64> = match self.split {
+            Split::Main => vec![0.0, -dy * d[0] + dx * d[1]],
+            Split::Anti => vec![0.0, dy * d[0] + dx * d[1]],
+            Split::Centre => vec![-dx * d[1], dy * d[0], dx * d[1], -dy * d[0]],
+        };
+        let mut slots: Vec<usize> = (0..self.slots()).collect();
+        slots.sort_by(|&a, &b| keys[b].total_cmp(&keys[a]).then(a.cmp(&b)));
+        let mut within = [0u8; 4];
+        for (k, &s) in slots.iter().enumerate() {
+            within[k] = s as u8;
+        }
+        DirectionOrder {
+            cells: self.cells,
+            slots: self.slots(),
+            flip: [d[0] > 0.0, d[1] > 0.0],
+            within,
+        }
+    }
+}
+
+/// The draw order of one direction (see [`GridOrder::along`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DirectionOrder {
+    cells: [usize; 2],
+    slots: usize,
+    /// Whether cells are walked from the high end of i (resp. j): the viewer's side.
+    flip: [bool; 2],
+    /// The cell's facets, first drawn first.
+    within: [u8; 4],
+}
+
+impl DirectionOrder {
+    /// The facet drawn at position `k` (0 ≤ k < facets).
+    #[inline]
+    pub fn facet(&self, k: usize) -> usize {
+        let (cell, slot) = (k / self.slots, k % self.slots);
+        let (mut i, mut j) = (cell % self.cells[0], cell / self.cells[0]);
+        if self.flip[0] {
+            i = self.cells[0] - 1 - i;
+        }
+        if self.flip[1] {
+            j = self.cells[1] - 1 - j;
+        }
+        (j * self.cells[0] + i) * self.slots + self.within[slot] as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::height_grid::HeightGrid;
+    use crate::vector::{cross, dot, sub};
+
+    fn grid(split: Split) -> Surface {
+        // Rough enough that facets hide each other at the angles below; anisotropic spacing.
+        let z: Vec<f64> = (0..7 * 6)
+            .map(|k| 0.9 * ((k as f64 * 1.37).sin() + (k as f64 * 0.51).cos()))
+            .collect();
+        HeightGrid::new("t", 7, 6, 1.0, 0.7, z)
+            .unwrap()
+            .mesh("t", split)
+            .unwrap()
+    }
+
+    fn directions() -> Vec<[f64; 3]> {
+        let mut out = vec![];
+        for theta in [55.0f64, 80.0] {
+            for phi in [0.0f64, 37.0, 90.0, 143.0, 180.0, 225.0, 270.0, 318.0] {
+                let (t, p) = (theta.to_radians(), phi.to_radians());
+                out.push([t.sin() * p.cos(), t.sin() * p.sin(), t.cos()]);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_order_is_a_permutation_for_every_quadrant_and_split() {
+        for split in [Split::Anti, Split::Main, Split::Centre] {
+            let s = grid(split);
+            let g = GridOrder::of(&s).expect("a whole grid");
+            for omega in directions() {
+                let o = g.along(omega);
+                let mut seen: Vec<usize> = (0..s.triangles.len()).map(|k| o.facet(k)).collect();
+                seen.sort_unstable();
+                assert_eq!(seen, (0..s.triangles.len()).collect::<Vec<_>>());
+            }
+        }
+    }
+
+    /// Where the ray p + λω (λ > 0) meets triangle `c` strictly inside, λ and barycentrics
+    /// clear of 0 (Möller–Trumbore, f64).
+    fn hits(p: [f64; 3], omega: [f64; 3], c: [[f64; 3]; 3]) -> bool {
+        let (e1, e2) = (sub(c[1], c[0]), sub(c[2], c[0]));
+        let h = cross(omega, e2);
+        let a = dot(e1, h);
+        if a.abs() < 1e-12 {
+            return false;
+        }
+        let s = sub(p, c[0]);
+        let u = dot(s, h) / a;
+        let q = cross(s, e1);
+        let v = dot(omega, q) / a;
+        let lambda = dot(e2, q) / a;
+        u > 1e-9 && v > 1e-9 && u + v < 1.0 - 1e-9 && lambda > 1e-9
+    }
+
+    /// The definition, by brute force: every front-facing facet that a ray from a point of a
+    /// front-facing facet meets on its way to the viewer is drawn before it.
+    #[test]
+    fn every_occluder_is_drawn_before_what_it_hides() {
+        for split in [Split::Anti, Split::Main, Split::Centre] {
+            let s = grid(split);
+            let g = GridOrder::of(&s).expect("a whole grid");
+            let mut pairs = 0;
+            for omega in directions() {
+                let o = g.along(omega);
+                let mut rank = vec![0; s.triangles.len()];
+                for k in 0..s.triangles.len() {
+                    rank[o.facet(k)] = k;
+                }
+                let front: Vec<bool> = (0..s.triangles.len())
+                    .map(|f| dot(s.area_vector(f), omega) > 0.0)
+                    .collect();
+                for f in (0..s.triangles.len()).filter(|&f| front[f]) {
+                    let c = s.corners(f);
+                    for (a, b) in [
+                        (0.2, 0.2),
+                        (0.6, 0.2),
+                        (0.2, 0.6),
+                        (0.33, 0.33),
+                        (0.05, 0.9),
+                    ] {
+                        let p = [0, 1, 2]
+                            .map(|k| c[0][k] + a * (c[1][k] - c[0][k]) + b * (c[2][k] - c[0][k]));
+                        for h in (0..s.triangles.len()).filter(|&h| front[h] && h != f) {
+                            if hits(p, omega, s.corners(h)) {
+                                pairs += 1;
+                                assert!(
+                                    rank[h] < rank[f],
+                                    "{split:?} ω {omega:?}: facet {h} hides {f} but is drawn after it"
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            assert!(
+                pairs > 100,
+                "{split:?}: only {pairs} hidden points; the test needs more"
+            );
+        }
+    }
+}
