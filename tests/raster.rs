@@ -104,6 +104,74 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
     }
 }
 
+/// Counting as drawn (front to back, one atomic per pixel that passes the depth test) gives
+/// the counts of the ID image, pixel for pixel, on grid heightfields: each split, anisotropic
+/// spacing, finite, windowed and periodic, in every quadrant of φ and on its axes. A facet
+/// drawn out of order would count the pixels it overdraws a second time. (Only two facets
+/// within f32 rounding of each other along a ray could legitimately differ; these surfaces
+/// have none.)
+#[test]
+fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
+    use facetvis::raster::CountMode;
+    use facetvis::surface::height_grid::{HeightGrid, Split};
+    let rough = |split| {
+        let z: Vec<f64> = (0..24 * 19)
+            .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
+            .collect();
+        HeightGrid::new("grid", 24, 19, 1.0, 0.6, z)
+            .unwrap()
+            .mesh("grid", split)
+            .unwrap()
+    };
+    let cases = [
+        (rough(Split::Anti), BoundaryMode::None),
+        (rough(Split::Main), BoundaryMode::Window { fraction: 0.6 }),
+        (rough(Split::Centre), BoundaryMode::None),
+        (
+            surface("gaussian:n=32,alpha=0.6,corr=0.1,seed=5"),
+            BoundaryMode::Periodic,
+        ),
+    ];
+    for (s, mode) in &cases {
+        let b = mode.resolve(s, "grid").unwrap();
+        let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
+        for (t, p) in [
+            (60.0, 0.0),
+            (75.0, 35.0),
+            (80.0, 90.0),
+            (70.0, 160.0),
+            (85.0, 250.0),
+            (50.0, 300.0),
+        ] {
+            let omega = Direction::new(t, p).unwrap().omega();
+            r.set_count_mode(CountMode::Runs);
+            let ids = r.count(omega, 600).unwrap();
+            r.set_count_mode(CountMode::Drawn);
+            let drawn = r.count(omega, 600).unwrap();
+            assert_eq!(
+                drawn.mode,
+                CountMode::Drawn,
+                "{mode:?}: not counted as drawn"
+            );
+            assert_eq!(ids.mode, CountMode::Runs);
+            let hidden = ids.counts.iter().filter(|&&k| k == 0).count();
+            assert!(hidden > 0 || t < 70.0, "{mode:?} θ {t}: nothing hidden");
+            assert_eq!(
+                drawn.counts, ids.counts,
+                "{mode:?} θ {t} φ {p}: counting as drawn differs from the ID image"
+            );
+        }
+    }
+    // A mesh with no known order is counted from the ID image whatever is asked.
+    let o = overhang();
+    let mut r = Rasterizer::of_surface(gpu(), &o, Boundary::None).unwrap();
+    r.set_count_mode(CountMode::Drawn);
+    let c = r
+        .count(Direction::new(40.0, 10.0).unwrap().omega(), 200)
+        .unwrap();
+    assert_eq!(c.mode, CountMode::Runs);
+}
+
 /// |G1 raster − G1 exact| ≤ C/R: a pixel is misassigned only if it meets the boundary of some
 /// facet's visible region; a boundary of L1 length ℓ with e edges meets at most ℓ/p + 2e pixels
 /// of side p, so |Δ visible| ≤ p·Σℓ + 2p²·Σe, with p = √(wu·wv)/R. f32 vertex positions add a

@@ -68,7 +68,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         let gpu = raster.device.acquire(true)?.expect("acquired");
         let boundary = mode.resolve(&s, surface.name())?;
         // One rasterizer (one upload of the mesh) for the calibration and the measurement.
-        let mut r = crate::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, boundary)?;
+        let mut r = crate::raster::Rasterizer::of_surface(&gpu, &s, boundary)?;
         let model = match target_error {
             Some(e) => Some(crate::study::error_model::fit(
                 &s,

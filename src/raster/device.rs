@@ -50,9 +50,11 @@ impl Gpu {
         let info = adapter.get_info();
         // The adapter's own limits: wgpu's defaults would cap textures at 8192.
         let limits = adapter.limits();
+        // Counting as drawn needs the depth test forced before the fragment shader.
+        let features = adapter.features() & wgpu::Features::SHADER_EARLY_DEPTH_TEST;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("facetvis"),
-            required_features: wgpu::Features::empty(),
+            required_features: features,
             required_limits: limits.clone(),
             experimental_features: wgpu::ExperimentalFeatures::disabled(),
             memory_hints: wgpu::MemoryHints::Performance,

@@ -1,5 +1,5 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
-//! mesh): the ID pass (vertex + fragment) and the two counting entry points, with their
+//! mesh): the ID pass (vertex + fragment), the two counting entry points and counting as drawn, with their
 //! bind-group layouts. Descriptors are spelled out once, through the small helpers below.
 
 use crate::raster::shaders;
@@ -32,6 +32,11 @@ pub struct Pipelines {
     pub ids: wgpu::RenderPipeline,
     pub count_runs: wgpu::ComputePipeline,
     pub count_pixels: wgpu::ComputePipeline,
+    /// Counting as drawn (depth only, the fragment adds to its facet's count), when the
+    /// device can force the depth test before the fragment shader.
+    pub count_drawn: Option<wgpu::RenderPipeline>,
+    /// Binding 0 (group 1 of `count_drawn`): the counts, written by fragments.
+    pub drawn_layout: wgpu::BindGroupLayout,
     /// Binding 0: the view's uniform (the matrix of a tile).
     pub view_layout: wgpu::BindGroupLayout,
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
@@ -40,6 +45,9 @@ pub struct Pipelines {
 
 impl Pipelines {
     pub fn new(device: &wgpu::Device) -> Pipelines {
+        let early = device
+            .features()
+            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
         let module = |label: &str, src: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(label),
@@ -54,12 +62,23 @@ impl Pipelines {
             "count",
             &[
                 uint_texture(0),
-                storage(1),
+                storage(1, wgpu::ShaderStages::COMPUTE),
                 uniform(2, wgpu::ShaderStages::COMPUTE),
             ],
         );
+        let drawn_layout = layout(
+            device,
+            "counts drawn",
+            &[storage(0, wgpu::ShaderStages::FRAGMENT)],
+        );
+        let count_drawn = early.then(|| {
+            let src = format!("{}\n{}", shaders::IDS, shaders::COUNT_DRAWN);
+            let m = module("count_drawn.wgsl", &src);
+            let pl = pipeline_layout(device, "count drawn", &[&view_layout, &drawn_layout]);
+            render_pipeline(device, &m, &pl, "fs_count", &[])
+        });
         let compute = |entry: &str| {
-            let pl = pipeline_layout(device, entry, &count_layout);
+            let pl = pipeline_layout(device, entry, &[&count_layout]);
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&pl),
@@ -70,21 +89,36 @@ impl Pipelines {
             })
         };
         Pipelines {
-            ids: ids_pipeline(device, &ids_module, &view_layout),
+            ids: render_pipeline(
+                device,
+                &ids_module,
+                &pipeline_layout(device, "ids", &[&view_layout]),
+                "fs_main",
+                &[Some(wgpu::ColorTargetState {
+                    format: ID_FORMAT,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            ),
             count_runs: compute("count_runs"),
             count_pixels: compute("count_pixels"),
+            count_drawn,
+            drawn_layout,
             view_layout,
             count_layout,
         }
     }
 }
 
-/// The ID pass: counter-clockwise on screen ⇔ n·ω > 0, so back faces are culled as in the
-/// oracle; the nearest fragment wins (depth test Less).
-fn ids_pipeline(
+/// The ID pass (fragment `fs_main`, the ID target) or counting as drawn (`fs_count`, no
+/// target): counter-clockwise on screen ⇔ n·ω > 0, so back faces are culled as in the oracle;
+/// the nearest fragment wins (depth test Less).
+fn render_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
-    view_layout: &wgpu::BindGroupLayout,
+    pl: &wgpu::PipelineLayout,
+    fragment: &str,
+    targets: &[Option<wgpu::ColorTargetState>],
 ) -> wgpu::RenderPipeline {
     let vertex_layouts = [
         Some(wgpu::VertexBufferLayout {
@@ -98,10 +132,9 @@ fn ids_pipeline(
             attributes: &wgpu::vertex_attr_array![2 => Float32x2, 3 => Uint32],
         }),
     ];
-    let pl = pipeline_layout(device, "ids", view_layout);
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("ids"),
-        layout: Some(&pl),
+        label: Some(fragment),
+        layout: Some(pl),
         vertex: wgpu::VertexState {
             module,
             entry_point: Some("vs_main"),
@@ -124,13 +157,9 @@ fn ids_pipeline(
         multisample: Default::default(),
         fragment: Some(wgpu::FragmentState {
             module,
-            entry_point: Some("fs_main"),
+            entry_point: Some(fragment),
             compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format: ID_FORMAT,
-                blend: None,
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
+            targets,
         }),
         multiview_mask: None,
         cache: None,
@@ -151,11 +180,12 @@ fn layout(
 fn pipeline_layout(
     device: &wgpu::Device,
     label: &str,
-    group: &wgpu::BindGroupLayout,
+    groups: &[&wgpu::BindGroupLayout],
 ) -> wgpu::PipelineLayout {
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = groups.iter().map(|g| Some(*g)).collect();
     device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
         label: Some(label),
-        bind_group_layouts: &[Some(group)],
+        bind_group_layouts: &groups,
         immediate_size: 0,
     })
 }
@@ -181,10 +211,10 @@ fn uniform(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayou
     buffer_entry(binding, visibility, wgpu::BufferBindingType::Uniform)
 }
 
-fn storage(binding: u32) -> wgpu::BindGroupLayoutEntry {
+fn storage(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     buffer_entry(
         binding,
-        wgpu::ShaderStages::COMPUTE,
+        visibility,
         wgpu::BufferBindingType::Storage { read_only: false },
     )
 }

@@ -10,18 +10,28 @@ use facetvis_oracle::Boundary;
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
 use crate::raster::device::Gpu;
+use crate::raster::order::{DirectionOrder, GridOrder};
 use crate::raster::pipelines::{Instance, Pipelines, Vertex, DEPTH_FORMAT, ID_FORMAT};
 use crate::raster::view::{Tile, View};
+use crate::surface::Surface;
 
 /// Tiles are at most this many pixels on a side (and at most the adapter's texture limit):
 /// 8192² × (4 B id + 4 B depth) = 512 MiB of targets.
 pub const TILE: u32 = 8192;
 
-/// How the counting pass reads the ID buffer.
+/// How the pixels are counted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CountMode {
-    /// Runs of equal ids along a row, one atomic per run (the default: fewer atomics).
+    /// A counting pass over the ID buffer: runs of equal ids along a row, one atomic per run
+    /// (the default for other meshes and boundaries: fewer atomics than one per pixel).
     Runs,
+    /// As they are drawn, front to back, with no ID buffer and no pass over the image: one
+    /// atomic per visible pixel, in the fragment shader (grid heightfields, see
+    /// [`crate::raster::order`]; the default for a finite patch of one, see
+    /// [`Rasterizer::of_surface`]). Where it cannot be used (a mesh with no known
+    /// front-to-back order, counts in several parts, the ID image asked for, a device that
+    /// cannot test depth first), the count is by `Runs`.
+    Drawn,
     /// One atomic per pixel (kept to measure the choice against).
     Pixels,
 }
@@ -33,6 +43,8 @@ pub struct RasterCounts {
     pub counts: Vec<u32>,
     pub view: View,
     pub tiles: usize,
+    /// How the pixels were counted (`Drawn` falls back to `Runs` where it cannot be used).
+    pub mode: CountMode,
     /// Binning and rendering (CPU binning included).
     pub render_seconds: f64,
     pub count_seconds: f64,
@@ -78,7 +90,8 @@ impl RasterCounts {
 struct Targets {
     width: u32,
     height: u32,
-    ids: wgpu::Texture,
+    /// Not made when the pixels are counted as drawn.
+    ids: Option<wgpu::Texture>,
     depth: wgpu::Texture,
 }
 
@@ -96,7 +109,11 @@ pub struct Rasterizer<'g> {
     readback: wgpu::Buffer,
     uniform: wgpu::Buffer,
     count_mode: CountMode,
+    /// The surface's front-to-back order, for counting as drawn.
+    order: Option<GridOrder>,
     view_group: wgpu::BindGroup,
+    /// The counts, bound for fragments (counting as drawn).
+    drawn_group: wgpu::BindGroup,
     targets: Option<Targets>,
     /// The direction's index list (made anew per direction, written through its mapping).
     indices: Option<wgpu::Buffer>,
@@ -206,6 +223,14 @@ impl<'g> Rasterizer<'g> {
                 resource: uniform.as_entire_binding(),
             }],
         });
+        let drawn_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("counts drawn"),
+            layout: &pipelines.drawn_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: counts.as_entire_binding(),
+            }],
+        });
         gpu.check()?;
         Ok(Rasterizer {
             gpu,
@@ -220,13 +245,38 @@ impl<'g> Rasterizer<'g> {
             readback,
             uniform,
             count_mode: CountMode::Runs,
+            order: None,
             view_group,
+            drawn_group,
             targets: None,
             indices: None,
             instances: None,
             tile_side: TILE.min(gpu.limits.max_texture_dimension_2d),
             count_span: default_count_span(gpu),
         })
+    }
+
+    /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
+    /// grid heightfield. A finite patch of one is then counted as drawn ([`CountMode::Drawn`]):
+    /// that measured 1.1–1.4× faster end to end than the ID image on lavapipe, while with a
+    /// window or periodic copies the measurements went both ways (README, "Raster").
+    pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
+        let finite = matches!(boundary, Boundary::None);
+        let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
+        r.order = GridOrder::of(s);
+        if r.order.is_some() && finite {
+            r.count_mode = CountMode::Drawn;
+        }
+        Ok(r)
+    }
+
+    /// Whether a direction's pixels are counted as drawn (see [`CountMode::Drawn`]).
+    fn counts_drawn(&self, want_ids: bool) -> bool {
+        self.count_mode == CountMode::Drawn
+            && !want_ids
+            && self.order.is_some()
+            && self.pipelines.count_drawn.is_some()
+            && self.count_parts() == 1
     }
 
     /// The view for a direction (CPU only).
@@ -246,7 +296,7 @@ impl<'g> Rasterizer<'g> {
         self.tile_side
     }
 
-    /// Chooses how the counting pass reads the ID buffer (for measuring the choice).
+    /// Chooses how the pixels are counted (for measuring the choice).
     pub fn set_count_mode(&mut self, mode: CountMode) {
         self.count_mode = mode;
     }
@@ -284,9 +334,9 @@ impl<'g> Rasterizer<'g> {
         })
     }
 
-    fn ensure_targets(&mut self, w: u32, h: u32) -> Result<()> {
+    fn ensure_targets(&mut self, w: u32, h: u32, ids: bool) -> Result<()> {
         if let Some(t) = &self.targets {
-            if t.width >= w && t.height >= h {
+            if t.width >= w && t.height >= h && (t.ids.is_some() || !ids) {
                 return Ok(());
             }
         }
@@ -307,13 +357,15 @@ impl<'g> Rasterizer<'g> {
                 view_formats: &[],
             })
         };
-        let ids = make(
-            "ids",
-            ID_FORMAT,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-        );
+        let ids = ids.then(|| {
+            make(
+                "ids",
+                ID_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+            )
+        });
         let depth = make(
             "depth",
             DEPTH_FORMAT,
@@ -382,21 +434,26 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
-        let tiles = self.tiles_of(&view, resolution, want_ids)?;
+        let drawn = self.counts_drawn(want_ids);
+        let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-        let bins = self.bin_and_upload(&view, &rects)?;
+        let order = drawn.then(|| self.order.expect("drawn").along(omega));
+        let bins = self.bin_and_upload(&view, &rects, order.as_ref())?;
         let mut render_seconds = t_bin.elapsed().as_secs_f64();
         let mut count_seconds = 0.0;
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         enc.clear_buffer(&self.counts, 0, None);
         self.gpu.queue.submit([enc.finish()]);
-        let count_groups = self.count_groups();
+        let count_groups = if drawn { vec![] } else { self.count_groups() };
         let mut ids_out = None;
         for (ti, tile) in tiles.iter().enumerate() {
             let t0 = Instant::now();
-            self.render_tile(&view, tile, &bins.draws[ti])?;
+            self.render_tile(&view, tile, &bins.draws[ti], drawn)?;
             render_seconds += t0.elapsed().as_secs_f64();
+            if drawn {
+                continue;
+            }
             let t1 = Instant::now();
             self.count_tile(tile, &count_groups)?;
             count_seconds += t1.elapsed().as_secs_f64();
@@ -413,10 +470,16 @@ impl<'g> Rasterizer<'g> {
             }
         }
         let readback_seconds = t2.elapsed().as_secs_f64();
+        let mode = match (drawn, self.count_mode) {
+            (true, _) => CountMode::Drawn,
+            (false, CountMode::Pixels) => CountMode::Pixels,
+            (false, _) => CountMode::Runs,
+        };
         let c = RasterCounts {
             counts,
             view,
             tiles: tiles.len(),
+            mode,
             render_seconds,
             count_seconds,
             readback_seconds,
@@ -425,7 +488,13 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// The tiles of a view (one when the ID image is read back), with targets to hold them.
-    fn tiles_of(&mut self, view: &View, resolution: u32, want_ids: bool) -> Result<Vec<Tile>> {
+    fn tiles_of(
+        &mut self,
+        view: &View,
+        resolution: u32,
+        want_ids: bool,
+        id_target: bool,
+    ) -> Result<Vec<Tile>> {
         // Reading the ID image back needs it whole: one tile up to the adapter's limit.
         let side = if want_ids {
             self.gpu.limits.max_texture_dimension_2d
@@ -443,14 +512,19 @@ impl<'g> Rasterizer<'g> {
         let tw = tiles.iter().map(|t| t.width).max().unwrap_or(1);
         let th = tiles.iter().map(|t| t.height).max().unwrap_or(1);
         self.check_memory(tw, th, resolution, want_ids)?;
-        self.ensure_targets(tw, th)?;
+        self.ensure_targets(tw, th, id_target)?;
         Ok(tiles)
     }
 
     /// Bins the facets into an index buffer written through its mapping, piece by piece as
     /// [`bin_facets`] makes them, so the list is never held whole on the host; uploads the
     /// copies (the mesh itself stays resident).
-    fn bin_and_upload(&mut self, view: &View, rects: &[[f64; 4]]) -> Result<Bins> {
+    fn bin_and_upload(
+        &mut self,
+        view: &View,
+        rects: &[[f64; 4]],
+        order: Option<&DirectionOrder>,
+    ) -> Result<Bins> {
         self.indices = None;
         let mut sink = MappedIndices {
             gpu: self.gpu,
@@ -458,7 +532,7 @@ impl<'g> Rasterizer<'g> {
             mapped: None,
             error: None,
         };
-        let bins = bin_facets(view, self.triangles, rects, &mut sink);
+        let bins = bin_facets(view, self.triangles, rects, order, &mut sink);
         if let Some(e) = sink.error {
             return Err(e);
         }
@@ -491,7 +565,7 @@ impl<'g> Rasterizer<'g> {
     fn count_groups(&self) -> Vec<wgpu::BindGroup> {
         use wgpu::util::DeviceExt;
         let device = &self.gpu.device;
-        let ids_view = self.targets().ids.create_view(&Default::default());
+        let ids_view = self.id_texture().create_view(&Default::default());
         let total = self.triangles.len() as u64 + 1;
         (0..self.count_parts())
             .map(|k| {
@@ -532,33 +606,50 @@ impl<'g> Rasterizer<'g> {
         self.targets.as_ref().expect("allocated by tiles_of")
     }
 
-    /// The ID pass of one tile: every draw of the tile, nearest fragment wins.
+    fn id_texture(&self) -> &wgpu::Texture {
+        self.targets()
+            .ids
+            .as_ref()
+            .expect("made when the ids are drawn")
+    }
+
+    /// The ID pass of one tile: every draw of the tile, nearest fragment wins. Counting as
+    /// drawn (`drawn`): depth only, the copies' draws first (they only occlude), then the
+    /// surface's, front to back, each fragment that passes adding to its facet's count.
     fn render_tile(
         &self,
         view: &View,
         tile: &Tile,
         draws: &[(u32, std::ops::Range<u32>)],
+        drawn: bool,
     ) -> Result<()> {
         let m = view.matrix(tile);
         self.gpu
             .queue
             .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&m));
         let targets = self.targets();
-        let ids_view = targets.ids.create_view(&Default::default());
+        let ids_view = (!drawn).then(|| self.id_texture().create_view(&Default::default()));
         let depth_view = targets.depth.create_view(&Default::default());
+        let color = ids_view
+            .as_ref()
+            .map(|view| wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                    store: wgpu::StoreOp::Store,
+                },
+            });
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("ids"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &ids_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
+                color_attachments: if drawn {
+                    &[]
+                } else {
+                    std::slice::from_ref(&color)
+                },
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
@@ -573,7 +664,12 @@ impl<'g> Rasterizer<'g> {
             });
             pass.set_viewport(0.0, 0.0, tile.width as f32, tile.height as f32, 0.0, 1.0);
             pass.set_scissor_rect(0, 0, tile.width, tile.height);
-            pass.set_pipeline(&self.pipelines.ids);
+            if drawn {
+                pass.set_pipeline(self.pipelines.count_drawn.as_ref().expect("drawn"));
+                pass.set_bind_group(1, &self.drawn_group, &[]);
+            } else {
+                pass.set_pipeline(&self.pipelines.ids);
+            }
             pass.set_bind_group(0, &self.view_group, &[]);
             pass.set_vertex_buffer(0, self.vertices.slice(..));
             pass.set_vertex_buffer(1, self.instances.as_ref().expect("uploaded").0.slice(..));
@@ -581,7 +677,11 @@ impl<'g> Rasterizer<'g> {
                 self.indices.as_ref().expect("uploaded").slice(..),
                 wgpu::IndexFormat::Uint32,
             );
-            for (s, range) in draws {
+            // The surface first, as the oracle breaks depth ties; counting as drawn needs its
+            // facets last instead, after the copies that hide them.
+            let (own, copies): (Vec<_>, Vec<_>) = draws.iter().partition(|(s, _)| *s == 0);
+            let ordered = if drawn { [copies, own] } else { [own, copies] };
+            for (s, range) in ordered.into_iter().flatten() {
                 pass.draw_indexed(range.clone(), 0, *s..*s + 1);
             }
         }
@@ -597,7 +697,8 @@ impl<'g> Rasterizer<'g> {
             for group in groups {
                 pass.set_bind_group(0, group, &[]);
                 match self.count_mode {
-                    CountMode::Runs => {
+                    // Drawn falls back to runs where it cannot be used.
+                    CountMode::Drawn | CountMode::Runs => {
                         pass.set_pipeline(&self.pipelines.count_runs);
                         let chunks = tile.width.div_ceil(64);
                         pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
@@ -636,7 +737,7 @@ impl<'g> Rasterizer<'g> {
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         enc.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
-                texture: &targets.ids,
+                texture: targets.ids.as_ref().expect("drawn with ids"),
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,

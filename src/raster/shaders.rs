@@ -4,3 +4,5 @@
 pub const IDS: &str = include_str!("../../shaders/ids.wgsl");
 /// Compute: run-length per-facet pixel counts.
 pub const COUNT: &str = include_str!("../../shaders/count.wgsl");
+/// Fragment, compiled after [`IDS`]: counting the pixels as they are drawn, front to back.
+pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");

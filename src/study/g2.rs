@@ -329,7 +329,7 @@ pub fn run(
     let b = mode.resolve(s, name)?;
     let gpu = crate::study::raster_gpu(methods.raster, gpu)?;
     let mut r = match gpu {
-        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, b)?),
+        Some(g) => Some(Rasterizer::of_surface(g, s, b)?),
         None => None,
     };
     progress.begin("g2", lights.len());

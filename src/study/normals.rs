@@ -265,7 +265,7 @@ pub fn run(
         rows.extend(bin_rows(s, bins, Method::Exact, &v.visible, &v.projected));
     }
     if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {
-        let mut r = crate::raster::Rasterizer::new(gpu, &s.positions, &s.triangles, b)?;
+        let mut r = crate::raster::Rasterizer::of_surface(gpu, s, b)?;
         let c = r.count(dir.omega(), resolution)?;
         let vis: Vec<f64> = c
             .counts

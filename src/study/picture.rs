@@ -67,7 +67,7 @@ pub fn measure(
             })
         }
         Some(g) => {
-            let mut ras = Rasterizer::new(g, &s.positions, &s.triangles, b)?;
+            let mut ras = Rasterizer::of_surface(g, s, b)?;
             let (c, ids) = ras.count_with_ids(omega, r)?;
             let pa = c.view.grid.pixel_area();
             let visible: Vec<f64> = c.counts.iter().map(|&k| k as f64 * pa).collect();

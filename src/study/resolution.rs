@@ -124,7 +124,7 @@ pub fn run(
     cfg.validate()?;
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let boundary = cfg.boundary.resolve(s, name)?;
-    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
+    let mut r = Rasterizer::of_surface(gpu, s, boundary)?;
     progress.begin("study", dirs.len());
     let mut rows = Vec::new();
     for d in &dirs {

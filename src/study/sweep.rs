@@ -75,7 +75,7 @@ pub fn run(
     let boundary = cfg.boundary.resolve(s, name)?;
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
     let mut raster = match gpu {
-        Some(g) => Some(Rasterizer::new(g, &s.positions, &s.triangles, boundary)?),
+        Some(g) => Some(Rasterizer::of_surface(g, s, boundary)?),
         None => None,
     };
     let model = match (cfg.target_error, raster.as_mut()) {
