@@ -1,10 +1,12 @@
 //! The raster approximator per direction on lavapipe: render (binning + ID pass), count and
 //! readback times, and Mpix/s, for 131 k and 2 M facets at 1024², 4096², 16384².
-//! `cargo bench --bench raster` prints a phase table (medians of 3), then divan's end-to-end
-//! figures with pixels as items.
+//! `cargo bench --bench raster` prints a phase table (medians of 3), the counting choices
+//! (runs against one atomic per pixel; the ID image against counting as drawn), then divan's
+//! end-to-end figures with pixels as items.
 
 use divan::counter::ItemsCount;
 use divan::Bencher;
+use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::surface::generate::Gaussian;
@@ -56,7 +58,10 @@ fn main() {
         "{:>9} {:>7} {:>10} {:>10} {:>10} {:>12} {:>14}",
         "facets", "R", "render ms", "count ms", "readbk ms", "end-end Mpx/s", "render Mfacet/s"
     );
-    for n in [256, 1024] {
+    for n in [256, 1024]
+        .into_iter()
+        .filter(|_| std::env::var("SKIP").is_err())
+    {
         let s = surface(n);
         let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
         for res in [1024u32, 4096, 16384] {
@@ -87,7 +92,10 @@ fn main() {
         "{:>9} {:>7} {:>14} {:>14}",
         "facets", "R", "runs count ms", "pixel count ms"
     );
-    for n in [256, 1024] {
+    for n in [256, 1024]
+        .into_iter()
+        .filter(|_| std::env::var("SKIP").is_err())
+    {
         let s = surface(n);
         let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
         for res in [4096u32, 16384] {
@@ -107,6 +115,45 @@ fn main() {
                 t[0] * 1e3,
                 t[1] * 1e3
             );
+        }
+    }
+    // Counting as drawn (front to back, one atomic per visible pixel in the fragment shader,
+    // no ID texture) against the ID image and its counting pass: end-to-end time per
+    // direction, the two alternating, medians of 5.
+    println!(
+        "{:>9} {:>7} {:>8} {:>12} {:>12}",
+        "facets", "R", "boundary", "ID image ms", "as drawn ms"
+    );
+    for n in [256, 1024] {
+        let s = surface(n);
+        for (label, mode) in [
+            ("none", BoundaryMode::None),
+            ("window", BoundaryMode::Window { fraction: 0.5 }),
+            ("periodic", BoundaryMode::Periodic),
+        ] {
+            let b = mode.resolve(s, "bench").unwrap();
+            let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
+            for res in [4096u32, 16384] {
+                let (mut ids, mut drawn) = (vec![], vec![]);
+                for _ in 0..5 {
+                    for (mode, out) in [(CountMode::Runs, &mut ids), (CountMode::Drawn, &mut drawn)]
+                    {
+                        r.set_count_mode(mode);
+                        let t = std::time::Instant::now();
+                        let c = r.count(omega, res).unwrap();
+                        assert_eq!(c.mode, mode);
+                        out.push(t.elapsed().as_secs_f64());
+                    }
+                }
+                println!(
+                    "{:>9} {:>7} {:>8} {:>12.1} {:>12.1}",
+                    s.facet_count(),
+                    res,
+                    label,
+                    median(ids) * 1e3,
+                    median(drawn) * 1e3
+                );
+            }
         }
     }
     divan::main();

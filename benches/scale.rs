@@ -14,7 +14,7 @@ use std::time::Instant;
 use divan::counter::ItemsCount;
 use divan::Bencher;
 use facetvis::direction::Direction;
-use facetvis::raster::{Gpu, Rasterizer};
+use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::surface::generate::Gaussian;
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
@@ -71,7 +71,7 @@ fn main() {
         rayon::current_num_threads()
     );
     println!(
-        "{:>9} {:>7} | {:>8} {:>9} {:>6} | {:>7} {:>8} {:>8} {:>6} | {:>8}",
+        "{:>9} {:>7} | {:>8} {:>9} {:>6} | {:>7} {:>8} {:>8} {:>6} {:>8} | {:>8}",
         "facets",
         "gen s",
         "exact s",
@@ -81,6 +81,7 @@ fn main() {
         "raster s",
         "Mpix/s",
         "B/fct",
+        "ID img s",
         "|dG1|"
     );
     for n in sizes {
@@ -97,7 +98,7 @@ fn main() {
         drop(v);
         reset_peak();
         let t = Instant::now();
-        let mut r = Rasterizer::new(&gpu, &s.positions, &s.triangles, Boundary::None).unwrap();
+        let mut r = Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
         let setup = t.elapsed().as_secs_f64();
         let mut times = vec![];
         let mut g_raster = 0.0;
@@ -114,8 +115,20 @@ fn main() {
         }
         let raster = median(times);
         let raster_peak = peak_rss();
+        // The same direction counted from the ID image instead (the count for other meshes and
+        // boundaries), for the ratio: medians of 3.
+        r.set_count_mode(CountMode::Runs);
+        let ids = median(
+            (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    r.count(omega(), RES).unwrap();
+                    t.elapsed().as_secs_f64()
+                })
+                .collect(),
+        );
         println!(
-            "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>6.0} | {:>8.1e}",
+            "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>6.0} {:>8.3} | {:>8.1e}",
             s.facet_count(),
             gen,
             exact,
@@ -125,6 +138,7 @@ fn main() {
             raster,
             pixels / raster / 1e6,
             raster_peak as f64 / f,
+            ids,
             (g_raster - g_exact).abs()
         );
     }
@@ -149,7 +163,7 @@ fn raster_2m_4096(bencher: Bencher) {
     static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
     let gpu = G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"));
     let s = two_million();
-    let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, Boundary::None).unwrap();
+    let mut r = Rasterizer::of_surface(gpu, s, Boundary::None).unwrap();
     let px = r.view(omega(), RES).unwrap().grid;
     r.count(omega(), RES).unwrap();
     bencher
