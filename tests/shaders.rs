@@ -4,10 +4,14 @@
 fn validate(name: &str, src: &str) {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    let mut v = naga::valid::Validator::new(
-        naga::valid::ValidationFlags::all(),
-        naga::valid::Capabilities::empty(),
-    );
+    // Counting as drawn forces the depth test first, a capability the device is asked for
+    // when the adapter has it; the other shaders need none.
+    let caps = if name.contains("count_drawn") {
+        naga::valid::Capabilities::EARLY_DEPTH_TEST
+    } else {
+        naga::valid::Capabilities::empty()
+    };
+    let mut v = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps);
     v.validate(&module)
         .unwrap_or_else(|e| panic!("{name}: {e:?}"));
 }
@@ -23,14 +27,27 @@ fn every_shader_validates() {
             Some("wgsl"),
             "shaders/ holds WGSL only: {p:?}"
         );
-        validate(
-            &p.display().to_string(),
-            &std::fs::read_to_string(&p).unwrap(),
-        );
+        let mut src = std::fs::read_to_string(&p).unwrap();
+        if p.ends_with("count_drawn.wgsl") {
+            // Compiled after ids.wgsl (its vertex stage and VertexOut), as the binary does.
+            src = format!("{}\n{src}", facetvis::raster::shaders::IDS);
+        }
+        validate(&p.display().to_string(), &src);
         n += 1;
     }
-    assert!(n >= 2, "expected the ID and count shaders, found {n}");
+    assert!(
+        n >= 3,
+        "expected the ID, count and count_drawn shaders, found {n}"
+    );
     // The sources the binary embeds are these files.
     validate("embedded ids", facetvis::raster::shaders::IDS);
     validate("embedded count", facetvis::raster::shaders::COUNT);
+    validate(
+        "embedded count_drawn",
+        &format!(
+            "{}\n{}",
+            facetvis::raster::shaders::IDS,
+            facetvis::raster::shaders::COUNT_DRAWN
+        ),
+    );
 }
