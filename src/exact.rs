@@ -48,3 +48,54 @@ pub fn measure(
     };
     Ok((m, v))
 }
+
+/// Exact measurements of one run (one surface, one boundary mode), each direction measured
+/// once: the error model's calibration and the run's own exact rows share them.
+#[derive(Debug, Default)]
+pub struct Memo {
+    done: Vec<(Direction, Measurement)>,
+}
+
+impl Memo {
+    /// The exact measurement for `dir`, made now unless this memo already holds it.
+    pub fn measure(
+        &mut self,
+        s: &Surface,
+        surface_name: &str,
+        dir: Direction,
+        mode: BoundaryMode,
+    ) -> Result<Measurement> {
+        if let Some((_, m)) = self.done.iter().find(|(d, _)| *d == dir) {
+            return Ok(m.clone());
+        }
+        let (m, _) = measure(s, surface_name, dir, mode)?;
+        self.done.push((dir, m.clone()));
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::spec::{load, LoadOptions};
+
+    #[test]
+    fn a_memo_measures_each_direction_once() {
+        let s = load(Some("gaussian:n=16,seed=2"), &LoadOptions::default()).unwrap();
+        let mut memo = Memo::default();
+        let (a, b) = (
+            Direction::new(60.0, 10.0).unwrap(),
+            Direction::new(70.0, 10.0).unwrap(),
+        );
+        let first = memo.measure(&s, "s", a, BoundaryMode::None).unwrap();
+        let other = memo.measure(&s, "s", b, BoundaryMode::None).unwrap();
+        let again = memo.measure(&s, "s", a, BoundaryMode::None).unwrap();
+        // A second measurement would differ at least in its time.
+        assert_eq!(again.seconds.to_bits(), first.seconds.to_bits());
+        assert_eq!(again, first);
+        assert_ne!(other.theta_deg, first.theta_deg);
+        assert_eq!(memo.done.len(), 2);
+        let fresh = measure(&s, "s", a, BoundaryMode::None).unwrap().0;
+        assert_eq!(fresh.g1, first.g1);
+    }
+}

@@ -61,8 +61,10 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
     let mode = boundary.mode()?;
     let s = surface.load()?;
     let mut rows = vec![];
+    // One exact measurement of the direction, for its row and the error model's calibration.
+    let mut exact = crate::exact::Memo::default();
     if matches!(method, Method::Exact | Method::Both) {
-        rows.push(crate::exact::measure(&s, surface.name(), dir, mode)?.0);
+        rows.push(exact.measure(&s, surface.name(), dir, mode)?);
     }
     if matches!(method, Method::Raster | Method::Both) {
         let gpu = raster.device.acquire(true)?.expect("acquired");
@@ -77,6 +79,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
                 &[dir],
                 mode,
                 &mut r,
+                &mut exact,
             )?),
             None => None,
         };

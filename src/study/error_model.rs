@@ -74,7 +74,8 @@ pub fn calibration_directions(dirs: &[Direction]) -> Vec<Direction> {
 }
 
 /// Measures the model on `dirs`' calibration directions and picks the resolution for
-/// `target`.
+/// `target`. The exact measurements come from (and stay in) `exact`, so that a run that also
+/// reports exact rows measures no direction twice.
 pub fn fit(
     s: &Surface,
     name: &str,
@@ -82,6 +83,7 @@ pub fn fit(
     dirs: &[Direction],
     mode: BoundaryMode,
     r: &mut Rasterizer,
+    exact: &mut crate::exact::Memo,
 ) -> Result<ErrorModel> {
     check_target(target)?;
     let calibration = calibration_directions(dirs);
@@ -94,6 +96,7 @@ pub fn fit(
             mode,
             *d,
             &CALIBRATION_RESOLUTIONS,
+            exact,
         )?);
     }
     let sm = summarize(&rows, &CALIBRATION_RESOLUTIONS, Some(target));

@@ -87,8 +87,9 @@ pub fn direction_rows(
     mode: BoundaryMode,
     d: Direction,
     resolutions: &[u32],
+    exact: &mut crate::exact::Memo,
 ) -> Result<Vec<StudyRow>> {
-    let (m, _) = crate::exact::measure(s, name, d, mode)?;
+    let m = exact.measure(s, name, d, mode)?;
     let Some(ge) = m.g1 else {
         return Ok(Vec::new());
     };
@@ -127,6 +128,7 @@ pub fn run(
     let mut r = Rasterizer::of_surface(gpu, s, boundary)?;
     progress.begin("study", dirs.len());
     let mut rows = Vec::new();
+    let mut exact = crate::exact::Memo::default();
     for d in &dirs {
         rows.extend(direction_rows(
             s,
@@ -135,6 +137,7 @@ pub fn run(
             cfg.boundary,
             *d,
             &cfg.resolutions,
+            &mut exact,
         )?);
         progress.step();
     }

@@ -78,8 +78,10 @@ pub fn run(
         Some(g) => Some(Rasterizer::of_surface(g, s, boundary)?),
         None => None,
     };
+    // Exact G1 per direction, shared by the error model's calibration and the exact rows.
+    let mut exact = crate::exact::Memo::default();
     let model = match (cfg.target_error, raster.as_mut()) {
-        (Some(e), Some(r)) => Some(fit(s, name, e, &dirs, cfg.boundary, r)?),
+        (Some(e), Some(r)) => Some(fit(s, name, e, &dirs, cfg.boundary, r, &mut exact)?),
         (Some(_), None) => {
             return Err(Error::param(
                 Param::TargetError,
@@ -120,7 +122,7 @@ pub fn run(
             smith_alpha: sm.alpha,
         };
         if cfg.methods.exact {
-            let (m, _) = crate::exact::measure(s, name, d, cfg.boundary)?;
+            let m = exact.measure(s, name, d, cfg.boundary)?;
             rows.push(row(
                 Method::Exact,
                 m.g1,
