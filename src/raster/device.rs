@@ -12,6 +12,10 @@ pub struct Gpu {
     /// The adapter's name, as every raster result reports it.
     pub adapter_name: String,
     pub limits: wgpu::Limits,
+    /// Buffers the GPU reads (vertices, indices) are written in place through their mapping,
+    /// with no staging copy: on adapters whose memory is the host's (a CPU device such as
+    /// lavapipe, or an integrated GPU) that can map them.
+    pub write_in_place: bool,
     errors: Arc<Mutex<Vec<String>>>,
     /// The raster's programs, created on first use, once per device.
     pipelines: std::sync::OnceLock<crate::raster::pipelines::Pipelines>,
@@ -50,8 +54,17 @@ impl Gpu {
         let info = adapter.get_info();
         // The adapter's own limits: wgpu's defaults would cap textures at 8192.
         let limits = adapter.limits();
-        // Counting as drawn needs the depth test forced before the fragment shader.
-        let features = adapter.features() & wgpu::Features::SHADER_EARLY_DEPTH_TEST;
+        let unified = matches!(
+            info.device_type,
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+        );
+        // Counting as drawn needs the depth test forced before the fragment shader; buffers
+        // are written and read in place where the device's memory is the host's.
+        let mut features = adapter.features() & wgpu::Features::SHADER_EARLY_DEPTH_TEST;
+        if unified {
+            features |= adapter.features() & wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
+        }
+        let write_in_place = features.contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("facetvis"),
             required_features: features,
@@ -70,10 +83,22 @@ impl Gpu {
             device,
             queue,
             adapter_name: info.name,
+            write_in_place,
             limits,
             errors,
             pipelines: std::sync::OnceLock::new(),
         })
+    }
+
+    /// The usage that lets a buffer created mapped be written in place (see
+    /// [`Gpu::write_in_place`]); without it wgpu writes a zeroed staging copy of the same size
+    /// first.
+    pub fn in_place_usage(&self) -> wgpu::BufferUsages {
+        if self.write_in_place {
+            wgpu::BufferUsages::MAP_WRITE
+        } else {
+            wgpu::BufferUsages::empty()
+        }
     }
 
     /// The raster's programs on this device (created on the first call).

@@ -106,7 +106,9 @@ pub struct Rasterizer<'g> {
     centre: [f64; 3],
     vertices: wgpu::Buffer,
     counts: wgpu::Buffer,
-    readback: wgpu::Buffer,
+    /// Where the counts are read from: a copy, unless the counts buffer itself can be mapped
+    /// (`None`, see [`Gpu::write_in_place`]).
+    readback: Option<wgpu::Buffer>,
     uniform: wgpu::Buffer,
     count_mode: CountMode,
     /// The surface's front-to-back order, for counting as drawn.
@@ -178,7 +180,7 @@ impl<'g> Rasterizer<'g> {
         let vertices = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("facet vertices"),
             size: vbytes.max(16),
-            usage: wgpu::BufferUsages::VERTEX,
+            usage: wgpu::BufferUsages::VERTEX | gpu.in_place_usage(),
             mapped_at_creation: true,
         });
         {
@@ -207,12 +209,18 @@ impl<'g> Rasterizer<'g> {
             })
         };
         use wgpu::BufferUsages as U;
+        // Where the device's memory is the host's, the counts are read in place.
+        let in_place = gpu.write_in_place;
         let counts = buffer(
             "counts",
             counts_bytes,
-            U::STORAGE | U::COPY_SRC | U::COPY_DST,
+            U::STORAGE
+                | U::COPY_SRC
+                | U::COPY_DST
+                | if in_place { U::MAP_READ } else { U::empty() },
         );
-        let readback = buffer("counts readback", counts_bytes, U::MAP_READ | U::COPY_DST);
+        let readback =
+            (!in_place).then(|| buffer("counts readback", counts_bytes, U::MAP_READ | U::COPY_DST));
         let uniform = buffer("view", 48, U::UNIFORM | U::COPY_DST);
         let pipelines = gpu.pipelines();
         let view_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -716,10 +724,16 @@ impl<'g> Rasterizer<'g> {
 
     /// The per-facet counts (id 0, "nothing", dropped).
     fn read_counts(&self) -> Result<Vec<u32>> {
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        enc.copy_buffer_to_buffer(&self.counts, 0, &self.readback, 0, None);
-        self.gpu.queue.submit([enc.finish()]);
-        read_mapped(self.gpu, &self.readback, |raw| {
+        let from = match &self.readback {
+            Some(copy) => {
+                let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+                enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
+                self.gpu.queue.submit([enc.finish()]);
+                copy
+            }
+            None => &self.counts,
+        };
+        read_mapped(self.gpu, from, |raw| {
             bytemuck::cast_slice::<u8, u32>(raw)[1..].to_vec()
         })
     }
@@ -782,7 +796,7 @@ impl crate::raster::binning::IndexSink for MappedIndices<'_> {
         let buf = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("indices"),
             size: (4 * len as u64).max(16),
-            usage: wgpu::BufferUsages::INDEX,
+            usage: wgpu::BufferUsages::INDEX | self.gpu.in_place_usage(),
             mapped_at_creation: true,
         });
         match buf.slice(..).get_mapped_range_mut() {
