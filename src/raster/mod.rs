@@ -6,8 +6,10 @@
 //! - [`device`]: acquiring an adapter and a device (kept apart from the work);
 //! - [`view`]: the CPU side of a direction: frame, tight pixel grid, periodic copies, tiles;
 //! - [`binning`]: which facets each tile draws (CPU, tested on its own);
+//! - [`order`]: a front-to-back draw order of grid heightfields, for counting as drawn;
 //! - [`pipelines`]: the GPU programs and layouts, created once per device;
-//! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass, the readback;
+//! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass (or counting as
+//!   drawn), the readback;
 //! - [`shaders`]: the WGSL sources from `shaders/`.
 
 pub mod binning;

@@ -1,7 +1,9 @@
 //! The GPU work: the mesh uploaded once, then per direction the facets binned per tile
 //! ([`bin_facets`], CPU), an ID buffer rendered tile by tile, per-facet pixel counts
 //! accumulated on the GPU in parts of at most one storage binding, and only the counts read
-//! back. The programs come from the device's [`Pipelines`], created once per device.
+//! back. A grid heightfield can instead be drawn front to back and its pixels counted as they
+//! are drawn ([`CountMode::Drawn`]). The programs come from the device's [`Pipelines`],
+//! created once per device.
 
 use std::time::Instant;
 
