@@ -3,8 +3,10 @@
 //!
 //! Printed first, per surface: generation time; the exact method's time for the direction and
 //! facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
-//! render, count, readback; the median of 3 after one warm-up) and Mpix/s; |ΔG1|; and each
-//! method's peak resident memory while it ran (the surface included), in bytes per facet.
+//! render, count, readback; the median of 3 after one warm-up) and Mpix/s, and beside it the
+//! same direction counted from the ID image (`ID img s`, how non-grid meshes are counted);
+//! |ΔG1|; and each method's peak resident memory while it ran (the surface included), in bytes
+//! per facet.
 //! Rasterizer set-up (upload of the mesh) is timed apart: a sweep pays it once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
 //! methods per direction at 2 M facets.

@@ -93,7 +93,7 @@ mod tests {
         // A second measurement would differ at least in its time.
         assert_eq!(again.seconds.to_bits(), first.seconds.to_bits());
         assert_eq!(again, first);
-        assert_ne!(other.theta_deg, first.theta_deg);
+        assert_eq!(other.theta_deg, 70.0);
         assert_eq!(memo.done.len(), 2);
         let fresh = measure(&s, "s", a, BoundaryMode::None).unwrap().0;
         assert_eq!(fresh.g1, first.g1);

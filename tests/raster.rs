@@ -154,8 +154,9 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
                 "{mode:?}: not counted as drawn"
             );
             assert_eq!(ids.mode, CountMode::Runs);
-            let hidden = ids.counts.iter().filter(|&&k| k == 0).count();
-            assert!(hidden > 0 || t < 70.0, "{mode:?} θ {t}: nothing hidden");
+            // Facets hide each other here, so a wrong order would show.
+            let g1 = ids.visible_area() / ids.view.projected_area;
+            assert!(g1 < 0.995, "{mode:?} θ {t} φ {p}: G1 {g1}, nothing hidden");
             assert_eq!(
                 drawn.counts, ids.counts,
                 "{mode:?} θ {t} φ {p}: counting as drawn differs from the ID image"

@@ -12,9 +12,9 @@ pub struct Gpu {
     /// The adapter's name, as every raster result reports it.
     pub adapter_name: String,
     pub limits: wgpu::Limits,
-    /// Buffers the GPU reads (vertices, indices) are written in place through their mapping,
-    /// with no staging copy: on adapters whose memory is the host's (a CPU device such as
-    /// lavapipe, or an integrated GPU) that can map them.
+    /// Buffers are mapped in place, with no staging copy: vertices and indices written, counts
+    /// read. On adapters whose memory is the host's (a CPU device such as lavapipe, or an
+    /// integrated GPU) that can map them.
     pub write_in_place: bool,
     errors: Arc<Mutex<Vec<String>>>,
     /// The raster's programs, created on first use, once per device.

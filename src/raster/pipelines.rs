@@ -1,6 +1,7 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
-//! mesh): the ID pass (vertex + fragment), the two counting entry points and counting as drawn, with their
-//! bind-group layouts. Descriptors are spelled out once, through the small helpers below.
+//! mesh): the ID pass (vertex + fragment), the two counting entry points and counting as
+//! drawn, with their bind-group layouts. Descriptors are spelled out once, through the small
+//! helpers below.
 
 use crate::raster::shaders;
 
@@ -163,6 +164,23 @@ fn render_pipeline(
         }),
         multiview_mask: None,
         cache: None,
+    })
+}
+
+/// A bind group of one layout whose binding 0 is a whole buffer.
+pub fn buffer_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    buffer: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: buffer.as_entire_binding(),
+        }],
     })
 }
 

@@ -13,7 +13,9 @@ use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
-use crate::raster::pipelines::{Instance, Pipelines, Vertex, DEPTH_FORMAT, ID_FORMAT};
+use crate::raster::pipelines::{
+    buffer_group, Instance, Pipelines, Vertex, DEPTH_FORMAT, ID_FORMAT,
+};
 use crate::raster::view::{Tile, View};
 use crate::surface::Surface;
 
@@ -225,22 +227,8 @@ impl<'g> Rasterizer<'g> {
             (!in_place).then(|| buffer("counts readback", counts_bytes, U::MAP_READ | U::COPY_DST));
         let uniform = buffer("view", 48, U::UNIFORM | U::COPY_DST);
         let pipelines = gpu.pipelines();
-        let view_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("view"),
-            layout: &pipelines.view_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
-        let drawn_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("counts drawn"),
-            layout: &pipelines.drawn_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: counts.as_entire_binding(),
-            }],
-        });
+        let view_group = buffer_group(device, "view", &pipelines.view_layout, &uniform);
+        let drawn_group = buffer_group(device, "counts drawn", &pipelines.drawn_layout, &counts);
         gpu.check()?;
         Ok(Rasterizer {
             gpu,
@@ -328,13 +316,21 @@ impl<'g> Rasterizer<'g> {
         self.tile_side = side.clamp(1, self.gpu.limits.max_texture_dimension_2d);
     }
 
-    /// Refuses, before allocating, what the machine cannot hold: the targets of a tile, the
-    /// per-direction index and binning lists, and the ID image when it is read back.
-    fn check_memory(&self, w: u32, h: u32, resolution: u32, ids: bool) -> Result<()> {
+    /// Refuses, before allocating, what the machine cannot hold: the targets of a tile (depth,
+    /// and the ID texture unless counting as drawn), the per-direction index and binning
+    /// lists, and the ID image when it is read back.
+    fn check_memory(
+        &self,
+        (w, h): (u32, u32),
+        resolution: u32,
+        ids: bool,
+        id_target: bool,
+    ) -> Result<()> {
         let px = w as u64 * h as u64;
         let n = self.triangles.len() as u64;
+        let targets = px * if id_target { 8 } else { 4 };
         let bytes =
-            px * 8 + if ids { px * 8 } else { 0 } + n * 40 + self.positions.len() as u64 * 24;
+            targets + if ids { px * 8 } else { 0 } + n * 40 + self.positions.len() as u64 * 24;
         crate::memory::ensure_fits("the raster's targets", bytes).map_err(|e| {
             Error::param(
                 Param::Resolution,
@@ -521,7 +517,7 @@ impl<'g> Rasterizer<'g> {
         }
         let tw = tiles.iter().map(|t| t.width).max().unwrap_or(1);
         let th = tiles.iter().map(|t| t.height).max().unwrap_or(1);
-        self.check_memory(tw, th, resolution, want_ids)?;
+        self.check_memory((tw, th), resolution, want_ids, id_target)?;
         self.ensure_targets(tw, th, id_target)?;
         Ok(tiles)
     }
