@@ -1,5 +1,7 @@
 //! Boundary modes: which facets are counted and which occluders exist.
 
+use rayon::prelude::*;
+
 use crate::OracleError;
 
 /// How the edges of the measured patch are treated. The same definition serves the exact oracle
@@ -34,7 +36,8 @@ impl Boundary {
     /// definition both methods and every study use.
     pub fn counted(&self, positions: &[[f64; 3]], triangles: &[[u32; 3]]) -> Vec<bool> {
         triangles
-            .iter()
+            .par_iter()
+            .with_min_len(4096)
             .map(|t| self.counts(centroid_xy(t.map(|k| positions[k as usize]))))
             .collect()
     }

@@ -1,4 +1,8 @@
-//! A uniform grid over the screen that finds the facets whose bounding boxes meet a rectangle.
+//! A uniform grid over the screen that finds the facets whose bounding boxes meet a rectangle,
+//! each cell's items by decreasing key (the facets' nearest depth), so that a query can stop in
+//! a cell at the first item that lies wholly behind what it looks for.
+
+use rayon::prelude::*;
 
 /// Axis-aligned box in grid units, closed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -55,10 +59,12 @@ impl Rect {
     }
 }
 
-/// Items binned by bounding box into `nx × ny` cells (compressed rows).
+/// Items binned by bounding box into `nx × ny` cells (compressed rows), each cell's items
+/// sorted by decreasing key, ties by increasing item.
 pub struct Index {
     origin: [i64; 2],
-    cell: [i64; 2],
+    /// Cells per grid unit, on each axis: `1 / cell size`.
+    per_unit: [f64; 2],
     n: [usize; 2],
     start: Vec<u32>,
     items: Vec<u32>,
@@ -66,8 +72,9 @@ pub struct Index {
 }
 
 impl Index {
-    /// `boxes[i]` for item `ids[i]`. About one cell per item, shaped like the average box.
-    pub fn build(ids: &[u32], boxes: &[Rect]) -> Index {
+    /// `boxes[i]` for item `ids[i]`, whose key is `key(ids[i])`. About one cell per item,
+    /// shaped like the average box.
+    pub fn build(ids: &[u32], boxes: &[Rect], key: impl Fn(u32) -> f64 + Sync) -> Index {
         let bounds = boxes.iter().skip(1).fold(boxes[0], |a, b| a.union(b));
         let m = ids.len().max(1) as f64;
         let (mut sw, mut sh) = (0.0, 0.0);
@@ -96,7 +103,7 @@ impl Index {
         ];
         let mut idx = Index {
             origin: bounds.min,
-            cell,
+            per_unit: [1.0 / cell[0] as f64, 1.0 / cell[1] as f64],
             n,
             start: vec![0; n[0] * n[1] + 1],
             items: vec![],
@@ -125,11 +132,57 @@ impl Index {
                 }
             }
         }
+        idx.sort_cells(key);
         idx
     }
 
+    /// Sorts each cell's items by decreasing key, ties by increasing item; in parallel over
+    /// runs of cells of about equal size.
+    fn sort_cells(&mut self, key: impl Fn(u32) -> f64 + Sync) {
+        let (start, items) = (&self.start, &mut self.items);
+        let chunk = (items.len() / (4 * rayon::current_num_threads()).max(1)).max(4096);
+        // Cut the items at cell boundaries into runs of at least `chunk` items.
+        let mut cuts = vec![0usize];
+        for c in 1..start.len() {
+            if start[c] as usize - cuts.last().unwrap() >= chunk {
+                cuts.push(start[c] as usize);
+            }
+        }
+        if *cuts.last().unwrap() != items.len() {
+            cuts.push(items.len());
+        }
+        let mut runs: Vec<(usize, &mut [u32])> = Vec::with_capacity(cuts.len());
+        let mut rest: &mut [u32] = items;
+        for w in cuts.windows(2) {
+            let (run, tail) = rest.split_at_mut(w[1] - w[0]);
+            runs.push((w[0], run));
+            rest = tail;
+        }
+        runs.into_par_iter().for_each(|(at, run)| {
+            let mut c = start.partition_point(|&s| (s as usize) <= at) - 1;
+            let end = at + run.len();
+            let mut keyed: Vec<(f64, u32)> = Vec::new();
+            while c + 1 < start.len() && (start[c] as usize) < end {
+                let (a, b) = (start[c] as usize - at, start[c + 1] as usize - at);
+                let cell = &mut run[a..b];
+                keyed.clear();
+                keyed.extend(cell.iter().map(|&it| (key(it), it)));
+                keyed.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+                for (dst, (_, it)) in cell.iter_mut().zip(&keyed) {
+                    *dst = *it;
+                }
+                c += 1;
+            }
+        });
+    }
+
+    /// The cell column (k = 0) or row (k = 1) of coordinate `v`. Any non-decreasing map
+    /// finds every meeting box: if two boxes share a point v, the cell of v is in the range of
+    /// both. Offset, conversion to `f64`, scaling and truncation each keep the order, and a
+    /// product is far cheaper than an integer division.
+    #[inline]
     fn clamp(&self, v: i64, k: usize) -> usize {
-        (((v - self.origin[k]).max(0) / self.cell[k]) as usize).min(self.n[k] - 1)
+        (((v - self.origin[k]).max(0) as f64 * self.per_unit[k]) as usize).min(self.n[k] - 1)
     }
 
     fn range(&self, b: &Rect) -> (usize, usize, usize, usize) {
@@ -141,9 +194,10 @@ impl Index {
         )
     }
 
-    /// Calls `f` for every item in a cell met by `q` (an item may come more than once).
+    /// Calls `f` for the items of every cell met by `q`, in the cell's order (by decreasing
+    /// key), until `f` answers `false`, which ends that cell. An item may come more than once.
     #[inline]
-    pub fn query(&self, q: &Rect, mut f: impl FnMut(u32)) {
+    pub fn query(&self, q: &Rect, mut f: impl FnMut(u32) -> bool) {
         if !q.meets(&self.bounds, 1) {
             return;
         }
@@ -152,7 +206,9 @@ impl Index {
             for x in x0..=x1 {
                 let c = y * self.n[0] + x;
                 for &it in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                    f(it);
+                    if !f(it) {
+                        break;
+                    }
                 }
             }
         }
@@ -175,13 +231,16 @@ mod tests {
             })
             .collect();
         let ids: Vec<u32> = (0..100).collect();
-        let idx = Index::build(&ids, &boxes);
+        let idx = Index::build(&ids, &boxes, |i| (i % 7) as f64);
         let q = Rect {
             min: [25, 25],
             max: [41, 33],
         };
         let mut got = vec![];
-        idx.query(&q, |i| got.push(i));
+        idx.query(&q, |i| {
+            got.push(i);
+            true
+        });
         got.sort();
         got.dedup();
         let want: Vec<u32> = ids
@@ -190,5 +249,50 @@ mod tests {
             .filter(|&i| boxes[i as usize].meets(&q, 0))
             .collect();
         assert!(want.iter().all(|w| got.contains(w)), "{want:?} ⊄ {got:?}");
+    }
+
+    #[test]
+    fn cells_come_by_decreasing_key_and_a_query_stops_where_asked() {
+        // Many boxes over few cells, keys with ties.
+        let boxes: Vec<Rect> = (0..5000)
+            .map(|i| {
+                let (x, y) = ((i * 37) % 100, (i * 61) % 100);
+                Rect {
+                    min: [x, y],
+                    max: [x + 5, y + 5],
+                }
+            })
+            .collect();
+        let ids: Vec<u32> = (0..5000).collect();
+        let key = |i: u32| ((i * 7919) % 13) as f64;
+        let idx = Index::build(&ids, &boxes, key);
+        for c in 0..idx.start.len() - 1 {
+            let cell = &idx.items[idx.start[c] as usize..idx.start[c + 1] as usize];
+            for w in cell.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                assert!(key(a) > key(b) || (key(a) == key(b) && a < b), "cell {c}");
+            }
+        }
+        // Stopping at the first key below 6 loses nothing with key ≥ 6.
+        let q = Rect {
+            min: [20, 20],
+            max: [60, 30],
+        };
+        let mut got = vec![];
+        idx.query(&q, |i| {
+            if key(i) < 6.0 {
+                return false;
+            }
+            got.push(i);
+            true
+        });
+        let want: Vec<u32> = ids
+            .iter()
+            .copied()
+            .filter(|&i| boxes[i as usize].meets(&q, 0) && key(i) >= 6.0)
+            .collect();
+        assert!(!want.is_empty());
+        assert!(want.iter().all(|w| got.contains(w)), "{want:?} ⊄ {got:?}");
+        assert!(got.iter().all(|&g| key(g) >= 6.0));
     }
 }

@@ -20,7 +20,9 @@
 //!    6 of the 2023 thesis) are just zero signs, handled exactly.
 //! 4. **Per facet.** The visible region of a front-facing facet is its projected triangle minus
 //!    the projections of the front-facing facets in front of it. Occluder candidates come from a
-//!    uniform screen grid (and, for periodic surfaces, from the copies shifted by whole periods);
+//!    uniform screen grid whose cells list their facets nearest first, so that a query stops in
+//!    a cell at the first facet wholly behind (and, for periodic surfaces, from the copies
+//!    shifted by whole periods);
 //!    the region is kept as exact convex pieces, split by each occluder's three edge lines. Two
 //!    facets whose projections overlap have one depth order on the overlap unless they
 //!    interpenetrate, which is reported as [`OracleError::Interpenetrating`]. Coplanar duplicates

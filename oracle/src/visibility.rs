@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use crate::boundary::Boundary;
 use crate::frame::{Dd, Frame};
 use crate::index::{Index, Rect};
-use crate::piece::Piece;
+use crate::piece::{Piece, Vertex};
 use crate::predicates::{add, apart, orient, Line, P};
 use crate::OracleError;
 
@@ -94,8 +94,9 @@ impl Front {
 }
 
 /// The facets on the grid, held per vertex (snapped corners, depths) and, per facet, only its
-/// flags ([`FRONT`], [`THIN`]) and its depth plane's gradient: 17 bytes a facet, where a stored
-/// [`Front`] took 144. A [`Front`] is made from them when asked, with the same values.
+/// flags ([`FRONT`], [`THIN`]), its depth plane's gradient and its nearest depth: 25 bytes a
+/// facet, where a stored [`Front`] took 144. A [`Front`] is made from them when asked, with the
+/// same values.
 struct Facets<'a> {
     triangles: &'a [[u32; 3]],
     snapped: Vec<P>,
@@ -103,6 +104,9 @@ struct Facets<'a> {
     flags: Vec<u8>,
     /// The depth plane's gradient (a, b) in grid coordinates; (0, 0) for facets not front-facing.
     grad: Vec<[f64; 2]>,
+    /// The largest depth of the facet's corners (its nearest point); 0 for facets not
+    /// front-facing. Read for every candidate, so kept rather than gathered from three corners.
+    w_max: Vec<f64>,
 }
 
 /// A facet's flags: it faces the viewer on the grid; it is thinner than the snapping noise
@@ -129,10 +133,10 @@ impl Facets<'_> {
         Rect::of(&self.corners(f))
     }
 
+    /// f's nearest depth; f must face the viewer.
     #[inline]
     fn w_max(&self, f: usize) -> f64 {
-        let w = self.depths(f);
-        w[0].max(w[1]).max(w[2])
+        self.w_max[f]
     }
 
     /// Facet f as a front-facing facet; f must face the viewer.
@@ -166,12 +170,13 @@ struct Shift {
 
 /// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
 /// a mesh of this size: per vertex its projections (double-double while snapping, then grid
-/// points and depths), per facet its flags, depth-plane gradient, index entries and results,
+/// points and depths), per facet its flags, depth-plane gradient, nearest depth, index entries
+/// and results,
 /// per worker thread its scratch, and per periodic copy its candidates' share.
 pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
     let threads = rayon::current_num_threads() as u64;
     let (v, f) = (vertices as u64, facets as u64);
-    v * 88 + f * (96 + 4 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
+    v * 88 + f * (104 + 4 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
 }
 
 /// Computes the exact visible area of every facet seen from `omega` (pointing to the viewer).
@@ -254,7 +259,8 @@ pub(crate) fn compute(
         .collect();
     // The double-double projections are done with once snapped.
     let snapped: Vec<P> = std::mem::take(&mut screen.proj)
-        .into_iter()
+        .into_par_iter()
+        .with_min_len(4096)
         .map(|uv| frame.snap(uv))
         .collect();
     // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
@@ -272,6 +278,7 @@ pub(crate) fn compute(
         depth,
         flags: cull.flags,
         grad: cull.grad,
+        w_max: cull.w_max,
     };
     let s = frame.scale;
     let units = Units {
@@ -280,11 +287,19 @@ pub(crate) fn compute(
         length: 1.0 / (s * frame.r[0].hypot(frame.r[1]) * norm(omega).min(1.0)) * (1.0 + 1e-12),
     };
     let ids: Vec<u32> = (0..triangles.len() as u32)
+        .into_par_iter()
+        .with_min_len(4096)
         .filter(|&i| facets.is_front(i as usize))
         .collect();
     let index = (!ids.is_empty()).then(|| {
-        let boxes: Vec<Rect> = ids.iter().map(|&i| facets.bbox(i as usize)).collect();
-        Index::build(&ids, &boxes)
+        let boxes: Vec<Rect> = ids
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&i| facets.bbox(i as usize))
+            .collect();
+        // Each cell's facets nearest first, so that a query can stop at the first one wholly
+        // behind the facet it asks for.
+        Index::build(&ids, &boxes, |i| facets.w_max(i as usize))
     });
     drop(ids);
     // Made after the index, so that the results never coexist with the boxes it was built from.
@@ -460,10 +475,15 @@ struct Screen {
 impl Screen {
     fn of(frame: &Frame, positions: &[[f64; 3]]) -> Screen {
         let proj: Vec<[Dd; 2]> = positions
-            .iter()
+            .par_iter()
+            .with_min_len(4096)
             .map(|&p| frame.project_dd(p, [0.0; 3]))
             .collect();
-        let depth: Vec<f64> = positions.iter().map(|&p| frame.depth(p)).collect();
+        let depth: Vec<f64> = positions
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&p| frame.depth(p))
+            .collect();
         let mut max_abs = 0f64;
         let mut bb = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
         for uv in &proj {
@@ -519,6 +539,7 @@ fn periodic_copies(
 struct Culling {
     flags: Vec<u8>,
     grad: Vec<[f64; 2]>,
+    w_max: Vec<f64>,
     bands: Bands,
 }
 
@@ -557,38 +578,61 @@ fn cull(
     depth: &[f64],
     delta: f64,
 ) -> Culling {
-    let mut c = Culling {
-        flags: vec![0; triangles.len()],
-        grad: vec![[0.0; 2]; triangles.len()],
-        bands: Bands::default(),
-    };
-    for (i, t) in triangles.iter().enumerate() {
-        let p = t.map(|k| snapped[k as usize]);
-        let det = orient(p[0], p[1], p[2]);
-        if det <= 0 {
-            let b = snapping_band(&p, delta);
-            if (det.unsigned_abs() as f64) < 2.0 * b {
-                c.bands.band += b;
-                if counted[i] {
-                    c.bands.band_counted += b;
+    let n = triangles.len();
+    let (mut flags, mut grad, mut w_max) = (vec![0; n], vec![[0.0; 2]; n], vec![0.0; n]);
+    // In parallel over fixed chunks, whose bands are summed in chunk order: the same sums
+    // whatever the threads.
+    const CHUNK: usize = 1 << 14;
+    let parts: Vec<Bands> = (
+        flags.par_chunks_mut(CHUNK),
+        grad.par_chunks_mut(CHUNK),
+        w_max.par_chunks_mut(CHUNK),
+        triangles.par_chunks(CHUNK),
+        counted.par_chunks(CHUNK),
+    )
+        .into_par_iter()
+        .map(|(flags, grad, w_max, triangles, counted)| {
+            let mut bands = Bands::default();
+            for (i, t) in triangles.iter().enumerate() {
+                let p = t.map(|k| snapped[k as usize]);
+                let det = orient(p[0], p[1], p[2]);
+                if det <= 0 {
+                    let b = snapping_band(&p, delta);
+                    if (det.unsigned_abs() as f64) < 2.0 * b {
+                        bands.band += b;
+                        if counted[i] {
+                            bands.band_counted += b;
+                        }
+                    }
+                    continue;
                 }
+                let w = t.map(|k| depth[k as usize]);
+                let (x1, y1) = ((p[1][0] - p[0][0]) as f64, (p[1][1] - p[0][1]) as f64);
+                let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
+                let detf = det as f64;
+                let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
+                flags[i] = FRONT
+                    | if detf <= 32.0 * delta * l1_perimeter(&p) {
+                        THIN
+                    } else {
+                        0
+                    };
+                grad[i] = [(dw1 * y2 - dw2 * y1) / detf, (dw2 * x1 - dw1 * x2) / detf];
+                w_max[i] = w[0].max(w[1]).max(w[2]);
             }
-            continue;
-        }
-        let w = t.map(|k| depth[k as usize]);
-        let (x1, y1) = ((p[1][0] - p[0][0]) as f64, (p[1][1] - p[0][1]) as f64);
-        let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
-        let detf = det as f64;
-        let (dw1, dw2) = (w[1] - w[0], w[2] - w[0]);
-        c.flags[i] = FRONT
-            | if detf <= 32.0 * delta * l1_perimeter(&p) {
-                THIN
-            } else {
-                0
-            };
-        c.grad[i] = [(dw1 * y2 - dw2 * y1) / detf, (dw2 * x1 - dw1 * x2) / detf];
+            bands
+        })
+        .collect();
+    let bands = parts.iter().fold(Bands::default(), |a, b| Bands {
+        band: a.band + b.band,
+        band_counted: a.band_counted + b.band_counted,
+    });
+    Culling {
+        flags,
+        grad,
+        w_max,
+        bands,
     }
-    c
 }
 
 /// The totals and their bounds from the per-facet results, which turn from grid units into
@@ -822,18 +866,21 @@ impl Ctx<'_> {
             let (cands, apart_ones) = (&mut sc.cands, &mut sc.apart);
             self.index.query(&q, |g| {
                 if (g == f && si == 0) || stamp[g as usize] == tick {
-                    return;
+                    return true;
                 }
                 stamp[g as usize] = tick;
                 // g's corners, fetched once for its box, the apart test and its depth plane.
                 let corners = self.facets.corners(g as usize);
-                if !Rect::of(&corners).meets(&q, 0) {
-                    return;
-                }
                 let g_max = self.facets.w_max(g as usize);
-                // Entirely behind f by more than the depth tolerance: cannot occlude.
+                // Entirely behind f by more than the depth tolerance: cannot occlude, nor can
+                // the rest of the cell, whose nearest depths are no larger (the index's order;
+                // `dw` is the same for the whole query and rounding is monotone, so their
+                // `g_max + dw` are no larger either).
                 if g_max + sh.dw < ff.w_min - self.tau {
-                    return;
+                    return false;
+                }
+                if !Rect::of(&corners).meets(&q, 0) {
+                    return true;
                 }
                 let gp = corners.map(|q| add(q, sh.off));
                 if apart(&ff.p, &gp) {
@@ -841,6 +888,7 @@ impl Ctx<'_> {
                 } else if !self.behind_plane(ff, g, &gp, sh.dw) {
                     cands.push((-(g_max + sh.dw), g, si as u32));
                 }
+                true
             });
         }
         // (g, copy) is unique, so the order is total.
@@ -1077,8 +1125,8 @@ impl Accrued {
     fn hidden_by(&mut self, gf: &Front, pieces: &[Piece]) {
         self.perimeters += gf.perimeter;
         self.touched += 1.0;
-        if let Some(p0) = pieces.first() {
-            self.vis_box = pieces.iter().fold(bbox_of(p0), |b, p| b.union(&bbox_of(p)));
+        if !pieces.is_empty() {
+            self.vis_box = bbox_of(pieces);
         }
     }
 }
@@ -1119,9 +1167,36 @@ pub(crate) fn cut_by_triangle(
     parts: &mut Vec<Piece>,
     out: &mut Vec<Piece>,
 ) -> Option<Piece> {
-    if (0..3).any(|k| piece.verts.iter().all(|v| v.side(lines, base + k) <= 0)) {
+    // Boxes strictly apart (the piece's vertices padded by their errors): no overlap at all.
+    let corner = |k: u32| lines[(base + k) as usize].p.map(|c| c as f64);
+    let (t0, t1, t2) = (corner(0), corner(1), corner(2));
+    let t_lo = [t0[0].min(t1[0]).min(t2[0]), t0[1].min(t1[1]).min(t2[1])];
+    let t_hi = [t0[0].max(t1[0]).max(t2[0]), t0[1].max(t1[1]).max(t2[1])];
+    let apart = |v: &Vertex, k: usize| {
+        let c = if k == 0 { v.x } else { v.y };
+        (c + v.eta < t_lo[k], c - v.eta > t_hi[k])
+    };
+    if (0..2).any(|k| {
+        piece.verts.iter().all(|v| apart(v, k).0) || piece.verts.iter().all(|v| apart(v, k).1)
+    }) {
         out.push(piece.into_owned());
         return None;
+    }
+    // Each vertex's side of each edge line, once.
+    let n = piece.verts.len();
+    sides.clear();
+    for k in 0..3 {
+        sides.extend(piece.verts.iter().map(|v| v.side(lines, base + k)));
+    }
+    let side = |k: usize| &sides[k * n..(k + 1) * n];
+    if (0..3).any(|k| side(k).iter().all(|&s| s <= 0)) {
+        out.push(piece.into_owned());
+        return None;
+    }
+    // Every vertex on or inside every edge line: the convex piece lies in the triangle, and
+    // splitting would return it unchanged.
+    if (0..3).all(|k| side(k).iter().all(|&s| s >= 0)) {
+        return Some(piece.into_owned());
     }
     parts.clear();
     let mut rest = Some(piece.as_ref().clone());
@@ -1146,18 +1221,19 @@ pub(crate) fn cut_by_triangle(
     }
 }
 
-fn bbox_of(p: &Piece) -> Rect {
-    let mut r = Rect {
-        min: [i64::MAX; 2],
-        max: [i64::MIN; 2],
-    };
-    for v in &p.verts {
-        let (x0, x1) = (floor_i64(v.x - v.eta), ceil_i64(v.x + v.eta));
-        let (y0, y1) = (floor_i64(v.y - v.eta), ceil_i64(v.y + v.eta));
-        r.min = [r.min[0].min(x0), r.min[1].min(y0)];
-        r.max = [r.max[0].max(x1), r.max[1].max(y1)];
+/// The grid box of the pieces, each vertex padded by its position error. The extremes are
+/// taken in `f64` and rounded out once: ⌊·⌋ and ⌈·⌉ are monotone, so this is the union of the
+/// vertices' own rounded boxes.
+fn bbox_of(pieces: &[Piece]) -> Rect {
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for v in pieces.iter().flat_map(|p| &p.verts) {
+        lo = [lo[0].min(v.x - v.eta), lo[1].min(v.y - v.eta)];
+        hi = [hi[0].max(v.x + v.eta), hi[1].max(v.y + v.eta)];
     }
-    r
+    Rect {
+        min: [floor_i64(lo[0]), floor_i64(lo[1])],
+        max: [ceil_i64(hi[0]), ceil_i64(hi[1])],
+    }
 }
 
 /// ⌊x⌋ and ⌈x⌉ as integers, for |x| < 2^63, without a call to libm's `floor`/`ceil` (which
