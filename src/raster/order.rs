@@ -24,7 +24,8 @@ use crate::surface::height_grid::Split;
 use crate::surface::Surface;
 
 /// The layout of a grid heightfield's facets: `cells[0] × cells[1]` cells, row by row (i
-/// fastest), `slots` facets per cell in the split's order.
+/// fastest), `slots` facets per cell in the split's order; its vertices are the grid points
+/// row by row, then (the `centre` split) the cell centres in cell order.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GridOrder {
     cells: [usize; 2],
@@ -34,16 +35,44 @@ pub struct GridOrder {
 
 impl GridOrder {
     /// The surface's order when its facets are its whole grid in cell order (no point left
-    /// out); `None` for any other mesh, which the raster then draws with an ID buffer.
+    /// out, every facet's corners those of [`GridOrder::corners`], checked); `None` for any
+    /// other mesh, which the raster then draws with an ID buffer.
     pub fn of(s: &Surface) -> Option<GridOrder> {
+        use rayon::prelude::*;
         let g = s.grid.as_ref()?;
         if g.left_out != 0 || s.triangles.len() != g.full_facets() {
             return None;
         }
-        Some(GridOrder {
+        let o = GridOrder {
             cells: [g.grid.nx - 1, g.grid.ny - 1],
             spacing: [g.grid.dx, g.grid.dy],
             split: g.split,
+        };
+        let points = g.grid.nx * g.grid.ny + if o.slots() == 4 { o.cell_count() } else { 0 };
+        let laid_out = s.positions.len() == points
+            && s.triangles
+                .par_iter()
+                .enumerate()
+                .all(|(f, t)| *t == o.corners(f));
+        laid_out.then_some(o)
+    }
+
+    fn cell_count(&self) -> usize {
+        self.cells[0] * self.cells[1]
+    }
+
+    /// The vertices of facet f: the split's corners of its cell, as a whole grid's mesh
+    /// numbers them (the layout the order is proved for).
+    fn corners(&self, f: usize) -> [u32; 3] {
+        let (cell, slot) = (f / self.slots(), f % self.slots());
+        let (i, j) = (cell % self.cells[0], cell / self.cells[0]);
+        let nx = self.cells[0] + 1;
+        self.split.pattern()[slot].map(|c| {
+            let v = match c {
+                4 => nx * (self.cells[1] + 1) + cell,
+                _ => (j + (c >= 2) as usize) * nx + i + (c == 1 || c == 2) as usize,
+            };
+            v as u32
         })
     }
 
@@ -145,6 +174,22 @@ mod tests {
                 seen.sort_unstable();
                 assert_eq!(seen, (0..s.triangles.len()).collect::<Vec<_>>());
             }
+        }
+    }
+
+    #[test]
+    fn only_a_mesh_laid_out_as_its_grid_has_an_order() {
+        for split in [Split::Anti, Split::Main, Split::Centre] {
+            let s = grid(split);
+            let o = GridOrder::of(&s).expect("a whole grid");
+            assert!((0..s.triangles.len()).all(|f| o.corners(f) == s.triangles[f]));
+            // The same facets listed in another order, or a facet's corners rotated: no order.
+            let mut swapped = s.clone();
+            swapped.triangles.swap(0, 3);
+            assert_eq!(GridOrder::of(&swapped), None, "{split:?}");
+            let mut rotated = s.clone();
+            rotated.triangles[5].rotate_left(1);
+            assert_eq!(GridOrder::of(&rotated), None, "{split:?}");
         }
     }
 

@@ -44,6 +44,16 @@ pub enum Split {
 }
 
 impl Split {
+    /// The cell's triangles, each as three of its corners 0..4 = (i, j), (i+1, j), (i+1, j+1),
+    /// (i, j+1), and 4 = the centre; counter-clockwise, in the order the mesh lists them.
+    pub fn pattern(self) -> &'static [[usize; 3]] {
+        match self {
+            Split::Anti => &[[0, 1, 3], [1, 2, 3]],
+            Split::Main => &[[0, 1, 2], [0, 2, 3]],
+            Split::Centre => &[[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Split::Anti => "anti",
@@ -118,12 +128,7 @@ impl HeightGrid {
         let (nx, ny) = (self.nx, self.ny);
         let ok = |i: usize, j: usize| self.z[j * nx + i].is_finite();
         let corners = |i: usize, j: usize| [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
-        // Cell corners 0..4 = (i, j), (i+1, j), (i+1, j+1), (i, j+1); 4 = the centre.
-        let pattern: &[[usize; 3]] = match split {
-            Split::Anti => &[[0, 1, 3], [1, 2, 3]],
-            Split::Main => &[[0, 1, 2], [0, 2, 3]],
-            Split::Centre => &[[0, 1, 4], [1, 2, 4], [2, 3, 4], [3, 0, 4]],
-        };
+        let pattern = split.pattern();
         // Which triangles are kept, and which grid points they use.
         let mut used = vec![false; nx * ny];
         let mut keep = Vec::with_capacity((nx - 1) * (ny - 1) * pattern.len());
