@@ -104,6 +104,36 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
     }
 }
 
+/// A mesh whose counts exceed one storage binding of the adapter is rasterized (its counts
+/// bound in parts), at the real limit rather than a lowered one: the smallest such mesh. One
+/// large triangle, then one tiny triangle far from it listed as often as the binding holds
+/// ids (so little is drawn over and over): the large one owns its pixels, and of the copies
+/// of the tiny one only the first (the lower index, as the oracle breaks ties) may own any.
+#[test]
+fn a_mesh_beyond_one_counts_binding_is_rasterized() {
+    let g = gpu();
+    let n = (g.limits.max_storage_buffer_binding_size / 4) as usize;
+    let positions = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.0, 0.1],
+        [0.0, 0.5, 0.2],
+        [1.0, 1.0, 0.0],
+        [1.0 + 1e-4, 1.0, 0.0],
+        [1.0, 1.0 + 1e-4, 0.0],
+    ];
+    let mut triangles = vec![[3u32, 4, 5]; n];
+    triangles[0] = [0, 1, 2];
+    let mut r = Rasterizer::new(g, &positions, &triangles, Boundary::None).unwrap();
+    assert!(r.count_parts() >= 2, "{} parts", r.count_parts());
+    let c = r
+        .count(Direction::new(30.0, 20.0).unwrap().omega(), 64)
+        .unwrap();
+    assert_eq!(c.counts.len(), n);
+    assert!(c.counts[0] > 100, "{} pixels", c.counts[0]);
+    assert!(c.counts[1] <= 1, "{} pixels", c.counts[1]);
+    assert!(c.counts[2..].iter().all(|&k| k == 0));
+}
+
 /// Counting as drawn (front to back, one atomic per pixel that passes the depth test) gives
 /// the counts of the ID image, pixel for pixel, on grid heightfields: each split, anisotropic
 /// spacing, finite, windowed and periodic, in every quadrant of φ and on its axes. A facet

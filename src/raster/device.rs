@@ -126,7 +126,14 @@ impl Gpu {
         if errs.is_empty() {
             return Ok(());
         }
-        let first = errs[0].lines().next().unwrap_or("").to_string();
+        // wgpu's message is several lines ("Validation Error", "Caused by:", the call, the
+        // reason): one line keeps the reason.
+        let first = errs[0]
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && *l != "Caused by:")
+            .collect::<Vec<_>>()
+            .join(": ");
         let n = errs.len();
         errs.clear();
         Err(Error::new(

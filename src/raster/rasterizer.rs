@@ -119,7 +119,9 @@ pub struct Rasterizer<'g> {
     order: Option<GridOrder>,
     view_group: wgpu::BindGroup,
     /// The counts, bound for fragments (counting as drawn).
-    drawn_group: wgpu::BindGroup,
+    /// `None` when the counts exceed one storage binding (they are then bound in parts, and
+    /// counted from the ID image).
+    drawn_group: Option<wgpu::BindGroup>,
     targets: Option<Targets>,
     /// The direction's index list (made anew per direction, written through its mapping).
     indices: Option<wgpu::Buffer>,
@@ -228,7 +230,8 @@ impl<'g> Rasterizer<'g> {
         let uniform = buffer("view", 48, U::UNIFORM | U::COPY_DST);
         let pipelines = gpu.pipelines();
         let view_group = buffer_group(device, "view", &pipelines.view_layout, &uniform);
-        let drawn_group = buffer_group(device, "counts drawn", &pipelines.drawn_layout, &counts);
+        let drawn_group = (counts_bytes <= gpu.limits.max_storage_buffer_binding_size)
+            .then(|| buffer_group(device, "counts drawn", &pipelines.drawn_layout, &counts));
         gpu.check()?;
         Ok(Rasterizer {
             gpu,
@@ -274,6 +277,7 @@ impl<'g> Rasterizer<'g> {
             && !want_ids
             && self.order.is_some()
             && self.pipelines.count_drawn.is_some()
+            && self.drawn_group.is_some()
             && self.count_parts() == 1
     }
 
@@ -672,7 +676,8 @@ impl<'g> Rasterizer<'g> {
             pass.set_scissor_rect(0, 0, tile.width, tile.height);
             if drawn {
                 pass.set_pipeline(self.pipelines.count_drawn.as_ref().expect("drawn"));
-                pass.set_bind_group(1, &self.drawn_group, &[]);
+                let counts = self.drawn_group.as_ref().expect("counts in one binding");
+                pass.set_bind_group(1, counts, &[]);
             } else {
                 pass.set_pipeline(&self.pipelines.ids);
             }
