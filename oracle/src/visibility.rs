@@ -171,8 +171,7 @@ struct Shift {
 /// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
 /// a mesh of this size: per vertex its projections (double-double while snapping, then grid
 /// points and depths), per facet its flags, depth-plane gradient, nearest depth, index entries
-/// and results,
-/// per worker thread its scratch, and per periodic copy its candidates' share.
+/// and results, per worker thread its scratch, and per periodic copy its candidates' share.
 pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
     let threads = rayon::current_num_threads() as u64;
     let (v, f) = (vertices as u64, facets as u64);
