@@ -154,7 +154,7 @@ impl Facets<'_> {
             a,
             b,
             w_min: w[0].min(w[1]).min(w[2]),
-            w_max: w[0].max(w[1]).max(w[2]),
+            w_max: self.w_max[f],
             perimeter: l1_perimeter(&p),
             thin: self.flags[f] & THIN != 0,
         }
@@ -868,8 +868,6 @@ impl Ctx<'_> {
                     return true;
                 }
                 stamp[g as usize] = tick;
-                // g's corners, fetched once for its box, the apart test and its depth plane.
-                let corners = self.facets.corners(g as usize);
                 let g_max = self.facets.w_max(g as usize);
                 // Entirely behind f by more than the depth tolerance: cannot occlude, nor can
                 // the rest of the cell, whose nearest depths are no larger (the index's order;
@@ -878,6 +876,8 @@ impl Ctx<'_> {
                 if g_max + sh.dw < ff.w_min - self.tau {
                     return false;
                 }
+                // g's corners, fetched once for its box, the apart test and its depth plane.
+                let corners = self.facets.corners(g as usize);
                 if !Rect::of(&corners).meets(&q, 0) {
                     return true;
                 }
@@ -1171,12 +1171,13 @@ pub(crate) fn cut_by_triangle(
     let (t0, t1, t2) = (corner(0), corner(1), corner(2));
     let t_lo = [t0[0].min(t1[0]).min(t2[0]), t0[1].min(t1[1]).min(t2[1])];
     let t_hi = [t0[0].max(t1[0]).max(t2[0]), t0[1].max(t1[1]).max(t2[1])];
-    let apart = |v: &Vertex, k: usize| {
+    // Whether vertex v lies wholly below (resp. above) the triangle's box on axis k.
+    let beyond = |v: &Vertex, k: usize| {
         let c = if k == 0 { v.x } else { v.y };
         (c + v.eta < t_lo[k], c - v.eta > t_hi[k])
     };
     if (0..2).any(|k| {
-        piece.verts.iter().all(|v| apart(v, k).0) || piece.verts.iter().all(|v| apart(v, k).1)
+        piece.verts.iter().all(|v| beyond(v, k).0) || piece.verts.iter().all(|v| beyond(v, k).1)
     }) {
         out.push(piece.into_owned());
         return None;
