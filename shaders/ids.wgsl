@@ -1,7 +1,8 @@
 // ID buffer: every front-facing facet writes (its id + 1) where it is nearest; 0 = nothing
-// (background, periodic copies). Depth32Float with Less. Facet f's corners are vertices 3f,
-// 3f + 1, 3f + 2, so its id is the vertex index / 3; facets a window does not count keep their
-// ids here (they occlude) and are left out when the counts are read.
+// (background, periodic copies). Depth32Float with Less. Facet f is drawn with vertex f first
+// (src/raster/corners.rs), and its id reaches the fragments flat from that first, provoking
+// vertex; facets a window does not count keep their ids here (they occlude) and are left out
+// when the counts are read.
 //
 // ndc = M · (p + shift, 1): M's rows map a position (relative to the surface centre) to the
 // tile's NDC x, y and to depth 0 (nearest) .. 1 (farthest), so the orthographic view along ω
@@ -25,7 +26,7 @@ struct VertexIn {
 
 struct VertexOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) @interpolate(flat) id: u32,
+    @location(0) @interpolate(flat, first) id: u32,
 }
 
 @vertex
@@ -33,7 +34,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let p = vec4<f32>(v.position + vec3<f32>(v.shift, 0.0), 1.0);
     var out: VertexOut;
     out.clip = vec4<f32>(dot(view.row_x, p), dot(view.row_y, p), dot(view.row_z, p), 1.0);
-    out.id = select(0u, v.index / 3u + 1u, v.original != 0u);
+    out.id = select(0u, v.index + 1u, v.original != 0u);
     return out;
 }
 

@@ -7,6 +7,7 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
+use crate::raster::corners::Corners;
 use crate::raster::order::DirectionOrder;
 use crate::raster::view::View;
 
@@ -14,8 +15,8 @@ use crate::raster::view::View;
 /// made, piece by piece, so that it never exists twice.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Bins {
-    /// Length of the index list (three indices per drawn facet; facet f's corners are 3f,
-    /// 3f + 1, 3f + 2).
+    /// Length of the index list (three entries per drawn facet, facet f's own entry f first:
+    /// see [`Corners`]).
     pub len: usize,
     /// Per tile, its draws: (copy, range of the index list), empty ranges left out.
     pub draws: Vec<Vec<(u32, Range<u32>)>>,
@@ -40,7 +41,9 @@ pub trait IndexSink {
 /// order of the facets), handing the index list to `sink`.
 pub fn bin_facets(
     view: &View,
+    positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
+    corners: &Corners,
     rects: &[[f64; 4]],
     order: Option<&DirectionOrder>,
     sink: &mut dyn IndexSink,
@@ -62,7 +65,7 @@ pub fn bin_facets(
         if !view.front[f] {
             return;
         }
-        let b = view.facet_box(triangles[f]);
+        let b = view.facet_box(positions, triangles[f]);
         for (ti, r) in rects.iter().enumerate() {
             for (s, o) in offsets.iter().enumerate() {
                 if meets(b, *o, r) {
@@ -109,8 +112,8 @@ pub fn bin_facets(
                     .collect();
                 for k in c * CHUNK..c * CHUNK + chunks[c].len() {
                     let f = facet(k);
-                    let v = 3 * f as u32;
-                    each(f, &mut |b| out[b].extend_from_slice(&[v, v + 1, v + 2]));
+                    let v = corners.indices(triangles[f], f as u32);
+                    each(f, &mut |b| out[b].extend_from_slice(&v));
                 }
                 (c, out)
             })
@@ -163,12 +166,17 @@ mod tests {
     /// The bins and the index list as the sink receives it.
     fn collect(
         view: &View,
+        positions: &[[f64; 3]],
         tris: &[[u32; 3]],
         rects: &[[f64; 4]],
         order: Option<&DirectionOrder>,
     ) -> (Bins, Vec<u32>) {
         let mut sink = Checked::default();
-        let bins = bin_facets(view, tris, rects, order, &mut sink);
+        let corners = Corners::of(
+            tris,
+            tris.iter().flatten().max().map_or(0, |&v| v as usize + 1),
+        );
+        let bins = bin_facets(view, positions, tris, &corners, rects, order, &mut sink);
         assert!(sink.written.iter().all(|&w| w), "every position written");
         let indices = sink.indices.expect("reserved");
         assert_eq!(indices.len(), bins.len);
@@ -196,8 +204,11 @@ mod tests {
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
             let grid = crate::raster::order::GridOrder::of(&s).expect("a grid surface");
+            // The layout `collect` draws with (it is a function of the triangles alone).
+            let corners = Corners::of(&s.triangles, s.positions.len());
             for order in [None, Some(grid.along(omega))] {
-                let (bins, indices) = collect(&view, &s.triangles, &rects, order.as_ref());
+                let (bins, indices) =
+                    collect(&view, &s.positions, &s.triangles, &rects, order.as_ref());
                 let mut drawn_total = 0;
                 for (ti, r) in rects.iter().enumerate() {
                     for (c, shift) in view.shifts.iter().enumerate() {
@@ -206,7 +217,7 @@ mod tests {
                             .map(|k| order.map_or(k, |o| o.facet(k)))
                             .filter(|&f| view.front[f])
                             .filter(|&f| {
-                                let fb = view.facet_box(s.triangles[f]);
+                                let fb = view.facet_box(&s.positions, s.triangles[f]);
                                 fb[0] + o[0] <= r[2]
                                     && fb[2] + o[0] >= r[0]
                                     && fb[1] + o[1] <= r[3]
@@ -220,8 +231,13 @@ mod tests {
                                 indices[range.start as usize..range.end as usize]
                                     .chunks(3)
                                     .map(|v| {
-                                        assert_eq!([v[1], v[2]], [v[0] + 1, v[0] + 2]);
-                                        v[0] as usize / 3
+                                        let f = v[0] as usize;
+                                        let at = |e: u32| corners.vertex(&s.triangles, e as usize);
+                                        assert_eq!(
+                                            v.iter().map(|&e| at(e)).collect::<Vec<_>>(),
+                                            s.triangles[f]
+                                        );
+                                        f
                                     })
                             })
                             .collect();
@@ -256,6 +272,9 @@ mod tests {
         )
         .unwrap();
         let rects = vec![[-1e9, -1e9, 1e9, 1e9]; 2];
-        assert_eq!(collect(&view, &flipped, &rects, None), (nothing, vec![]));
+        assert_eq!(
+            collect(&view, &s.positions, &flipped, &rects, None),
+            (nothing, vec![])
+        );
     }
 }

@@ -6,6 +6,7 @@
 //! - [`device`]: acquiring an adapter and a device (kept apart from the work);
 //! - [`view`]: the CPU side of a direction: frame, tight pixel grid, periodic copies, tiles;
 //! - [`binning`]: which facets each tile draws (CPU, tested on its own);
+//! - [`corners`]: how the vertex buffer shares the corners, each facet's own entry first;
 //! - [`order`]: a front-to-back draw order of grid heightfields, for counting as drawn;
 //! - [`pipelines`]: the GPU programs and layouts, created once per device;
 //! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass (or counting as
@@ -13,6 +14,7 @@
 //! - [`shaders`]: the WGSL sources from `shaders/`.
 
 pub mod binning;
+pub mod corners;
 pub mod device;
 pub mod order;
 pub mod pipelines;

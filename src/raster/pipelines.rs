@@ -5,8 +5,9 @@
 
 use crate::raster::shaders;
 
-/// One ID-buffer vertex: a facet corner relative to the mesh centre. Facet f's corners are
-/// vertices 3f, 3f + 1, 3f + 2, so the vertex index names the facet.
+/// One ID-buffer vertex: a mesh corner relative to the mesh centre. Facet f is drawn with
+/// vertex f first, so the index of its provoking vertex names it (see
+/// [`crate::raster::corners`]).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {

@@ -11,6 +11,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
+use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
 use crate::raster::pipelines::{
@@ -109,6 +110,8 @@ pub struct Rasterizer<'g> {
     boundary: Boundary,
     centre: [f64; 3],
     vertices: wgpu::Buffer,
+    /// How the vertex buffer holds the corners (the index lists name its entries).
+    corners: Corners,
     counts: wgpu::Buffer,
     /// Where the counts are read from: a copy, unless the counts buffer itself can be mapped
     /// (`None`, see [`Gpu::write_in_place`]).
@@ -138,38 +141,39 @@ fn default_count_span(gpu: &Gpu) -> u64 {
     (span / align * align).max(align)
 }
 
-/// Three vertices per facet of `triangles`, relative to `centre` and in f32 (built in
-/// parallel). The facet's id is not stored: the vertex shader reads it from the vertex index
-/// (facet f's corners are 3f, 3f + 1, 3f + 2).
-pub fn facet_vertices(
+/// The positions of entries `range` of the corner layout (see [`Corners`]), relative to
+/// `centre` and in f32 (built in parallel).
+pub fn entry_vertices(
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
+    corners: &Corners,
+    range: std::ops::Range<usize>,
     centre: [f64; 3],
 ) -> Vec<Vertex> {
     use rayon::prelude::*;
-    triangles
-        .par_iter()
-        .flat_map_iter(|t| {
-            t.map(|k| {
-                let p = positions[k as usize];
-                Vertex {
-                    position: [
-                        (p[0] - centre[0]) as f32,
-                        (p[1] - centre[1]) as f32,
-                        (p[2] - centre[2]) as f32,
-                    ],
-                }
-            })
+    range
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|e| {
+            let p = positions[corners.vertex(triangles, e) as usize];
+            Vertex {
+                position: [
+                    (p[0] - centre[0]) as f32,
+                    (p[1] - centre[1]) as f32,
+                    (p[2] - centre[2]) as f32,
+                ],
+            }
         })
         .collect()
 }
 
-/// Facets per piece of the vertex upload: the host holds one piece at a time.
-const UPLOAD_FACETS: usize = 1 << 18;
+/// Entries per piece of the vertex upload: the host holds one piece at a time.
+const UPLOAD_ENTRIES: usize = 1 << 18;
 
 impl<'g> Rasterizer<'g> {
     /// Uploads the mesh once, piece by piece into the mapped vertex buffer (see
-    /// [`facet_vertices`]), and borrows it for the views; the programs are the device's.
+    /// [`entry_vertices`], laid out by [`Corners`]), and borrows it for the views; the programs
+    /// are the device's.
     pub fn new(
         gpu: &'g Gpu,
         positions: &'g [[f64; 3]],
@@ -178,8 +182,15 @@ impl<'g> Rasterizer<'g> {
     ) -> Result<Rasterizer<'g>> {
         let n = triangles.len();
         let counts_bytes = (n as u64 + 1) * 4;
-        let vbytes = n as u64 * 3 * std::mem::size_of::<Vertex>() as u64;
-        check_sizes(gpu, n, counts_bytes, vbytes)?;
+        let corners = Corners::of(triangles, positions.len());
+        let vbytes = corners.len() as u64 * std::mem::size_of::<Vertex>() as u64;
+        check_sizes(
+            gpu,
+            n,
+            counts_bytes,
+            vbytes,
+            positions.len() as u64 * Corners::BYTES_PER_VERTEX,
+        )?;
         let centre = facetvis_oracle::bounds_centre(positions);
         let counted = boundary.counted(positions, triangles);
         let device = &gpu.device;
@@ -196,12 +207,12 @@ impl<'g> Rasterizer<'g> {
                     format!("cannot map the vertex buffer ({e})"),
                 )
             })?;
-            let stride = 3 * std::mem::size_of::<Vertex>();
-            for (k, piece) in triangles.chunks(UPLOAD_FACETS).enumerate() {
-                let v = facet_vertices(positions, piece, centre);
-                let at = k * UPLOAD_FACETS * stride;
+            let stride = std::mem::size_of::<Vertex>();
+            for at in (0..corners.len()).step_by(UPLOAD_ENTRIES) {
+                let end = (at + UPLOAD_ENTRIES).min(corners.len());
+                let v = entry_vertices(positions, triangles, &corners, at..end, centre);
                 mapped
-                    .slice(at..at + piece.len() * stride)
+                    .slice(at * stride..end * stride)
                     .copy_from_slice(bytemuck::cast_slice(&v));
             }
         }
@@ -242,6 +253,7 @@ impl<'g> Rasterizer<'g> {
             boundary,
             centre,
             vertices,
+            corners,
             counts,
             readback,
             uniform,
@@ -542,7 +554,15 @@ impl<'g> Rasterizer<'g> {
             mapped: None,
             error: None,
         };
-        let bins = bin_facets(view, self.triangles, rects, order, &mut sink);
+        let bins = bin_facets(
+            view,
+            self.positions,
+            self.triangles,
+            &self.corners,
+            rects,
+            order,
+            &mut sink,
+        );
         if let Some(e) = sink.error {
             return Err(e);
         }
@@ -850,8 +870,15 @@ fn read_mapped<T>(gpu: &Gpu, buf: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) 
 
 /// Refuses, before uploading, a mesh the adapter's buffers or the machine cannot hold. The
 /// counts are one buffer bound in parts (see `count_span`), so one storage binding is no
-/// ceiling on the facet count.
-fn check_sizes(gpu: &Gpu, n: usize, counts_bytes: u64, vbytes: u64) -> Result<()> {
+/// ceiling on the facet count. The memory counted: vertex buffer, counts and their host copy,
+/// index list, corner table.
+fn check_sizes(
+    gpu: &Gpu,
+    n: usize,
+    counts_bytes: u64,
+    vbytes: u64,
+    corner_bytes: u64,
+) -> Result<()> {
     let max = gpu.limits.max_buffer_size;
     for (what, bytes) in [("counts", counts_bytes), ("vertex", vbytes)] {
         if bytes > max {
@@ -865,6 +892,6 @@ fn check_sizes(gpu: &Gpu, n: usize, counts_bytes: u64, vbytes: u64) -> Result<()
     }
     crate::memory::ensure_fits(
         &format!("raster method ({n} facets)"),
-        vbytes + counts_bytes * 2 + n as u64 * 8,
+        vbytes + counts_bytes * 2 + n as u64 * 8 + corner_bytes,
     )
 }

@@ -58,8 +58,14 @@ pub struct View {
     pub projected_area: f64,
     /// How many facets are counted and front-facing.
     pub counted_front: usize,
-    /// Per vertex: screen (u, v) and depth w, centred.
-    pub screen: Vec<[f64; 3]>,
+}
+
+/// Screen (u, v) and depth w of a position, centred: what [`View::screen`] gives, before the
+/// view exists. Computed where needed rather than stored (24 bytes a vertex).
+#[inline]
+fn project(p: [f64; 3], centre: [f64; 3], r: [f64; 3], t: [f64; 3], w: [f64; 3]) -> [f64; 3] {
+    let d = crate::vector::sub(p, centre);
+    [dot(d, r), dot(d, t), dot(d, w)]
 }
 
 impl View {
@@ -95,11 +101,7 @@ impl View {
             [-w[1] / h, w[0] / h, 0.0]
         };
         let t = crate::vector::cross(w, r);
-        let proj = |p: [f64; 3]| {
-            let d = crate::vector::sub(p, centre);
-            [dot(d, r), dot(d, t), dot(d, w)]
-        };
-        let screen: Vec<[f64; 3]> = positions.par_iter().map(|&p| proj(p)).collect();
+        let proj = |p: [f64; 3]| project(p, centre, r, t, w);
         // Facets in parallel, in fixed chunks reduced in order: the same sums on any number
         // of threads.
         let mut front = vec![false; triangles.len()];
@@ -107,7 +109,7 @@ impl View {
             .par_chunks_mut(CHUNK)
             .zip(triangles.par_chunks(CHUNK))
             .zip(counted.par_chunks(CHUNK))
-            .map(|((fr, tris), cnt)| Sums::of(&screen, tris, cnt, fr))
+            .map(|((fr, tris), cnt)| Sums::of(&proj, positions, tris, cnt, fr))
             .collect();
         let all = parts.into_iter().fold(Sums::EMPTY, Sums::then);
         let (projected_area, counted_front) = (all.projected_area, all.counted_front);
@@ -134,18 +136,26 @@ impl View {
                 front,
                 projected_area,
                 counted_front,
-                screen,
             });
         }
         // Whole-surface screen box, for choosing periodic copies.
         if matches!(boundary, Boundary::Periodic { .. }) {
-            let (mut slo, mut shi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-            for s in &screen {
-                for k in 0..2 {
-                    slo[k] = slo[k].min(s[k]);
-                    shi[k] = shi[k].max(s[k]);
-                }
-            }
+            let (slo, shi) = positions
+                .par_iter()
+                .with_min_len(4096)
+                .map(|&p| {
+                    let s = proj(p);
+                    ([s[0], s[1]], [s[0], s[1]])
+                })
+                .reduce(
+                    || ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+                    |(a, b), (c, d)| {
+                        (
+                            [a[0].min(c[0]), a[1].min(c[1])],
+                            [b[0].max(d[0]), b[1].max(d[1])],
+                        )
+                    },
+                );
             let extent = [shi[0] - slo[0], shi[1] - slo[1]];
             let (w0lo, w0hi) = (wlo, whi);
             for [dx, dy] in boundary.copy_offsets(extent, 1.0, w[2]) {
@@ -192,8 +202,13 @@ impl View {
             front,
             projected_area,
             counted_front,
-            screen,
         })
+    }
+
+    /// Screen (u, v) and depth w of a position, centred.
+    #[inline]
+    pub fn screen(&self, p: [f64; 3]) -> [f64; 3] {
+        project(p, self.centre, self.r, self.t, self.w)
     }
 
     /// Tiles of at most `max` × `max` pixels covering the grid, row-major.
@@ -255,8 +270,8 @@ impl View {
     }
 
     /// Screen box (u_lo, v_lo, u_hi, v_hi) of a facet of the unshifted surface.
-    pub fn facet_box(&self, tri: [u32; 3]) -> [f64; 4] {
-        let [a, b, c] = tri.map(|k| self.screen[k as usize]);
+    pub fn facet_box(&self, positions: &[[f64; 3]], tri: [u32; 3]) -> [f64; 4] {
+        let [a, b, c] = tri.map(|k| self.screen(positions[k as usize]));
         [
             a[0].min(b[0]).min(c[0]),
             a[1].min(b[1]).min(c[1]),
@@ -299,10 +314,16 @@ impl Sums {
     };
 
     /// A chunk's facets: marks the front-facing ones (doubled screen area > 0) in `front`.
-    fn of(screen: &[[f64; 3]], tris: &[[u32; 3]], counted: &[bool], front: &mut [bool]) -> Sums {
+    fn of(
+        proj: &impl Fn([f64; 3]) -> [f64; 3],
+        positions: &[[f64; 3]],
+        tris: &[[u32; 3]],
+        counted: &[bool],
+        front: &mut [bool],
+    ) -> Sums {
         let mut s = Sums::EMPTY;
         for (f, tri) in tris.iter().enumerate() {
-            let [a, b, c] = tri.map(|k| screen[k as usize]);
+            let [a, b, c] = tri.map(|k| proj(positions[k as usize]));
             let twice = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
             if twice <= 0.0 {
                 continue;

@@ -122,7 +122,7 @@ pub fn view_png(
     // painted over them.
     for (f, t) in s.triangles.iter().enumerate() {
         if !view.front[f] {
-            let tri = t.map(|k| to_px(view.screen[k as usize]));
+            let tri = t.map(|k| to_px(view.screen(s.positions[k as usize])));
             fill_convex(&mut img, w, h, &[tri[0], tri[2], tri[1]], BACK_FACING);
         }
     }
@@ -132,7 +132,7 @@ pub fn view_png(
                 if !view.front[f] {
                     continue;
                 }
-                let [a, b, c] = t.map(|k| to_px(view.screen[k as usize]));
+                let [a, b, c] = t.map(|k| to_px(view.screen(s.positions[k as usize])));
                 if !counted[f] {
                     fill_convex(&mut img, w, h, &[a, b, c], UNCOUNTED);
                     continue;
