@@ -107,6 +107,7 @@ mod error;
 mod frame;
 mod index;
 mod piece;
+mod pool;
 mod predicates;
 mod shadowing;
 mod visibility;

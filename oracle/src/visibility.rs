@@ -9,6 +9,7 @@ use crate::boundary::Boundary;
 use crate::frame::{Dd, Frame};
 use crate::index::{Index, Rect};
 use crate::piece::{Piece, Vertex};
+use crate::pool::Pool;
 use crate::predicates::{add, apart, orient, Line, P};
 use crate::OracleError;
 
@@ -372,6 +373,8 @@ fn work(
     let n = counted.len();
     let failed: std::sync::Mutex<Option<(usize, OracleError)>> = Default::default();
     let extras: std::sync::Mutex<Vec<Extra>> = Default::default();
+    // One scratch per thread at a time, lent to each job (rayon makes many jobs).
+    let scratches = Pool::new();
     (
         per.visible.par_iter_mut(),
         per.bound.par_iter_mut(),
@@ -382,7 +385,7 @@ fn work(
         .enumerate()
         .with_min_len(256)
         .for_each_init(
-            || Scratch::new(n),
+            || scratches.lease(|| Scratch::new(n)),
             |sc, (f, (visible, bound, boundary, edges))| {
                 if !counted[f] {
                     return;
