@@ -5,8 +5,9 @@
 //! facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
 //! render, count, readback; the median of 3 after one warm-up) and Mpix/s, and beside it the
 //! same direction counted from the ID image (`ID img s`, how non-grid meshes are counted);
-//! |ΔG1|; and each method's peak resident memory while it ran (the surface included), in bytes
-//! per facet.
+//! |ΔG1|; and each method's peak resident memory in bytes per facet, measured as a user gets it:
+//! a fresh process of this bench generates the surface and runs the one method once (the
+//! raster's with its Vulkan device, the exact one's without), like `facetvis masking`.
 //! Rasterizer set-up (upload of the mesh) is timed apart: a sweep pays it once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
 //! methods per direction at 2 M facets.
@@ -42,7 +43,7 @@ fn omega() -> [f64; 3] {
     Direction::new(70.0, 30.0).unwrap().omega()
 }
 
-/// Resident-set high-water mark in bytes (VmHWM), and its reset to the current RSS.
+/// Resident-set high-water mark in bytes (VmHWM) of this process.
 fn peak_rss() -> u64 {
     let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
     s.lines()
@@ -51,9 +52,41 @@ fn peak_rss() -> u64 {
         .map_or(0, |kb| kb * 1024)
 }
 
-fn reset_peak() {
-    // "5" resets the high-water mark (Linux ≥ 4.0); without it the figure is the process's.
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
+/// The environment variable that makes this bench a child measuring one method's peak.
+const CHILD: &str = "FACETVIS_BENCH_PEAK_OF";
+
+/// In a child (`CHILD=exact:N` or `raster:N`): generates the surface, runs the method once for
+/// the direction, prints the process's peak resident bytes and exits.
+fn child(spec: &str) -> ! {
+    let (method, n) = spec.split_once(':').expect("METHOD:N");
+    let n: usize = n.parse().expect("N");
+    let gpu = (method == "raster").then(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let s = gaussian(n);
+    match &gpu {
+        Some(gpu) => {
+            let mut r = Rasterizer::of_surface(gpu, &s, Boundary::None).unwrap();
+            r.count(omega(), RES).unwrap();
+        }
+        None => {
+            visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap();
+        }
+    }
+    println!("{}", peak_rss());
+    std::process::exit(0)
+}
+
+/// The peak resident bytes of a fresh process that runs `method` once on the n² surface.
+fn peak_of(method: &str, n: usize) -> u64 {
+    let out = std::process::Command::new(std::env::current_exe().expect("this bench"))
+        .env(CHILD, format!("{method}:{n}"))
+        .stderr(std::process::Stdio::inherit())
+        .output()
+        .expect("the child runs");
+    assert!(out.status.success(), "{method}:{n} child failed");
+    String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .expect("a byte count")
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -62,6 +95,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
+    if let Ok(spec) = std::env::var(CHILD) {
+        child(&spec);
+    }
     let sizes: Vec<usize> = std::env::var("FACETVIS_BENCH_SIZES")
         .ok()
         .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect())
@@ -91,14 +127,11 @@ fn main() {
         let s = gaussian(n);
         let gen = t.elapsed().as_secs_f64();
         let f = s.facet_count() as f64;
-        reset_peak();
         let t = Instant::now();
         let v = visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap();
         let exact = t.elapsed().as_secs_f64();
-        let exact_peak = peak_rss();
         let g_exact = v.g1().unwrap();
         drop(v);
-        reset_peak();
         let t = Instant::now();
         let mut r = Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
         let setup = t.elapsed().as_secs_f64();
@@ -116,7 +149,6 @@ fn main() {
             }
         }
         let raster = median(times);
-        let raster_peak = peak_rss();
         // The same direction counted from the ID image instead (the count for other meshes and
         // boundaries), for the ratio: medians of 3.
         r.set_count_mode(CountMode::Runs);
@@ -129,6 +161,8 @@ fn main() {
                 })
                 .collect(),
         );
+        drop(r);
+        let (exact_peak, raster_peak) = (peak_of("exact", n), peak_of("raster", n));
         println!(
             "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>6.0} {:>8.3} | {:>8.1e}",
             s.facet_count(),
