@@ -1,7 +1,9 @@
 use clap::Parser;
 
 /// mimalloc: the exact method allocates and frees small piece vectors at a high rate, where
-/// glibc malloc took ~9 % of its instructions.
+/// glibc malloc took ~9 % of its instructions. Built with `no_thp` (Cargo.toml): its default
+/// advice of transparent huge pages on every region had the kernel zero 2 MB per first touch,
+/// 1–2 s of system time a 2 M-facet direction here, where 4 KB pages took 0.1 s.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
