@@ -126,7 +126,7 @@ mod tests {
         let t: Vec<[u32; 3]> = (0..n * n)
             .map(|k| {
                 let (i, j) = (k % n, k / n);
-                let v = |a: u32, b: u32| (b * (n + 1) + a) as u32;
+                let v = |a: u32, b: u32| b * (n + 1) + a;
                 if (i + j) % 2 == 0 {
                     [v(i, j), v(i + 1, j), v(i, j + 1)]
                 } else {
