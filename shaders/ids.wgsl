@@ -29,13 +29,18 @@ struct VertexOut {
     @location(0) @interpolate(flat, first) id: u32,
 }
 
-@vertex
-fn vs_main(v: VertexIn) -> VertexOut {
+// The vertex's clip position and id (what every vertex stage starts from).
+fn project(v: VertexIn) -> VertexOut {
     let p = vec4<f32>(v.position + vec3<f32>(v.shift, 0.0), 1.0);
     var out: VertexOut;
     out.clip = vec4<f32>(dot(view.row_x, p), dot(view.row_y, p), dot(view.row_z, p), 1.0);
     out.id = select(0u, v.index + 1u, v.original != 0u);
     return out;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    return project(v);
 }
 
 @fragment

@@ -178,12 +178,21 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
             let ids = r.count(omega, 600).unwrap();
             r.set_count_mode(CountMode::Drawn);
             let drawn = r.count(omega, 600).unwrap();
-            assert_eq!(
-                drawn.mode,
-                CountMode::Drawn,
-                "{mode:?}: not counted as drawn"
-            );
+            // Periodic copies are drawn too, and the order does not cover them.
+            let want = if drawn.view.shifts.len() > 1 {
+                CountMode::Runs
+            } else {
+                CountMode::Drawn
+            };
+            assert_eq!(drawn.mode, want, "{mode:?} θ {t} φ {p}");
             assert_eq!(ids.mode, CountMode::Runs);
+            // Each pixel counts once: the counts add up to the pixels the ID image covers.
+            if drawn.mode == CountMode::Drawn {
+                let (_, image) = r.count_with_ids(omega, 600).unwrap();
+                let all: u64 = drawn.counts.iter().map(|&c| c as u64).sum();
+                let covered = image.iter().filter(|&&id| id != 0).count() as u64;
+                assert_eq!(all, covered, "{mode:?} θ {t} φ {p}");
+            }
             // Facets hide each other here, so a wrong order would show.
             let g1 = ids.visible_area() / ids.view.projected_area;
             assert!(g1 < 0.995, "{mode:?} θ {t} φ {p}: G1 {g1}, nothing hidden");

@@ -28,6 +28,9 @@ pub struct Instance {
 /// The ID-buffer formats: facet id + 1 (0 = nothing) and depth.
 pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Counting as drawn keeps only whether a pixel is taken (every fragment has one depth), so the
+/// narrowest depth format does.
+pub const DRAWN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth16Unorm;
 
 /// Everything the raster's passes need that depends only on the device.
 pub struct Pipelines {
@@ -77,7 +80,14 @@ impl Pipelines {
             let src = format!("{}\n{}", shaders::IDS, shaders::COUNT_DRAWN);
             let m = module("count_drawn.wgsl", &src);
             let pl = pipeline_layout(device, "count drawn", &[&view_layout, &drawn_layout]);
-            render_pipeline(device, &m, &pl, "fs_count", &[])
+            render_pipeline(
+                device,
+                &m,
+                &pl,
+                ("vs_first", "fs_count"),
+                &[],
+                DRAWN_DEPTH_FORMAT,
+            )
         });
         let compute = |entry: &str| {
             let pl = pipeline_layout(device, entry, &[&count_layout]);
@@ -95,12 +105,13 @@ impl Pipelines {
                 device,
                 &ids_module,
                 &pipeline_layout(device, "ids", &[&view_layout]),
-                "fs_main",
+                ("vs_main", "fs_main"),
                 &[Some(wgpu::ColorTargetState {
                     format: ID_FORMAT,
                     blend: None,
                     write_mask: wgpu::ColorWrites::ALL,
                 })],
+                DEPTH_FORMAT,
             ),
             count_runs: compute("count_runs"),
             count_pixels: compute("count_pixels"),
@@ -112,15 +123,17 @@ impl Pipelines {
     }
 }
 
-/// The ID pass (fragment `fs_main`, the ID target) or counting as drawn (`fs_count`, no
-/// target): counter-clockwise on screen ⇔ n·ω > 0, so back faces are culled as in the oracle;
-/// the nearest fragment wins (depth test Less).
+/// The ID pass (`vs_main`, `fs_main`, the ID target) or counting as drawn (`vs_first`,
+/// `fs_count`, no target): counter-clockwise on screen ⇔ n·ω > 0, so back faces are culled as
+/// in the oracle; a fragment passes where its depth is below the pixel's (test Less): the
+/// nearest wins, or with one depth for all, the first.
 fn render_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     pl: &wgpu::PipelineLayout,
-    fragment: &str,
+    (vertex, fragment): (&str, &str),
     targets: &[Option<wgpu::ColorTargetState>],
+    depth: wgpu::TextureFormat,
 ) -> wgpu::RenderPipeline {
     let vertex_layouts = [
         Some(wgpu::VertexBufferLayout {
@@ -139,7 +152,7 @@ fn render_pipeline(
         layout: Some(pl),
         vertex: wgpu::VertexState {
             module,
-            entry_point: Some("vs_main"),
+            entry_point: Some(vertex),
             compilation_options: Default::default(),
             buffers: &vertex_layouts,
         },
@@ -150,7 +163,7 @@ fn render_pipeline(
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
+            format: depth,
             depth_write_enabled: Some(true),
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: Default::default(),

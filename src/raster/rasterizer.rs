@@ -15,7 +15,7 @@ use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
 use crate::raster::pipelines::{
-    buffer_group, Instance, Pipelines, Vertex, DEPTH_FORMAT, ID_FORMAT,
+    buffer_group, Instance, Pipelines, Vertex, DEPTH_FORMAT, DRAWN_DEPTH_FORMAT, ID_FORMAT,
 };
 use crate::raster::view::{Tile, View};
 use crate::surface::Surface;
@@ -30,12 +30,13 @@ pub enum CountMode {
     /// A counting pass over the ID buffer: runs of equal ids along a row, one atomic per run
     /// (the default for other meshes and boundaries: fewer atomics than one per pixel).
     Runs,
-    /// As they are drawn, front to back, with no ID buffer and no pass over the image: one
-    /// atomic per visible pixel, in the fragment shader (grid heightfields, see
-    /// [`crate::raster::order`]; the default for a finite patch of one, see
-    /// [`Rasterizer::of_surface`]). Where it cannot be used (a mesh with no known
-    /// front-to-back order, counts in several parts, the ID image asked for, a device that
-    /// cannot test depth first), the count is by `Runs`.
+    /// As they are drawn, front to back, with no ID buffer and no pass over the image: each
+    /// pixel counts once, for the first facet drawn over it, by one atomic in the fragment
+    /// shader (grid heightfields, see [`crate::raster::order`]; the default for a finite patch
+    /// of one, see [`Rasterizer::of_surface`]). Where it cannot be used (a mesh with no known
+    /// front-to-back order, periodic copies, which the order does not cover, counts in several
+    /// parts, the ID image asked for, a device that cannot test depth first), the count is by
+    /// `Runs`.
     Drawn,
     /// One atomic per pixel (kept to measure the choice against).
     Pixels,
@@ -272,7 +273,7 @@ impl<'g> Rasterizer<'g> {
     /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
     /// grid heightfield. A finite patch of one is then counted as drawn ([`CountMode::Drawn`]):
     /// that measured 1.1–1.4× faster end to end than the ID image on lavapipe, while with a
-    /// window or periodic copies the measurements went both ways (README, "Raster").
+    /// window the measurements went both ways (README, "Raster").
     pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
         let finite = matches!(boundary, Boundary::None);
         let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
@@ -344,9 +345,8 @@ impl<'g> Rasterizer<'g> {
     ) -> Result<()> {
         let px = w as u64 * h as u64;
         let n = self.triangles.len() as u64;
-        let targets = px * if id_target { 8 } else { 4 };
-        let bytes =
-            targets + if ids { px * 8 } else { 0 } + n * 40 + self.positions.len() as u64 * 24;
+        let targets = px * if id_target { 8 } else { 2 };
+        let bytes = targets + if ids { px * 8 } else { 0 } + n * 40;
         crate::memory::ensure_fits("the raster's targets", bytes).map_err(|e| {
             Error::param(
                 Param::Resolution,
@@ -356,9 +356,20 @@ impl<'g> Rasterizer<'g> {
         })
     }
 
+    /// The targets of a tile of w × h: the ID texture when `ids`, and a depth texture (the
+    /// ID pass's, or counting as drawn's narrower one).
     fn ensure_targets(&mut self, w: u32, h: u32, ids: bool) -> Result<()> {
+        let depth_format = if ids {
+            DEPTH_FORMAT
+        } else {
+            DRAWN_DEPTH_FORMAT
+        };
         if let Some(t) = &self.targets {
-            if t.width >= w && t.height >= h && (t.ids.is_some() || !ids) {
+            if t.width >= w
+                && t.height >= h
+                && t.ids.is_some() == ids
+                && t.depth.format() == depth_format
+            {
                 return Ok(());
             }
         }
@@ -390,7 +401,7 @@ impl<'g> Rasterizer<'g> {
         });
         let depth = make(
             "depth",
-            DEPTH_FORMAT,
+            depth_format,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
         );
         self.gpu.check()?;
@@ -456,7 +467,9 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
-        let drawn = self.counts_drawn(want_ids);
+        // The order is the surface's own: with periodic copies drawn too, the first facet
+        // drawn over a pixel need not be the nearest.
+        let drawn = self.counts_drawn(want_ids) && view.shifts.len() == 1;
         let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
