@@ -126,10 +126,11 @@ fn main() {
     );
     for n in [256, 1024] {
         let s = surface(n);
+        // Periodic copies are outside the front-to-back order, so they are never counted as
+        // drawn.
         for (label, mode) in [
             ("none", BoundaryMode::None),
             ("window", BoundaryMode::Window { fraction: 0.5 }),
-            ("periodic", BoundaryMode::Periodic),
         ] {
             let b = mode.resolve(s, "bench").unwrap();
             let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
