@@ -219,6 +219,43 @@ enum Legend {
     Scale { len: u32, label: String },
 }
 
+/// A caption line cut into lines that `fits` accepts: after a separator (`,` `:` `/` or a
+/// space) where one is near enough, else between characters. An empty line stays (a gap).
+fn wrap(line: &str, fits: &dyn Fn(&str) -> bool) -> Vec<String> {
+    if line.is_empty() {
+        return vec![String::new()];
+    }
+    let mut out = vec![];
+    let mut rest = line;
+    while !rest.is_empty() {
+        if fits(rest) {
+            out.push(rest.to_string());
+            break;
+        }
+        let ends: Vec<usize> = rest.char_indices().map(|(i, c)| i + c.len_utf8()).collect();
+        let longest = ends
+            .iter()
+            .copied()
+            .take_while(|&e| fits(&rest[..e]))
+            .last();
+        let Some(longest) = longest else {
+            // Not even one character fits: it goes on a line of its own.
+            out.push(rest[..ends[0]].to_string());
+            rest = &rest[ends[0]..];
+            continue;
+        };
+        let head = &rest[..longest];
+        let cut = head
+            .rfind([',', ':', '/', ' '])
+            .map(|i| i + 1)
+            .filter(|&i| i * 2 >= longest)
+            .unwrap_or(longest);
+        out.push(rest[..cut].trim_end().to_string());
+        rest = rest[cut..].trim_start();
+    }
+    out
+}
+
 /// The view image centred in the canvas's left part, the legend on the right, as PNG.
 fn compose(
     img: &[[u8; 3]],
@@ -252,8 +289,14 @@ fn compose(
             ))
         };
         let mut y = 10;
-        for line in caption.lines() {
-            text(line, x0, y, 14).map_err(|e| bad(&e))?;
+        let font: TextStyle = ("sans-serif", 14).into_font().into();
+        let room = LEGEND - 16;
+        let fits = |s: &str| {
+            root.estimate_text_size(s, &font)
+                .is_ok_and(|(w, _)| w <= room)
+        };
+        for line in caption.lines().flat_map(|l| wrap(l, &fits)) {
+            text(&line, x0, y, 14).map_err(|e| bad(&e))?;
             y += 18;
         }
         match legend {
@@ -454,12 +497,32 @@ fn metric(x: f64) -> String {
     format!("{} {u}", (v * 1000.0).round() / 1000.0)
 }
 
-/// The last path component of a surface name, for captions.
+/// The last path component of a surface name, for captions (wrapped to the legend's width
+/// when drawn, so only a very long one is cut).
 pub fn short(name: &str) -> String {
     let base = name.rsplit('/').next().unwrap_or(name);
-    let mut s: String = base.chars().take(16).collect();
-    if base.chars().count() > 16 {
+    let mut s: String = base.chars().take(48).collect();
+    if base.chars().count() > 48 {
         s.push('…');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap;
+
+    #[test]
+    fn long_caption_lines_break_after_a_separator_and_lose_nothing() {
+        let fits = |s: &str| s.chars().count() <= 12;
+        let spec = "gaussian:n=64,seed=2,alpha=0.5";
+        let lines = wrap(spec, &fits);
+        assert_eq!(lines, ["gaussian:", "n=64,seed=2,", "alpha=0.5"]);
+        assert_eq!(lines.concat(), spec);
+        // No separator near enough: cut between characters.
+        assert_eq!(wrap("abcdefghijklmnopq", &fits), ["abcdefghijkl", "mnopq"]);
+        // Short lines stay whole; θ and φ are one character each.
+        assert_eq!(wrap("θ 70° φ 30°", &fits), ["θ 70° φ 30°"]);
+        assert_eq!(wrap("", &fits), [""]);
+    }
 }
