@@ -390,7 +390,8 @@ fn not_enough_memory() {
             "--resolution",
             "4096",
         ],
-        &[("FACETVIS_MEMORY_LIMIT", "50000000")],
+        // A flat square's 4402 × 3812 depth target at θ = 30° (16-bit, counted as drawn) is 34 MB.
+        &[("FACETVIS_MEMORY_LIMIT", "20000000")],
         "--resolution 4096",
         "MiB (estimated)",
     );
