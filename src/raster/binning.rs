@@ -172,10 +172,7 @@ mod tests {
         order: Option<&DirectionOrder>,
     ) -> (Bins, Vec<u32>) {
         let mut sink = Checked::default();
-        let corners = Corners::of(
-            tris,
-            tris.iter().flatten().max().map_or(0, |&v| v as usize + 1),
-        );
+        let corners = Corners::of(tris, positions.len());
         let bins = bin_facets(view, positions, tris, &corners, rects, order, &mut sink);
         assert!(sink.written.iter().all(|&w| w), "every position written");
         let indices = sink.indices.expect("reserved");
@@ -204,7 +201,7 @@ mod tests {
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
             let grid = crate::raster::order::GridOrder::of(&s).expect("a grid surface");
-            // The layout `collect` draws with (it is a function of the triangles alone).
+            // The layout `collect` draws with (the same mesh gives the same layout).
             let corners = Corners::of(&s.triangles, s.positions.len());
             for order in [None, Some(grid.along(omega))] {
                 let (bins, indices) =

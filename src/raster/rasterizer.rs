@@ -284,10 +284,13 @@ impl<'g> Rasterizer<'g> {
         Ok(r)
     }
 
-    /// Whether a direction's pixels are counted as drawn (see [`CountMode::Drawn`]).
-    fn counts_drawn(&self, want_ids: bool) -> bool {
+    /// Whether a direction's pixels are counted as drawn (see [`CountMode::Drawn`]). The order
+    /// is the surface's own: with periodic copies drawn too, the first facet drawn over a pixel
+    /// need not be the nearest.
+    fn counts_drawn(&self, view: &View, want_ids: bool) -> bool {
         self.count_mode == CountMode::Drawn
             && !want_ids
+            && view.shifts.len() == 1
             && self.order.is_some()
             && self.pipelines.count_drawn.is_some()
             && self.drawn_group.is_some()
@@ -467,9 +470,7 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
-        // The order is the surface's own: with periodic copies drawn too, the first facet
-        // drawn over a pixel need not be the nearest.
-        let drawn = self.counts_drawn(want_ids) && view.shifts.len() == 1;
+        let drawn = self.counts_drawn(&view, want_ids);
         let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
