@@ -19,6 +19,8 @@ pub enum OracleError {
     Interpenetrating { a: usize, b: usize },
     /// The mesh has no triangles.
     Empty,
+    /// The mesh has more triangles than the oracle's facet ids can name.
+    TooManyFacets { facets: usize, max: usize },
 }
 
 impl fmt::Display for OracleError {
@@ -41,6 +43,10 @@ impl fmt::Display for OracleError {
                 "facets {a} and {b} interpenetrate (their depth order changes inside their overlap)"
             ),
             OracleError::Empty => write!(f, "the mesh has no triangles"),
+            OracleError::TooManyFacets { facets, max } => write!(
+                f,
+                "the mesh has {facets} triangles, more than the {max} the exact method can name"
+            ),
         }
     }
 }

@@ -1,6 +1,13 @@
 //! A uniform grid over the screen that finds the facets whose bounding boxes meet a rectangle,
 //! each cell's items by decreasing key (the facets' nearest depth), so that a query can stop in
 //! a cell at the first item that lies wholly behind what it looks for.
+//!
+//! A box spans several cells, and a query reports an item in one of them only: the cell of the
+//! lowest corner of the item's box and the query's in common, max(q.min, b.min). The cell map is
+//! monotone, so that cell is (max(qx0, bx0), max(qy0, by0)) in cell coordinates, and a cell
+//! (x, y) of both ranges is it exactly when x is the first column of the query or of the item,
+//! and y the first row of one of them. Each entry carries two bits, "first column of its item"
+//! and "first row", so the test needs neither the item's box nor a record of what was seen.
 
 use rayon::prelude::*;
 
@@ -67,14 +74,30 @@ pub struct Index {
     per_unit: [f64; 2],
     n: [usize; 2],
     start: Vec<u32>,
+    /// Item ids, each with [`FIRST_COLUMN`] and [`FIRST_ROW`] set in the cells where its box
+    /// begins.
     items: Vec<u32>,
     pub bounds: Rect,
 }
 
+/// An entry's flag: the cell is in the first column of its item's box.
+const FIRST_COLUMN: u32 = 1 << 31;
+/// An entry's flag: the cell is in the first row of its item's box.
+const FIRST_ROW: u32 = 1 << 30;
+/// The item id of an entry.
+const ID: u32 = FIRST_ROW - 1;
+
+/// The largest number of items an index holds: ids use the bits below the flags.
+pub const MAX_ITEMS: usize = FIRST_ROW as usize;
+
 impl Index {
-    /// `boxes[i]` for item `ids[i]`, whose key is `key(ids[i])`. About one cell per item,
-    /// shaped like the average box.
+    /// `boxes[i]` for item `ids[i]` (below [`MAX_ITEMS`]), whose key is `key(ids[i])`. About
+    /// one cell per item, shaped like the average box.
     pub fn build(ids: &[u32], boxes: &[Rect], key: impl Fn(u32) -> f64 + Sync) -> Index {
+        assert!(
+            ids.iter().all(|&i| (i as usize) < MAX_ITEMS),
+            "item ids below {MAX_ITEMS}"
+        );
         let bounds = boxes.iter().skip(1).fold(boxes[0], |a, b| a.union(b));
         let m = ids.len().max(1) as f64;
         let (mut sw, mut sh) = (0.0, 0.0);
@@ -127,7 +150,9 @@ impl Index {
             for y in y0..=y1 {
                 for x in x0..=x1 {
                     let c = y * n[0] + x;
-                    idx.items[fill[c] as usize] = id;
+                    let first = if x == x0 { FIRST_COLUMN } else { 0 }
+                        | if y == y0 { FIRST_ROW } else { 0 };
+                    idx.items[fill[c] as usize] = id | first;
                     fill[c] += 1;
                 }
             }
@@ -166,8 +191,9 @@ impl Index {
                 let (a, b) = (start[c] as usize - at, start[c + 1] as usize - at);
                 let cell = &mut run[a..b];
                 keyed.clear();
-                keyed.extend(cell.iter().map(|&it| (key(it), it)));
-                keyed.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+                keyed.extend(cell.iter().map(|&it| (key(it & ID), it)));
+                keyed
+                    .sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then((x.1 & ID).cmp(&(y.1 & ID))));
                 for (dst, (_, it)) in cell.iter_mut().zip(&keyed) {
                     *dst = *it;
                 }
@@ -194,8 +220,11 @@ impl Index {
         )
     }
 
-    /// Calls `f` for the items of every cell met by `q`, in the cell's order (by decreasing
-    /// key), until `f` answers `false`, which ends that cell. An item may come more than once.
+    /// Calls `f` once for each item whose box meets `q` (and maybe for some others that share
+    /// its cells), cell by cell and in each cell by decreasing key, until `f` answers `false`,
+    /// which ends that cell. An item is reported only in the first cell it shares with `q` (see
+    /// the module's docs), so one that a cell ended before it was reached has a key no larger
+    /// than the one that ended it.
     #[inline]
     pub fn query(&self, q: &Rect, mut f: impl FnMut(u32) -> bool) {
         if !q.meets(&self.bounds, 1) {
@@ -203,10 +232,13 @@ impl Index {
         }
         let (x0, x1, y0, y1) = self.range(q);
         for y in y0..=y1 {
+            let row = if y == y0 { 0 } else { FIRST_ROW };
             for x in x0..=x1 {
+                // The flags an entry must carry to be reported here.
+                let need = row | if x == x0 { 0 } else { FIRST_COLUMN };
                 let c = y * self.n[0] + x;
                 for &it in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                    if !f(it) {
+                    if it & need == need && !f(it & ID) {
                         break;
                     }
                 }
@@ -241,14 +273,61 @@ mod tests {
             got.push(i);
             true
         });
-        got.sort();
-        got.dedup();
         let want: Vec<u32> = ids
             .iter()
             .copied()
             .filter(|&i| boxes[i as usize].meets(&q, 0))
             .collect();
-        assert!(want.iter().all(|w| got.contains(w)), "{want:?} ⊄ {got:?}");
+        assert!(want.len() >= 3, "the query meets several boxes");
+        for w in &want {
+            assert_eq!(got.iter().filter(|&g| g == w).count(), 1, "{w} in {got:?}");
+        }
+    }
+
+    #[test]
+    fn every_meeting_box_comes_once_at_random() {
+        // Boxes of every shape, from points to ones spanning many cells, some touching the
+        // query only at an edge or a corner; queries of every size, inside and beyond the
+        // bounds: each box that meets a query comes exactly once.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let rect = |rng: &mut rand_chacha::ChaCha8Rng, reach: i64, size: i64| {
+            let min = [
+                rng.random_range(-reach..reach),
+                rng.random_range(-reach..reach),
+            ];
+            let d = [rng.random_range(0..=size), rng.random_range(0..=size)];
+            Rect {
+                min,
+                max: [min[0] + d[0], min[1] + d[1]],
+            }
+        };
+        let boxes: Vec<Rect> = (0..3000)
+            .map(|i| rect(&mut rng, 200, [0, 3, 12, 60][i % 4]))
+            .collect();
+        let ids: Vec<u32> = (0..3000).map(|i| i * 3 + 1).collect();
+        let idx = Index::build(&ids, &boxes, |i| (i % 5) as f64);
+        let (mut met, mut reported) = (0, 0);
+        for k in 0..400 {
+            let q = rect(&mut rng, 260, [0, 5, 40, 300][k % 4]);
+            let mut got: Vec<u32> = vec![];
+            idx.query(&q, |i| {
+                got.push(i);
+                true
+            });
+            reported += got.len();
+            for (b, &id) in boxes.iter().zip(&ids) {
+                let n = got.iter().filter(|&&g| g == id).count();
+                if b.meets(&q, 0) {
+                    met += 1;
+                    assert_eq!(n, 1, "box {b:?} of {id} against {q:?}");
+                } else {
+                    assert!(n <= 1, "box {b:?} of {id} came {n} times for {q:?}");
+                }
+            }
+        }
+        assert!(met > 10_000, "{met} meetings");
+        assert!(reported < 2 * met, "{reported} reported for {met} meetings");
     }
 
     #[test]
@@ -269,7 +348,7 @@ mod tests {
         for c in 0..idx.start.len() - 1 {
             let cell = &idx.items[idx.start[c] as usize..idx.start[c + 1] as usize];
             for w in cell.windows(2) {
-                let (a, b) = (w[0], w[1]);
+                let (a, b) = (w[0] & ID, w[1] & ID);
                 assert!(key(a) > key(b) || (key(a) == key(b) && a < b), "cell {c}");
             }
         }

@@ -2,9 +2,8 @@
 //! makes one per thread at a time rather than one per job.
 //!
 //! rayon's `for_each_init` calls its `init` once per job it splits off, which on a run of
-//! millions of facets is dozens of times; a facet's scratch holds a stamp per facet (4 bytes
-//! each), so a fresh one per job zeroed and faulted in 134 MB on a 2 M-facet surface, where two
-//! threads need 17 MB.
+//! millions of facets is dozens of times; a fresh scratch per job would grow its buffers from
+//! nothing each time.
 
 use std::ops::{Deref, DerefMut};
 use std::sync::Mutex;

@@ -172,11 +172,10 @@ struct Shift {
 /// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
 /// a mesh of this size: per vertex its projections (double-double while snapping, then grid
 /// points and depths), per facet its flags, depth-plane gradient, nearest depth, index entries
-/// and results, per worker thread its scratch, and per periodic copy its candidates' share.
+/// and results, and per periodic copy its candidates' share.
 pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
-    let threads = rayon::current_num_threads() as u64;
     let (v, f) = (vertices as u64, facets as u64);
-    v * 88 + f * (104 + 4 * copies.max(1) as u64) + threads * f * 4 + (16 << 20)
+    v * 88 + f * (104 + 4 * copies.max(1) as u64) + (16 << 20)
 }
 
 /// Computes the exact visible area of every facet seen from `omega` (pointing to the viewer).
@@ -370,7 +369,6 @@ fn work(
     per: &mut PerFacet,
     keep_extras: bool,
 ) -> Result<(), OracleError> {
-    let n = counted.len();
     let failed: std::sync::Mutex<Option<(usize, OracleError)>> = Default::default();
     let extras: std::sync::Mutex<Vec<Extra>> = Default::default();
     // One scratch per thread at a time, lent to each job (rayon makes many jobs).
@@ -385,7 +383,7 @@ fn work(
         .enumerate()
         .with_min_len(256)
         .for_each_init(
-            || scratches.lease(|| Scratch::new(n)),
+            || scratches.lease(Scratch::new),
             |sc, (f, (visible, bound, boundary, edges))| {
                 if !counted[f] {
                     return;
@@ -438,6 +436,12 @@ fn validate(
     boundary.validate()?;
     if triangles.is_empty() {
         return Err(OracleError::Empty);
+    }
+    if triangles.len() > crate::index::MAX_ITEMS {
+        return Err(OracleError::TooManyFacets {
+            facets: triangles.len(),
+            max: crate::index::MAX_ITEMS,
+        });
     }
     if let Some(v) = positions
         .iter()
@@ -770,8 +774,6 @@ struct Ctx<'a> {
 }
 
 struct Scratch {
-    stamp: Vec<u32>,
-    tick: u32,
     cands: Vec<(f64, u32, u32)>,
     /// Candidates apart from the facet on the grid: (facet, copy).
     apart: Vec<(u32, u32)>,
@@ -784,10 +786,8 @@ struct Scratch {
 }
 
 impl Scratch {
-    fn new(n: usize) -> Scratch {
+    fn new() -> Scratch {
         Scratch {
-            stamp: vec![0; n],
-            tick: 0,
             cands: vec![],
             apart: vec![],
             lines: vec![],
@@ -858,19 +858,13 @@ impl Ctx<'_> {
         sc.cands.clear();
         sc.apart.clear();
         for (si, sh) in self.shifts.iter().enumerate() {
-            sc.tick = sc.tick.wrapping_add(1);
-            if sc.tick == 0 {
-                sc.stamp.iter_mut().for_each(|s| *s = 0);
-                sc.tick = 1;
-            }
             let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]).grown(MARGIN);
-            let (stamp, tick) = (&mut sc.stamp, sc.tick);
             let (cands, apart_ones) = (&mut sc.cands, &mut sc.apart);
+            // Each facet comes once per copy.
             self.index.query(&q, |g| {
-                if (g == f && si == 0) || stamp[g as usize] == tick {
+                if g == f && si == 0 {
                     return true;
                 }
-                stamp[g as usize] = tick;
                 let g_max = self.facets.w_max(g as usize);
                 // Entirely behind f by more than the depth tolerance: cannot occlude, nor can
                 // the rest of the cell, whose nearest depths are no larger (the index's order;
