@@ -128,21 +128,38 @@ impl Piece {
     /// Split by line `l`: the part right of it (outside an occluder whose edge it is) and the part
     /// left of it. A part without positive area is `None`. `sides` is scratch space.
     /// `self` moves into whichever part it wholly is (no copy).
+    #[cfg(test)]
     pub fn split_owned(
         self,
         lines: &[Line],
         l: u32,
         sides: &mut Vec<i32>,
     ) -> (Option<Piece>, Option<Piece>) {
-        let n = self.verts.len();
         sides.clear();
         sides.extend(self.verts.iter().map(|v| v.side(lines, l)));
+        self.split_known(lines, l, sides, |_| {})
+    }
+
+    /// As [`Piece::split_owned`], with `sides[k]` the side of vertex k of line `l` already
+    /// known. `tag` hears, vertex by vertex, what the left part is made of: `Some(k)` for this
+    /// piece's vertex k, `None` for a crossing made by the split.
+    pub fn split_known(
+        self,
+        lines: &[Line],
+        l: u32,
+        sides: &[i32],
+        mut tag: impl FnMut(Option<usize>),
+    ) -> (Option<Piece>, Option<Piece>) {
+        let n = self.verts.len();
         let any_pos = sides.iter().any(|&s| s > 0);
         let any_neg = sides.iter().any(|&s| s < 0);
         match (any_neg, any_pos) {
             (false, false) => (None, None),
             (true, false) => (Some(self), None),
-            (false, true) => (None, Some(self)),
+            (false, true) => {
+                (0..n).for_each(|k| tag(Some(k)));
+                (None, Some(self))
+            }
             (true, true) => {
                 let mut right = Piece::default();
                 let mut left = Piece::default();
@@ -152,8 +169,18 @@ impl Piece {
                     let (s0, s1) = (sides[k], sides[(k + 1) % n]);
                     // The left part keeps s ≥ 0; along the clip line it runs from the exit to
                     // the entry. The right part mirrors it.
+                    let kept = left.verts.len();
                     push_side(&mut left, v, e, s0, s1, l, lines, 1);
                     push_side(&mut right, v, e, s0, s1, l, lines, -1);
+                    // What push_side added to the left part: this vertex when s0 ≥ 0, then a
+                    // crossing when the edge changes side.
+                    let own = s0 >= 0;
+                    if own {
+                        tag(Some(k));
+                    }
+                    if left.verts.len() - kept > own as usize {
+                        tag(None);
+                    }
                 }
                 (Some(right), Some(left))
             }
@@ -212,6 +239,28 @@ mod tests {
         let (ra, _) = r.unwrap().area();
         let (la, _) = l.unwrap().area();
         assert_eq!((ra, la), (8.0, 8.0));
+    }
+
+    #[test]
+    fn a_known_split_tags_the_left_part_by_where_its_vertices_come_from() {
+        let (mut lines, sq) = square_table();
+        lines.push(Line::through([-1, 3], [5, 1])); // oblique, crossing edges 1 and 3
+        lines.push(Line::through([0, 0], [4, 4])); // the diagonal, through two corners
+        for l in [4, 5] {
+            let sides: Vec<i32> = sq.verts.iter().map(|v| v.side(&lines, l)).collect();
+            let mut tags = vec![];
+            let (_, left) = sq.clone().split_known(&lines, l, &sides, |t| tags.push(t));
+            let left = left.unwrap();
+            assert_eq!(tags.len(), left.verts.len());
+            for (v, t) in left.verts.iter().zip(&tags) {
+                match t {
+                    Some(k) => assert_eq!(*v, sq.verts[*k]),
+                    None => assert!(!sq.verts.contains(v), "{v:?} is new"),
+                }
+            }
+            let made = tags.iter().filter(|t| t.is_none()).count();
+            assert_eq!(made, if l == 4 { 2 } else { 0 });
+        }
     }
 
     #[test]

@@ -36,7 +36,7 @@ use rayon::prelude::*;
 
 use crate::boundary::Boundary;
 use crate::predicates::{orient, Line, P};
-use crate::visibility::{compute, cut_by_triangle, GridRun, Keep, Neumaier};
+use crate::visibility::{compute, cut_by_triangle, CutScratch, GridRun, Keep, Neumaier};
 use crate::{OracleError, Visibility};
 
 /// What was measured for one view and one light.
@@ -167,7 +167,7 @@ fn facet(go: &GridRun, gi: &GridRun, f: usize, both_counted: bool) -> (f64, f64,
     };
     let mut lines: Vec<Line> = lines_o.clone();
     let base = lines.len() as u32;
-    let (mut sides, mut parts, mut out) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut cut, mut parts, mut out) = (CutScratch::default(), Vec::new(), Vec::new());
     let (mut acc, mut bound) = (0.0, go.bound[f] + gi.bound[f] * ratio.abs());
     for c in lit {
         let mapped: Vec<[f64; 2]> = c.verts.iter().map(|v| map(v.x, v.y)).collect();
@@ -215,7 +215,7 @@ fn facet(go: &GridRun, gi: &GridRun, f: usize, both_counted: bool) -> (f64, f64,
                     Cow::Borrowed(a),
                     &lines,
                     base,
-                    &mut sides,
+                    &mut cut,
                     &mut parts,
                     &mut out,
                 ) {

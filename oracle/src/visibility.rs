@@ -782,7 +782,7 @@ struct Scratch {
     out: Vec<Piece>,
     inside: Vec<Piece>,
     parts: Vec<Piece>,
-    sides: Vec<i32>,
+    cut: CutScratch,
 }
 
 impl Scratch {
@@ -795,7 +795,7 @@ impl Scratch {
             out: vec![],
             inside: vec![],
             parts: vec![],
-            sides: vec![],
+            cut: CutScratch::default(),
         }
     }
 }
@@ -967,7 +967,7 @@ impl Ctx<'_> {
                     Cow::Owned(piece),
                     &sc.lines,
                     base,
-                    &mut sc.sides,
+                    &mut sc.cut,
                     &mut sc.parts,
                     &mut sc.out,
                 );
@@ -983,7 +983,7 @@ impl Ctx<'_> {
                 Cow::Borrowed(piece),
                 &sc.lines,
                 base,
-                &mut sc.sides,
+                &mut sc.cut,
                 &mut sc.parts,
                 &mut sc.out,
             ) {
@@ -1152,6 +1152,21 @@ fn barycentric(ff: &Front, pieces: &[Piece]) -> Vec<Vec<[f64; 2]>> {
         .collect()
 }
 
+/// Scratch space for [`cut_by_triangle`].
+#[derive(Default)]
+pub(crate) struct CutScratch {
+    /// The piece's vertices' sides of the triangle's three lines, line by line.
+    table: Vec<i32>,
+    /// The sides of the part still being cut, of the line cutting it now.
+    sides: Vec<i32>,
+    /// Per vertex of the part still being cut: the piece's vertex it is, or [`NEW`].
+    tags: Vec<u32>,
+    next: Vec<u32>,
+}
+
+/// A tag of a vertex made by a split, whose sides are not in the table.
+const NEW: u32 = u32::MAX;
+
 /// Cuts `piece` by the edge lines `base..base + 3` of a counter-clockwise triangle: the parts
 /// outside it go to `out` and the part inside is returned. A piece that misses the triangle goes
 /// to `out` whole, not fragmented by the triangle's lines (moved there when owned, not copied).
@@ -1159,7 +1174,7 @@ pub(crate) fn cut_by_triangle(
     piece: Cow<'_, Piece>,
     lines: &[Line],
     base: u32,
-    sides: &mut Vec<i32>,
+    cs: &mut CutScratch,
     parts: &mut Vec<Piece>,
     out: &mut Vec<Piece>,
 ) -> Option<Piece> {
@@ -1181,11 +1196,12 @@ pub(crate) fn cut_by_triangle(
     }
     // Each vertex's side of each edge line, once.
     let n = piece.verts.len();
-    sides.clear();
+    let table = &mut cs.table;
+    table.clear();
     for k in 0..3 {
-        sides.extend(piece.verts.iter().map(|v| v.side(lines, base + k)));
+        table.extend(piece.verts.iter().map(|v| v.side(lines, base + k)));
     }
-    let side = |k: usize| &sides[k * n..(k + 1) * n];
+    let side = |k: usize| &table[k * n..(k + 1) * n];
     if (0..3).any(|k| side(k).iter().all(|&s| s <= 0)) {
         out.push(piece.into_owned());
         return None;
@@ -1195,11 +1211,30 @@ pub(crate) fn cut_by_triangle(
     if (0..3).all(|k| side(k).iter().all(|&s| s >= 0)) {
         return Some(piece.into_owned());
     }
+    // Split by the three lines in turn. The part still being cut is made of the piece's
+    // vertices, whose sides are in the table, and of crossings made on the way, whose sides
+    // are found when needed.
     parts.clear();
     let mut rest = Some(piece.as_ref().clone());
+    cs.tags.clear();
+    cs.tags.extend(0..n as u32);
     for k in 0..3 {
         let Some(r) = rest.take() else { break };
-        let (right, left) = r.split_owned(lines, base + k, sides);
+        let l = base + k as u32;
+        cs.sides.clear();
+        for (v, &t) in r.verts.iter().zip(&cs.tags) {
+            cs.sides.push(if t == NEW {
+                v.side(lines, l)
+            } else {
+                cs.table[k * n + t as usize]
+            });
+        }
+        cs.next.clear();
+        let (tags, next) = (&cs.tags, &mut cs.next);
+        let (right, left) = r.split_known(lines, l, &cs.sides, |from| {
+            next.push(from.map_or(NEW, |j| tags[j]));
+        });
+        std::mem::swap(&mut cs.tags, &mut cs.next);
         if let Some(o) = right {
             parts.push(o);
         }
