@@ -129,15 +129,16 @@ impl Line {
 
     /// `f64` coordinates of the crossing of `self` and `other`, with a bound on their error.
     pub fn meet_f64(&self, other: &Line) -> ([f64; 2], f64) {
-        let n = cross(other.d, sub(other.p, self.p)) as f64;
-        let dd = cross(other.d, self.d) as f64;
+        let n = to_f64(cross(other.d, sub(other.p, self.p)));
+        let dd = to_f64(cross(other.d, self.d));
         let t = n / dd;
         let x = self.p[0] as f64 + t * self.d[0] as f64;
         let y = self.p[1] as f64 + t * self.d[1] as f64;
-        // n, dd rounded (ε/2 each), the quotient (ε/2), the product and the sum (ε/2 each):
-        // |x − X| ≤ 2.5ε |t d| + ε/2 |x| per coordinate; take the larger coordinate.
+        // n, dd converted (ε relative each, `to_f64`), the quotient and the product (ε/2
+        // each): |t̂·d − t·d| ≤ ((1 + ε)²(1 + ε/2)² / (1 − ε) − 1)·|t d| ≤ 3.0001ε |t d|, and
+        // the sum rounds by ε/2 |x|, per coordinate; take the larger coordinate.
         let td = t.abs() * (self.d[0].abs().max(self.d[1].abs())) as f64;
-        let eta = 2.5 * f64::EPSILON * td + 0.5 * f64::EPSILON * x.abs().max(y.abs());
+        let eta = 3.5 * f64::EPSILON * td + 0.5 * f64::EPSILON * x.abs().max(y.abs());
         ([x, y], eta)
     }
 }
@@ -148,6 +149,20 @@ impl Line {
 fn cross_f64(a: P, b: P) -> (f64, f64) {
     let (p, q) = (a[0] as f64 * b[1] as f64, a[1] as f64 * b[0] as f64);
     (p - q, p.abs() + q.abs())
+}
+
+/// `v` in `f64` within ε·|v| (`as f64` is within ε/2 but goes through a software routine):
+/// values that fit an `i64` convert correctly rounded in one instruction; others are
+/// hi·2^64 + lo with |hi| < 2^53 exact, lo (< 2^64) rounded by at most 2^10 ≤ ε/2·|v| (as
+/// |v| ≥ 2^63), and the sum rounded by ε/2 of itself: in all ≤ (ε/2)(2 + ε/2)·|v|.
+#[inline]
+fn to_f64(v: i128) -> f64 {
+    if let Ok(s) = i64::try_from(v) {
+        return s as f64;
+    }
+    debug_assert!(v.unsigned_abs() < 1 << 117);
+    let (hi, lo) = ((v >> 64) as i64, v as u64);
+    hi as f64 * 18446744073709551616.0 + lo as f64
 }
 
 #[inline]
@@ -183,6 +198,41 @@ mod tests {
         // Far apart, and one inside the other.
         assert!(apart(&a, &[[10, 10], [12, 10], [10, 12]]));
         assert!(!apart(&a, &[[1, 1], [2, 1], [1, 2]]));
+    }
+
+    #[test]
+    fn conversion_to_f64_within_its_bound() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut edges = vec![0i128, 1, -1, i64::MAX as i128, i64::MIN as i128];
+        edges.extend([
+            i64::MAX as i128 + 1,
+            i64::MIN as i128 - 1,
+            (1 << 107) - 1,
+            -(1 << 107),
+        ]);
+        for bits in 1..=107u32 {
+            for _ in 0..200 {
+                let m: i128 = rng.random_range(0..(1i128 << bits));
+                edges.push(if rng.random() { m } else { -m });
+            }
+        }
+        let mut inexact = 0;
+        for v in edges {
+            let f = to_f64(v);
+            let exact = v as f64; // correctly rounded
+                                  // |f − v| ≤ ε|v|: f is exact or a neighbour of the correctly rounded value.
+            let err = (f - exact).abs();
+            assert!(
+                err <= f64::EPSILON * exact.abs(),
+                "{v}: {f} against {exact}"
+            );
+            if i64::try_from(v).is_ok() {
+                assert_eq!(f, exact, "{v}");
+            }
+            inexact += (f != exact) as u32;
+        }
+        assert!(inexact < 1000, "{inexact} off by an ulp");
     }
 
     #[test]
