@@ -72,8 +72,8 @@ impl Vertex {
 /// A convex polygon, counter-clockwise: `verts[k]` starts the edge on line `edges[k]`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Piece {
-    pub verts: Vec<Vertex>,
-    pub edges: Vec<u32>,
+    pub verts: smallvec::SmallVec<[Vertex; 6]>,
+    pub edges: smallvec::SmallVec<[u32; 6]>,
 }
 
 impl Piece {
@@ -82,7 +82,7 @@ impl Piece {
     pub fn triangle(p: [P; 3], l: [u32; 3]) -> Piece {
         Piece {
             verts: p.iter().map(|&q| Vertex::grid(q)).collect(),
-            edges: l.to_vec(),
+            edges: smallvec::SmallVec::from_slice(&l),
         }
     }
 
@@ -225,7 +225,7 @@ mod tests {
             .collect();
         let piece = Piece {
             verts: p.iter().map(|&q| Vertex::grid(q)).collect(),
-            edges: vec![0, 1, 2, 3],
+            edges: smallvec::smallvec![0, 1, 2, 3],
         };
         (lines, piece)
     }
