@@ -15,21 +15,40 @@ pub enum Kind {
 }
 
 /// A vertex: its exact definition, its `f64` position and the bound `eta` on that position's error.
+/// 32 bytes: a grid point is not stored twice, since its coordinates (|c| ≤ 2^52,
+/// [`crate::frame::GRID_BITS`]) are exact in `f64`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Vertex {
-    pub kind: Kind,
+    /// The lines of the table whose crossing this is; [`GRID`] in `a` for a grid point.
+    a: u32,
+    b: u32,
     pub x: f64,
     pub y: f64,
     pub eta: f64,
 }
 
+/// The first line of a grid vertex.
+const GRID: u32 = u32::MAX;
+
 impl Vertex {
     pub fn grid(p: P) -> Vertex {
+        debug_assert!(p.iter().all(|c| c.unsigned_abs() <= 1 << 53));
         Vertex {
-            kind: Kind::Grid(p),
+            a: GRID,
+            b: 0,
             x: p[0] as f64,
             y: p[1] as f64,
             eta: 0.0,
+        }
+    }
+
+    /// How the vertex is defined.
+    #[inline]
+    pub fn kind(&self) -> Kind {
+        if self.a == GRID {
+            Kind::Grid([self.x as i64, self.y as i64])
+        } else {
+            Kind::Meet(self.a, self.b)
         }
     }
 
@@ -42,19 +61,14 @@ impl Vertex {
             return Vertex::grid(p);
         }
         let ([x, y], eta) = la.meet_f64(lb);
-        Vertex {
-            kind: Kind::Meet(a, b),
-            x,
-            y,
-            eta,
-        }
+        Vertex { a, b, x, y, eta }
     }
 
     /// Exact side of this vertex relative to line `l` of the table.
     #[inline]
     pub fn side(&self, lines: &[Line], l: u32) -> i32 {
         let line = &lines[l as usize];
-        match self.kind {
+        match self.kind() {
             Kind::Grid(p) => line.side_of_point(p),
             Kind::Meet(a, b) => {
                 if a == l || b == l {
@@ -291,9 +305,9 @@ mod tests {
         let l = l.unwrap();
         assert_eq!(l.area().0, 6.0);
         let corner = l.verts.iter().find(|v| (v.x, v.y) == (2.0, 2.0)).unwrap();
-        assert_eq!((corner.kind, corner.eta), (Kind::Grid([2, 2]), 0.0));
+        assert_eq!((corner.kind(), corner.eta), (Kind::Grid([2, 2]), 0.0));
         // A crossing away from the ends stays a crossing.
-        assert!(l.verts.iter().any(|v| matches!(v.kind, Kind::Meet(..))));
+        assert!(l.verts.iter().any(|v| matches!(v.kind(), Kind::Meet(..))));
     }
 
     #[test]
