@@ -134,9 +134,10 @@ impl Line {
         let t = n / dd;
         let x = self.p[0] as f64 + t * self.d[0] as f64;
         let y = self.p[1] as f64 + t * self.d[1] as f64;
-        // n, dd converted (ε relative each, `to_f64`), the quotient and the product (ε/2
-        // each): |t̂·d − t·d| ≤ ((1 + ε)²(1 + ε/2)² / (1 − ε) − 1)·|t d| ≤ 3.0001ε |t d|, and
-        // the sum rounds by ε/2 |x|, per coordinate; take the larger coordinate.
+        // n and dd converted within ε' = ε(1 + ε/4) relative each (`to_f64`), the quotient and
+        // the product rounded by ε/2 each: |t̂·d − t·d| ≤ ((1 + ε')(1 + ε/2)² / (1 − ε') − 1)·|t d|
+        // ≤ 3.0001ε |t d|, and the sum rounds by ε/2 |x|, per coordinate; take the larger
+        // coordinate (3.5ε leaves slack, as 2.5ε did for 2ε with exact conversions).
         let td = t.abs() * (self.d[0].abs().max(self.d[1].abs())) as f64;
         let eta = 3.5 * f64::EPSILON * td + 0.5 * f64::EPSILON * x.abs().max(y.abs());
         ([x, y], eta)
@@ -151,10 +152,10 @@ fn cross_f64(a: P, b: P) -> (f64, f64) {
     (p - q, p.abs() + q.abs())
 }
 
-/// `v` in `f64` within ε·|v| (`as f64` is within ε/2 but goes through a software routine):
-/// values that fit an `i64` convert correctly rounded in one instruction; others are
-/// hi·2^64 + lo with |hi| < 2^53 exact, lo (< 2^64) rounded by at most 2^10 ≤ ε/2·|v| (as
-/// |v| ≥ 2^63), and the sum rounded by ε/2 of itself: in all ≤ (ε/2)(2 + ε/2)·|v|.
+/// `v` in `f64` within ε(1 + ε/4)·|v| (`as f64` is within ε/2 but goes through a software
+/// routine). Values that fit an `i64` convert correctly rounded in one instruction. Others
+/// are hi·2^64 + lo with |hi| < 2^53 exact and lo (< 2^64) rounded by at most 2^10, which is
+/// ≤ ε/2·|v| as |v| ≥ 2^63; the sum rounds by ε/2 of itself: in all ≤ (ε/2)(2 + ε/2)·|v|.
 #[inline]
 fn to_f64(v: i128) -> f64 {
     if let Ok(s) = i64::try_from(v) {
