@@ -368,11 +368,8 @@ impl<'g> Rasterizer<'g> {
             DRAWN_DEPTH_FORMAT
         };
         if let Some(t) = &self.targets {
-            if t.width >= w
-                && t.height >= h
-                && t.ids.is_some() == ids
-                && t.depth.format() == depth_format
-            {
+            // The depth format goes with whether there is an ID texture.
+            if t.width >= w && t.height >= h && t.ids.is_some() == ids {
                 return Ok(());
             }
         }
