@@ -94,10 +94,8 @@ impl Index {
     /// `boxes[i]` for item `ids[i]` (below [`MAX_ITEMS`]), whose key is `key(ids[i])`. About
     /// one cell per item, shaped like the average box.
     pub fn build(ids: &[u32], boxes: &[Rect], key: impl Fn(u32) -> f64 + Sync) -> Index {
-        assert!(
-            ids.iter().all(|&i| (i as usize) < MAX_ITEMS),
-            "item ids below {MAX_ITEMS}"
-        );
+        // The oracle refuses larger meshes before it builds anything (`TooManyFacets`).
+        debug_assert!(ids.iter().all(|&i| (i as usize) < MAX_ITEMS));
         let bounds = boxes.iter().skip(1).fold(boxes[0], |a, b| a.union(b));
         let m = ids.len().max(1) as f64;
         let (mut sw, mut sh) = (0.0, 0.0);

@@ -139,24 +139,11 @@ impl Piece {
             .sum()
     }
 
-    /// Split by line `l`: the part right of it (outside an occluder whose edge it is) and the part
-    /// left of it. A part without positive area is `None`. `sides` is scratch space.
-    /// `self` moves into whichever part it wholly is (no copy).
-    #[cfg(test)]
-    pub fn split_owned(
-        self,
-        lines: &[Line],
-        l: u32,
-        sides: &mut Vec<i32>,
-    ) -> (Option<Piece>, Option<Piece>) {
-        sides.clear();
-        sides.extend(self.verts.iter().map(|v| v.side(lines, l)));
-        self.split_known(lines, l, sides, |_| {})
-    }
-
-    /// As [`Piece::split_owned`], with `sides[k]` the side of vertex k of line `l` already
-    /// known. `tag` hears, vertex by vertex, what the left part is made of: `Some(k)` for this
-    /// piece's vertex k, `None` for a crossing made by the split.
+    /// Split by line `l`, with `sides[k]` the side of vertex k of line `l`: the part right of
+    /// it (outside an occluder whose edge it is) and the part left of it. A part without positive
+    /// area is `None`; `self` moves into whichever part it wholly is (no copy). `tag` hears,
+    /// vertex by vertex, what the left part is made of: `Some(k)` for this piece's vertex k,
+    /// `None` for a crossing made by the split.
     pub fn split_known(
         self,
         lines: &[Line],
@@ -232,6 +219,12 @@ fn push_side(
 mod tests {
     use super::*;
 
+    /// Splits by line l, the sides found here.
+    fn split(piece: Piece, lines: &[Line], l: u32) -> (Option<Piece>, Option<Piece>) {
+        let sides: Vec<i32> = piece.verts.iter().map(|v| v.side(lines, l)).collect();
+        piece.split_known(lines, l, &sides, |_| {})
+    }
+
     fn square_table() -> (Vec<Line>, Piece) {
         let p: [P; 4] = [[0, 0], [4, 0], [4, 4], [0, 4]];
         let lines: Vec<Line> = (0..4)
@@ -248,8 +241,7 @@ mod tests {
     fn split_through_the_middle() {
         let (mut lines, sq) = square_table();
         lines.push(Line::through([2, -1], [2, 5])); // upward at x = 2: left is x < 2
-        let mut s = vec![];
-        let (r, l) = sq.clone().split_owned(&lines, 4, &mut s);
+        let (r, l) = split(sq.clone(), &lines, 4);
         let (ra, _) = r.unwrap().area();
         let (la, _) = l.unwrap().area();
         assert_eq!((ra, la), (8.0, 8.0));
@@ -282,12 +274,11 @@ mod tests {
         let (mut lines, sq) = square_table();
         lines.push(Line::through([0, 0], [4, 4])); // the diagonal through two vertices
         lines.push(Line::through([4, -3], [4, 9])); // along the right edge
-        let mut s = vec![];
-        let (r, l) = sq.clone().split_owned(&lines, 4, &mut s);
+        let (r, l) = split(sq.clone(), &lines, 4);
         let (r, l) = (r.unwrap(), l.unwrap());
         assert_eq!((r.area().0, l.area().0), (8.0, 8.0));
         assert_eq!((r.verts.len(), l.verts.len()), (3, 3));
-        let (r2, l2) = sq.clone().split_owned(&lines, 5, &mut s);
+        let (r2, l2) = split(sq.clone(), &lines, 5);
         assert!(r2.is_none());
         assert_eq!(l2.unwrap(), sq);
     }
@@ -299,9 +290,8 @@ mod tests {
         // (x > 2 and x + y > 4) has that corner, made from the shared end, exactly.
         lines.push(Line::through([2, 2], [2, -1]));
         lines.push(Line::through([-1, 5], [2, 2]));
-        let mut s = vec![];
-        let (_, l) = sq.split_owned(&lines, 4, &mut s);
-        let (_, l) = l.unwrap().split_owned(&lines, 5, &mut s);
+        let (_, l) = split(sq, &lines, 4);
+        let (_, l) = split(l.unwrap(), &lines, 5);
         let l = l.unwrap();
         assert_eq!(l.area().0, 6.0);
         let corner = l.verts.iter().find(|v| (v.x, v.y) == (2.0, 2.0)).unwrap();
@@ -315,11 +305,10 @@ mod tests {
         let (mut lines, sq) = square_table();
         lines.push(Line::through([-1, 1], [5, 3])); // oblique
         lines.push(Line::through([1, 5], [3, -1])); // another oblique
-        let mut s = vec![];
-        let (_, l) = sq.clone().split_owned(&lines, 4, &mut s);
-        let (r2, l2) = l.unwrap().split_owned(&lines, 5, &mut s);
+        let (_, l) = split(sq.clone(), &lines, 4);
+        let (r2, l2) = split(l.unwrap(), &lines, 5);
         let total = r2.unwrap().area().0 + l2.unwrap().area().0;
-        let (_, l_only) = sq.clone().split_owned(&lines, 4, &mut s);
+        let (_, l_only) = split(sq.clone(), &lines, 4);
         assert!((total - l_only.unwrap().area().0).abs() < 1e-12);
     }
 }
