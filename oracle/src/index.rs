@@ -6,8 +6,11 @@
 //! lowest corner of the item's box and the query's in common, max(q.min, b.min). The cell map is
 //! monotone, so that cell is (max(qx0, bx0), max(qy0, by0)) in cell coordinates, and a cell
 //! (x, y) of both ranges is it exactly when x is the first column of the query or of the item,
-//! and y the first row of one of them. Each entry carries two bits, "first column of its item"
-//! and "first row", so the test needs neither the item's box nor a record of what was seen.
+//! and y the first row of one of them. So each cell holds its items in four runs, by whether
+//! the cell is in the item's first column and in its first row, and a query reads only the runs
+//! that it reports: all four in its own first cell, two along its first row or column, one
+//! inside. It needs neither the items' boxes nor a record of what was seen, and it does not
+//! scan the entries of boxes that began in cells it has already read.
 
 use rayon::prelude::*;
 
@@ -66,36 +69,57 @@ impl Rect {
     }
 }
 
-/// Items binned by bounding box into `nx × ny` cells (compressed rows), each cell's items
-/// sorted by decreasing key, ties by increasing item.
+/// Items binned by bounding box into `nx × ny` cells (compressed rows), each cell's items in
+/// four runs ([`Run`]), each run sorted by decreasing key, ties by increasing item.
 pub struct Index {
     origin: [i64; 2],
     /// Cells per grid unit, on each axis: `1 / cell size`.
     per_unit: [f64; 2],
     n: [usize; 2],
+    /// Where run k of cell c begins: `start[RUNS * c + k]`.
     start: Vec<u32>,
-    /// Item ids, each with [`FIRST_COLUMN`] and [`FIRST_ROW`] set in the cells where its box
-    /// begins.
     items: Vec<u32>,
     pub bounds: Rect,
 }
 
-/// An entry's flag: the cell is in the first column of its item's box.
-const FIRST_COLUMN: u32 = 1 << 31;
-/// An entry's flag: the cell is in the first row of its item's box.
-const FIRST_ROW: u32 = 1 << 30;
-/// The item id of an entry.
-const ID: u32 = FIRST_ROW - 1;
+/// The runs of a cell, in this order, by what the cell is to an item's box. Each set of runs
+/// that a query cell reports is contiguous: its first cell all four, the rest of its first
+/// column (items in their first row) `FIRST_ROW..=BOTH`, the rest of its first row
+/// `BOTH..=FIRST_COLUMN`, cells inside `BOTH` alone.
+#[derive(Clone, Copy)]
+enum Run {
+    /// The item's first row, not its first column.
+    FirstRow = 0,
+    /// Its first column and first row.
+    Both = 1,
+    /// Its first column, not its first row.
+    FirstColumn = 2,
+    /// Neither.
+    Neither = 3,
+}
 
-/// The largest number of items an index holds: ids use the bits below the flags.
-pub const MAX_ITEMS: usize = FIRST_ROW as usize;
+const RUNS: usize = 4;
+
+impl Run {
+    /// The run that holds an item in a cell, by whether the cell is in the item's first
+    /// column and first row.
+    fn of(first_column: bool, first_row: bool) -> Run {
+        match (first_column, first_row) {
+            (false, true) => Run::FirstRow,
+            (true, true) => Run::Both,
+            (true, false) => Run::FirstColumn,
+            (false, false) => Run::Neither,
+        }
+    }
+}
+
+/// The largest number of items an index holds: ids are `u32`.
+pub const MAX_ITEMS: usize = u32::MAX as usize + 1;
 
 impl Index {
-    /// `boxes[i]` for item `ids[i]` (below [`MAX_ITEMS`]), whose key is `key(ids[i])`. About
-    /// one cell per item, shaped like the average box.
+    /// `boxes[i]` for item `ids[i]`, whose key is `key(ids[i])`. About one cell per item,
+    /// shaped like the average box.
     pub fn build(ids: &[u32], boxes: &[Rect], key: impl Fn(u32) -> f64 + Sync) -> Index {
-        // The oracle refuses larger meshes before it builds anything (`TooManyFacets`).
-        debug_assert!(ids.iter().all(|&i| (i as usize) < MAX_ITEMS));
         let bounds = boxes.iter().skip(1).fold(boxes[0], |a, b| a.union(b));
         let m = ids.len().max(1) as f64;
         let (mut sw, mut sh) = (0.0, 0.0);
@@ -126,7 +150,7 @@ impl Index {
             origin: bounds.min,
             per_unit: [1.0 / cell[0] as f64, 1.0 / cell[1] as f64],
             n,
-            start: vec![0; n[0] * n[1] + 1],
+            start: vec![0; RUNS * n[0] * n[1] + 1],
             items: vec![],
             bounds,
         };
@@ -134,7 +158,8 @@ impl Index {
             let (x0, x1, y0, y1) = idx.range(b);
             for y in y0..=y1 {
                 for x in x0..=x1 {
-                    idx.start[y * n[0] + x + 1] += 1;
+                    let r = idx.run(x, y, Run::of(x == x0, y == y0));
+                    idx.start[r + 1] += 1;
                 }
             }
         }
@@ -147,11 +172,9 @@ impl Index {
             let (x0, x1, y0, y1) = idx.range(b);
             for y in y0..=y1 {
                 for x in x0..=x1 {
-                    let c = y * n[0] + x;
-                    let first = if x == x0 { FIRST_COLUMN } else { 0 }
-                        | if y == y0 { FIRST_ROW } else { 0 };
-                    idx.items[fill[c] as usize] = id | first;
-                    fill[c] += 1;
+                    let r = idx.run(x, y, Run::of(x == x0, y == y0));
+                    idx.items[fill[r] as usize] = id;
+                    fill[r] += 1;
                 }
             }
         }
@@ -159,12 +182,18 @@ impl Index {
         idx
     }
 
-    /// Sorts each cell's items by decreasing key, ties by increasing item; in parallel over
-    /// runs of cells of about equal size.
+    /// Where run `k` of cell (x, y) begins, in `start`.
+    #[inline]
+    fn run(&self, x: usize, y: usize, k: Run) -> usize {
+        RUNS * (y * self.n[0] + x) + k as usize
+    }
+
+    /// Sorts each run's items by decreasing key, ties by increasing item; in parallel over
+    /// stretches of runs of about equal size.
     fn sort_cells(&mut self, key: impl Fn(u32) -> f64 + Sync) {
         let (start, items) = (&self.start, &mut self.items);
         let chunk = (items.len() / (4 * rayon::current_num_threads()).max(1)).max(4096);
-        // Cut the items at cell boundaries into runs of at least `chunk` items.
+        // Cut the items at run boundaries into stretches of at least `chunk` items.
         let mut cuts = vec![0usize];
         for c in 1..start.len() {
             if start[c] as usize - cuts.last().unwrap() >= chunk {
@@ -189,9 +218,8 @@ impl Index {
                 let (a, b) = (start[c] as usize - at, start[c + 1] as usize - at);
                 let cell = &mut run[a..b];
                 keyed.clear();
-                keyed.extend(cell.iter().map(|&it| (key(it & ID), it)));
-                keyed
-                    .sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then((x.1 & ID).cmp(&(y.1 & ID))));
+                keyed.extend(cell.iter().map(|&it| (key(it), it)));
+                keyed.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
                 for (dst, (_, it)) in cell.iter_mut().zip(&keyed) {
                     *dst = *it;
                 }
@@ -219,9 +247,9 @@ impl Index {
     }
 
     /// Calls `f` once for each item whose box meets `q` (and maybe for some others that share
-    /// its cells), cell by cell and in each cell by decreasing key, until `f` answers `false`,
-    /// which ends that cell. An item is reported only in the first cell it shares with `q` (see
-    /// the module's docs), so one that a cell ended before it was reached has a key no larger
+    /// its cells), run by run and in each run by decreasing key, until `f` answers `false`,
+    /// which ends that run. An item is reported only in the first cell it shares with `q` (see
+    /// the module's docs), so one that a run ended before it was reached has a key no larger
     /// than the one that ended it.
     #[inline]
     pub fn query(&self, q: &Rect, mut f: impl FnMut(u32) -> bool) {
@@ -230,14 +258,20 @@ impl Index {
         }
         let (x0, x1, y0, y1) = self.range(q);
         for y in y0..=y1 {
-            let row = if y == y0 { 0 } else { FIRST_ROW };
             for x in x0..=x1 {
-                // The flags an entry must carry to be reported here.
-                let need = row | if x == x0 { 0 } else { FIRST_COLUMN };
-                let c = y * self.n[0] + x;
-                for &it in &self.items[self.start[c] as usize..self.start[c + 1] as usize] {
-                    if it & need == need && !f(it & ID) {
-                        break;
+                // The runs reported here, by whether the cell is the query's first column and
+                // first row.
+                let (first, last) = match (x == x0, y == y0) {
+                    (true, true) => (Run::FirstRow, Run::Neither),
+                    (true, false) => (Run::FirstRow, Run::Both),
+                    (false, true) => (Run::Both, Run::FirstColumn),
+                    (false, false) => (Run::Both, Run::Both),
+                };
+                for k in self.run(x, y, first)..=self.run(x, y, last) {
+                    for &it in &self.items[self.start[k] as usize..self.start[k + 1] as usize] {
+                        if !f(it) {
+                            break;
+                        }
                     }
                 }
             }
@@ -343,11 +377,11 @@ mod tests {
         let ids: Vec<u32> = (0..5000).collect();
         let key = |i: u32| ((i * 7919) % 13) as f64;
         let idx = Index::build(&ids, &boxes, key);
-        for c in 0..idx.start.len() - 1 {
-            let cell = &idx.items[idx.start[c] as usize..idx.start[c + 1] as usize];
-            for w in cell.windows(2) {
-                let (a, b) = (w[0] & ID, w[1] & ID);
-                assert!(key(a) > key(b) || (key(a) == key(b) && a < b), "cell {c}");
+        for k in 0..idx.start.len() - 1 {
+            let run = &idx.items[idx.start[k] as usize..idx.start[k + 1] as usize];
+            for w in run.windows(2) {
+                let (a, b) = (w[0], w[1]);
+                assert!(key(a) > key(b) || (key(a) == key(b) && a < b), "run {k}");
             }
         }
         // Stopping at the first key below 6 loses nothing with key ≥ 6.
