@@ -117,25 +117,36 @@ impl Run {
 pub const MAX_ITEMS: usize = u32::MAX as usize + 1;
 
 impl Index {
-    /// `boxes[i]` for item `ids[i]`, whose key is `key(ids[i])`. About one cell per item,
-    /// shaped like the average box.
-    pub fn build(ids: &[u32], boxes: &[Rect], key: impl Fn(u32) -> f64 + Sync) -> Index {
-        let bounds = boxes.iter().skip(1).fold(boxes[0], |a, b| a.union(b));
-        let m = ids.len().max(1) as f64;
-        let (mut sw, mut sh) = (0.0, 0.0);
-        for b in boxes {
-            sw += (b.max[0] - b.min[0]) as f64 + 1.0;
-            sh += (b.max[1] - b.min[1]) as f64 + 1.0;
-        }
-        let (w, h) = (sw / m, sh / m);
+    /// Items `ids` (at least one), whose boxes are `bbox(id)` and keys `key(id)`. About one
+    /// cell per item, shaped like the average box. The boxes are asked for three times rather
+    /// than held: 32 bytes an item at the build's peak.
+    pub fn build(
+        ids: &[u32],
+        bbox: impl Fn(u32) -> Rect + Sync,
+        key: impl Fn(u32) -> f64 + Sync,
+    ) -> Index {
+        // Integer sums, exact in any order: the cells do not depend on how the work was split.
+        let (bounds, sw, sh) = ids
+            .par_iter()
+            .with_min_len(4096)
+            .map(|&i| {
+                let b = bbox(i);
+                let size = |k: usize| (b.max[k] - b.min[k]) as i128 + 1;
+                (b, size(0), size(1))
+            })
+            .reduce_with(|a, b| (a.0.union(&b.0), a.1 + b.1, a.2 + b.2))
+            .expect("an index of at least one item");
+        let m = ids.len() as f64;
+        let (w, h) = (sw as f64 / m, sh as f64 / m);
         let extent = [
             (bounds.max[0] - bounds.min[0]) as f64 + 1.0,
             (bounds.max[1] - bounds.min[1]) as f64 + 1.0,
         ];
-        // Cells of the average box size, at most ~4 per item overall.
+        // Cells of the average box size, at most ~2 per item overall: a cell's runs take 16
+        // bytes. (A grid heightfield has 0.4–0.8 per item, from grazing to steep views.)
         let mut nx = (extent[0] / w).ceil().max(1.0);
         let mut ny = (extent[1] / h).ceil().max(1.0);
-        let cap = 4.0 * m;
+        let cap = 2.0 * m;
         if nx * ny > cap {
             let f = (nx * ny / cap).sqrt();
             nx = (nx / f).ceil();
@@ -154,32 +165,38 @@ impl Index {
             items: vec![],
             bounds,
         };
-        for b in boxes {
-            let (x0, x1, y0, y1) = idx.range(b);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let r = idx.run(x, y, Run::of(x == x0, y == y0));
-                    idx.start[r + 1] += 1;
-                }
-            }
-        }
+        // Each run's size, summed so that `start[r]` is where run r ends; placing each item at
+        // its run's end, less one, leaves `start[r]` where the run begins.
+        idx.each_entry(ids, &bbox, |idx, _, r| idx.start[r] += 1);
         for k in 1..idx.start.len() {
             idx.start[k] += idx.start[k - 1];
         }
-        let mut fill = idx.start.clone();
         idx.items = vec![0; *idx.start.last().unwrap() as usize];
-        for (b, &id) in boxes.iter().zip(ids) {
-            let (x0, x1, y0, y1) = idx.range(b);
+        idx.each_entry(ids, &bbox, |idx, id, r| {
+            idx.start[r] -= 1;
+            idx.items[idx.start[r] as usize] = id;
+        });
+        idx.sort_cells(key);
+        idx
+    }
+
+    /// Calls `f(self, id, run)` for each cell of each item's box, with the run that holds the
+    /// item there.
+    fn each_entry(
+        &mut self,
+        ids: &[u32],
+        bbox: impl Fn(u32) -> Rect,
+        mut f: impl FnMut(&mut Index, u32, usize),
+    ) {
+        for &id in ids {
+            let (x0, x1, y0, y1) = self.range(&bbox(id));
             for y in y0..=y1 {
                 for x in x0..=x1 {
-                    let r = idx.run(x, y, Run::of(x == x0, y == y0));
-                    idx.items[fill[r] as usize] = id;
-                    fill[r] += 1;
+                    let r = self.run(x, y, Run::of(x == x0, y == y0));
+                    f(self, id, r);
                 }
             }
         }
-        idx.sort_cells(key);
-        idx
     }
 
     /// Where run `k` of cell (x, y) begins, in `start`.
@@ -295,7 +312,7 @@ mod tests {
             })
             .collect();
         let ids: Vec<u32> = (0..100).collect();
-        let idx = Index::build(&ids, &boxes, |i| (i % 7) as f64);
+        let idx = Index::build(&ids, |i| boxes[i as usize], |i| (i % 7) as f64);
         let q = Rect {
             min: [25, 25],
             max: [41, 33],
@@ -338,7 +355,7 @@ mod tests {
             .map(|i| rect(&mut rng, 200, [0, 3, 12, 60][i % 4]))
             .collect();
         let ids: Vec<u32> = (0..3000).map(|i| i * 3 + 1).collect();
-        let idx = Index::build(&ids, &boxes, |i| (i % 5) as f64);
+        let idx = Index::build(&ids, |i| boxes[(i / 3) as usize], |i| (i % 5) as f64);
         let (mut met, mut reported) = (0, 0);
         for k in 0..400 {
             let q = rect(&mut rng, 260, [0, 5, 40, 300][k % 4]);
@@ -376,7 +393,7 @@ mod tests {
             .collect();
         let ids: Vec<u32> = (0..5000).collect();
         let key = |i: u32| ((i * 7919) % 13) as f64;
-        let idx = Index::build(&ids, &boxes, key);
+        let idx = Index::build(&ids, |i| boxes[i as usize], key);
         for k in 0..idx.start.len() - 1 {
             let run = &idx.items[idx.start[k] as usize..idx.start[k + 1] as usize];
             for w in run.windows(2) {

@@ -172,7 +172,8 @@ struct Shift {
 /// An estimate (from above, for ordinary meshes) of the peak memory [`visible_areas`] needs for
 /// a mesh of this size: per vertex its projections (double-double while snapping, then grid
 /// points and depths), per facet its flags, depth-plane gradient, nearest depth, index entries
-/// and results, and per periodic copy its candidates' share.
+/// and cells (at most two a facet, 16 bytes each) and results, and per periodic copy its
+/// candidates' share.
 pub fn estimated_bytes(vertices: usize, facets: usize, copies: usize) -> u64 {
     let (v, f) = (vertices as u64, facets as u64);
     v * 88 + f * (104 + 4 * copies.max(1) as u64) + (16 << 20)
@@ -290,18 +291,16 @@ pub(crate) fn compute(
         .with_min_len(4096)
         .filter(|&i| facets.is_front(i as usize))
         .collect();
+    // Each cell's facets nearest first, so that a query can stop at the first one wholly
+    // behind the facet it asks for.
     let index = (!ids.is_empty()).then(|| {
-        let boxes: Vec<Rect> = ids
-            .par_iter()
-            .with_min_len(4096)
-            .map(|&i| facets.bbox(i as usize))
-            .collect();
-        // Each cell's facets nearest first, so that a query can stop at the first one wholly
-        // behind the facet it asks for.
-        Index::build(&ids, &boxes, |i| facets.w_max(i as usize))
+        Index::build(
+            &ids,
+            |i| facets.bbox(i as usize),
+            |i| facets.w_max(i as usize),
+        )
     });
     drop(ids);
-    // Made after the index, so that the results never coexist with the boxes it was built from.
     let mut per = PerFacet::new(triangles.len());
     if let Some(index) = &index {
         let ctx = Ctx {
