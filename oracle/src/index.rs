@@ -113,8 +113,8 @@ impl Run {
     }
 }
 
-/// The largest number of items an index holds: ids are `u32`.
-pub const MAX_ITEMS: usize = u32::MAX as usize + 1;
+/// The largest number of items an index holds: ids and entry offsets are `u32`.
+pub const MAX_ITEMS: usize = u32::MAX as usize;
 
 impl Index {
     /// Items `ids` (at least one), whose boxes are `bbox(id)` and keys `key(id)`. About one
@@ -125,6 +125,18 @@ impl Index {
         bbox: impl Fn(u32) -> Rect + Sync,
         key: impl Fn(u32) -> f64 + Sync,
     ) -> Index {
+        Index::build_within(ids, bbox, key, u32::MAX as u64)
+    }
+
+    /// As [`Index::build`], with at most `max_entries` entries (offsets are `u32`): cells are
+    /// coarsened by 2 on each axis until they fit, which one cell for all items does.
+    fn build_within(
+        ids: &[u32],
+        bbox: impl Fn(u32) -> Rect + Sync,
+        key: impl Fn(u32) -> f64 + Sync,
+        max_entries: u64,
+    ) -> Index {
+        debug_assert!(ids.len() as u64 <= max_entries);
         // Integer sums, exact in any order: the cells do not depend on how the work was split.
         let (bounds, sw, sh) = ids
             .par_iter()
@@ -152,22 +164,20 @@ impl Index {
             nx = (nx / f).ceil();
             ny = (ny / f).ceil();
         }
-        let n = [nx as usize, ny as usize];
-        let cell = [
-            ((extent[0] / nx).ceil() as i64).max(1),
-            ((extent[1] / ny).ceil() as i64).max(1),
-        ];
-        let mut idx = Index {
-            origin: bounds.min,
-            per_unit: [1.0 / cell[0] as f64, 1.0 / cell[1] as f64],
-            n,
-            start: vec![0; RUNS * n[0] * n[1] + 1],
-            items: vec![],
-            bounds,
-        };
         // Each run's size, summed so that `start[r]` is where run r ends; placing each item at
         // its run's end, less one, leaves `start[r]` where the run begins.
-        idx.each_entry(ids, &bbox, |idx, _, r| idx.start[r] += 1);
+        let mut idx = loop {
+            let mut idx = Index::empty(bounds, extent, [nx, ny]);
+            let mut entries = 0u64;
+            idx.each_entry(ids, &bbox, |idx, _, r| {
+                idx.start[r] = idx.start[r].wrapping_add(1);
+                entries += 1;
+            });
+            if entries <= max_entries {
+                break idx;
+            }
+            (nx, ny) = ((nx / 2.0).ceil(), (ny / 2.0).ceil());
+        };
         for k in 1..idx.start.len() {
             idx.start[k] += idx.start[k - 1];
         }
@@ -178,6 +188,23 @@ impl Index {
         });
         idx.sort_cells(key);
         idx
+    }
+
+    /// An index of `n` cells over `bounds` (`extent` wide), with no items.
+    fn empty(bounds: Rect, extent: [f64; 2], n: [f64; 2]) -> Index {
+        let cell = [
+            ((extent[0] / n[0]).ceil() as i64).max(1),
+            ((extent[1] / n[1]).ceil() as i64).max(1),
+        ];
+        let n = [n[0] as usize, n[1] as usize];
+        Index {
+            origin: bounds.min,
+            per_unit: [1.0 / cell[0] as f64, 1.0 / cell[1] as f64],
+            n,
+            start: vec![0; RUNS * n[0] * n[1] + 1],
+            items: vec![],
+            bounds,
+        }
     }
 
     /// Calls `f(self, id, run)` for each cell of each item's box, with the run that holds the
@@ -376,6 +403,26 @@ mod tests {
             }
         }
         assert!(met > 10_000, "{met} meetings");
+        // With room for fewer entries, coarser cells and the same answers.
+        let coarse =
+            Index::build_within(&ids, |i| boxes[(i / 3) as usize], |i| (i % 5) as f64, 5000);
+        assert!(coarse.items.len() <= 5000 && idx.items.len() > 5000);
+        for k in 0..100 {
+            let q = rect(&mut rng, 260, [0, 5, 40, 300][k % 4]);
+            let mut got: Vec<u32> = vec![];
+            coarse.query(&q, |i| {
+                got.push(i);
+                true
+            });
+            for (b, &id) in boxes.iter().zip(&ids) {
+                let n = got.iter().filter(|&&g| g == id).count();
+                let want = b.meets(&q, 0) as usize;
+                assert!(
+                    n == want || n == 1,
+                    "box {b:?} of {id} came {n} times for {q:?}"
+                );
+            }
+        }
         assert!(reported < 2 * met, "{reported} reported for {met} meetings");
     }
 
