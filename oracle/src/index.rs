@@ -83,9 +83,9 @@ pub struct Index {
 }
 
 /// The runs of a cell, in this order, by what the cell is to an item's box. Each set of runs
-/// that a query cell reports is contiguous: its first cell all four, the rest of its first
-/// column (items in their first row) `FIRST_ROW..=BOTH`, the rest of its first row
-/// `BOTH..=FIRST_COLUMN`, cells inside `BOTH` alone.
+/// that a query cell reports is contiguous: in the query's first cell all four, in the rest of
+/// its first column (items in their first row there) `FirstRow..=Both`, in the rest of its
+/// first row `Both..=FirstColumn`, inside it `Both` alone.
 #[derive(Clone, Copy)]
 enum Run {
     /// The item's first row, not its first column.
@@ -125,7 +125,7 @@ impl Index {
         bbox: impl Fn(u32) -> Rect + Sync,
         key: impl Fn(u32) -> f64 + Sync,
     ) -> Index {
-        Index::build_within(ids, bbox, key, u32::MAX as u64)
+        Index::build_within(ids, bbox, key, u32::MAX.into())
     }
 
     /// As [`Index::build`], with at most `max_entries` entries (offsets are `u32`): cells are
@@ -186,7 +186,7 @@ impl Index {
             idx.start[r] -= 1;
             idx.items[idx.start[r] as usize] = id;
         });
-        idx.sort_cells(key);
+        idx.sort_runs(key);
         idx
     }
 
@@ -234,40 +234,40 @@ impl Index {
 
     /// Sorts each run's items by decreasing key, ties by increasing item; in parallel over
     /// stretches of runs of about equal size.
-    fn sort_cells(&mut self, key: impl Fn(u32) -> f64 + Sync) {
+    fn sort_runs(&mut self, key: impl Fn(u32) -> f64 + Sync) {
         let (start, items) = (&self.start, &mut self.items);
         let chunk = (items.len() / (4 * rayon::current_num_threads()).max(1)).max(4096);
         // Cut the items at run boundaries into stretches of at least `chunk` items.
         let mut cuts = vec![0usize];
-        for c in 1..start.len() {
-            if start[c] as usize - cuts.last().unwrap() >= chunk {
-                cuts.push(start[c] as usize);
+        for k in 1..start.len() {
+            if start[k] as usize - cuts.last().unwrap() >= chunk {
+                cuts.push(start[k] as usize);
             }
         }
         if *cuts.last().unwrap() != items.len() {
             cuts.push(items.len());
         }
-        let mut runs: Vec<(usize, &mut [u32])> = Vec::with_capacity(cuts.len());
+        let mut stretches: Vec<(usize, &mut [u32])> = Vec::with_capacity(cuts.len());
         let mut rest: &mut [u32] = items;
         for w in cuts.windows(2) {
-            let (run, tail) = rest.split_at_mut(w[1] - w[0]);
-            runs.push((w[0], run));
+            let (stretch, tail) = rest.split_at_mut(w[1] - w[0]);
+            stretches.push((w[0], stretch));
             rest = tail;
         }
-        runs.into_par_iter().for_each(|(at, run)| {
-            let mut c = start.partition_point(|&s| (s as usize) <= at) - 1;
-            let end = at + run.len();
+        stretches.into_par_iter().for_each(|(at, stretch)| {
+            let mut k = start.partition_point(|&s| (s as usize) <= at) - 1;
+            let end = at + stretch.len();
             let mut keyed: Vec<(f64, u32)> = Vec::new();
-            while c + 1 < start.len() && (start[c] as usize) < end {
-                let (a, b) = (start[c] as usize - at, start[c + 1] as usize - at);
-                let cell = &mut run[a..b];
+            while k + 1 < start.len() && (start[k] as usize) < end {
+                let (a, b) = (start[k] as usize - at, start[k + 1] as usize - at);
+                let run = &mut stretch[a..b];
                 keyed.clear();
-                keyed.extend(cell.iter().map(|&it| (key(it), it)));
+                keyed.extend(run.iter().map(|&it| (key(it), it)));
                 keyed.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
-                for (dst, (_, it)) in cell.iter_mut().zip(&keyed) {
+                for (dst, (_, it)) in run.iter_mut().zip(&keyed) {
                     *dst = *it;
                 }
-                c += 1;
+                k += 1;
             }
         });
     }
@@ -427,7 +427,7 @@ mod tests {
     }
 
     #[test]
-    fn cells_come_by_decreasing_key_and_a_query_stops_where_asked() {
+    fn runs_come_by_decreasing_key_and_a_query_stops_where_asked() {
         // Many boxes over few cells, keys with ties.
         let boxes: Vec<Rect> = (0..5000)
             .map(|i| {
