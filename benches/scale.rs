@@ -10,7 +10,7 @@
 //! raster's with its Vulkan device, the exact one's without), like `facetvis masking`.
 //! Rasterizer set-up (upload of the mesh) is timed apart: a sweep pays it once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
-//! methods per direction at 2 M facets.
+//! methods per direction at 2 M facets, the exact one also at θ = 30° and 85°.
 
 use std::time::Instant;
 
@@ -186,12 +186,15 @@ fn two_million() -> &'static Surface {
     S.get_or_init(|| gaussian(1024))
 }
 
-#[divan::bench(sample_count = 3, sample_size = 1)]
-fn exact_2m(bencher: Bencher) {
+/// The exact method at 2 M facets from θ = 30°, 70° (the table's direction) and 85° (the most
+/// grazing that the 1 M facets/s asks for), φ = 30°.
+#[divan::bench(consts = [30, 70, 85], sample_count = 3, sample_size = 1)]
+fn exact_2m<const THETA: u32>(bencher: Bencher) {
     let s = two_million();
+    let omega = Direction::new(THETA as f64, 30.0).unwrap().omega();
     bencher
         .counter(ItemsCount::new(s.facet_count()))
-        .bench(|| visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap());
+        .bench(|| visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap());
 }
 
 #[divan::bench(sample_count = 3, sample_size = 1)]
