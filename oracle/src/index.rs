@@ -327,6 +327,32 @@ impl Index {
 mod tests {
     use super::*;
 
+    /// Every item that `q` reports, in the order reported.
+    fn reported(idx: &Index, q: &Rect) -> Vec<u32> {
+        let mut got = vec![];
+        idx.query(q, |i| {
+            got.push(i);
+            true
+        });
+        got
+    }
+
+    /// Asserts that each box that meets `q` is in `got` once, and no other more than once;
+    /// returns how many meet it.
+    fn each_meeting_box_once(boxes: &[Rect], ids: &[u32], q: &Rect, got: &[u32]) -> usize {
+        let mut met = 0;
+        for (b, &id) in boxes.iter().zip(ids) {
+            let n = got.iter().filter(|&&g| g == id).count();
+            if b.meets(q, 0) {
+                met += 1;
+                assert_eq!(n, 1, "box {b:?} of {id} against {q:?}");
+            } else {
+                assert!(n <= 1, "box {b:?} of {id} came {n} times for {q:?}");
+            }
+        }
+        met
+    }
+
     #[test]
     fn finds_every_meeting_box() {
         let boxes: Vec<Rect> = (0..100)
@@ -344,20 +370,8 @@ mod tests {
             min: [25, 25],
             max: [41, 33],
         };
-        let mut got = vec![];
-        idx.query(&q, |i| {
-            got.push(i);
-            true
-        });
-        let want: Vec<u32> = ids
-            .iter()
-            .copied()
-            .filter(|&i| boxes[i as usize].meets(&q, 0))
-            .collect();
-        assert!(want.len() >= 3, "the query meets several boxes");
-        for w in &want {
-            assert_eq!(got.iter().filter(|&g| g == w).count(), 1, "{w} in {got:?}");
-        }
+        let met = each_meeting_box_once(&boxes, &ids, &q, &reported(&idx, &q));
+        assert!(met >= 3, "the query meets several boxes");
     }
 
     #[test]
@@ -383,24 +397,12 @@ mod tests {
             .collect();
         let ids: Vec<u32> = (0..3000).map(|i| i * 3 + 1).collect();
         let idx = Index::build(&ids, |i| boxes[(i / 3) as usize], |i| (i % 5) as f64);
-        let (mut met, mut reported) = (0, 0);
+        let (mut met, mut reported_all) = (0, 0);
         for k in 0..400 {
             let q = rect(&mut rng, 260, [0, 5, 40, 300][k % 4]);
-            let mut got: Vec<u32> = vec![];
-            idx.query(&q, |i| {
-                got.push(i);
-                true
-            });
-            reported += got.len();
-            for (b, &id) in boxes.iter().zip(&ids) {
-                let n = got.iter().filter(|&&g| g == id).count();
-                if b.meets(&q, 0) {
-                    met += 1;
-                    assert_eq!(n, 1, "box {b:?} of {id} against {q:?}");
-                } else {
-                    assert!(n <= 1, "box {b:?} of {id} came {n} times for {q:?}");
-                }
-            }
+            let got = reported(&idx, &q);
+            met += each_meeting_box_once(&boxes, &ids, &q, &got);
+            reported_all += got.len();
         }
         assert!(met > 10_000, "{met} meetings");
         // With room for fewer entries, coarser cells and the same answers.
@@ -409,21 +411,12 @@ mod tests {
         assert!(coarse.items.len() <= 5000 && idx.items.len() > 5000);
         for k in 0..100 {
             let q = rect(&mut rng, 260, [0, 5, 40, 300][k % 4]);
-            let mut got: Vec<u32> = vec![];
-            coarse.query(&q, |i| {
-                got.push(i);
-                true
-            });
-            for (b, &id) in boxes.iter().zip(&ids) {
-                let n = got.iter().filter(|&&g| g == id).count();
-                let want = b.meets(&q, 0) as usize;
-                assert!(
-                    n == want || n == 1,
-                    "box {b:?} of {id} came {n} times for {q:?}"
-                );
-            }
+            each_meeting_box_once(&boxes, &ids, &q, &reported(&coarse, &q));
         }
-        assert!(reported < 2 * met, "{reported} reported for {met} meetings");
+        assert!(
+            reported_all < 2 * met,
+            "{reported_all} reported for {met} meetings"
+        );
     }
 
     #[test]
