@@ -221,8 +221,8 @@ mod tests {
         let mut inexact = 0;
         for v in edges {
             let f = to_f64(v);
-            let exact = v as f64; // correctly rounded
-                                  // |f − v| ≤ ε|v|: f is exact or a neighbour of the correctly rounded value.
+            // `as f64` rounds correctly; |f − v| ≤ ε|v| puts f on it or on a neighbour.
+            let exact = v as f64;
             let err = (f - exact).abs();
             assert!(
                 err <= f64::EPSILON * exact.abs(),
