@@ -108,6 +108,42 @@ impl GridOrder {
     }
 }
 
+/// What a shader needs to walk a direction's order itself: the facet at each rank
+/// ([`DirectionOrder::facet`]) and its corners ([`GridOrder::corners`]), as
+/// `shaders/compute_raster.wgsl` reads them.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct OrderWords {
+    /// Cells along x and y, facets per cell, walk flips (bit 0: x, bit 1: y).
+    pub grid: [u32; 4],
+    /// The cell's slots, first drawn first.
+    pub within: [u32; 4],
+    /// Per slot: its corners' codes (0–3 the cell's corners, 4 its centre).
+    pub pattern: [[u32; 4]; 4],
+}
+
+impl GridOrder {
+    /// The words of `order`, one of this surface's directions.
+    pub fn words(&self, order: &DirectionOrder) -> OrderWords {
+        let mut pattern = [[0; 4]; 4];
+        for (slot, corners) in self.split.pattern().iter().enumerate() {
+            for (k, &c) in corners.iter().enumerate() {
+                pattern[slot][k] = c as u32;
+            }
+        }
+        OrderWords {
+            grid: [
+                self.cells[0] as u32,
+                self.cells[1] as u32,
+                self.slots() as u32,
+                order.flip[0] as u32 | (order.flip[1] as u32) << 1,
+            ],
+            within: order.within.map(u32::from),
+            pattern,
+        }
+    }
+}
+
 /// The draw order of one direction (see [`GridOrder::along`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DirectionOrder {
@@ -132,6 +168,24 @@ impl DirectionOrder {
             j = self.cells[1] - 1 - j;
         }
         (j * self.cells[0] + i) * self.slots + self.within[slot] as usize
+    }
+
+    /// The position at which facet `f` is drawn: the inverse of [`DirectionOrder::facet`].
+    #[inline]
+    pub fn rank(&self, f: usize) -> usize {
+        let (cell, slot) = (f / self.slots, f % self.slots);
+        let (mut i, mut j) = (cell % self.cells[0], cell / self.cells[0]);
+        if self.flip[0] {
+            i = self.cells[0] - 1 - i;
+        }
+        if self.flip[1] {
+            j = self.cells[1] - 1 - j;
+        }
+        let within = self.within[..self.slots]
+            .iter()
+            .position(|&s| s as usize == slot)
+            .expect("every slot is drawn");
+        (j * self.cells[0] + i) * self.slots + within
     }
 }
 
@@ -164,12 +218,13 @@ mod tests {
     }
 
     #[test]
-    fn the_order_is_a_permutation_for_every_quadrant_and_split() {
+    fn the_order_is_a_permutation_with_its_inverse_for_every_quadrant_and_split() {
         for split in [Split::Anti, Split::Main, Split::Centre] {
             let s = grid(split);
             let g = GridOrder::of(&s).expect("a whole grid");
             for omega in directions() {
                 let o = g.along(omega);
+                assert!((0..s.triangles.len()).all(|k| o.rank(o.facet(k)) == k));
                 let mut seen: Vec<usize> = (0..s.triangles.len()).map(|k| o.facet(k)).collect();
                 seen.sort_unstable();
                 assert_eq!(seen, (0..s.triangles.len()).collect::<Vec<_>>());
