@@ -36,12 +36,16 @@ fn every_shader_validates() {
         n += 1;
     }
     assert!(
-        n >= 3,
-        "expected the ID, count and count_drawn shaders, found {n}"
+        n >= 4,
+        "expected the ID, count, count_drawn and compute_raster shaders, found {n}"
     );
     // The sources the binary embeds are these files.
     validate("embedded ids", facetvis::raster::shaders::IDS);
     validate("embedded count", facetvis::raster::shaders::COUNT);
+    validate(
+        "embedded compute_raster",
+        facetvis::raster::shaders::COMPUTE_RASTER,
+    );
     validate(
         "embedded count_drawn",
         &format!(

@@ -8,12 +8,15 @@
 //! - [`binning`]: which facets each tile draws (CPU, tested on its own);
 //! - [`corners`]: how the vertex buffer shares the corners, each facet's own entry first;
 //! - [`order`]: a front-to-back draw order of grid heightfields, for counting as drawn;
+//! - [`compute`]: rasterizing a grid heightfield's small facets in a compute shader, by rank
+//!   in that order;
 //! - [`pipelines`]: the GPU programs and layouts, created once per device;
 //! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass (or counting as
 //!   drawn), the readback;
 //! - [`shaders`]: the WGSL sources from `shaders/`.
 
 pub mod binning;
+pub mod compute;
 pub mod corners;
 pub mod device;
 pub mod order;

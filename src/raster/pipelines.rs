@@ -1,6 +1,6 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
-//! mesh): the ID pass (vertex + fragment), the two counting entry points and counting as
-//! drawn, with their bind-group layouts. Descriptors are spelled out once, through the small
+//! mesh): the ID pass (vertex + fragment), the two counting entry points, counting as drawn
+//! and the compute-shader rasterizer's two passes, with their bind-group layouts. Descriptors are spelled out once, through the small
 //! helpers below.
 
 use crate::raster::shaders;
@@ -46,6 +46,13 @@ pub struct Pipelines {
     pub view_layout: wgpu::BindGroupLayout,
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
     pub count_layout: wgpu::BindGroupLayout,
+    /// The compute-shader rasterizer of grid heightfields ([`crate::raster::compute`]): its
+    /// raster pass (bindings 0–4: view, order, positions, keys, counts) and its counting pass
+    /// (bindings 0, 4, 5: view, counts, keys read).
+    pub raster_ranks: wgpu::ComputePipeline,
+    pub count_ranks: wgpu::ComputePipeline,
+    pub raster_ranks_layout: wgpu::BindGroupLayout,
+    pub count_ranks_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -89,17 +96,35 @@ impl Pipelines {
                 DRAWN_DEPTH_FORMAT,
             )
         });
-        let compute = |entry: &str| {
-            let pl = pipeline_layout(device, entry, &[&count_layout]);
+        let compute = |module: &wgpu::ShaderModule, entry: &str, group: &wgpu::BindGroupLayout| {
+            let pl = pipeline_layout(device, entry, &[group]);
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&pl),
-                module: &count_module,
+                module,
                 entry_point: Some(entry),
                 compilation_options: Default::default(),
                 cache: None,
             })
         };
+        let ranks_module = module("compute_raster.wgsl", shaders::COMPUTE_RASTER);
+        let c = wgpu::ShaderStages::COMPUTE;
+        let raster_ranks_layout = layout(
+            device,
+            "raster ranks",
+            &[
+                uniform(0, c),
+                uniform(1, c),
+                storage_read(2),
+                storage(3, c),
+                storage(4, c),
+            ],
+        );
+        let count_ranks_layout = layout(
+            device,
+            "count ranks",
+            &[uniform(0, c), storage(4, c), storage_read(5)],
+        );
         Pipelines {
             ids: render_pipeline(
                 device,
@@ -113,8 +138,12 @@ impl Pipelines {
                 })],
                 DEPTH_FORMAT,
             ),
-            count_runs: compute("count_runs"),
-            count_pixels: compute("count_pixels"),
+            count_runs: compute(&count_module, "count_runs", &count_layout),
+            count_pixels: compute(&count_module, "count_pixels", &count_layout),
+            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_ranks_layout),
+            count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout),
+            raster_ranks_layout,
+            count_ranks_layout,
             count_drawn,
             drawn_layout,
             view_layout,
@@ -248,6 +277,14 @@ fn storage(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayou
         binding,
         visibility,
         wgpu::BufferBindingType::Storage { read_only: false },
+    )
+}
+
+fn storage_read(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    buffer_entry(
+        binding,
+        wgpu::ShaderStages::COMPUTE,
+        wgpu::BufferBindingType::Storage { read_only: true },
     )
 }
 

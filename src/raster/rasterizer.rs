@@ -11,6 +11,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
+use crate::raster::compute::{self, ComputeRaster};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
@@ -40,6 +41,13 @@ pub enum CountMode {
     Drawn,
     /// One atomic per pixel (kept to measure the choice against).
     Pixels,
+    /// Rasterized and counted in a compute shader, by rank in the front-to-back order (grid
+    /// heightfields, see [`crate::raster::compute`]; the default for a finite patch of one).
+    /// Used where the facets are small on the image ([`crate::raster::compute::suits`]) and
+    /// the whole image is one tile that one storage binding holds; elsewhere, and where a
+    /// facet turns out too large for the shader, the direction is counted as drawn (or, where
+    /// that cannot be used either, by `Runs`).
+    Compute,
 }
 
 /// Per-facet pixel counts for one direction, with what produced them.
@@ -49,7 +57,8 @@ pub struct RasterCounts {
     pub counts: Vec<u32>,
     pub view: View,
     pub tiles: usize,
-    /// How the pixels were counted (`Drawn` falls back to `Runs` where it cannot be used).
+    /// How the pixels were counted (`Compute` falls back to `Drawn`, and `Drawn` to `Runs`,
+    /// where it cannot be used).
     pub mode: CountMode,
     /// Binning and rendering (CPU binning included).
     pub render_seconds: f64,
@@ -121,6 +130,10 @@ pub struct Rasterizer<'g> {
     count_mode: CountMode,
     /// The surface's front-to-back order, for counting as drawn.
     order: Option<GridOrder>,
+    /// The compute-shader rasterizer's positions and image (made on its first use), and the
+    /// most image pixels per facet at which it is used.
+    compute: Option<ComputeRaster>,
+    compute_limit: f64,
     view_group: wgpu::BindGroup,
     /// The counts, bound for fragments (counting as drawn).
     /// `None` when the counts exceed one storage binding (they are then bound in parts, and
@@ -260,6 +273,8 @@ impl<'g> Rasterizer<'g> {
             uniform,
             count_mode: CountMode::Runs,
             order: None,
+            compute: None,
+            compute_limit: compute::MAX_PIXELS_PER_FACET,
             view_group,
             drawn_group,
             targets: None,
@@ -271,15 +286,18 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
-    /// grid heightfield. A finite patch of one is then counted as drawn ([`CountMode::Drawn`]):
-    /// that measured 1.1–1.4× faster end to end than the ID image on lavapipe, while with a
-    /// window the measurements went both ways (README, "Raster").
+    /// grid heightfield (and its positions for the compute shader). A finite patch of one is
+    /// then counted by the compute shader where its facets are small on the image, else as
+    /// drawn ([`CountMode::Compute`], [`CountMode::Drawn`]): counting as drawn measured
+    /// 1.1–1.4× faster end to end than the ID image on lavapipe, the compute shader 1.3–2×
+    /// faster again on small facets, while with a window the measurements went both ways
+    /// (README, "Raster").
     pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
         let finite = matches!(boundary, Boundary::None);
         let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
         r.order = GridOrder::of(s);
         if r.order.is_some() && finite {
-            r.count_mode = CountMode::Drawn;
+            r.count_mode = CountMode::Compute;
         }
         Ok(r)
     }
@@ -288,13 +306,84 @@ impl<'g> Rasterizer<'g> {
     /// is the surface's own: with periodic copies drawn too, the first facet drawn over a pixel
     /// need not be the nearest.
     fn counts_drawn(&self, view: &View, want_ids: bool) -> bool {
-        self.count_mode == CountMode::Drawn
+        matches!(self.count_mode, CountMode::Drawn | CountMode::Compute)
             && !want_ids
             && view.shifts.len() == 1
             && self.order.is_some()
             && self.pipelines.count_drawn.is_some()
             && self.drawn_group.is_some()
             && self.count_parts() == 1
+    }
+
+    /// The tile a direction is drawn in by the compute shader, where it is (see
+    /// [`CountMode::Compute`]); `None` where it is not.
+    fn computed_tile(&self, view: &View, want_ids: bool) -> Option<Tile> {
+        // The image is a buffer here, not a texture: one tile as large as one binding holds.
+        let tile = Tile {
+            x0: 0,
+            y0: 0,
+            width: view.grid.width,
+            height: view.grid.height,
+        };
+        let pixels = tile.width as u64 * tile.height as u64;
+        (self.count_mode == CountMode::Compute
+            && !want_ids
+            && view.shifts.len() == 1
+            && self.order.is_some()
+            && self.count_parts() == 1
+            && ComputeRaster::fits(self.gpu, &tile)
+            && compute::suits(pixels, view.counted_front, self.compute_limit))
+        .then_some(tile)
+    }
+
+    /// One direction by the compute shader: the counts per facet, and the seconds spent
+    /// drawing and reading back; `None` when a facet was too large for the shader (then
+    /// nothing is counted and the direction must be drawn otherwise).
+    fn count_computed(
+        &mut self,
+        view: &View,
+        tile: &Tile,
+        omega: [f64; 3],
+    ) -> Result<Option<(Vec<u32>, f64, f64)>> {
+        let t0 = Instant::now();
+        let grid = self.order.expect("computed with an order");
+        let order = grid.along(omega);
+        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
+        enc.clear_buffer(&self.counts, 0, None);
+        self.gpu.queue.submit([enc.finish()]);
+        let (gpu, pipelines, n) = (self.gpu, self.pipelines, self.triangles.len());
+        if self.compute.is_none() {
+            self.compute = Some(ComputeRaster::new(gpu, self.positions, self.centre)?);
+        }
+        let ran = self.compute.as_mut().expect("made").run(
+            gpu,
+            pipelines,
+            (tile, view.matrix(tile)),
+            &grid.words(&order),
+            &self.counts,
+        )?;
+        if !ran {
+            return Ok(None);
+        }
+        let render_seconds = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let by_rank = self.read_all_counts()?;
+        if by_rank[0] != 0 {
+            return Ok(None);
+        }
+        use rayon::prelude::*;
+        let counts: Vec<u32> = (0..n)
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|f| {
+                if self.counted[f] {
+                    by_rank[order.rank(f) + 1]
+                } else {
+                    0
+                }
+            })
+            .collect();
+        Ok(Some((counts, render_seconds, t1.elapsed().as_secs_f64())))
     }
 
     /// The view for a direction (CPU only).
@@ -317,6 +406,12 @@ impl<'g> Rasterizer<'g> {
     /// Chooses how the pixels are counted (for measuring the choice).
     pub fn set_count_mode(&mut self, mode: CountMode) {
         self.count_mode = mode;
+    }
+
+    /// Uses the compute shader up to `pixels_per_facet` image pixels a front-facing facet
+    /// (default [`compute::MAX_PIXELS_PER_FACET`]); for tests and for measuring the choice.
+    pub fn set_compute_limit(&mut self, pixels_per_facet: f64) {
+        self.compute_limit = pixels_per_facet;
     }
 
     /// Binds the counts in parts of `ids` ids (rounded down to the offset alignment, capped by
@@ -467,6 +562,22 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
+        if let Some(tile) = self.computed_tile(&view, want_ids) {
+            if let Some((counts, render_seconds, readback_seconds)) =
+                self.count_computed(&view, &tile, omega)?
+            {
+                let c = RasterCounts {
+                    counts,
+                    view,
+                    tiles: 1,
+                    mode: CountMode::Compute,
+                    render_seconds,
+                    count_seconds: 0.0,
+                    readback_seconds,
+                };
+                return Ok((c, None));
+            }
+        }
         let drawn = self.counts_drawn(&view, want_ids);
         let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
         let t_bin = Instant::now();
@@ -739,8 +850,8 @@ impl<'g> Rasterizer<'g> {
             for group in groups {
                 pass.set_bind_group(0, group, &[]);
                 match self.count_mode {
-                    // Drawn falls back to runs where it cannot be used.
-                    CountMode::Drawn | CountMode::Runs => {
+                    // Compute and Drawn fall back to runs where they cannot be used.
+                    CountMode::Compute | CountMode::Drawn | CountMode::Runs => {
                         pass.set_pipeline(&self.pipelines.count_runs);
                         let chunks = tile.width.div_ceil(64);
                         pass.dispatch_workgroups(chunks.div_ceil(64), tile.height, 1);
@@ -758,6 +869,13 @@ impl<'g> Rasterizer<'g> {
 
     /// The per-facet counts (id 0, "nothing", dropped).
     fn read_counts(&self) -> Result<Vec<u32>> {
+        let mut all = self.read_all_counts()?;
+        all.remove(0);
+        Ok(all)
+    }
+
+    /// The whole counts buffer, entry 0 included.
+    fn read_all_counts(&self) -> Result<Vec<u32>> {
         let from = match &self.readback {
             Some(copy) => {
                 let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -768,7 +886,7 @@ impl<'g> Rasterizer<'g> {
             None => &self.counts,
         };
         read_mapped(self.gpu, from, |raw| {
-            bytemuck::cast_slice::<u8, u32>(raw)[1..].to_vec()
+            bytemuck::cast_slice::<u8, u32>(raw).to_vec()
         })
     }
 

@@ -6,3 +6,5 @@ pub const IDS: &str = include_str!("../../shaders/ids.wgsl");
 pub const COUNT: &str = include_str!("../../shaders/count.wgsl");
 /// Fragment, compiled after [`IDS`]: counting the pixels as they are drawn, front to back.
 pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");
+/// Compute: rasterizing a grid heightfield's small facets by rank, and counting by rank.
+pub const COMPUTE_RASTER: &str = include_str!("../../shaders/compute_raster.wgsl");

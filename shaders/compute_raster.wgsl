@@ -1,0 +1,178 @@
+// Rasterizing a grid heightfield in a compute shader, for small facets: one invocation per
+// facet, no vertex or index buffer, no fixed-function pipeline (src/raster/rasterizer.rs,
+// `CountMode::Compute`).
+//
+// The facets come in the front-to-back order of src/raster/order.rs, and the shader walks it
+// itself: the facet at rank k and its corners follow from the grid's layout (`Order`), as
+// `DirectionOrder::facet` and `GridOrder::corners` compute them. Where a facet hidden at a
+// pixel is always ranked after the one hiding it, the nearest facet at a pixel is the one of
+// lowest rank, so each pixel keeps the largest key `~rank` (0 = nothing drawn) by one
+// `atomicMax`, in whatever order the invocations run; no depth is needed.
+//
+// Coverage, in exact integer arithmetic: a corner's pixel position (f32, from the view's affine
+// map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does; a pixel belongs to a
+// facet when its centre lies strictly inside, or on an edge that is a top or a left one (the
+// top-left rule): two facets that share an edge never both take, nor both miss, a pixel
+// centre on it. Edge functions are evaluated relative to a corner, so with a box under 2^14
+// subpixels (64 pixels) on a side every product stays below 2^28 and every sum below 2^30;
+// a larger facet, or one so far off the image that its corners might not fit an i32 (they
+// are clamped), is not drawn but counted in `counts[0]`, and the direction is then drawn by
+// the fixed-function pipeline instead.
+//
+// `count_ranks` then adds up each row's runs of equal keys, one atomic per run, into
+// `counts[rank + 1]`.
+
+struct Params {
+    // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
+    row_x: vec4<f32>,
+    row_y: vec4<f32>,
+    // width, height (pixels), row stride of the keys (a multiple of 4), 0
+    size: vec4<u32>,
+}
+
+struct Order {
+    // cells along x, cells along y, facets per cell, walk flips (bit 0: x, bit 1: y)
+    grid: vec4<u32>,
+    // the cell's slots, first drawn first
+    within: vec4<u32>,
+    // per slot: its corners' codes (0–3 the cell's corners, 4 its centre)
+    pattern: array<vec4<u32>, 4>,
+}
+
+@group(0) @binding(0) var<uniform> prm: Params;
+@group(0) @binding(1) var<uniform> order: Order;
+@group(0) @binding(2) var<storage, read> positions: array<f32>;
+@group(0) @binding(3) var<storage, read_write> keys: array<atomic<u32>>;
+@group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
+
+// Mesh vertex of corner code c of cell (i, j) (`GridOrder::corners`).
+fn corner(i: u32, j: u32, c: u32) -> u32 {
+    let nx = order.grid.x + 1u;
+    if (c == 4u) {
+        return nx * (order.grid.y + 1u) + j * order.grid.x + i;
+    }
+    return (j + select(0u, 1u, c >= 2u)) * nx + i + select(0u, 1u, c == 1u || c == 2u);
+}
+
+// A mesh vertex on the pixel grid (x right, y down), in 1/256 pixel.
+fn snapped(v: u32) -> vec2<i32> {
+    let p = vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
+    let hw = f32(prm.size.x) * 0.5;
+    let hh = f32(prm.size.y) * 0.5;
+    let x = dot(prm.row_x, p) * hw + hw;
+    let y = hh - dot(prm.row_y, p) * hh;
+    return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
+}
+
+// 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it
+// turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
+fn owns(n: vec2<i32>) -> i32 {
+    return select(-1, 0, n.x > 0 || (n.x == 0 && n.y > 0));
+}
+
+// Invocation (x, y) draws the x-th facet of the y-th row of cells in the walk, whose rank is
+// y·(facets per row) + x, as `DirectionOrder::facet` numbers them: with 2 or 4 facets a cell,
+// the cell and slot are a shift and a mask away (integer division is slow on a CPU device).
+@compute @workgroup_size(64, 1, 1)
+fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let per_row = order.grid.x * order.grid.z;
+    if (gid.x >= per_row || gid.y >= order.grid.y) {
+        return;
+    }
+    let k = gid.y * per_row + gid.x;
+    var i = gid.x >> (order.grid.z >> 1u);
+    var j = gid.y;
+    if ((order.grid.w & 1u) != 0u) {
+        i = order.grid.x - 1u - i;
+    }
+    if ((order.grid.w & 2u) != 0u) {
+        j = order.grid.y - 1u - j;
+    }
+    let codes = order.pattern[order.within[gid.x & (order.grid.z - 1u)]];
+    let a = snapped(corner(i, j, codes.x));
+    var b = snapped(corner(i, j, codes.y));
+    var c = snapped(corner(i, j, codes.z));
+    let lo = min(a, min(b, c));
+    let hi = max(a, max(b, c));
+    let far = 1 << 28u;
+    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
+    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
+        atomicAdd(&counts[0], 1u);
+        return;
+    }
+    // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here. Others are
+    // culled; the front-facing are turned so that the inside is positive.
+    let ab = b - a;
+    let ac = c - a;
+    if (ab.x * ac.y - ab.y * ac.x >= 0) {
+        return;
+    }
+    let t = b;
+    b = c;
+    c = t;
+    // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the image.
+    let x0 = max((lo.x + 127) >> 8u, 0);
+    let y0 = max((lo.y + 127) >> 8u, 0);
+    let x1 = min((hi.x - 128) >> 8u, i32(prm.size.x) - 1);
+    let y1 = min((hi.y - 128) >> 8u, i32(prm.size.y) - 1);
+    let n0 = vec2<i32>(a.y - b.y, b.x - a.x);
+    let n1 = vec2<i32>(b.y - c.y, c.x - b.x);
+    let n2 = vec2<i32>(c.y - a.y, a.x - c.x);
+    let o0 = owns(n0);
+    let o1 = owns(n1);
+    let o2 = owns(n2);
+    let key = 0xffffffffu - k;
+    for (var y = y0; y <= y1; y = y + 1) {
+        let py = y * 256 + 128;
+        for (var x = x0; x <= x1; x = x + 1) {
+            let px = x * 256 + 128;
+            let e0 = n0.x * (px - a.x) + n0.y * (py - a.y) + o0;
+            let e1 = n1.x * (px - b.x) + n1.y * (py - b.y) + o1;
+            let e2 = n2.x * (px - c.x) + n2.y * (py - c.y) + o2;
+            if (e0 >= 0 && e1 >= 0 && e2 >= 0) {
+                atomicMax(&keys[u32(y) * prm.size.z + u32(x)], key);
+            }
+        }
+    }
+}
+
+// Quads of four keys per invocation of `count_ranks`, along one row.
+const CHUNK: u32 = 16u;
+
+@group(0) @binding(5) var<storage, read> drawn: array<vec4<u32>>;
+
+fn add(key: u32, n: u32) {
+    if (key != 0u) {
+        atomicAdd(&counts[0xffffffffu - key + 1u], n);
+    }
+}
+
+// Runs of equal keys along a row, read four at a time (the padding past the image's width
+// holds 0, nothing drawn).
+@compute @workgroup_size(64, 1, 1)
+fn count_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let quads = prm.size.z / 4u;
+    let y = gid.y;
+    let q0 = gid.x * CHUNK;
+    if (y >= prm.size.y || q0 >= quads) {
+        return;
+    }
+    let q1 = min(q0 + CHUNK, quads);
+    let row = y * quads;
+    var current = drawn[row + q0].x;
+    var run = 0u;
+    for (var q = q0; q < q1; q = q + 1u) {
+        let k = drawn[row + q];
+        for (var m = 0u; m < 4u; m = m + 1u) {
+            let key = k[m];
+            if (key == current) {
+                run = run + 1u;
+            } else {
+                add(current, run);
+                current = key;
+                run = 1u;
+            }
+        }
+    }
+    add(current, run);
+}

@@ -1,0 +1,194 @@
+//! Rasterizing a grid heightfield's small facets in a compute shader
+//! (`shaders/compute_raster.wgsl`): one invocation per facet walks the direction's
+//! front-to-back order ([`crate::raster::order`]) by itself and keeps, per pixel, the lowest
+//! rank that covers it; a second pass counts each row's runs by rank. No vertex or index
+//! buffer, no depth target, no CPU work per facet and direction.
+//!
+//! On lavapipe the fixed-function pipeline pays mostly per triangle, so this wins where the
+//! facets are small on the image (a few pixels each) and loses where they are large (a
+//! facet's pixels are one invocation's loop): see [`suits`] and the README ("Raster").
+
+use wgpu::util::DeviceExt;
+
+use crate::error::Result;
+use crate::raster::device::Gpu;
+use crate::raster::order::OrderWords;
+use crate::raster::pipelines::Pipelines;
+use crate::raster::view::Tile;
+
+/// The most image pixels per front-facing facet at which the compute shader is used by
+/// default: measured on lavapipe (README, "Raster"), it was faster than counting as drawn up
+/// to about 16 pixels a facet at 4096² (and 32 at 2048²), and 1.5× slower at 128.
+pub const MAX_PIXELS_PER_FACET: f64 = 16.0;
+
+/// Whether a direction with `pixels` image pixels and `front` front-facing facets is drawn
+/// by the compute shader, at most `limit` pixels a facet (see [`MAX_PIXELS_PER_FACET`]).
+pub fn suits(pixels: u64, front: usize, limit: f64) -> bool {
+    front > 0 && pixels as f64 <= limit * front as f64
+}
+
+/// The shader's per-direction uniform: the view's affine map to NDC x and y, and the image.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Params {
+    row_x: [f32; 4],
+    row_y: [f32; 4],
+    /// Width, height, the keys' row stride (a multiple of 4), 0.
+    size: [u32; 4],
+}
+
+/// A grid heightfield's positions on the GPU (one f32 xyz per mesh vertex, relative to the
+/// mesh centre: the same values as the vertex buffer's), and the per-pixel keys.
+pub struct ComputeRaster {
+    positions: wgpu::Buffer,
+    keys: Option<(wgpu::Buffer, u64)>,
+}
+
+impl ComputeRaster {
+    /// Uploads the positions once per surface, refusing first what the machine cannot hold.
+    pub fn new(gpu: &Gpu, positions: &[[f64; 3]], centre: [f64; 3]) -> Result<ComputeRaster> {
+        use rayon::prelude::*;
+        // The f32 copy on the host, and the buffer.
+        crate::memory::ensure_fits(
+            "the compute raster's positions",
+            positions.len() as u64 * 24,
+        )?;
+        let flat: Vec<f32> = positions
+            .par_iter()
+            .with_min_len(4096)
+            .flat_map_iter(|p| (0..3).map(move |k| (p[k] - centre[k]) as f32))
+            .collect();
+        let positions = gpu
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("grid positions"),
+                contents: bytemuck::cast_slice(&flat),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        Ok(ComputeRaster {
+            positions,
+            keys: None,
+        })
+    }
+
+    /// Whether the keys of a tile fit one storage binding (rows padded to 4 keys).
+    pub fn fits(gpu: &Gpu, tile: &Tile) -> bool {
+        tile.width.next_multiple_of(4) as u64 * tile.height as u64 * 4
+            <= gpu.limits.max_storage_buffer_binding_size
+    }
+
+    /// Rasterizes and counts the image (one tile): `counts[k + 1]` gets the pixels of the
+    /// facet of rank k, `counts[0]` the facets too large to draw here (then the counts are
+    /// incomplete and the direction must be drawn otherwise). `counts` must be cleared.
+    /// `false`, with nothing done, for a grid whose rows the dispatch cannot span.
+    pub fn run(
+        &mut self,
+        gpu: &Gpu,
+        pipelines: &Pipelines,
+        (tile, matrix): (&Tile, [[f32; 4]; 3]),
+        order: &OrderWords,
+        counts: &wgpu::Buffer,
+    ) -> Result<bool> {
+        // One invocation per facet of a row of cells, one row of workgroups per row of cells.
+        let groups = [
+            (order.grid[0] as u64 * order.grid[2] as u64).div_ceil(64),
+            order.grid[1] as u64,
+        ];
+        let max = gpu.limits.max_compute_workgroups_per_dimension as u64;
+        if groups.iter().any(|&g| g > max) {
+            return Ok(false);
+        }
+        let stride = tile.width.next_multiple_of(4);
+        let pixels = stride as u64 * tile.height as u64;
+        let keys = keys_of(&mut self.keys, gpu, pixels)?;
+        let device = &gpu.device;
+        let init = |label, contents: &[u8]| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage: wgpu::BufferUsages::UNIFORM,
+            })
+        };
+        let params = init(
+            "compute raster view",
+            bytemuck::bytes_of(&Params {
+                row_x: matrix[0],
+                row_y: matrix[1],
+                size: [tile.width, tile.height, stride, 0],
+            }),
+        );
+        let order = init("compute raster order", bytemuck::bytes_of(order));
+        let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("raster ranks"),
+            layout: &pipelines.raster_ranks_layout,
+            entries: &[
+                entry(0, &params),
+                entry(1, &order),
+                entry(2, &self.positions),
+                entry(3, keys),
+                entry(4, counts),
+            ],
+        });
+        let count = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("count ranks"),
+            layout: &pipelines.count_ranks_layout,
+            entries: &[entry(0, &params), entry(4, counts), entry(5, keys)],
+        });
+        let mut enc = device.create_command_encoder(&Default::default());
+        enc.clear_buffer(keys, 0, Some(pixels * 4));
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipelines.raster_ranks);
+            pass.set_bind_group(0, &raster, &[]);
+            pass.dispatch_workgroups(groups[0] as u32, groups[1] as u32, 1);
+            pass.set_pipeline(&pipelines.count_ranks);
+            pass.set_bind_group(0, &count, &[]);
+            pass.dispatch_workgroups((stride / 4).div_ceil(16 * 64), tile.height, 1);
+        }
+        gpu.queue.submit([enc.finish()]);
+        gpu.wait()?;
+        Ok(true)
+    }
+}
+
+/// The keys of a tile of `pixels`, reused while large enough.
+fn keys_of<'k>(
+    slot: &'k mut Option<(wgpu::Buffer, u64)>,
+    gpu: &Gpu,
+    pixels: u64,
+) -> Result<&'k wgpu::Buffer> {
+    let bytes = pixels * 4;
+    if slot.as_ref().is_none_or(|(_, cap)| *cap < bytes) {
+        *slot = None;
+        crate::memory::ensure_fits("the compute raster's image", bytes)?;
+        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("compute raster keys"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        *slot = Some((buf, bytes));
+    }
+    Ok(&slot.as_ref().expect("allocated").0)
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_facets_suit_and_large_ones_do_not() {
+        let m = MAX_PIXELS_PER_FACET;
+        assert!(suits(16_777_216, 2_097_152, m));
+        assert!(!suits(16_777_216, 32_768, m));
+        assert!(suits(16_777_216, 32_768, f64::INFINITY));
+        assert!(!suits(100, 0, f64::INFINITY));
+    }
+}

@@ -1,0 +1,228 @@
+//! The compute-shader rasterizer of grid heightfields (`CountMode::Compute`): against a CPU
+//! mirror of its rule, against the exact oracle within the proven C/R bound, and its fallback
+//! where a facet is too large for it. These tests need a Vulkan driver.
+
+mod common;
+
+use common::gpu;
+use facetvis::direction::Direction;
+use facetvis::raster::order::GridOrder;
+use facetvis::raster::view::View;
+use facetvis::raster::{CountMode, Rasterizer};
+use facetvis::surface::height_grid::{HeightGrid, Split};
+use facetvis::surface::spec::{load, LoadOptions};
+use facetvis::surface::Surface;
+use facetvis_oracle::{bounds_centre, visible_areas, Boundary};
+
+/// Rough enough that facets hide each other at the angles below; anisotropic spacing.
+fn rough(split: Split) -> Surface {
+    let z: Vec<f64> = (0..24 * 19)
+        .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
+        .collect();
+    HeightGrid::new("grid", 24, 19, 1.0, 0.6, z)
+        .unwrap()
+        .mesh("grid", split)
+        .unwrap()
+}
+
+const DIRECTIONS: [(f64, f64); 6] = [
+    (60.0, 0.0),
+    (75.0, 35.0),
+    (80.0, 90.0),
+    (70.0, 160.0),
+    (85.0, 250.0),
+    (50.0, 300.0),
+];
+
+/// A position on the pixel grid (x right, y down) in 1/256 pixel, in f32 as the shader takes it.
+fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
+    let row = |r: [f32; 4]| r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
+    let (hw, hh) = (w as f32 * 0.5, h as f32 * 0.5);
+    let x = row(m[0]) * hw + hw;
+    let y = hh - row(m[1]) * hh;
+    [
+        (x * 256.0).round_ties_even() as i64,
+        (y * 256.0).round_ties_even() as i64,
+    ]
+}
+
+/// The rule, written again on the CPU with no shortcut: every front-facing facet (clockwise
+/// with y down) takes the pixel centres strictly inside it and those on its top and left edges;
+/// a pixel belongs to the facet drawn first, in the surface's front-to-back order, among those
+/// that take it. Per facet, its pixels.
+fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
+    let (w, h) = (view.grid.width, view.grid.height);
+    let tile = facetvis::raster::view::Tile {
+        x0: 0,
+        y0: 0,
+        width: w,
+        height: h,
+    };
+    let m = view.matrix(&tile);
+    let c = bounds_centre(&s.positions);
+    let order = GridOrder::of(s).unwrap().along(omega);
+    let mut owner = vec![usize::MAX; w as usize * h as usize];
+    let orient = |a: [i64; 2], b: [i64; 2], p: [i64; 2]| {
+        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+    };
+    for k in 0..s.triangles.len() {
+        let f = order.facet(k);
+        let q = s.triangles[f].map(|v| {
+            let p = s.positions[v as usize];
+            snapped(
+                &m,
+                (w, h),
+                [
+                    (p[0] - c[0]) as f32,
+                    (p[1] - c[1]) as f32,
+                    (p[2] - c[2]) as f32,
+                ],
+            )
+        });
+        // Front-facing: clockwise with y down; taken as counter-clockwise (inside positive).
+        if orient(q[0], q[1], q[2]) >= 0 {
+            continue;
+        }
+        let t = [q[0], q[2], q[1]];
+        // A top edge is horizontal with the inside below it (y down); a left edge has the
+        // inside to its right.
+        let owns = |a: [i64; 2], b: [i64; 2]| {
+            let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
+            nx > 0 || (nx == 0 && ny > 0)
+        };
+        for y in 0..h as i64 {
+            for x in 0..w as i64 {
+                let p = [x * 256 + 128, y * 256 + 128];
+                let inside = (0..3).all(|e| {
+                    let (a, b) = (t[e], t[(e + 1) % 3]);
+                    let d = orient(a, b, p);
+                    d > 0 || (d == 0 && owns(a, b))
+                });
+                let at = (y * w as i64 + x) as usize;
+                if inside && owner[at] == usize::MAX {
+                    owner[at] = f;
+                }
+            }
+        }
+    }
+    let mut counts = vec![0u32; s.triangles.len()];
+    for &f in owner.iter().filter(|&&f| f != usize::MAX) {
+        counts[f] += 1;
+    }
+    counts
+}
+
+/// The GPU's counts are the mirror's, pixel for pixel summed per facet, for every split and a
+/// direction in every quadrant; and they are the compute shader's, not a fallback's.
+#[test]
+fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
+    let mut hidden = 0;
+    for split in [Split::Anti, Split::Main, Split::Centre] {
+        let s = rough(split);
+        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+        r.set_compute_limit(f64::INFINITY);
+        for (t, p) in DIRECTIONS {
+            let omega = Direction::new(t, p).unwrap().omega();
+            let c = r.count(omega, 160).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
+            let want = mirror(&s, &c.view, omega);
+            assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}");
+            let g1 = c.visible_area() / c.view.projected_area;
+            if g1 < 0.995 {
+                hidden += 1;
+            }
+        }
+    }
+    // Facets hide each other in most of them, so a wrong order would show.
+    assert!(hidden >= 12, "only {hidden} directions hide anything");
+    // Seen from above, a flat grid of 5-pixel cells puts its corners on pixel corners and its
+    // diagonals through pixel centres: the top-left rule decides those, and every pixel
+    // belongs to exactly one facet.
+    let flat = load(Some("flat:n=4"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &flat, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    for phi in [0.0, 90.0, 180.0, 270.0] {
+        let omega = Direction::new(0.0, phi).unwrap().omega();
+        let c = r.count(omega, 20).unwrap();
+        assert_eq!(c.mode, CountMode::Compute);
+        assert_eq!((c.view.grid.width, c.view.grid.height), (20, 20));
+        assert_eq!(c.counts, mirror(&flat, &c.view, omega), "φ {phi}");
+        assert_eq!(c.counts.iter().sum::<u32>(), 400, "φ {phi}");
+    }
+}
+
+/// |G1 compute − G1 exact| within the raster's proven bound (see tests/raster.rs,
+/// `assert_converges`): p·Σℓ + 2p²·Σe over the projected area, with the pixel widened by the
+/// f32 positions' shift and by the 1/256-pixel snapping of each corner (√2/512 of a pixel).
+#[test]
+fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
+    let s = load(
+        Some("gaussian:n=128,alpha=0.5,corr=0.1,seed=2"),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let (lo, hi) = s.bounds();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
+    for (t, p) in [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0), (85.0, 200.0)] {
+        let dir = Direction::new(t, p).unwrap();
+        let exact =
+            visible_areas(&s.positions, &s.triangles, dir.omega(), &Boundary::None).unwrap();
+        let g_exact = exact.g1().unwrap();
+        let l: f64 = exact.visible_boundary.iter().sum();
+        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
+        let mut errors = vec![];
+        for res in [128u32, 256, 512, 1024, 2048] {
+            let c = r.count(dir.omega(), res).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
+            let proj = c.view.projected_area;
+            let g = c.visible_area() / proj;
+            let px = c.view.grid.pixel * (1.0 + 2f64.sqrt() / 512.0)
+                + 4.0 * extent / (1u64 << 24) as f64;
+            let bound = (px * l + 2.0 * px * px * e) / proj;
+            let err = (g - g_exact).abs();
+            assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
+            errors.push(err);
+        }
+        assert!(
+            errors[4] < errors[0] || errors[0] < 1e-9,
+            "θ {t}: errors {errors:?}"
+        );
+    }
+}
+
+/// A facet larger than the shader draws (64 pixels on a side) sends the direction to the
+/// fixed-function pipeline, counted as drawn, with the same counts that mode gives.
+#[test]
+fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
+    let s = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    let omega = Direction::new(40.0, 20.0).unwrap().omega();
+    r.set_compute_limit(f64::INFINITY);
+    let computed = r.count(omega, 2048).unwrap();
+    assert_eq!(computed.mode, CountMode::Drawn);
+    r.set_count_mode(CountMode::Drawn);
+    let drawn = r.count(omega, 2048).unwrap();
+    assert_eq!(computed.counts, drawn.counts);
+    // At a resolution where every facet is small enough, the shader draws it.
+    r.set_count_mode(CountMode::Compute);
+    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
+}
+
+/// By default the compute shader is used only where facets are small on the image.
+#[test]
+fn the_compute_shader_is_chosen_for_small_facets_only() {
+    let s = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    let omega = Direction::new(60.0, 20.0).unwrap().omega();
+    // 8192 facets: 16 pixels a facet at about 362², far more at 2048².
+    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
+    assert_eq!(r.count(omega, 2048).unwrap().mode, CountMode::Drawn);
+    // Periodic copies are not in the order: not computed.
+    let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+    r.set_count_mode(CountMode::Compute);
+    r.set_compute_limit(f64::INFINITY);
+    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Runs);
+}
