@@ -1,8 +1,10 @@
 //! The raster approximator per direction on lavapipe: render (binning + ID pass), count and
 //! readback times, and Mpix/s, for 131 k and 2 M facets at 1024², 4096², 16384².
 //! `cargo bench --bench raster` prints a phase table (medians of 3), the counting choices
-//! (runs against one atomic per pixel; the ID image against counting as drawn), then divan's
-//! end-to-end figures with pixels as items.
+//! (runs against one atomic per pixel; the ID image against counting as drawn; counting as
+//! drawn against the compute shader), then divan's end-to-end figures with pixels as items:
+//! for any mesh (`end_to_end`, the ID image) and for a grid heightfield as `masking` draws a
+//! finite patch of one (`grid_end_to_end`).
 
 use divan::counter::ItemsCount;
 use divan::Bencher;
@@ -157,6 +159,43 @@ fn main() {
             }
         }
     }
+    // The compute shader (grid heightfields, by rank) against counting as drawn: end-to-end
+    // time per direction, the two alternating, medians of 5, with the pixels per front-facing
+    // facet that `compute::suits` decides by.
+    println!(
+        "{:>9} {:>7} {:>9} {:>12} {:>12}",
+        "facets", "R", "px/facet", "as drawn ms", "compute ms"
+    );
+    for n in [256, 1024] {
+        let s = surface(n);
+        let mut r = Rasterizer::of_surface(gpu(), s, Boundary::None).unwrap();
+        r.set_compute_limit(f64::INFINITY);
+        for res in [1024u32, 2048, 4096] {
+            let (mut drawn, mut computed, mut per) = (vec![], vec![], 0.0);
+            for _ in 0..5 {
+                for (mode, out) in [
+                    (CountMode::Drawn, &mut drawn),
+                    (CountMode::Compute, &mut computed),
+                ] {
+                    r.set_count_mode(mode);
+                    let t = std::time::Instant::now();
+                    let c = r.count(omega, res).unwrap();
+                    assert_eq!(c.mode, mode);
+                    out.push(t.elapsed().as_secs_f64());
+                    let g = c.view.grid;
+                    per = g.width as f64 * g.height as f64 / c.view.counted_front as f64;
+                }
+            }
+            println!(
+                "{:>9} {:>7} {:>9.1} {:>12.1} {:>12.1}",
+                s.facet_count(),
+                res,
+                per,
+                median(drawn) * 1e3,
+                median(computed) * 1e3
+            );
+        }
+    }
     divan::main();
 }
 
@@ -165,6 +204,17 @@ fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
     let s = surface(N);
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
     let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let px = r.view(omega, res).unwrap().grid;
+    bencher
+        .counter(ItemsCount::new(px.width as usize * px.height as usize))
+        .bench_local(|| r.count(omega, res).unwrap());
+}
+
+#[divan::bench(args = [1024, 4096], consts = [256, 1024], sample_count = 3, sample_size = 1)]
+fn grid_end_to_end<const N: usize>(bencher: Bencher, res: u32) {
+    let s = surface(N);
+    let omega = Direction::new(45.0, 30.0).unwrap().omega();
+    let mut r = Rasterizer::of_surface(gpu(), s, Boundary::None).unwrap();
     let px = r.view(omega, res).unwrap().grid;
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))
