@@ -20,7 +20,9 @@
 // the fixed-function pipeline instead.
 //
 // `count_ranks` then adds up each row's runs of equal keys, one atomic per run, into
-// `counts[rank + 1]`.
+// `counts[rank + 1]`; counts larger than one binding are bound in parts, one pass over the
+// image each, each counting only the ranks of its part (the raster pass binds the first,
+// for `counts[0]`).
 
 struct Params {
     // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
@@ -28,6 +30,9 @@ struct Params {
     row_y: vec4<f32>,
     // width, height (pixels), row stride of the keys (a multiple of 4), 0
     size: vec4<u32>,
+    // The part of the counts bound (a mesh's counts may exceed one binding): its first id and
+    // its length.
+    part: vec4<u32>,
 }
 
 struct Order {
@@ -41,22 +46,31 @@ struct Order {
 
 @group(0) @binding(0) var<uniform> prm: Params;
 @group(0) @binding(1) var<uniform> order: Order;
-@group(0) @binding(2) var<storage, read> positions: array<f32>;
+// Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
+// split) per column and row of cells their centres' x and y: all relative to the mesh centre,
+// as f32 (src/raster/compute.rs, `Grid`).
+@group(0) @binding(2) var<storage, read> heights: array<f32>;
+@group(0) @binding(6) var<storage, read> axes: array<f32>;
 @group(0) @binding(3) var<storage, read_write> keys: array<atomic<u32>>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 
-// Mesh vertex of corner code c of cell (i, j) (`GridOrder::corners`).
-fn corner(i: u32, j: u32, c: u32) -> u32 {
+// The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
+fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
     let nx = order.grid.x + 1u;
+    let ny = order.grid.y + 1u;
     if (c == 4u) {
-        return nx * (order.grid.y + 1u) + j * order.grid.x + i;
+        let v = nx * ny + j * order.grid.x + i;
+        let x = axes[nx + ny + i];
+        let y = axes[nx + ny + order.grid.x + j];
+        return vec4<f32>(x, y, heights[v], 1.0);
     }
-    return (j + select(0u, 1u, c >= 2u)) * nx + i + select(0u, 1u, c == 1u || c == 2u);
+    let ii = i + select(0u, 1u, c == 1u || c == 2u);
+    let jj = j + select(0u, 1u, c >= 2u);
+    return vec4<f32>(axes[ii], axes[nx + jj], heights[jj * nx + ii], 1.0);
 }
 
-// A mesh vertex on the pixel grid (x right, y down), in 1/256 pixel.
-fn snapped(v: u32) -> vec2<i32> {
-    let p = vec4<f32>(positions[3u * v], positions[3u * v + 1u], positions[3u * v + 2u], 1.0);
+// A position on the pixel grid (x right, y down), in 1/256 pixel.
+fn snapped(p: vec4<f32>) -> vec2<i32> {
     let hw = f32(prm.size.x) * 0.5;
     let hh = f32(prm.size.y) * 0.5;
     let x = dot(prm.row_x, p) * hw + hw;
@@ -142,8 +156,9 @@ const CHUNK: u32 = 16u;
 @group(0) @binding(5) var<storage, read> drawn: array<vec4<u32>>;
 
 fn add(key: u32, n: u32) {
-    if (key != 0u) {
-        atomicAdd(&counts[0xffffffffu - key + 1u], n);
+    let id = 0xffffffffu - key + 1u;
+    if (key != 0u && id >= prm.part.x && id - prm.part.x < prm.part.y) {
+        atomicAdd(&counts[id - prm.part.x], n);
     }
 }
 

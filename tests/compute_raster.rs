@@ -113,7 +113,8 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
 }
 
 /// The GPU's counts are the mirror's, pixel for pixel summed per facet, for every split and a
-/// direction in every quadrant; and they are the compute shader's, not a fallback's.
+/// direction in every quadrant, with the counts in one binding or in many; and they are the
+/// compute shader's, not a fallback's.
 #[test]
 fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     let mut hidden = 0;
@@ -127,6 +128,13 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
             assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
             let want = mirror(&s, &c.view, omega);
             assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}");
+            // Counts bound in parts of 64 ids, as a mesh beyond one binding has them.
+            r.set_count_span(64);
+            assert!(r.count_parts() > 10);
+            let parts = r.count(omega, 160).unwrap();
+            assert_eq!(parts.mode, CountMode::Compute);
+            assert_eq!(parts.counts, want, "{split:?} θ {t} φ {p}, in parts");
+            r.set_count_span(u64::MAX);
             let g1 = c.visible_area() / c.view.projected_area;
             if g1 < 0.995 {
                 hidden += 1;
@@ -193,7 +201,8 @@ fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
 }
 
 /// A facet larger than the shader draws (64 pixels on a side) sends the direction to the
-/// fixed-function pipeline, counted as drawn, with the same counts that mode gives.
+/// fixed-function pipeline, counted as drawn, with the same counts that mode gives; so does
+/// a surface whose vertices are not on its grid's axes.
 #[test]
 fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let s = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
@@ -208,6 +217,16 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     // At a resolution where every facet is small enough, the shader draws it.
     r.set_count_mode(CountMode::Compute);
     assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
+    // A grid heightfield with one vertex off its column's x: the shader, which takes a
+    // column's x for all its vertices, would draw another surface, so it is not used.
+    let mut moved = s.clone();
+    moved.positions[10][0] += 1e-3;
+    let mut r = Rasterizer::of_surface(gpu(), &moved, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let c = r.count(omega, 256).unwrap();
+    assert_eq!(c.mode, CountMode::Drawn);
+    r.set_count_mode(CountMode::Drawn);
+    assert_eq!(c.counts, r.count(omega, 256).unwrap().counts);
 }
 
 /// By default the compute shader is used only where facets are small on the image.

@@ -12,7 +12,7 @@ use wgpu::util::DeviceExt;
 
 use crate::error::Result;
 use crate::raster::device::Gpu;
-use crate::raster::order::OrderWords;
+use crate::raster::order::{GridOrder, OrderWords};
 use crate::raster::pipelines::Pipelines;
 use crate::raster::view::Tile;
 
@@ -35,40 +35,92 @@ struct Params {
     row_y: [f32; 4],
     /// Width, height, the keys' row stride (a multiple of 4), 0.
     size: [u32; 4],
+    /// The part of the counts bound: first id, length, 0, 0.
+    part: [u32; 4],
 }
 
-/// A grid heightfield's positions on the GPU (one f32 xyz per mesh vertex, relative to the
-/// mesh centre: the same values as the vertex buffer's), and the per-pixel keys.
+/// A grid heightfield's positions on the GPU, and the per-pixel keys. Positions are relative
+/// to the mesh centre in f32, the same values as the vertex buffer's, but held as a grid's:
+/// a height per vertex, an x per column and a y per row (and, with cell centres, an x and a y
+/// per column and row of cells), 4 bytes a vertex where xyz took 12, so that one storage
+/// binding holds 33.5 M vertices.
 pub struct ComputeRaster {
-    positions: wgpu::Buffer,
+    heights: wgpu::Buffer,
+    axes: wgpu::Buffer,
     keys: Option<(wgpu::Buffer, u64)>,
 }
 
+/// The f32 coordinate k of vertex v relative to the centre, as the vertex buffer holds it.
+fn relative(positions: &[[f64; 3]], centre: [f64; 3], v: usize, k: usize) -> f32 {
+    (positions[v][k] - centre[k]) as f32
+}
+
+/// The x of each of `n` columns and the y of each row of a `n × m` block of vertices from
+/// `first` on (row by row), when every vertex of the block has its column's x and its row's
+/// y (as f32); `None` otherwise.
+fn axes_of(
+    positions: &[[f64; 3]],
+    centre: [f64; 3],
+    first: usize,
+    [n, m]: [usize; 2],
+) -> Option<(Vec<f32>, Vec<f32>)> {
+    use rayon::prelude::*;
+    let at = |v, k| relative(positions, centre, v, k);
+    let xs: Vec<f32> = (0..n).map(|i| at(first + i, 0)).collect();
+    let ys: Vec<f32> = (0..m).map(|j| at(first + j * n, 1)).collect();
+    let on_axes = (0..n * m).into_par_iter().with_min_len(4096).all(|v| {
+        at(first + v, 0).to_bits() == xs[v % n].to_bits()
+            && at(first + v, 1).to_bits() == ys[v / n].to_bits()
+    });
+    on_axes.then_some((xs, ys))
+}
+
 impl ComputeRaster {
-    /// Uploads the positions once per surface, refusing first what the machine cannot hold.
-    pub fn new(gpu: &Gpu, positions: &[[f64; 3]], centre: [f64; 3]) -> Result<ComputeRaster> {
+    /// Uploads the positions of a grid heightfield laid out as `grid`, once per surface,
+    /// refusing first what the machine cannot hold. `None` where its vertices do not lie on
+    /// its grid's axes, or its heights exceed one storage binding: then the surface is never
+    /// drawn by the compute shader.
+    pub fn new(
+        gpu: &Gpu,
+        positions: &[[f64; 3]],
+        centre: [f64; 3],
+        grid: &GridOrder,
+    ) -> Result<Option<ComputeRaster>> {
         use rayon::prelude::*;
-        // The f32 copy on the host, and the buffer.
-        crate::memory::ensure_fits(
-            "the compute raster's positions",
-            positions.len() as u64 * 24,
-        )?;
-        let flat: Vec<f32> = positions
-            .par_iter()
+        let bytes = positions.len() as u64 * 4;
+        if bytes > gpu.limits.max_storage_buffer_binding_size {
+            return Ok(None);
+        }
+        crate::memory::ensure_fits("the compute raster's heights", bytes)?;
+        let [cx, cy] = grid.cells();
+        let Some((mut axes, ys)) = axes_of(positions, centre, 0, [cx + 1, cy + 1]) else {
+            return Ok(None);
+        };
+        axes.extend(ys);
+        if grid.centres() {
+            let Some((xc, yc)) = axes_of(positions, centre, (cx + 1) * (cy + 1), [cx, cy]) else {
+                return Ok(None);
+            };
+            axes.extend(xc.into_iter().chain(yc));
+        }
+        let heights: Vec<f32> = (0..positions.len())
+            .into_par_iter()
             .with_min_len(4096)
-            .flat_map_iter(|p| (0..3).map(move |k| (p[k] - centre[k]) as f32))
+            .map(|v| relative(positions, centre, v, 2))
             .collect();
-        let positions = gpu
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("grid positions"),
-                contents: bytemuck::cast_slice(&flat),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-        Ok(ComputeRaster {
-            positions,
+        let init = |label, contents: &[u8]| {
+            gpu.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents,
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+        };
+        Ok(Some(ComputeRaster {
+            heights: init("grid heights", bytemuck::cast_slice(&heights)),
+            axes: init("grid axes", bytemuck::cast_slice(&axes)),
             keys: None,
-        })
+        }))
     }
 
     /// Whether the keys of a tile fit one storage binding (rows padded to 4 keys).
@@ -79,15 +131,16 @@ impl ComputeRaster {
 
     /// Rasterizes and counts the image (one tile): `counts[k + 1]` gets the pixels of the
     /// facet of rank k, `counts[0]` the facets too large to draw here (then the counts are
-    /// incomplete and the direction must be drawn otherwise). `counts` must be cleared.
-    /// `false`, with nothing done, for a grid whose rows the dispatch cannot span.
+    /// incomplete and the direction must be drawn otherwise). `counts` (`ids` entries, bound
+    /// in parts of `span`, a multiple of the offset alignment) must be cleared. `false`, with
+    /// nothing done, for a grid whose rows the dispatch cannot span.
     pub fn run(
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
         (tile, matrix): (&Tile, [[f32; 4]; 3]),
         order: &OrderWords,
-        counts: &wgpu::Buffer,
+        (counts, ids, span): (&wgpu::Buffer, u64, u64),
     ) -> Result<bool> {
         // One invocation per facet of a row of cells, one row of workgroups per row of cells.
         let groups = [
@@ -109,31 +162,60 @@ impl ComputeRaster {
                 usage: wgpu::BufferUsages::UNIFORM,
             })
         };
-        let params = init(
-            "compute raster view",
-            bytemuck::bytes_of(&Params {
-                row_x: matrix[0],
-                row_y: matrix[1],
-                size: [tile.width, tile.height, stride, 0],
-            }),
-        );
+        // Per part of the counts: its uniform and its slice.
+        let parts: Vec<(wgpu::Buffer, wgpu::BufferBinding)> = (0..ids.div_ceil(span))
+            .map(|k| {
+                let (base, len) = (k * span, span.min(ids - k * span));
+                let params = init(
+                    "compute raster view",
+                    bytemuck::bytes_of(&Params {
+                        row_x: matrix[0],
+                        row_y: matrix[1],
+                        size: [tile.width, tile.height, stride, 0],
+                        part: [base as u32, len as u32, 0, 0],
+                    }),
+                );
+                let slice = wgpu::BufferBinding {
+                    buffer: counts,
+                    offset: base * 4,
+                    size: std::num::NonZeroU64::new(len * 4),
+                };
+                (params, slice)
+            })
+            .collect();
         let order = init("compute raster order", bytemuck::bytes_of(order));
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),
             layout: &pipelines.raster_ranks_layout,
             entries: &[
-                entry(0, &params),
+                entry(0, &parts[0].0),
                 entry(1, &order),
-                entry(2, &self.positions),
+                entry(2, &self.heights),
                 entry(3, keys),
-                entry(4, counts),
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Buffer(parts[0].1.clone()),
+                },
+                entry(6, &self.axes),
             ],
         });
-        let count = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("count ranks"),
-            layout: &pipelines.count_ranks_layout,
-            entries: &[entry(0, &params), entry(4, counts), entry(5, keys)],
-        });
+        let counting: Vec<wgpu::BindGroup> = parts
+            .iter()
+            .map(|(params, slice)| {
+                device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("count ranks"),
+                    layout: &pipelines.count_ranks_layout,
+                    entries: &[
+                        entry(0, params),
+                        wgpu::BindGroupEntry {
+                            binding: 4,
+                            resource: wgpu::BindingResource::Buffer(slice.clone()),
+                        },
+                        entry(5, keys),
+                    ],
+                })
+            })
+            .collect();
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(keys, 0, Some(pixels * 4));
         {
@@ -142,8 +224,10 @@ impl ComputeRaster {
             pass.set_bind_group(0, &raster, &[]);
             pass.dispatch_workgroups(groups[0] as u32, groups[1] as u32, 1);
             pass.set_pipeline(&pipelines.count_ranks);
-            pass.set_bind_group(0, &count, &[]);
-            pass.dispatch_workgroups((stride / 4).div_ceil(16 * 64), tile.height, 1);
+            for group in &counting {
+                pass.set_bind_group(0, group, &[]);
+                pass.dispatch_workgroups((stride / 4).div_ceil(16 * 64), tile.height, 1);
+            }
         }
         gpu.queue.submit([enc.finish()]);
         gpu.wait()?;

@@ -57,6 +57,16 @@ impl GridOrder {
         laid_out.then_some(o)
     }
 
+    /// Cells along x and y.
+    pub fn cells(&self) -> [usize; 2] {
+        self.cells
+    }
+
+    /// Whether each cell has a centre vertex (the `centre` split), numbered after the grid's.
+    pub fn centres(&self) -> bool {
+        self.slots() == 4
+    }
+
     fn cell_count(&self) -> usize {
         self.cells[0] * self.cells[1]
     }

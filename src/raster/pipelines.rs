@@ -47,7 +47,8 @@ pub struct Pipelines {
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
     pub count_layout: wgpu::BindGroupLayout,
     /// The compute-shader rasterizer of grid heightfields ([`crate::raster::compute`]): its
-    /// raster pass (bindings 0–4: view, order, positions, keys, counts) and its counting pass
+    /// raster pass (bindings 0–4 and 6: view, order, heights, keys, counts, axes) and its
+    /// counting pass
     /// (bindings 0, 4, 5: view, counts, keys read).
     pub raster_ranks: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
@@ -118,6 +119,7 @@ impl Pipelines {
                 storage_read(2),
                 storage(3, c),
                 storage(4, c),
+                storage_read(6),
             ],
         );
         let count_ranks_layout = layout(

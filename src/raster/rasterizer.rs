@@ -130,9 +130,10 @@ pub struct Rasterizer<'g> {
     count_mode: CountMode,
     /// The surface's front-to-back order, for counting as drawn.
     order: Option<GridOrder>,
-    /// The compute-shader rasterizer's positions and image (made on its first use), and the
-    /// most image pixels per facet at which it is used.
-    compute: Option<ComputeRaster>,
+    /// The compute-shader rasterizer's positions and image, made on its first use (`Some(None)`:
+    /// the surface cannot be drawn by it, see [`ComputeRaster::new`]), and the most image
+    /// pixels per facet at which it is used.
+    compute: Option<Option<ComputeRaster>>,
     compute_limit: f64,
     view_group: wgpu::BindGroup,
     /// The counts, bound for fragments (counting as drawn).
@@ -330,7 +331,6 @@ impl<'g> Rasterizer<'g> {
             && !want_ids
             && view.shifts.len() == 1
             && self.order.is_some()
-            && self.count_parts() == 1
             && ComputeRaster::fits(self.gpu, &tile)
             && compute::suits(pixels, view.counted_front, self.compute_limit))
         .then_some(tile)
@@ -353,14 +353,17 @@ impl<'g> Rasterizer<'g> {
         self.gpu.queue.submit([enc.finish()]);
         let (gpu, pipelines, n) = (self.gpu, self.pipelines, self.triangles.len());
         if self.compute.is_none() {
-            self.compute = Some(ComputeRaster::new(gpu, self.positions, self.centre)?);
+            self.compute = Some(ComputeRaster::new(gpu, self.positions, self.centre, &grid)?);
         }
-        let ran = self.compute.as_mut().expect("made").run(
+        let Some(Some(raster)) = self.compute.as_mut() else {
+            return Ok(None);
+        };
+        let ran = raster.run(
             gpu,
             pipelines,
             (tile, view.matrix(tile)),
             &grid.words(&order),
-            &self.counts,
+            (&self.counts, n as u64 + 1, self.count_span),
         )?;
         if !ran {
             return Ok(None);
