@@ -2,8 +2,10 @@
 //! ([`bin_facets`], CPU), an ID buffer rendered tile by tile, per-facet pixel counts
 //! accumulated on the GPU in parts of at most one storage binding, and only the counts read
 //! back. A grid heightfield can instead be drawn front to back and its pixels counted as they
-//! are drawn ([`CountMode::Drawn`]). The programs come from the device's [`Pipelines`],
-//! created once per device.
+//! are drawn ([`CountMode::Drawn`]), or, where its facets are small on the image, be drawn and
+//! counted by rank in that order by a compute shader ([`CountMode::Compute`], see
+//! [`crate::raster::compute`]). The programs come from the device's [`Pipelines`], created once
+//! per device.
 
 use std::time::Instant;
 
@@ -43,10 +45,11 @@ pub enum CountMode {
     Pixels,
     /// Rasterized and counted in a compute shader, by rank in the front-to-back order (grid
     /// heightfields, see [`crate::raster::compute`]; the default for a finite patch of one).
-    /// Used where the facets are small on the image ([`crate::raster::compute::suits`]) and
-    /// the whole image is one tile that one storage binding holds; elsewhere, and where a
-    /// facet turns out too large for the shader, the direction is counted as drawn (or, where
-    /// that cannot be used either, by `Runs`).
+    /// Used where the facets are small on the image ([`crate::raster::compute::suits`]), the
+    /// image's keys fit one storage binding (33.5 M pixels on lavapipe) and the surface's
+    /// vertices lie on its grid's axes; elsewhere, and where a facet turns out too large for
+    /// the shader, the direction is counted as drawn (or, where that cannot be used either,
+    /// by `Runs`).
     Compute,
 }
 
@@ -287,7 +290,7 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
-    /// grid heightfield (and its positions for the compute shader). A finite patch of one is
+    /// grid heightfield. A finite patch of one is
     /// then counted by the compute shader where its facets are small on the image, else as
     /// drawn ([`CountMode::Compute`], [`CountMode::Drawn`]): counting as drawn measured
     /// 1.1–1.4× faster end to end than the ID image on lavapipe, the compute shader 1.3–2×
@@ -337,8 +340,9 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// One direction by the compute shader: the counts per facet, and the seconds spent
-    /// drawing and reading back; `None` when a facet was too large for the shader (then
-    /// nothing is counted and the direction must be drawn otherwise).
+    /// drawing and reading back; `None` when the surface or one of its facets turned out
+    /// unfit for the shader (see [`ComputeRaster`]): then the direction must be drawn
+    /// otherwise.
     fn count_computed(
         &mut self,
         view: &View,
