@@ -150,6 +150,99 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
 }
 
+// A front-facing facet's edges, relative to an origin o (a cell's first corner): a point q
+// (relative to o) is taken when all(nx·q.x + ny·q.y ≥ d); culled facets have `front` false.
+struct Edges {
+    nx: vec3<i32>,
+    ny: vec3<i32>,
+    d: vec3<i32>,
+    lo: vec2<i32>,
+    hi: vec2<i32>,
+    front: bool,
+}
+
+fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
+    var e: Edges;
+    e.lo = min(a, min(b0, c0));
+    e.hi = max(a, max(b0, c0));
+    let ab = b0 - a;
+    let ac = c0 - a;
+    // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here.
+    e.front = ab.x * ac.y - ab.y * ac.x < 0;
+    // Turned so that the inside is positive.
+    let b = c0;
+    let c = b0;
+    let n0 = vec2<i32>(a.y - b.y, b.x - a.x);
+    let n1 = vec2<i32>(b.y - c.y, c.x - b.x);
+    let n2 = vec2<i32>(c.y - a.y, a.x - c.x);
+    e.nx = vec3<i32>(n0.x, n1.x, n2.x);
+    e.ny = vec3<i32>(n0.y, n1.y, n2.y);
+    e.d = vec3<i32>(dot(n0, a - o) - owns(n0), dot(n1, b - o) - owns(n1), dot(n2, c - o) - owns(n2));
+    return e;
+}
+
+fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>) -> vec2<i32> {
+    return select(select(p3, p2, code == 2u), select(p1, p0, code == 0u), code < 2u);
+}
+
+// Two facets a cell (the `anti` and `main` splits): invocation (x, y) draws the x-th cell of
+// the y-th row of cells in the walk, its four corners snapped once and its pixels visited once;
+// at each, the cell's first facet in drawing order that takes it (the nearer, where both do)
+// is the cell's candidate.
+@compute @workgroup_size(64, 1, 1)
+fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let cx = order.grid.x;
+    if (gid.x >= cx || gid.y >= order.grid.y) {
+        return;
+    }
+    let first = (gid.y * cx + gid.x) * 2u;
+    var i = gid.x;
+    var j = gid.y;
+    if ((order.grid.w & 1u) != 0u) {
+        i = cx - 1u - i;
+    }
+    if ((order.grid.w & 2u) != 0u) {
+        j = order.grid.y - 1u - j;
+    }
+    let p0 = snapped(corner(i, j, 0u));
+    let p1 = snapped(corner(i, j, 1u));
+    let p2 = snapped(corner(i, j, 2u));
+    let p3 = snapped(corner(i, j, 3u));
+    let ca = order.pattern[order.within[0]];
+    let cb = order.pattern[order.within[1]];
+    let ea = edges(pick(ca.x, p0, p1, p2, p3), pick(ca.y, p0, p1, p2, p3), pick(ca.z, p0, p1, p2, p3), p0);
+    let eb = edges(pick(cb.x, p0, p1, p2, p3), pick(cb.y, p0, p1, p2, p3), pick(cb.z, p0, p1, p2, p3), p0);
+    if (!ea.front && !eb.front) {
+        return;
+    }
+    let lo = min(min(p0, p1), min(p2, p3));
+    let hi = max(max(p0, p1), max(p2, p3));
+    let far = 1 << 28u;
+    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
+    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
+        atomicAdd(&counts[0], 1u);
+        return;
+    }
+    let x0 = max((lo.x + 127) >> 8u, 0);
+    let y0 = max((lo.y + 127) >> 8u, 0);
+    let x1 = min((hi.x - 128) >> 8u, i32(prm.size.x) - 1);
+    let y1 = min((hi.y - 128) >> 8u, i32(prm.size.y) - 1);
+    let ka = 0xffffffffu - first;
+    let kb = ka - 1u;
+    for (var y = y0; y <= y1; y = y + 1) {
+        let qy = y * 256 + 128 - p0.y;
+        for (var x = x0; x <= x1; x = x + 1) {
+            let qx = x * 256 + 128 - p0.x;
+            let at = u32(y) * prm.size.z + u32(x);
+            if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
+                atomicMax(&keys[at], ka);
+            } else if (eb.front && all(eb.nx * qx + eb.ny * qy >= eb.d)) {
+                atomicMax(&keys[at], kb);
+            }
+        }
+    }
+}
+
 // Quads of four keys per invocation of `count_ranks`, along one row.
 const CHUNK: u32 = 16u;
 

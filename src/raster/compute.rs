@@ -142,11 +142,11 @@ impl ComputeRaster {
         order: &OrderWords,
         (counts, ids, span): (&wgpu::Buffer, u64, u64),
     ) -> Result<bool> {
-        // One invocation per facet of a row of cells, one row of workgroups per row of cells.
-        let groups = [
-            (order.grid[0] as u64 * order.grid[2] as u64).div_ceil(64),
-            order.grid[1] as u64,
-        ];
+        // One row of workgroups per row of cells; with two facets a cell, one invocation per
+        // cell, else one per facet.
+        let by_cell = order.grid[2] == 2;
+        let per_row = order.grid[0] as u64 * if by_cell { 1 } else { order.grid[2] as u64 };
+        let groups = [per_row.div_ceil(64), order.grid[1] as u64];
         let max = gpu.limits.max_compute_workgroups_per_dimension as u64;
         if groups.iter().any(|&g| g > max) {
             return Ok(false);
@@ -220,7 +220,11 @@ impl ComputeRaster {
         enc.clear_buffer(keys, 0, Some(pixels * 4));
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&pipelines.raster_ranks);
+            pass.set_pipeline(if by_cell {
+                &pipelines.raster_cells
+            } else {
+                &pipelines.raster_ranks
+            });
             pass.set_bind_group(0, &raster, &[]);
             pass.dispatch_workgroups(groups[0] as u32, groups[1] as u32, 1);
             pass.set_pipeline(&pipelines.count_ranks);

@@ -51,6 +51,8 @@ pub struct Pipelines {
     /// counting pass
     /// (bindings 0, 4, 5: view, counts, keys read).
     pub raster_ranks: wgpu::ComputePipeline,
+    /// The raster pass for two facets a cell, one invocation per cell (same bindings).
+    pub raster_cells: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
     pub raster_ranks_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
@@ -143,6 +145,7 @@ impl Pipelines {
             count_runs: compute(&count_module, "count_runs", &count_layout),
             count_pixels: compute(&count_module, "count_pixels", &count_layout),
             raster_ranks: compute(&ranks_module, "raster_ranks", &raster_ranks_layout),
+            raster_cells: compute(&ranks_module, "raster_cells", &raster_ranks_layout),
             count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout),
             raster_ranks_layout,
             count_ranks_layout,
