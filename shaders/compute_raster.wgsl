@@ -1,5 +1,6 @@
 // Rasterizing a grid heightfield in a compute shader, for small facets: one invocation per
-// facet, no vertex or index buffer, no fixed-function pipeline (src/raster/rasterizer.rs,
+// cell with two facets a cell (`raster_cells`), one per facet with four (`raster_ranks`); no
+// vertex or index buffer, no fixed-function pipeline (src/raster/rasterizer.rs,
 // `CountMode::Compute`).
 //
 // The facets come in the front-to-back order of src/raster/order.rs, and the shader walks it
@@ -14,8 +15,8 @@
 // facet when its centre lies strictly inside, or on an edge that is a top or a left one (the
 // top-left rule): two facets that share an edge never both take, nor both miss, a pixel
 // centre on it. Edge functions are evaluated relative to a corner, so with a box under 2^14
-// subpixels (64 pixels) on a side every product stays below 2^28 and every sum below 2^30;
-// a larger facet, or one so far off the image that its corners might not fit an i32 (they
+// subpixels (64 pixels) on a side (a cell's box, for `raster_cells`) every product stays
+// below 2^28 and every sum below 2^30; a larger facet, or one so far off the image that its corners might not fit an i32 (they
 // are clamped), is not drawn but counted in `counts[0]`, and the direction is then drawn by
 // the fixed-function pipeline instead.
 //

@@ -1,8 +1,8 @@
 //! Rasterizing a grid heightfield's small facets in a compute shader
-//! (`shaders/compute_raster.wgsl`): one invocation per facet walks the direction's
-//! front-to-back order ([`crate::raster::order`]) by itself and keeps, per pixel, the lowest
-//! rank that covers it; a second pass counts each row's runs by rank. No vertex or index
-//! buffer, no depth target, no CPU work per facet and direction.
+//! (`shaders/compute_raster.wgsl`): one invocation per cell (two facets a cell) or per facet
+//! (four) walks the direction's front-to-back order ([`crate::raster::order`]) by itself and
+//! keeps, per pixel, the lowest rank that covers it; a second pass counts each row's runs by
+//! rank. No vertex or index buffer, no depth target, no CPU work per facet and direction.
 //!
 //! On lavapipe the fixed-function pipeline pays mostly per triangle, so this wins where the
 //! facets are small on the image (a few pixels each) and loses where they are large (a
