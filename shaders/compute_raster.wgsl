@@ -49,7 +49,7 @@ struct Order {
 @group(0) @binding(1) var<uniform> order: Order;
 // Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
 // split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute.rs, `Grid`).
+// as f32 (src/raster/compute.rs, `ComputeRaster::new`).
 @group(0) @binding(2) var<storage, read> heights: array<f32>;
 @group(0) @binding(6) var<storage, read> axes: array<f32>;
 @group(0) @binding(3) var<storage, read_write> keys: array<atomic<u32>>;
