@@ -170,32 +170,32 @@ impl DirectionOrder {
     #[inline]
     pub fn facet(&self, k: usize) -> usize {
         let (cell, slot) = (k / self.slots, k % self.slots);
-        let (mut i, mut j) = (cell % self.cells[0], cell / self.cells[0]);
-        if self.flip[0] {
-            i = self.cells[0] - 1 - i;
-        }
-        if self.flip[1] {
-            j = self.cells[1] - 1 - j;
-        }
-        (j * self.cells[0] + i) * self.slots + self.within[slot] as usize
+        self.walked(cell) * self.slots + self.within[slot] as usize
     }
 
     /// The position at which facet `f` is drawn: the inverse of [`DirectionOrder::facet`].
     #[inline]
     pub fn rank(&self, f: usize) -> usize {
         let (cell, slot) = (f / self.slots, f % self.slots);
-        let (mut i, mut j) = (cell % self.cells[0], cell / self.cells[0]);
+        let within = self.within[..self.slots]
+            .iter()
+            .position(|&s| s as usize == slot)
+            .expect("every slot is drawn");
+        self.walked(cell) * self.slots + within
+    }
+
+    /// The cell walked `c`-th, or, the same map read backwards, the place in the walk of cell
+    /// `c`: flipping i or j is its own inverse.
+    #[inline]
+    fn walked(&self, c: usize) -> usize {
+        let (mut i, mut j) = (c % self.cells[0], c / self.cells[0]);
         if self.flip[0] {
             i = self.cells[0] - 1 - i;
         }
         if self.flip[1] {
             j = self.cells[1] - 1 - j;
         }
-        let within = self.within[..self.slots]
-            .iter()
-            .position(|&s| s as usize == slot)
-            .expect("every slot is drawn");
-        (j * self.cells[0] + i) * self.slots + within
+        j * self.cells[0] + i
     }
 }
 
