@@ -9,30 +9,10 @@ use facetvis::direction::Direction;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
 use facetvis::raster::{CountMode, Rasterizer};
-use facetvis::surface::height_grid::{HeightGrid, Split};
+use facetvis::surface::height_grid::Split;
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
 use facetvis_oracle::{bounds_centre, visible_areas, Boundary};
-
-/// Rough enough that facets hide each other at the angles below; anisotropic spacing.
-fn rough(split: Split) -> Surface {
-    let z: Vec<f64> = (0..24 * 19)
-        .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
-        .collect();
-    HeightGrid::new("grid", 24, 19, 1.0, 0.6, z)
-        .unwrap()
-        .mesh("grid", split)
-        .unwrap()
-}
-
-const DIRECTIONS: [(f64, f64); 6] = [
-    (60.0, 0.0),
-    (75.0, 35.0),
-    (80.0, 90.0),
-    (70.0, 160.0),
-    (85.0, 250.0),
-    (50.0, 300.0),
-];
 
 /// A position on the pixel grid (x right, y down) in 1/256 pixel, in f32 as the shader takes it.
 fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
@@ -119,10 +99,10 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
 fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     let mut hidden = 0;
     for split in [Split::Anti, Split::Main, Split::Centre] {
-        let s = rough(split);
+        let s = common::rough_grid(split);
         let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
         r.set_compute_limit(f64::INFINITY);
-        for (t, p) in DIRECTIONS {
+        for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
             let c = r.count(omega, 160).unwrap();
             assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");

@@ -143,16 +143,8 @@ fn a_mesh_beyond_one_counts_binding_is_rasterized() {
 #[test]
 fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     use facetvis::raster::CountMode;
-    use facetvis::surface::height_grid::{HeightGrid, Split};
-    let rough = |split| {
-        let z: Vec<f64> = (0..24 * 19)
-            .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
-            .collect();
-        HeightGrid::new("grid", 24, 19, 1.0, 0.6, z)
-            .unwrap()
-            .mesh("grid", split)
-            .unwrap()
-    };
+    use facetvis::surface::height_grid::Split;
+    let rough = common::rough_grid;
     let cases = [
         (rough(Split::Anti), BoundaryMode::None),
         (rough(Split::Main), BoundaryMode::Window { fraction: 0.6 }),
@@ -165,14 +157,7 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     for (s, mode) in &cases {
         let b = mode.resolve(s, "grid").unwrap();
         let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
-        for (t, p) in [
-            (60.0, 0.0),
-            (75.0, 35.0),
-            (80.0, 90.0),
-            (70.0, 160.0),
-            (85.0, 250.0),
-            (50.0, 300.0),
-        ] {
+        for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
             r.set_count_mode(CountMode::Runs);
             let ids = r.count(omega, 600).unwrap();

@@ -54,3 +54,26 @@ pub fn scan(name: &str) -> PathBuf {
     );
     p
 }
+
+/// A 24 × 19 grid heightfield rough enough that facets hide each other at grazing angles, with
+/// anisotropic spacing (1 × 0.6), cut by `split`.
+pub fn rough_grid(split: facetvis::surface::height_grid::Split) -> facetvis::surface::Surface {
+    let z: Vec<f64> = (0..24 * 19)
+        .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
+        .collect();
+    facetvis::surface::height_grid::HeightGrid::new("grid", 24, 19, 1.0, 0.6, z)
+        .unwrap()
+        .mesh("grid", split)
+        .unwrap()
+}
+
+/// (θ, φ) in degrees: grazing and steep, one in every quadrant, where `rough_grid`'s facets
+/// hide each other.
+pub const ROUGH_DIRECTIONS: [(f64, f64); 6] = [
+    (60.0, 0.0),
+    (75.0, 35.0),
+    (80.0, 90.0),
+    (70.0, 160.0),
+    (85.0, 250.0),
+    (50.0, 300.0),
+];
