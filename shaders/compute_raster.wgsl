@@ -213,15 +213,17 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     let cb = order.pattern[order.within[1]];
     let ea = edges(pick(ca.x, p0, p1, p2, p3), pick(ca.y, p0, p1, p2, p3), pick(ca.z, p0, p1, p2, p3), p0);
     let eb = edges(pick(cb.x, p0, p1, p2, p3), pick(cb.y, p0, p1, p2, p3), pick(cb.z, p0, p1, p2, p3), p0);
-    if (!ea.front && !eb.front) {
-        return;
-    }
+    // The size check comes first: past it, the orientations' products may wrap, and a
+    // front-facing facet could pass for a culled one.
     let lo = min(min(p0, p1), min(p2, p3));
     let hi = max(max(p0, p1), max(p2, p3));
     let far = 1 << 28u;
     let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
     if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
         atomicAdd(&counts[0], 1u);
+        return;
+    }
+    if (!ea.front && !eb.front) {
         return;
     }
     let x0 = max((lo.x + 127) >> 8u, 0);

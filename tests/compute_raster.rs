@@ -197,6 +197,14 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     // At a resolution where every facet is small enough, the shader draws it.
     r.set_count_mode(CountMode::Compute);
     assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
+    // Facets so large that their orientation's products pass i32 (a cell of 200 pixels, its
+    // doubled area 2^31.3 subpixels²): still sent away, never culled by a wrapped sign.
+    let flat = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &flat, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let c = r.count(Direction::new(0.0, 0.0).unwrap().omega(), 400).unwrap();
+    assert_eq!(c.mode, CountMode::Drawn);
+    assert_eq!(c.counts.iter().sum::<u32>(), 400 * 400);
     // A grid heightfield with one vertex off its column's x: the shader, which takes a
     // column's x for all its vertices, would draw another surface, so it is not used.
     let mut moved = s.clone();
