@@ -226,10 +226,21 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (!ea.front && !eb.front) {
         return;
     }
-    let x0 = max((lo.x + 127) >> 8u, 0);
-    let y0 = max((lo.y + 127) >> 8u, 0);
-    let x1 = min((hi.x - 128) >> 8u, i32(prm.size.x) - 1);
-    let y1 = min((hi.y - 128) >> 8u, i32(prm.size.y) - 1);
+    // The pixels of the front-facing facets' box (within the cell's, which bounds the
+    // products).
+    var flo = min(ea.lo, eb.lo);
+    var fhi = max(ea.hi, eb.hi);
+    if (!ea.front) {
+        flo = eb.lo;
+        fhi = eb.hi;
+    } else if (!eb.front) {
+        flo = ea.lo;
+        fhi = ea.hi;
+    }
+    let x0 = max((flo.x + 127) >> 8u, 0);
+    let y0 = max((flo.y + 127) >> 8u, 0);
+    let x1 = min((fhi.x - 128) >> 8u, i32(prm.size.x) - 1);
+    let y1 = min((fhi.y - 128) >> 8u, i32(prm.size.y) - 1);
     let ka = 0xffffffffu - first;
     let kb = ka - 1u;
     for (var y = y0; y <= y1; y = y + 1) {

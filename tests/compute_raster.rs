@@ -202,7 +202,9 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let flat = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
     let mut r = Rasterizer::of_surface(gpu(), &flat, Boundary::None).unwrap();
     r.set_compute_limit(f64::INFINITY);
-    let c = r.count(Direction::new(0.0, 0.0).unwrap().omega(), 400).unwrap();
+    let c = r
+        .count(Direction::new(0.0, 0.0).unwrap().omega(), 400)
+        .unwrap();
     assert_eq!(c.mode, CountMode::Drawn);
     assert_eq!(c.counts.iter().sum::<u32>(), 400 * 400);
     // A grid heightfield with one vertex off its column's x: the shader, which takes a
