@@ -29,6 +29,9 @@
 //!    (the same three positions) resolve to the lower index in front, as a depth test with
 //!    `Less` does. Facets are independent: rayon runs them in parallel, and the totals are
 //!    summed in facet order, so results are bit-identical from run to run.
+//!    At grazing angles most of a rough surface lies behind its own horizon: before any cutting,
+//!    a sweep over the facets from the viewer's side away proves many of them wholly hidden in
+//!    exact geometry (`horizon.rs`), and those are not cut.
 //! 5. **Bound.** See below; [`visible_and_lit`] (masking and shadowing together) extends it.
 //!
 //! ## The bound (what is certified, and why)
@@ -78,7 +81,10 @@
 //!    (2ε + n²ε²)·Σ; the grid-to-length factor adds 4ε.
 //! 8. *Denominator.* The projected area is the sum of snapped triangle areas (exact halves of
 //!    integers), each within its band of the true one; plus (6) and (7).
-//! 9. *G1.* With |V − V*| ≤ e_v and |A − A*| ≤ e_a < A: |V/A − V*/A*| ≤ (e_v + (V/A)·e_a)/(A − e_a).
+//! 9. *Proven hidden.* A facet that the horizon sweep proves wholly hidden has no visible area
+//!    in the exact geometry of the input (the proof, with its rounding margins, is in
+//!    `horizon.rs`): its area 0 is exact and it has no term.
+//! 10. *G1.* With |V − V*| ≤ e_v and |A − A*| ≤ e_a < A: |V/A − V*/A*| ≤ (e_v + (V/A)·e_a)/(A − e_a).
 //!
 //! `tests/bound.rs` checks every facet against the exact rational reference on the unsnapped
 //! input, on thousands of adversarial meshes (near-coplanar, edge-on, slivers, far offsets, the
@@ -105,6 +111,7 @@
 mod boundary;
 mod error;
 mod frame;
+mod horizon;
 mod index;
 mod piece;
 mod pool;

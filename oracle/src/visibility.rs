@@ -115,6 +115,9 @@ struct Facets<'a> {
 /// plane is not reliable.
 const FRONT: u8 = 1;
 const THIN: u8 = 2;
+/// Proven wholly hidden in exact geometry ([`crate::horizon`]): its visible area is 0 exactly,
+/// with no error, and it is not cut.
+const HIDDEN: u8 = 4;
 
 impl Facets<'_> {
     fn is_front(&self, f: usize) -> bool {
@@ -245,7 +248,35 @@ pub(crate) fn compute(
     boundary: &Boundary,
     keep: Keep,
 ) -> Result<Output, OracleError> {
+    compute_with(positions, triangles, omega, boundary, keep, true)
+}
+
+/// As [`compute`]; `horizon` says whether facets proven hidden by [`crate::horizon`] are left
+/// uncut (the answer is the same either way, up to the bound: the tests compare both).
+pub(crate) fn compute_with(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    omega: [f64; 3],
+    boundary: &Boundary,
+    keep: Keep,
+    horizon: bool,
+) -> Result<Output, OracleError> {
     validate(positions, triangles, boundary)?;
+    let mut counted = boundary.counted(positions, triangles);
+    // First, while little else is held: the facets proven hidden, which are not cut. A periodic
+    // surface has no border to end the horizon's slices.
+    let hidden = (horizon
+        && !matches!(boundary, Boundary::Periodic { .. })
+        && crate::horizon::worth_trying(positions, triangles, omega))
+    .then(|| {
+        crate::horizon::hidden(
+            positions,
+            triangles,
+            omega,
+            bounds_centre(positions),
+            &counted,
+        )
+    });
     let mut frame = Frame::new(omega, bounds_centre(positions))?;
     let mut screen = Screen::of(&frame, positions);
     let (copies, max_off) = periodic_copies(&frame, boundary, &screen);
@@ -266,17 +297,23 @@ pub(crate) fn compute(
     // Per-vertex displacement bound, grid units: rounding to the grid (√2/2), and for periodic
     // copies the rounding of the offset too; plus slack for the 2^-100-relative projection error.
     let delta = if shifts.len() > 1 { 1.4143 } else { 0.7072 };
-    let mut counted = boundary.counted(positions, triangles);
     let depth = std::mem::take(&mut screen.depth);
     let cull = cull(triangles, &counted, &snapped, &depth, delta);
     for (c, fl) in counted.iter_mut().zip(&cull.flags) {
         *c &= fl & FRONT != 0;
     }
+    let mut flags = cull.flags;
+    for (fl, h) in flags.iter_mut().zip(hidden.iter().flatten()) {
+        if *h {
+            *fl |= HIDDEN;
+        }
+    }
+    drop(hidden);
     let facets = Facets {
         triangles,
         snapped,
         depth,
-        flags: cull.flags,
+        flags,
         grad: cull.grad,
         w_max: cull.w_max,
     };
@@ -384,7 +421,7 @@ fn work(
         .for_each_init(
             || scratches.lease(Scratch::new),
             |sc, (f, (visible, bound, boundary, edges))| {
-                if !counted[f] {
+                if !counted[f] || ctx.facets.flags[f] & HIDDEN != 0 {
                     return;
                 }
                 match ctx.facet(f as u32, sc) {
