@@ -377,6 +377,21 @@ fn starts(n: usize, keys: impl Iterator<Item = u32>) -> Vec<u32> {
 /// (22 %) and 30 % at 80° (30 %).
 const WORTH_TRYING: f64 = 0.2;
 
+/// n·ω of a triangle in `f64` (a guide: its sign may be wrong for facets nearly edge-on).
+fn facing(positions: &[[f64; 3]], t: &[u32; 3], omega: [f64; 3]) -> f64 {
+    let [a, b, c] = t.map(|k| positions[k as usize]);
+    let (e, f) = (
+        [0, 1, 2].map(|i| b[i] - a[i]),
+        [0, 1, 2].map(|i| c[i] - a[i]),
+    );
+    let n = [
+        e[1] * f[2] - e[2] * f[1],
+        e[2] * f[0] - e[0] * f[2],
+        e[0] * f[1] - e[1] * f[0],
+    ];
+    n[0] * omega[0] + n[1] * omega[1] + n[2] * omega[2]
+}
+
 /// Whether at least [`WORTH_TRYING`] of the facets face away from ω (in `f64`: a guide, not a
 /// decision that needs to be exact).
 pub(crate) fn worth_trying(
@@ -387,19 +402,7 @@ pub(crate) fn worth_trying(
     let away = triangles
         .par_iter()
         .with_min_len(4096)
-        .filter(|t| {
-            let [a, b, c] = t.map(|k| positions[k as usize]);
-            let (e, f) = (
-                [0, 1, 2].map(|i| b[i] - a[i]),
-                [0, 1, 2].map(|i| c[i] - a[i]),
-            );
-            let n = [
-                e[1] * f[2] - e[2] * f[1],
-                e[2] * f[0] - e[0] * f[2],
-                e[0] * f[1] - e[1] * f[0],
-            ];
-            n[0] * omega[0] + n[1] * omega[1] + n[2] * omega[2] <= 0.0
-        })
+        .filter(|t| facing(positions, t, omega) <= 0.0)
         .count();
     away as f64 >= WORTH_TRYING * triangles.len() as f64
 }
@@ -529,7 +532,8 @@ pub(crate) fn hidden(
     let ids: Vec<u32> = (0..n as u32)
         .into_par_iter()
         .with_min_len(4096)
-        .filter(|&f| ask[f as usize])
+        // Facets facing away are not worked on: not worth asking about (asking fewer is safe).
+        .filter(|&f| ask[f as usize] && facing(positions, &triangles[f as usize], omega) > 0.0)
         .collect();
     let mut asked: Vec<Asked> = ids
         .par_iter()
