@@ -373,9 +373,9 @@ fn starts(n: usize, keys: impl Iterator<Item = u32>) -> Vec<u32> {
 
 /// The share of facets facing away from ω from which the proof is tried. It costs about half a
 /// second per 2 M facets (2 cores) and pays where many facets are hidden, which facets facing
-/// away tell: at 2 M facets it lost 20 % at θ = 70° (14 % facing away) and won 10 % at 75°
-/// (22 %) and 30 % at 80° (30 %).
-const WORTH_TRYING: f64 = 0.2;
+/// away tell: at 2 M facets, alternating, it lost 4 % at θ = 75° (22 % facing away) and won
+/// 32 % at 80° (30 %) and 30–62 % at 85° (40 %).
+const WORTH_TRYING: f64 = 0.25;
 
 /// n·ω of a triangle in `f64` (a guide: its sign may be wrong for facets nearly edge-on).
 fn facing(positions: &[[f64; 3]], t: &[u32; 3], omega: [f64; 3]) -> f64 {
