@@ -274,7 +274,8 @@ struct Asked {
     meet: [u32; 2],
 }
 
-/// A facet's ranges of u, v and h, rounded outwards to `f32`.
+/// A facet's ranges of u, v and h, rounded outwards to `f32` (a cover, which needs its u range
+/// rounded inwards, steps each end back by one `f32`).
 struct Reach {
     u: [f32; 2],
     v: [f32; 2],
@@ -331,12 +332,7 @@ fn sweep(
 fn down(x: f64) -> f32 {
     let y = x as f32;
     if y as f64 > x {
-        // The next f32 towards −∞ (y is not −∞, as it exceeds x).
-        match y {
-            0.0 => -f32::from_bits(1),
-            _ if y > 0.0 => f32::from_bits(y.to_bits() - 1),
-            _ => f32::from_bits(y.to_bits() + 1),
-        }
+        before(y)
     } else {
         y
     }
@@ -346,14 +342,27 @@ fn down(x: f64) -> f32 {
 fn up32(x: f64) -> f32 {
     let y = x as f32;
     if (y as f64) < x {
-        // The next f32 towards +∞ (y is not +∞, as it is below x).
-        match y {
-            0.0 => f32::from_bits(1),
-            _ if y > 0.0 => f32::from_bits(y.to_bits() + 1),
-            _ => f32::from_bits(y.to_bits() - 1),
-        }
+        after(y)
     } else {
         y
+    }
+}
+
+/// The next `f32` towards −∞ (y finite or +∞).
+fn before(y: f32) -> f32 {
+    match y {
+        0.0 => -f32::from_bits(1),
+        _ if y > 0.0 => f32::from_bits(y.to_bits() - 1),
+        _ => f32::from_bits(y.to_bits() + 1),
+    }
+}
+
+/// The next `f32` towards +∞ (y finite or −∞).
+fn after(y: f32) -> f32 {
+    match y {
+        0.0 => f32::from_bits(1),
+        _ if y > 0.0 => f32::from_bits(y.to_bits() + 1),
+        _ => f32::from_bits(y.to_bits() - 1),
     }
 }
 
@@ -516,7 +525,10 @@ pub(crate) fn hidden(
     for part in pairs {
         covers.par_extend(part.par_iter().with_min_len(4096).map(|&[a, b]| {
             let (ra, rb) = (&reach[a as usize], &reach[b as usize]);
-            let (lo, hi) = (ra.u[0].min(rb.u[0]) as f64, ra.u[1].max(rb.u[1]) as f64);
+            // The hull's ends rounded inwards: an f32 rounded down from x lies below x by less
+            // than one step, and one rounded up lies above it by less.
+            let lo = after(ra.u[0].min(rb.u[0])) as f64;
+            let hi = before(ra.u[1].max(rb.u[1])) as f64;
             let inside = bins.inside(lo + pad, hi - pad);
             Cover {
                 v_min: ra.v[0].min(rb.v[0]),
