@@ -263,21 +263,14 @@ pub(crate) fn compute_with(
 ) -> Result<Output, OracleError> {
     validate(positions, triangles, boundary)?;
     let mut counted = boundary.counted(positions, triangles);
+    let centre = bounds_centre(positions);
     // First, while little else is held: the facets proven hidden, which are not cut. A periodic
     // surface has no border to end the horizon's slices.
     let hidden = (horizon
         && !matches!(boundary, Boundary::Periodic { .. })
         && crate::horizon::worth_trying(positions, triangles, omega))
-    .then(|| {
-        crate::horizon::hidden(
-            positions,
-            triangles,
-            omega,
-            bounds_centre(positions),
-            &counted,
-        )
-    });
-    let mut frame = Frame::new(omega, bounds_centre(positions))?;
+    .then(|| crate::horizon::hidden(positions, triangles, omega, centre, &counted));
+    let mut frame = Frame::new(omega, centre)?;
     let mut screen = Screen::of(&frame, positions);
     let (copies, max_off) = periodic_copies(&frame, boundary, &screen);
     frame.fit_scale(screen.max_abs + max_off);
