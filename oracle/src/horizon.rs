@@ -79,6 +79,15 @@ impl Slices {
         }
     }
 
+    /// The (min, max) of coordinate k over all vertices.
+    fn span(&self, k: usize) -> (f64, f64) {
+        self.uvh
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| {
+                (lo.min(c[k]), hi.max(c[k]))
+            })
+    }
+
     /// The (min, max) of coordinate k over some vertices.
     fn range(&self, vs: &[u32], k: usize) -> (f64, f64) {
         vs.iter()
@@ -401,35 +410,30 @@ fn facing(positions: &[[f64; 3]], t: &[u32; 3], omega: [f64; 3]) -> f64 {
     n[0] * omega[0] + n[1] * omega[1] + n[2] * omega[2]
 }
 
-/// Whether at least [`WORTH_TRYING`] of the facets face away from ω (in `f64`: a guide, not a
-/// decision that needs to be exact).
-pub(crate) fn worth_trying(
-    positions: &[[f64; 3]],
-    triangles: &[[u32; 3]],
-    omega: [f64; 3],
-) -> bool {
-    let away = triangles
-        .par_iter()
-        .with_min_len(4096)
-        .filter(|t| facing(positions, t, omega) <= 0.0)
-        .count();
-    away as f64 >= WORTH_TRYING * triangles.len() as f64
-}
-
 /// Per facet, whether it is proven wholly hidden from ω (see the module's docs); only facets
-/// for which `ask` holds are tried. ω must have a horizontal part, and the surface must not
-/// wrap around (a periodic surface has no border to end a slice).
+/// for which `ask` holds and that face ω are tried. `None` when the proof is not tried: ω has no
+/// horizontal part, or fewer than [`WORTH_TRYING`] of the facets face away (in `f64`: a guide,
+/// not a decision that needs to be exact). The surface must not wrap around (a periodic surface
+/// has no border to end a slice).
 pub(crate) fn hidden(
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
     omega: [f64; 3],
     centre: [f64; 3],
     ask: &[bool],
-) -> Vec<bool> {
+) -> Option<Vec<bool>> {
     let n = triangles.len();
-    let mut out = vec![false; n];
     if omega[0] * omega[0] + omega[1] * omega[1] <= 0.0 || positions.len() >= 1 << 31 {
-        return out;
+        return None;
+    }
+    let toward: Vec<bool> = triangles
+        .par_iter()
+        .with_min_len(4096)
+        .map(|t| facing(positions, t, omega) > 0.0)
+        .collect();
+    let away = toward.par_iter().filter(|&&t| !t).count();
+    if (away as f64) < WORTH_TRYING * n as f64 {
+        return None;
     }
     let sl = Slices::of(positions, omega, centre);
     let e = sl.err;
@@ -442,12 +446,7 @@ pub(crate) fn hidden(
         .map(|t| faces_up(t.map(|k| positions[k as usize])))
         .collect();
     let bins = {
-        let (lo, hi) = sl
-            .uvh
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
-                (a.min(c[0]), b.max(c[0]))
-            });
+        let (lo, hi) = sl.span(0);
         // A quarter of a facet's mean u extent (from a sample): a pair of facets covers a few.
         let step = (n / 4096).max(1);
         let (sum, cnt) = (0..n).step_by(step).fold((0.0, 0usize), |(s, c), f| {
@@ -456,7 +455,7 @@ pub(crate) fn hidden(
         });
         let w = (0.25 * sum / cnt as f64).max((hi - lo) / (64.0 * n as f64 + 64.0));
         if w.is_nan() || w <= 0.0 || !(hi - lo).is_finite() {
-            return out;
+            return None;
         }
         // Padded so that every exact u of the input lies in a bin.
         Bins::over(lo - 2.0 * pad, hi + 2.0 * pad, w)
@@ -473,13 +472,7 @@ pub(crate) fn hidden(
             }
         }
         entries.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
-        let mut start = vec![0u32; bins.n + 1];
-        for en in &entries {
-            start[en.0 as usize + 1] += 1;
-        }
-        for k in 0..bins.n {
-            start[k + 1] += start[k];
-        }
+        let start = starts(bins.n, entries.iter().map(|en| en.0));
         let h = entries.iter().map(|en| en.1).collect();
         let mut v: Vec<f64> = entries.iter().map(|en| en.2).collect();
         for k in 0..bins.n {
@@ -494,12 +487,7 @@ pub(crate) fn hidden(
     // about at a step lies below the step's end; a facet joins at a step that ends below its
     // h_min, so that `top` only holds facets wholly in front of those asked about.
     let steps = {
-        let (lo, hi) = sl
-            .uvh
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| {
-                (a.min(c[2]), b.max(c[2]))
-            });
+        let (lo, hi) = sl.span(2);
         let w = (1.0 / bins.per).max((hi - lo) / (64.0 * n as f64 + 64.0));
         Bins::over(lo - 2.0 * pad, hi + 2.0 * pad, w)
     };
@@ -545,7 +533,7 @@ pub(crate) fn hidden(
         .into_par_iter()
         .with_min_len(4096)
         // Facets facing away are not worked on: not worth asking about (asking fewer is safe).
-        .filter(|&f| ask[f as usize] && facing(positions, &triangles[f as usize], omega) > 0.0)
+        .filter(|&f| ask[f as usize] && toward[f as usize])
         .collect();
     let mut asked: Vec<Asked> = ids
         .par_iter()
@@ -562,7 +550,7 @@ pub(crate) fn hidden(
             }
         })
         .collect();
-    drop((reach, ids));
+    drop((reach, ids, toward));
     asked.par_sort_unstable_by_key(|x| x.step);
     let at = starts(steps.n, asked.iter().map(|x| x.step));
     let join_at = starts(steps.n, covers.iter().map(join));
@@ -587,10 +575,11 @@ pub(crate) fn hidden(
     let proven = (0..asked.len()).filter(|&i| passed.iter().all(|p| p[i]));
     let proven: Vec<u32> = proven.map(|i| asked[i].f).collect();
     drop((asked, covers));
+    let mut out = vec![false; n];
     for f in proven {
         out[f as usize] = true;
     }
-    out
+    Some(out)
 }
 
 #[cfg(test)]

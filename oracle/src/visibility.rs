@@ -266,10 +266,9 @@ pub(crate) fn compute_with(
     let centre = bounds_centre(positions);
     // First, while little else is held: the facets proven hidden, which are not cut. A periodic
     // surface has no border to end the horizon's slices.
-    let hidden = (horizon
-        && !matches!(boundary, Boundary::Periodic { .. })
-        && crate::horizon::worth_trying(positions, triangles, omega))
-    .then(|| crate::horizon::hidden(positions, triangles, omega, centre, &counted));
+    let hidden = (horizon && !matches!(boundary, Boundary::Periodic { .. }))
+        .then(|| crate::horizon::hidden(positions, triangles, omega, centre, &counted))
+        .flatten();
     let mut frame = Frame::new(omega, centre)?;
     let mut screen = Screen::of(&frame, positions);
     let (copies, max_off) = periodic_copies(&frame, boundary, &screen);
