@@ -1,39 +1,38 @@
-// Rasterizing a grid heightfield in a compute shader, for small facets: one invocation per
-// cell with two facets a cell (`raster_cells`), one per facet with four (`raster_ranks`); no
-// vertex or index buffer, no fixed-function pipeline (src/raster/rasterizer.rs,
-// `CountMode::Compute`).
+// Rasterizing and counting a grid heightfield in a compute shader, for small facets: no vertex
+// or index buffer, no fixed-function pipeline, no image of ids and no counting pass
+// (src/raster/compute.rs, `CountMode::Compute`).
 //
-// The facets come in the front-to-back order of src/raster/order.rs, and the shader walks it
-// itself: the facet at rank k and its corners follow from the grid's layout (`Order`), as
-// `DirectionOrder::facet` and `GridOrder::corners` compute them. Where a facet hidden at a
-// pixel is always ranked after the one hiding it, the nearest facet at a pixel is the one of
-// lowest rank, so each pixel keeps the largest key `~rank` (0 = nothing drawn) by one
-// `atomicMax`, in whatever order the invocations run; no depth is needed.
+// The image is cut into strips 32 pixels wide, one invocation each, and the image is one bit
+// a pixel, "taken": a strip's row is one word, which only its invocation touches. The
+// invocation walks the cells that reach into its strip front to back, line by line of cells
+// from the viewer's side and along each line from the viewer's side (lines are rows, or
+// columns where the strip meets fewer cells a column: both orders extend the partial order
+// of src/raster/order.rs's proof, in which every point's occluders come first), draws each
+// cell clipped to the strip, and counts the pixels not yet taken. Every facet that can hide a
+// pixel of the strip reaches into it and comes earlier, so the first facet to take a pixel is
+// the nearest: no depth, no atomics on the image, and the counts do not depend on the order
+// in which the invocations run. A cell reaching into several strips has its counts added up
+// from each (one atomic per cell and strip where it took any pixel).
 //
-// Coverage, in exact integer arithmetic: a corner's pixel position (f32, from the view's affine
-// map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does; a pixel belongs to a
-// facet when its centre lies strictly inside, or on an edge that is a top or a left one (the
-// top-left rule): two facets that share an edge never both take, nor both miss, a pixel
-// centre on it. Edge functions are evaluated relative to a corner, so with a box under 2^14
-// subpixels (64 pixels) on a side (a cell's box, for `raster_cells`) every product stays
-// below 2^28 and every sum below 2^30; a larger facet, or one so far off the image that its corners might not fit an i32 (they
-// are clamped), is not drawn but counted in `counts[0]`, and the direction is then drawn by
-// the fixed-function pipeline instead.
+// Which cells reach into a strip: a grid vertex (i, j) lies at pixel x = k0 + kx·i + ky·j
+// (`lines`, from the view and the grid's spacing; screen x does not depend on height), so a
+// line's cells that may reach into pixels x0–x1 are a range, widened by 1/4 pixel each side
+// (the f32 positions and their snapping are within 1/200 pixel of that line) and by a cell
+// at each rounding; a cell taken in wrongly only costs time, as it is clipped to the strip.
 //
-// `count_ranks` then adds up each row's runs of equal keys, one atomic per run, into
-// `counts[rank + 1]`; counts larger than one binding are bound in parts, one pass over the
-// image each, each counting only the ranks of its part (the raster pass binds the first,
-// for `counts[0]`).
-
+// llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
+// together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that
+// it ran in full, and a dispatch where one did not sets bit 16 of `counts[0]`: the direction
+// is then drawn again in smaller chunks (src/raster/compute.rs).
+//
 struct Params {
     // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
     row_x: vec4<f32>,
     row_y: vec4<f32>,
-    // width, height (pixels), row stride of the keys (a multiple of 4), 0
+    // width, height (pixels), words of the image per row (32 pixels a word: the strips), 0
     size: vec4<u32>,
-    // The part of the counts bound (a mesh's counts may exceed one binding): its first id and
-    // its length.
-    part: vec4<u32>,
+    // k0, kx, ky: the pixel x of grid vertex (i, j) is k0 + kx·i + ky·j; 0
+    lines: vec4<f32>,
 }
 
 struct Order {
@@ -51,9 +50,11 @@ struct Order {
 // split) per column and row of cells their centres' x and y: all relative to the mesh centre,
 // as f32 (src/raster/compute.rs, `ComputeRaster::new`).
 @group(0) @binding(2) var<storage, read> heights: array<f32>;
-@group(0) @binding(6) var<storage, read> axes: array<f32>;
-@group(0) @binding(3) var<storage, read_write> keys: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> taken: array<u32>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
+@group(0) @binding(5) var<storage, read> axes: array<f32>;
+// This dispatch's lines of cells in the walk, [x, y), and whether they are columns (z = 1).
+var<immediate> chunk: vec4<u32>;
 
 // The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
 fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
@@ -83,72 +84,6 @@ fn snapped(p: vec4<f32>) -> vec2<i32> {
 // turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
 fn owns(n: vec2<i32>) -> i32 {
     return select(-1, 0, n.x > 0 || (n.x == 0 && n.y > 0));
-}
-
-// Invocation (x, y) draws the x-th facet of the y-th row of cells in the walk, whose rank is
-// y·(facets per row) + x, as `DirectionOrder::facet` numbers them: with 2 or 4 facets a cell,
-// the cell and slot are a shift and a mask away (integer division is slow on a CPU device).
-@compute @workgroup_size(64, 1, 1)
-fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let per_row = order.grid.x * order.grid.z;
-    if (gid.x >= per_row || gid.y >= order.grid.y) {
-        return;
-    }
-    let k = gid.y * per_row + gid.x;
-    var i = gid.x >> (order.grid.z >> 1u);
-    var j = gid.y;
-    if ((order.grid.w & 1u) != 0u) {
-        i = order.grid.x - 1u - i;
-    }
-    if ((order.grid.w & 2u) != 0u) {
-        j = order.grid.y - 1u - j;
-    }
-    let codes = order.pattern[order.within[gid.x & (order.grid.z - 1u)]];
-    let a = snapped(corner(i, j, codes.x));
-    var b = snapped(corner(i, j, codes.y));
-    var c = snapped(corner(i, j, codes.z));
-    let lo = min(a, min(b, c));
-    let hi = max(a, max(b, c));
-    let far = 1 << 28u;
-    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
-    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
-        atomicAdd(&counts[0], 1u);
-        return;
-    }
-    // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here. Others are
-    // culled; the front-facing are turned so that the inside is positive.
-    let ab = b - a;
-    let ac = c - a;
-    if (ab.x * ac.y - ab.y * ac.x >= 0) {
-        return;
-    }
-    let t = b;
-    b = c;
-    c = t;
-    // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the image.
-    let x0 = max((lo.x + 127) >> 8u, 0);
-    let y0 = max((lo.y + 127) >> 8u, 0);
-    let x1 = min((hi.x - 128) >> 8u, i32(prm.size.x) - 1);
-    let y1 = min((hi.y - 128) >> 8u, i32(prm.size.y) - 1);
-    let n0 = vec2<i32>(a.y - b.y, b.x - a.x);
-    let n1 = vec2<i32>(b.y - c.y, c.x - b.x);
-    let n2 = vec2<i32>(c.y - a.y, a.x - c.x);
-    let o0 = owns(n0);
-    let o1 = owns(n1);
-    let o2 = owns(n2);
-    let key = 0xffffffffu - k;
-    for (var y = y0; y <= y1; y = y + 1) {
-        let py = y * 256 + 128;
-        for (var x = x0; x <= x1; x = x + 1) {
-            let px = x * 256 + 128;
-            let e0 = n0.x * (px - a.x) + n0.y * (py - a.y) + o0;
-            let e1 = n1.x * (px - b.x) + n1.y * (py - b.y) + o1;
-            let e2 = n2.x * (px - c.x) + n2.y * (py - c.y) + o2;
-            if (e0 >= 0 && e1 >= 0 && e2 >= 0) {
-                atomicMax(&keys[u32(y) * prm.size.z + u32(x)], key);
-            }
-        }
-    }
 }
 
 // A front-facing facet's edges, relative to an origin o (a cell's first corner): a point q
@@ -182,52 +117,13 @@ fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
     return e;
 }
 
-fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>) -> vec2<i32> {
-    return select(select(p3, p2, code == 2u), select(p1, p0, code == 0u), code < 2u);
-}
-
-// Two facets a cell (the `anti` and `main` splits): invocation (x, y) draws the x-th cell of
-// the y-th row of cells in the walk, its four corners snapped once and its pixels visited once;
-// at each, the cell's first facet in drawing order that takes it (the nearer, where both do)
-// is the cell's candidate.
-@compute @workgroup_size(64, 1, 1)
-fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let cx = order.grid.x;
-    if (gid.x >= cx || gid.y >= order.grid.y) {
-        return;
-    }
-    let first = (gid.y * cx + gid.x) * 2u;
-    var i = gid.x;
-    var j = gid.y;
-    if ((order.grid.w & 1u) != 0u) {
-        i = cx - 1u - i;
-    }
-    if ((order.grid.w & 2u) != 0u) {
-        j = order.grid.y - 1u - j;
-    }
-    let p0 = snapped(corner(i, j, 0u));
-    let p1 = snapped(corner(i, j, 1u));
-    let p2 = snapped(corner(i, j, 2u));
-    let p3 = snapped(corner(i, j, 3u));
-    let ca = order.pattern[order.within[0]];
-    let cb = order.pattern[order.within[1]];
-    let ea = edges(pick(ca.x, p0, p1, p2, p3), pick(ca.y, p0, p1, p2, p3), pick(ca.z, p0, p1, p2, p3), p0);
-    let eb = edges(pick(cb.x, p0, p1, p2, p3), pick(cb.y, p0, p1, p2, p3), pick(cb.z, p0, p1, p2, p3), p0);
-    // The size check comes first: past it, the orientations' products may wrap, and a
-    // front-facing facet could pass for a culled one.
-    let lo = min(min(p0, p1), min(p2, p3));
-    let hi = max(max(p0, p1), max(p2, p3));
-    let far = 1 << 28u;
-    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
-    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
-        atomicAdd(&counts[0], 1u);
-        return;
-    }
+// The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
+// facet drawn before took: the union of their boxes is visited once, each pixel going to the
+// first that takes it, and each row's bits are set at once.
+fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     if (!ea.front && !eb.front) {
-        return;
+        return vec2<u32>(0u);
     }
-    // The pixels of the front-facing facets' box (within the cell's, which bounds the
-    // products).
     var flo = min(ea.lo, eb.lo);
     var fhi = max(ea.hi, eb.hi);
     if (!ea.front) {
@@ -237,64 +133,181 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
         flo = ea.lo;
         fhi = ea.hi;
     }
-    let x0 = max((flo.x + 127) >> 8u, 0);
+    // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the strip and the image.
+    let left = i32(strip) * 32;
+    let x0 = max((flo.x + 127) >> 8u, left);
     let y0 = max((flo.y + 127) >> 8u, 0);
-    let x1 = min((fhi.x - 128) >> 8u, i32(prm.size.x) - 1);
+    let x1 = min((fhi.x - 128) >> 8u, min(left + 31, i32(prm.size.x) - 1));
     let y1 = min((fhi.y - 128) >> 8u, i32(prm.size.y) - 1);
-    let ka = 0xffffffffu - first;
-    let kb = ka - 1u;
-    for (var y = y0; y <= y1; y = y + 1) {
-        let qy = y * 256 + 128 - p0.y;
-        for (var x = x0; x <= x1; x = x + 1) {
-            let qx = x * 256 + 128 - p0.x;
-            let at = u32(y) * prm.size.z + u32(x);
-            if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
-                atomicMax(&keys[at], ka);
-            } else if (eb.front && all(eb.nx * qx + eb.ny * qy >= eb.d)) {
-                atomicMax(&keys[at], kb);
-            }
+    var won = vec2<u32>(0u);
+    if (x0 > x1) {
+        return won;
+    }
+    var y = y0;
+    loop {
+        if (y > y1) {
+            break;
         }
+        let qy = y * 256 + 128 - o.y;
+        var ma = 0u;
+        var mb = 0u;
+        var x = x0;
+        loop {
+            if (x > x1) {
+                break;
+            }
+            let qx = x * 256 + 128 - o.x;
+            let bit = 1u << u32(x - left);
+            if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
+                ma = ma | bit;
+            } else if (eb.front && all(eb.nx * qx + eb.ny * qy >= eb.d)) {
+                mb = mb | bit;
+            }
+            x = x + 1;
+        }
+        short = short || x <= x1;
+        let m = ma | mb;
+        if (m != 0u) {
+            let at = u32(y) * prm.size.z + strip;
+            let free = ~taken[at];
+            taken[at] = taken[at] | m;
+            won = won + vec2<u32>(countOneBits(ma & free), countOneBits(mb & free));
+        }
+        y = y + 1;
     }
+    short = short || y <= y1;
+    return won;
 }
 
-// Quads of four keys per invocation of `count_ranks`, along one row.
-const CHUNK: u32 = 16u;
-
-@group(0) @binding(5) var<storage, read> drawn: array<vec4<u32>>;
-
-fn add(key: u32, n: u32) {
-    let id = 0xffffffffu - key + 1u;
-    if (key != 0u && id >= prm.part.x && id - prm.part.x < prm.part.y) {
-        atomicAdd(&counts[id - prm.part.x], n);
-    }
+// Corner code `code` of a cell (0–3 its corners, 4 its centre); selects, not an indexed
+// array, which llvmpipe would keep in memory.
+fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>) -> vec2<i32> {
+    let low = select(select(p3, p2, code == 2u), select(p1, p0, code == 0u), code < 2u);
+    return select(low, p4, code == 4u);
 }
 
-// Runs of equal keys along a row, read four at a time (the padding past the image's width
-// holds 0, nothing drawn).
-@compute @workgroup_size(64, 1, 1)
-fn count_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let quads = prm.size.z / 4u;
-    let y = gid.y;
-    let q0 = gid.x * CHUNK;
-    if (y >= prm.size.y || q0 >= quads) {
+// Slot s's entry of `won` set to n.
+fn put(won: vec4<u32>, s: u32, n: u32) -> vec4<u32> {
+    return select(won, vec4<u32>(n), vec4<u32>(s) == vec4<u32>(0u, 1u, 2u, 3u));
+}
+
+// Slots within[k] and within[k + 1] of a cell, in that order: their pixels, per slot.
+fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>, strip: u32) -> vec4<u32> {
+    let sa = order.within[k];
+    let sb = order.within[k + 1u];
+    let ca = order.pattern[sa];
+    let cb = order.pattern[sb];
+    let ea = edges(pick(ca.x, p0, p1, p2, p3, p4), pick(ca.y, p0, p1, p2, p3, p4), pick(ca.z, p0, p1, p2, p3, p4), p0);
+    let eb = edges(pick(cb.x, p0, p1, p2, p3, p4), pick(cb.y, p0, p1, p2, p3, p4), pick(cb.z, p0, p1, p2, p3, p4), p0);
+    let w = draw(ea, eb, p0, strip);
+    return put(put(vec4<u32>(0u), sa, w.x), sb, w.y);
+}
+
+// Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
+fn cell(i: u32, j: u32, strip: u32) {
+    let slots = order.grid.z;
+    let p0 = snapped(corner(i, j, 0u));
+    let p1 = snapped(corner(i, j, 1u));
+    let p2 = snapped(corner(i, j, 2u));
+    let p3 = snapped(corner(i, j, 3u));
+    var p4 = p0;
+    if (slots == 4u) {
+        p4 = snapped(corner(i, j, 4u));
+    }
+    // The size check comes first: past it, the orientations' products may wrap, and a
+    // front-facing facet could pass for a culled one.
+    let lo = min(min(min(p0, p1), min(p2, p3)), p4);
+    let hi = max(max(max(p0, p1), max(p2, p3)), p4);
+    let far = 1 << 28u;
+    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
+    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
+        atomicOr(&counts[0], 1u);
         return;
     }
-    let q1 = min(q0 + CHUNK, quads);
-    let row = y * quads;
-    var current = drawn[row + q0].x;
-    var run = 0u;
-    for (var q = q0; q < q1; q = q + 1u) {
-        let k = drawn[row + q];
-        for (var m = 0u; m < 4u; m = m + 1u) {
-            let key = k[m];
-            if (key == current) {
-                run = run + 1u;
-            } else {
-                add(current, run);
-                current = key;
-                run = 1u;
-            }
-        }
+    // Cells that do not reach into the strip (taken in by the margins) end here.
+    let left = i32(strip) * 32 * 256;
+    if (hi.x < left || lo.x >= left + 32 * 256) {
+        return;
     }
-    add(current, run);
+    var won = draw_pair(0u, p0, p1, p2, p3, p4, strip);
+    if (slots == 4u) {
+        won = won + draw_pair(2u, p0, p1, p2, p3, p4, strip);
+    }
+    let c = j * order.grid.x + i;
+    if (any(won.xy != vec2<u32>(0u))) {
+        atomicAdd(&counts[1u + c * (slots / 2u)], won.x | (won.y << 16u));
+    }
+    if (any(won.zw != vec2<u32>(0u))) {
+        atomicAdd(&counts[2u + c * 2u], won.z | (won.w << 16u));
+    }
+}
+
+// Set where a loop ran short (llvmpipe's limit, above).
+var<private> short: bool = false;
+
+// Invocation s draws strip s (pixels 32s to 32s + 31 of every row) for the walk's lines of
+// cells chunk.x to chunk.y − 1: rows of cells (chunk.z = 0) or columns (1), the axis along
+// which the strip meets fewer cells a line.
+@compute @workgroup_size(8, 1, 1)
+fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let strip = gid.x;
+    if (strip >= prm.size.z) {
+        return;
+    }
+    let rows = chunk.z == 0u;
+    let n_in = select(order.grid.y, order.grid.x, rows);
+    let n_out = select(order.grid.x, order.grid.y, rows);
+    let flip_in = (order.grid.w & select(2u, 1u, rows)) != 0u;
+    let flip_out = (order.grid.w & select(1u, 2u, rows)) != 0u;
+    let k0 = prm.lines.x;
+    let k_in = select(prm.lines.z, prm.lines.y, rows);
+    let k_out = select(prm.lines.y, prm.lines.z, rows);
+    // A cell's corners lie within [lo, hi] of its first corner's x.
+    let lo = min(prm.lines.y, 0.0) + min(prm.lines.z, 0.0) - 0.25;
+    let hi = max(prm.lines.y, 0.0) + max(prm.lines.z, 0.0) + 0.25;
+    let x0 = f32(strip * 32u);
+    let x1 = x0 + 32.0;
+    let last = f32(n_in - 1u);
+    let stop = min(chunk.y, n_out);
+    var w = chunk.x;
+    loop {
+        if (w >= stop) {
+            break;
+        }
+        let o = select(w, n_out - 1u - w, flip_out);
+        // Cells of line o with [base + k_in·n + lo, base + k_in·n + hi] meeting [x0, x1].
+        let base = k0 + k_out * f32(o);
+        var first = 0.0;
+        var end = last;
+        if (abs(k_in) > 1e-6) {
+            let s0 = (x0 - hi - base) / k_in;
+            let s1 = (x1 - lo - base) / k_in;
+            first = max(floor(min(s0, s1)), 0.0);
+            end = min(ceil(max(s0, s1)), last);
+        } else if (base + hi < x0 || base + lo > x1) {
+            end = -1.0;
+        }
+        // As integers, one past the end: an empty range runs no cell.
+        let n0 = u32(max(first, 0.0));
+        let n1 = u32(max(end + 1.0, first));
+        var n = n0;
+        loop {
+            if (n >= n1) {
+                break;
+            }
+            let m = select(n, n0 + n1 - 1u - n, flip_in);
+            if (rows) {
+                cell(m, o, strip);
+            } else {
+                cell(o, m, strip);
+            }
+            n = n + 1u;
+        }
+        short = short || n < n1;
+        w = w + 1u;
+    }
+    short = short || w < stop;
+    if (short) {
+        atomicOr(&counts[0], 0x10000u);
+    }
 }

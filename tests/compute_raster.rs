@@ -93,8 +93,7 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
 }
 
 /// The GPU's counts are the mirror's, pixel for pixel summed per facet, for every split and a
-/// direction in every quadrant, with the counts in one binding or in many; and they are the
-/// compute shader's, not a fallback's.
+/// direction in every quadrant; and they are the compute shader's, not a fallback's.
 #[test]
 fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     let mut hidden = 0;
@@ -108,13 +107,6 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
             assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
             let want = mirror(&s, &c.view, omega);
             assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}");
-            // Counts bound in parts of 64 ids, as a mesh beyond one binding has them.
-            r.set_count_span(64);
-            assert!(r.count_parts() > 10);
-            let parts = r.count(omega, 160).unwrap();
-            assert_eq!(parts.mode, CountMode::Compute);
-            assert_eq!(parts.counts, want, "{split:?} θ {t} φ {p}, in parts");
-            r.set_count_span(u64::MAX);
             let g1 = c.visible_area() / c.view.projected_area;
             if g1 < 0.995 {
                 hidden += 1;
@@ -136,6 +128,30 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
         assert_eq!((c.view.grid.width, c.view.grid.height), (20, 20));
         assert_eq!(c.counts, mirror(&flat, &c.view, omega), "φ {phi}");
         assert_eq!(c.counts.iter().sum::<u32>(), 400, "φ {phi}");
+    }
+}
+
+/// llvmpipe ends every loop of an invocation once they have run 65535 times in all: a strip
+/// drawn in one dispatch over a 512² grid at 2048² runs far more, and must come out as it does
+/// in dispatches of one line of cells each (which run a few hundred), by running again in
+/// smaller parts, not short.
+#[test]
+fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
+    let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    for (t, p) in [(70.0, 30.0), (60.0, 0.0)] {
+        let omega = Direction::new(t, p).unwrap().omega();
+        assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
+        r.set_compute_lines(1);
+        let parts = r.count(omega, 2048).unwrap();
+        r.set_compute_lines(512);
+        let whole = r.count(omega, 2048).unwrap();
+        assert_eq!(whole.mode, CountMode::Compute);
+        let came_to = r.set_compute_lines(512).unwrap();
+        assert!(came_to < 512, "θ {t} φ {p}: never ran short");
+        assert_eq!(whole.counts, parts.counts, "θ {t} φ {p}");
+        assert!(whole.counts.iter().any(|&c| c > 0));
     }
 }
 

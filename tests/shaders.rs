@@ -4,10 +4,13 @@
 fn validate(name: &str, src: &str) {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
-    // Counting as drawn forces the depth test first, a capability the device is asked for
-    // when the adapter has it; the other shaders need none.
+    // Counting as drawn forces the depth test first, and the compute raster takes its chunk
+    // as immediates: capabilities the device is asked for when the adapter has them; the
+    // other shaders need none.
     let caps = if name.contains("count_drawn") {
         naga::valid::Capabilities::EARLY_DEPTH_TEST
+    } else if name.contains("compute_raster") {
+        naga::valid::Capabilities::IMMEDIATES
     } else {
         naga::valid::Capabilities::empty()
     };

@@ -60,7 +60,8 @@ impl Gpu {
         );
         // Counting as drawn needs the depth test forced before the fragment shader; buffers
         // are written and read in place where the device's memory is the host's.
-        let mut features = adapter.features() & wgpu::Features::SHADER_EARLY_DEPTH_TEST;
+        let mut features = adapter.features()
+            & (wgpu::Features::SHADER_EARLY_DEPTH_TEST | wgpu::Features::IMMEDIATES);
         if unified {
             features |= adapter.features() & wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
         }

@@ -46,16 +46,11 @@ pub struct Pipelines {
     pub view_layout: wgpu::BindGroupLayout,
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
     pub count_layout: wgpu::BindGroupLayout,
-    /// The compute-shader rasterizer of grid heightfields ([`crate::raster::compute`]): its
-    /// raster pass (bindings 0–4 and 6: view, order, heights, keys, counts, axes) and its
-    /// counting pass
-    /// (bindings 0, 4, 5: view, counts, keys read).
-    pub raster_ranks: wgpu::ComputePipeline,
-    /// The raster pass for two facets a cell, one invocation per cell (same bindings).
-    pub raster_cells: wgpu::ComputePipeline,
-    pub count_ranks: wgpu::ComputePipeline,
-    pub raster_ranks_layout: wgpu::BindGroupLayout,
-    pub count_ranks_layout: wgpu::BindGroupLayout,
+    /// The compute-shader rasterizer of grid heightfields ([`crate::raster::compute`]), one
+    /// invocation per strip of the image (bindings 0–5: view, order, heights, image, counts,
+    /// axes; 16 bytes of immediates); only where the device takes immediates.
+    pub raster_strips: Option<wgpu::ComputePipeline>,
+    pub raster_strips_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -99,8 +94,15 @@ impl Pipelines {
                 DRAWN_DEPTH_FORMAT,
             )
         });
-        let compute = |module: &wgpu::ShaderModule, entry: &str, group: &wgpu::BindGroupLayout| {
-            let pl = pipeline_layout(device, entry, &[group]);
+        let compute = |module: &wgpu::ShaderModule,
+                       entry: &str,
+                       group: &wgpu::BindGroupLayout,
+                       immediate_size: u32| {
+            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(entry),
+                bind_group_layouts: &[Some(group)],
+                immediate_size,
+            });
             device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(entry),
                 layout: Some(&pl),
@@ -110,24 +112,19 @@ impl Pipelines {
                 cache: None,
             })
         };
-        let ranks_module = module("compute_raster.wgsl", shaders::COMPUTE_RASTER);
+        let strips_module = module("compute_raster.wgsl", shaders::COMPUTE_RASTER);
         let c = wgpu::ShaderStages::COMPUTE;
-        let raster_ranks_layout = layout(
+        let raster_strips_layout = layout(
             device,
-            "raster ranks",
+            "raster strips",
             &[
                 uniform(0, c),
                 uniform(1, c),
                 storage_read(2),
                 storage(3, c),
                 storage(4, c),
-                storage_read(6),
+                storage_read(5),
             ],
-        );
-        let count_ranks_layout = layout(
-            device,
-            "count ranks",
-            &[uniform(0, c), storage(4, c), storage_read(5)],
         );
         Pipelines {
             ids: render_pipeline(
@@ -142,13 +139,17 @@ impl Pipelines {
                 })],
                 DEPTH_FORMAT,
             ),
-            count_runs: compute(&count_module, "count_runs", &count_layout),
-            count_pixels: compute(&count_module, "count_pixels", &count_layout),
-            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_ranks_layout),
-            raster_cells: compute(&ranks_module, "raster_cells", &raster_ranks_layout),
-            count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout),
-            raster_ranks_layout,
-            count_ranks_layout,
+            count_runs: compute(&count_module, "count_runs", &count_layout, 0),
+            count_pixels: compute(&count_module, "count_pixels", &count_layout, 0),
+            // Its chunk of lines comes as immediates (push constants), which cost nothing a
+            // dispatch where rebinding a uniform costs 8 ms on lavapipe.
+            // Its chunk of lines comes as immediates (push constants), which cost nothing a
+            // dispatch where rebinding a uniform costs 8 ms on lavapipe.
+            raster_strips: device
+                .features()
+                .contains(wgpu::Features::IMMEDIATES)
+                .then(|| compute(&strips_module, "raster_strips", &raster_strips_layout, 16)),
+            raster_strips_layout,
             count_drawn,
             drawn_layout,
             view_layout,

@@ -340,57 +340,41 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// One direction by the compute shader: the counts per facet, and the seconds spent
-    /// drawing and reading back; `None` when the surface or one of its facets turned out
-    /// unfit for the shader (see [`ComputeRaster`]): then the direction must be drawn
-    /// otherwise.
+    /// drawing, counting and reading back; `None` when the surface or one of its facets
+    /// turned out unfit for the shader (see [`ComputeRaster`]): then the direction must be
+    /// drawn otherwise.
     fn count_computed(
         &mut self,
         view: &View,
         tile: &Tile,
         omega: [f64; 3],
-    ) -> Result<Option<(Vec<u32>, f64, f64)>> {
+    ) -> Result<Option<(Vec<u32>, f64)>> {
         let t0 = Instant::now();
         let grid = self.order.expect("computed with an order");
         let order = grid.along(omega);
-        let mut enc = self.gpu.device.create_command_encoder(&Default::default());
-        enc.clear_buffer(&self.counts, 0, None);
-        self.gpu.queue.submit([enc.finish()]);
-        let (gpu, pipelines, n) = (self.gpu, self.pipelines, self.triangles.len());
+        let (gpu, pipelines) = (self.gpu, self.pipelines);
         if self.compute.is_none() {
             self.compute = Some(ComputeRaster::new(gpu, self.positions, self.centre, &grid)?);
         }
         let Some(Some(raster)) = self.compute.as_mut() else {
             return Ok(None);
         };
-        let ran = raster.run(
+        let Some(mut counts) = raster.run(
             gpu,
             pipelines,
             (tile, view.matrix(tile)),
             &grid.words(&order),
-            (&self.counts, n as u64 + 1, self.count_span),
-        )?;
-        if !ran {
+        )?
+        else {
             return Ok(None);
+        };
+        let seconds = t0.elapsed().as_secs_f64();
+        for (c, &k) in counts.iter_mut().zip(&self.counted) {
+            if !k {
+                *c = 0;
+            }
         }
-        let render_seconds = t0.elapsed().as_secs_f64();
-        let t1 = Instant::now();
-        let by_rank = self.read_all_counts()?;
-        if by_rank[0] != 0 {
-            return Ok(None);
-        }
-        use rayon::prelude::*;
-        let counts: Vec<u32> = (0..n)
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|f| {
-                if self.counted[f] {
-                    by_rank[order.rank(f) + 1]
-                } else {
-                    0
-                }
-            })
-            .collect();
-        Ok(Some((counts, render_seconds, t1.elapsed().as_secs_f64())))
+        Ok(Some((counts, seconds)))
     }
 
     /// The view for a direction (CPU only).
@@ -419,6 +403,16 @@ impl<'g> Rasterizer<'g> {
     /// (default [`compute::MAX_PIXELS_PER_FACET`]); for tests and for measuring the choice.
     pub fn set_compute_limit(&mut self, pixels_per_facet: f64) {
         self.compute_limit = pixels_per_facet;
+    }
+
+    /// Starts the compute shader at `lines` lines of cells per dispatch (halved whenever an
+    /// invocation runs short, see [`ComputeRaster`]) and gives what it had come to; for tests
+    /// and for measuring.
+    pub fn set_compute_lines(&mut self, lines: u32) -> Option<u32> {
+        match self.compute.as_mut() {
+            Some(Some(raster)) => Some(std::mem::replace(&mut raster.lines_per_dispatch, lines)),
+            _ => None,
+        }
     }
 
     /// Binds the counts in parts of `ids` ids (rounded down to the offset alignment, capped by
@@ -570,17 +564,16 @@ impl<'g> Rasterizer<'g> {
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
         if let Some(tile) = self.computed_tile(&view, want_ids) {
-            if let Some((counts, render_seconds, readback_seconds)) =
-                self.count_computed(&view, &tile, omega)?
-            {
+            if let Some((counts, render_seconds)) = self.count_computed(&view, &tile, omega)? {
                 let c = RasterCounts {
                     counts,
                     view,
                     tiles: 1,
                     mode: CountMode::Compute,
                     render_seconds,
+                    // Counted and read back in the same submission as drawn.
                     count_seconds: 0.0,
-                    readback_seconds,
+                    readback_seconds: 0.0,
                 };
                 return Ok((c, None));
             }
@@ -979,7 +972,11 @@ impl crate::raster::binning::IndexSink for MappedIndices<'_> {
 }
 
 /// Maps a buffer for reading (the callback fires inside `poll`) and reads it in place.
-fn read_mapped<T>(gpu: &Gpu, buf: &wgpu::Buffer, read: impl FnOnce(&[u8]) -> T) -> Result<T> {
+pub(crate) fn read_mapped<T>(
+    gpu: &Gpu,
+    buf: &wgpu::Buffer,
+    read: impl FnOnce(&[u8]) -> T,
+) -> Result<T> {
     let slice = buf.slice(..);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
