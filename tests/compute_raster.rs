@@ -6,6 +6,7 @@ mod common;
 
 use common::gpu;
 use facetvis::direction::Direction;
+use facetvis::raster::compute::Kernel;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
 use facetvis::raster::{CountMode, Rasterizer};
@@ -92,8 +93,9 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
     counts
 }
 
-/// The GPU's counts are the mirror's, pixel for pixel summed per facet, for every split and a
-/// direction in every quadrant; and they are the compute shader's, not a fallback's.
+/// The GPU's counts are the mirror's, pixel for pixel summed per facet, by either kernel, for
+/// every split and a direction in every quadrant, by rank with the counts in one binding or
+/// in many; and they are the compute shader's, not a fallback's.
 #[test]
 fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     let mut hidden = 0;
@@ -103,10 +105,24 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
         r.set_compute_limit(f64::INFINITY);
         for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
+            r.set_compute_kernel(Some(Kernel::Ranks));
+            let ranks = r.count(omega, 160).unwrap();
+            r.set_compute_kernel(Some(Kernel::Strips));
             let c = r.count(omega, 160).unwrap();
             assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
+            assert_eq!(ranks.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
             let want = mirror(&s, &c.view, omega);
-            assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}");
+            assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}, in strips");
+            assert_eq!(ranks.counts, want, "{split:?} θ {t} φ {p}, by rank");
+            // By rank, the counts bound in parts of 64 ids, as a mesh beyond one binding has
+            // them.
+            r.set_compute_kernel(Some(Kernel::Ranks));
+            r.set_count_span(64);
+            assert!(r.count_parts() > 10);
+            let parts = r.count(omega, 160).unwrap();
+            assert_eq!(parts.mode, CountMode::Compute);
+            assert_eq!(parts.counts, want, "{split:?} θ {t} φ {p}, in parts");
+            r.set_count_span(u64::MAX);
             let g1 = c.visible_area() / c.view.projected_area;
             if g1 < 0.995 {
                 hidden += 1;
@@ -140,6 +156,7 @@ fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
     let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
     let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
     r.set_compute_limit(f64::INFINITY);
+    r.set_compute_kernel(Some(Kernel::Strips));
     for (t, p) in [(70.0, 30.0), (60.0, 0.0)] {
         let omega = Direction::new(t, p).unwrap().omega();
         assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);

@@ -9,7 +9,7 @@ fn validate(name: &str, src: &str) {
     // other shaders need none.
     let caps = if name.contains("count_drawn") {
         naga::valid::Capabilities::EARLY_DEPTH_TEST
-    } else if name.contains("compute_raster") {
+    } else if name.contains("compute_strips") {
         naga::valid::Capabilities::IMMEDIATES
     } else {
         naga::valid::Capabilities::empty()
@@ -39,15 +39,19 @@ fn every_shader_validates() {
         n += 1;
     }
     assert!(
-        n >= 4,
-        "expected the ID, count, count_drawn and compute_raster shaders, found {n}"
+        n >= 5,
+        "expected the ID, count, count_drawn, compute_ranks and compute_strips shaders, found {n}"
     );
     // The sources the binary embeds are these files.
     validate("embedded ids", facetvis::raster::shaders::IDS);
     validate("embedded count", facetvis::raster::shaders::COUNT);
     validate(
-        "embedded compute_raster",
-        facetvis::raster::shaders::COMPUTE_RASTER,
+        "embedded compute_ranks",
+        facetvis::raster::shaders::COMPUTE_RANKS,
+    );
+    validate(
+        "embedded compute_strips",
+        facetvis::raster::shaders::COMPUTE_STRIPS,
     );
     validate(
         "embedded count_drawn",

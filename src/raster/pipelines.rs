@@ -46,8 +46,16 @@ pub struct Pipelines {
     pub view_layout: wgpu::BindGroupLayout,
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
     pub count_layout: wgpu::BindGroupLayout,
-    /// The compute-shader rasterizer of grid heightfields ([`crate::raster::compute`]), one
-    /// invocation per strip of the image (bindings 0–5: view, order, heights, image, counts,
+    /// The compute-shader rasterizers of grid heightfields ([`crate::raster::compute`]). By
+    /// rank: its raster pass (bindings 0–4 and 6: view, order, heights, keys, counts, axes)
+    /// and its counting pass (bindings 0, 4, 5: view, counts, keys read).
+    pub raster_ranks: wgpu::ComputePipeline,
+    /// The raster pass for two facets a cell, one invocation per cell (same bindings).
+    pub raster_cells: wgpu::ComputePipeline,
+    pub count_ranks: wgpu::ComputePipeline,
+    pub raster_ranks_layout: wgpu::BindGroupLayout,
+    pub count_ranks_layout: wgpu::BindGroupLayout,
+    /// In strips: one invocation per strip of the image (bindings 0–5: view, order, heights, image, counts,
     /// axes; 16 bytes of immediates); only where the device takes immediates.
     pub raster_strips: Option<wgpu::ComputePipeline>,
     pub raster_strips_layout: wgpu::BindGroupLayout,
@@ -112,8 +120,26 @@ impl Pipelines {
                 cache: None,
             })
         };
-        let strips_module = module("compute_raster.wgsl", shaders::COMPUTE_RASTER);
+        let ranks_module = module("compute_ranks.wgsl", shaders::COMPUTE_RANKS);
+        let strips_module = module("compute_strips.wgsl", shaders::COMPUTE_STRIPS);
         let c = wgpu::ShaderStages::COMPUTE;
+        let raster_ranks_layout = layout(
+            device,
+            "raster ranks",
+            &[
+                uniform(0, c),
+                uniform(1, c),
+                storage_read(2),
+                storage(3, c),
+                storage(4, c),
+                storage_read(6),
+            ],
+        );
+        let count_ranks_layout = layout(
+            device,
+            "count ranks",
+            &[uniform(0, c), storage(4, c), storage_read(5)],
+        );
         let raster_strips_layout = layout(
             device,
             "raster strips",
@@ -141,8 +167,11 @@ impl Pipelines {
             ),
             count_runs: compute(&count_module, "count_runs", &count_layout, 0),
             count_pixels: compute(&count_module, "count_pixels", &count_layout, 0),
-            // Its chunk of lines comes as immediates (push constants), which cost nothing a
-            // dispatch where rebinding a uniform costs 8 ms on lavapipe.
+            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_ranks_layout, 0),
+            raster_cells: compute(&ranks_module, "raster_cells", &raster_ranks_layout, 0),
+            count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout, 0),
+            raster_ranks_layout,
+            count_ranks_layout,
             // Its chunk of lines comes as immediates (push constants), which cost nothing a
             // dispatch where rebinding a uniform costs 8 ms on lavapipe.
             raster_strips: device

@@ -13,7 +13,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
-use crate::raster::compute::{self, ComputeRaster};
+use crate::raster::compute::{self, ComputeRaster, Kernel};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
@@ -122,7 +122,8 @@ pub struct Rasterizer<'g> {
     counted: Vec<bool>,
     boundary: Boundary,
     centre: [f64; 3],
-    vertices: wgpu::Buffer,
+    /// The vertex buffer, uploaded when first drawn (the compute shader needs none).
+    vertices: Option<wgpu::Buffer>,
     /// How the vertex buffer holds the corners (the index lists name its entries).
     corners: Corners,
     counts: wgpu::Buffer,
@@ -138,6 +139,8 @@ pub struct Rasterizer<'g> {
     /// pixels per facet at which it is used.
     compute: Option<Option<ComputeRaster>>,
     compute_limit: f64,
+    /// The compute shader's kernel where set, else chosen per direction.
+    kernel: Option<Kernel>,
     view_group: wgpu::BindGroup,
     /// The counts, bound for fragments (counting as drawn).
     /// `None` when the counts exceed one storage binding (they are then bound in parts, and
@@ -189,9 +192,9 @@ pub fn entry_vertices(
 const UPLOAD_ENTRIES: usize = 1 << 18;
 
 impl<'g> Rasterizer<'g> {
-    /// Uploads the mesh once, piece by piece into the mapped vertex buffer (see
-    /// [`entry_vertices`], laid out by [`Corners`]), and borrows it for the views; the programs
-    /// are the device's.
+    /// Borrows the mesh for the views, refusing first what the adapter or the machine cannot
+    /// hold; the programs are the device's. The mesh is uploaded once, when first drawn by the
+    /// fixed-function pipeline ([`Rasterizer::upload_vertices`]).
     pub fn new(
         gpu: &'g Gpu,
         positions: &'g [[f64; 3]],
@@ -212,29 +215,6 @@ impl<'g> Rasterizer<'g> {
         let centre = facetvis_oracle::bounds_centre(positions);
         let counted = boundary.counted(positions, triangles);
         let device = &gpu.device;
-        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("facet vertices"),
-            size: vbytes.max(16),
-            usage: wgpu::BufferUsages::VERTEX | gpu.in_place_usage(),
-            mapped_at_creation: true,
-        });
-        {
-            let mut mapped = vertices.slice(..).get_mapped_range_mut().map_err(|e| {
-                Error::new(
-                    &gpu.adapter_name,
-                    format!("cannot map the vertex buffer ({e})"),
-                )
-            })?;
-            let stride = std::mem::size_of::<Vertex>();
-            for at in (0..corners.len()).step_by(UPLOAD_ENTRIES) {
-                let end = (at + UPLOAD_ENTRIES).min(corners.len());
-                let v = entry_vertices(positions, triangles, &corners, at..end, centre);
-                mapped
-                    .slice(at * stride..end * stride)
-                    .copy_from_slice(bytemuck::cast_slice(&v));
-            }
-        }
-        vertices.unmap();
         let buffer = |label, size, usage| {
             device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -270,7 +250,7 @@ impl<'g> Rasterizer<'g> {
             counted,
             boundary,
             centre,
-            vertices,
+            vertices: None,
             corners,
             counts,
             readback,
@@ -279,6 +259,7 @@ impl<'g> Rasterizer<'g> {
             order: None,
             compute: None,
             compute_limit: compute::MAX_PIXELS_PER_FACET,
+            kernel: None,
             view_group,
             drawn_group,
             targets: None,
@@ -334,7 +315,8 @@ impl<'g> Rasterizer<'g> {
             && !want_ids
             && view.shifts.len() == 1
             && self.order.is_some()
-            && ComputeRaster::fits(self.gpu, &tile)
+            && (ComputeRaster::strips_fit(self.gpu, &tile)
+                || ComputeRaster::ranks_fit(self.gpu, &tile))
             && compute::suits(pixels, view.counted_front, self.compute_limit))
         .then_some(tile)
     }
@@ -359,13 +341,34 @@ impl<'g> Rasterizer<'g> {
         let Some(Some(raster)) = self.compute.as_mut() else {
             return Ok(None);
         };
-        let Some(mut counts) = raster.run(
-            gpu,
-            pipelines,
-            (tile, view.matrix(tile)),
-            &grid.words(&order),
-        )?
-        else {
+        let (matrix, words) = (view.matrix(tile), grid.words(&order));
+        let Some(kernel) = self.kernel.or_else(|| raster.kernel(gpu, tile, matrix)) else {
+            return Ok(None);
+        };
+        let counts = match kernel {
+            Kernel::Strips => raster.run_strips(gpu, pipelines, (tile, matrix), &words)?,
+            Kernel::Ranks => {
+                let mut enc = gpu.device.create_command_encoder(&Default::default());
+                enc.clear_buffer(&self.counts, 0, None);
+                gpu.queue.submit([enc.finish()]);
+                let n = self.triangles.len();
+                let parts = (&self.counts, n as u64 + 1, self.count_span);
+                if raster.run_ranks(gpu, pipelines, (tile, matrix), &words, parts)? {
+                    let by_rank = self.read_all_counts()?;
+                    use rayon::prelude::*;
+                    (by_rank[0] == 0).then(|| {
+                        (0..n)
+                            .into_par_iter()
+                            .with_min_len(4096)
+                            .map(|f| by_rank[order.rank(f) + 1])
+                            .collect()
+                    })
+                } else {
+                    None
+                }
+            }
+        };
+        let Some(mut counts) = counts else {
             return Ok(None);
         };
         let seconds = t0.elapsed().as_secs_f64();
@@ -375,6 +378,48 @@ impl<'g> Rasterizer<'g> {
             }
         }
         Ok(Some((counts, seconds)))
+    }
+
+    /// Uploads the mesh, once, piece by piece into the mapped vertex buffer (see
+    /// [`entry_vertices`], laid out by [`Corners`]).
+    fn upload_vertices(&mut self) -> Result<()> {
+        if self.vertices.is_some() {
+            return Ok(());
+        }
+        let (gpu, positions, triangles, corners, centre) = (
+            self.gpu,
+            self.positions,
+            self.triangles,
+            &self.corners,
+            self.centre,
+        );
+        let device = &gpu.device;
+        let vbytes = corners.len() as u64 * std::mem::size_of::<Vertex>() as u64;
+        let vertices = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("facet vertices"),
+            size: vbytes.max(16),
+            usage: wgpu::BufferUsages::VERTEX | gpu.in_place_usage(),
+            mapped_at_creation: true,
+        });
+        {
+            let mut mapped = vertices.slice(..).get_mapped_range_mut().map_err(|e| {
+                Error::new(
+                    &gpu.adapter_name,
+                    format!("cannot map the vertex buffer ({e})"),
+                )
+            })?;
+            let stride = std::mem::size_of::<Vertex>();
+            for at in (0..corners.len()).step_by(UPLOAD_ENTRIES) {
+                let end = (at + UPLOAD_ENTRIES).min(corners.len());
+                let v = entry_vertices(positions, triangles, corners, at..end, centre);
+                mapped
+                    .slice(at * stride..end * stride)
+                    .copy_from_slice(bytemuck::cast_slice(&v));
+            }
+        }
+        vertices.unmap();
+        self.vertices = Some(vertices);
+        Ok(())
     }
 
     /// The view for a direction (CPU only).
@@ -405,7 +450,14 @@ impl<'g> Rasterizer<'g> {
         self.compute_limit = pixels_per_facet;
     }
 
-    /// Starts the compute shader at `lines` lines of cells per dispatch (halved whenever an
+    /// Draws with the compute shader's `kernel` where it can (else otherwise), or with the one
+    /// chosen per direction (`None`, see [`ComputeRaster::kernel`]); for tests and for
+    /// measuring.
+    pub fn set_compute_kernel(&mut self, kernel: Option<Kernel>) {
+        self.kernel = kernel;
+    }
+
+    /// Starts the compute shader in strips at `lines` lines of cells per dispatch (halved whenever an
     /// invocation runs short, see [`ComputeRaster`]) and gives what it had come to; for tests
     /// and for measuring.
     pub fn set_compute_lines(&mut self, lines: u32) -> Option<u32> {
@@ -580,6 +632,7 @@ impl<'g> Rasterizer<'g> {
         }
         let drawn = self.counts_drawn(&view, want_ids);
         let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
+        self.upload_vertices()?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
         let order = drawn.then(|| self.order.expect("drawn").along(omega));
@@ -824,7 +877,7 @@ impl<'g> Rasterizer<'g> {
                 pass.set_pipeline(&self.pipelines.ids);
             }
             pass.set_bind_group(0, &self.view_group, &[]);
-            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            pass.set_vertex_buffer(0, self.vertices.as_ref().expect("uploaded").slice(..));
             pass.set_vertex_buffer(1, self.instances.as_ref().expect("uploaded").0.slice(..));
             pass.set_index_buffer(
                 self.indices.as_ref().expect("uploaded").slice(..),

@@ -1,0 +1,239 @@
+//! Rasterizing and counting a grid heightfield's small facets in a compute shader, two ways
+//! ([`Kernel`]): by rank ([`ranks`]: every invocation one cell, the nearest facet per pixel
+//! by an atomic on its rank, then a counting pass), or in strips ([`strips`]: every
+//! invocation one strip of the image, drawing front to back and counting as it draws). Both
+//! walk the front-to-back order of [`crate::raster::order`] and give the same counts: those
+//! of the first facet in that order to take each pixel. No vertex or index buffer, and no CPU
+//! work per facet and direction but reading the counts back.
+//!
+//! On lavapipe the fixed-function pipeline pays mostly per triangle, so this wins where the
+//! facets are small on the image (a few pixels each) and loses where they are large (a
+//! facet's pixels are one invocation's loop): see [`suits`] and the README ("Raster").
+
+mod ranks;
+mod strips;
+
+use wgpu::util::DeviceExt;
+
+use crate::error::Result;
+use crate::raster::device::Gpu;
+use crate::raster::order::GridOrder;
+use crate::raster::view::Tile;
+
+/// The most image pixels per front-facing facet at which the compute shader is used by
+/// default: measured on lavapipe (README, "Raster"), it was faster than counting as drawn up
+/// to about 16 pixels a facet at 4096² (and 32 at 2048²), and 1.5× slower at 128.
+pub const MAX_PIXELS_PER_FACET: f64 = 16.0;
+
+/// Whether a direction with `pixels` image pixels and `front` front-facing facets is drawn
+/// by the compute shader, at most `limit` pixels a facet (see [`MAX_PIXELS_PER_FACET`]).
+pub fn suits(pixels: u64, front: usize, limit: f64) -> bool {
+    front > 0 && pixels as f64 <= limit * front as f64
+}
+
+/// Which compute shader draws a direction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// One invocation per cell, by rank, then a counting pass ([`ranks`]).
+    Ranks,
+    /// One invocation per strip of the image, counting as it draws ([`strips`]).
+    Strips,
+}
+
+/// The cells' width on the image, in pixels along a line (rows or columns, whichever is the
+/// wider), from which strips are used: measured on lavapipe at 4096² (README, "Raster"),
+/// strips were 1.25× faster than ranks with cells of 3.5–4 pixels (2 M facets) and 1.4×
+/// slower with cells of 1.7–2 (8.4 M facets); each strip pays per cell it meets, ranks per
+/// pixel.
+pub const STRIPS_FROM_CELL_PIXELS: f64 = 2.8;
+
+impl Kernel {
+    /// The kernel for cells `cell_pixels` wide on the image (see [`STRIPS_FROM_CELL_PIXELS`]).
+    pub fn for_cells(cell_pixels: f64) -> Kernel {
+        if cell_pixels >= STRIPS_FROM_CELL_PIXELS {
+            Kernel::Strips
+        } else {
+            Kernel::Ranks
+        }
+    }
+}
+
+/// A grid heightfield on the GPU for the compute shaders, with the counts of the strips and
+/// the image of the last direction (keys by rank, bits in strips). Positions are relative to the mesh centre in f32, the
+/// same values as the vertex buffer's, but held as a grid's: a height per vertex, an x per
+/// column and a y per row (and, with cell centres, an x and a y per column and row of cells),
+/// 4 bytes a vertex where xyz took 12, so that one storage binding holds 33.5 M vertices.
+pub struct ComputeRaster {
+    heights: wgpu::Buffer,
+    axes: wgpu::Buffer,
+    /// The first grid column's x and row's y, and the grid's spacing (relative to the centre).
+    origin: [f64; 2],
+    spacing: [f64; 2],
+    /// In strips: `counts[0]`, flags (bit 0: a cell too large to draw, bit 16: an invocation
+    /// ran short); then two facets' pixels a word, per cell.
+    counts: wgpu::Buffer,
+    readback: Option<wgpu::Buffer>,
+    facets: usize,
+    /// Lines of cells per dispatch: halved whenever an invocation runs short.
+    pub(crate) lines_per_dispatch: u32,
+    taken: Option<(wgpu::Buffer, u64)>,
+    /// By rank: the keys, a rank a pixel.
+    keys: Option<(wgpu::Buffer, u64)>,
+}
+
+/// The f32 coordinate k of vertex v relative to the centre, as the vertex buffer holds it.
+fn relative(positions: &[[f64; 3]], centre: [f64; 3], v: usize, k: usize) -> f32 {
+    (positions[v][k] - centre[k]) as f32
+}
+
+/// The x of each of `n` columns and the y of each row of a `n × m` block of vertices from
+/// `first` on (row by row), when every vertex of the block has its column's x and its row's
+/// y (as f32); `None` otherwise.
+fn axes_of(
+    positions: &[[f64; 3]],
+    centre: [f64; 3],
+    first: usize,
+    [n, m]: [usize; 2],
+) -> Option<(Vec<f32>, Vec<f32>)> {
+    use rayon::prelude::*;
+    let at = |v, k| relative(positions, centre, v, k);
+    let xs: Vec<f32> = (0..n).map(|i| at(first + i, 0)).collect();
+    let ys: Vec<f32> = (0..m).map(|j| at(first + j * n, 1)).collect();
+    let on_axes = (0..n * m).into_par_iter().with_min_len(4096).all(|v| {
+        at(first + v, 0).to_bits() == xs[v % n].to_bits()
+            && at(first + v, 1).to_bits() == ys[v / n].to_bits()
+    });
+    on_axes.then_some((xs, ys))
+}
+
+impl ComputeRaster {
+    /// The kernel for a direction drawn in `tile` by `matrix`: by the cells' width on the
+    /// image ([`Kernel::for_cells`]), where the image fits that kernel's binding, else the
+    /// other; `None` where neither fits.
+    pub fn kernel(&self, gpu: &Gpu, tile: &Tile, matrix: [[f32; 4]; 3]) -> Option<Kernel> {
+        let strips = gpu.pipelines().raster_strips.is_some() && Self::strips_fit(gpu, tile);
+        let ranks = Self::ranks_fit(gpu, tile);
+        let wide = self
+            .lines(tile, matrix)
+            .map(|l| f64::from(l[1].abs().max(l[2].abs())));
+        match (strips, ranks, wide) {
+            (true, true, Some(w)) => Some(Kernel::for_cells(w)),
+            (true, _, Some(_)) => Some(Kernel::Strips),
+            (_, true, _) => Some(Kernel::Ranks),
+            _ => None,
+        }
+    }
+
+    /// Uploads the positions of a grid heightfield laid out as `grid`, once per surface,
+    /// refusing first what the machine cannot hold. `None` where its vertices do not lie on
+    /// its grid's axes, or its heights or counts exceed one storage binding: then the surface
+    /// is never drawn by the compute shader.
+    pub fn new(
+        gpu: &Gpu,
+        positions: &[[f64; 3]],
+        centre: [f64; 3],
+        grid: &GridOrder,
+    ) -> Result<Option<ComputeRaster>> {
+        use rayon::prelude::*;
+        let [cx, cy] = grid.cells();
+        let slots = if grid.centres() { 4 } else { 2 };
+        let count_bytes = 4 * (1 + (cx * cy * slots / 2) as u64);
+        let bytes = positions.len() as u64 * 4;
+        let binding = gpu.limits.max_storage_buffer_binding_size;
+        if bytes > binding || count_bytes > binding {
+            return Ok(None);
+        }
+        crate::memory::ensure_fits(
+            "the compute raster's heights and counts",
+            bytes + 2 * count_bytes,
+        )?;
+        let Some((mut axes, ys)) = axes_of(positions, centre, 0, [cx + 1, cy + 1]) else {
+            return Ok(None);
+        };
+        axes.extend(ys);
+        if grid.centres() {
+            let Some((xc, yc)) = axes_of(positions, centre, (cx + 1) * (cy + 1), [cx, cy]) else {
+                return Ok(None);
+            };
+            axes.extend(xc.into_iter().chain(yc));
+        }
+        let heights: Vec<f32> = (0..positions.len())
+            .into_par_iter()
+            .with_min_len(4096)
+            .map(|v| relative(positions, centre, v, 2))
+            .collect();
+        let device = &gpu.device;
+        let init = |label, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        let nx = cx + 1;
+        let origin = [axes[0] as f64, axes[nx] as f64];
+        let spacing = [
+            (axes[cx] as f64 - origin[0]) / cx as f64,
+            (axes[nx + cy] as f64 - origin[1]) / cy as f64,
+        ];
+        let buffer = |label, size, usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        // Where the device's memory is the host's, the counts are read in place.
+        let in_place = gpu.write_in_place;
+        let counts = buffer(
+            "compute raster counts",
+            count_bytes,
+            U::STORAGE
+                | U::COPY_SRC
+                | U::COPY_DST
+                | if in_place { U::MAP_READ } else { U::empty() },
+        );
+        let readback = (!in_place).then(|| {
+            buffer(
+                "compute raster readback",
+                count_bytes,
+                U::MAP_READ | U::COPY_DST,
+            )
+        });
+        Ok(Some(ComputeRaster {
+            heights: init("grid heights", bytemuck::cast_slice(&heights), U::STORAGE),
+            axes: init("grid axes", bytemuck::cast_slice(&axes), U::STORAGE),
+            origin,
+            spacing,
+            counts,
+            readback,
+            facets: cx * cy * slots,
+            lines_per_dispatch: 64,
+            taken: None,
+            keys: None,
+        }))
+    }
+}
+
+fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: buffer.as_entire_binding(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn small_facets_suit_and_large_ones_do_not() {
+        let m = MAX_PIXELS_PER_FACET;
+        assert!(suits(16_777_216, 2_097_152, m));
+        assert!(!suits(16_777_216, 32_768, m));
+        assert!(suits(16_777_216, 32_768, f64::INFINITY));
+        assert!(!suits(100, 0, f64::INFINITY));
+    }
+}
