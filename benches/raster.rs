@@ -1,6 +1,7 @@
 //! The raster approximator per direction on lavapipe: render (binning + ID pass), count and
 //! readback times, and Mpix/s, for 131 k and 2 M facets at 1024², 4096², 16384².
-//! `cargo bench --bench raster` prints a phase table (medians of 3), the counting choices
+//! `cargo bench --bench raster` prints the compute shader's two kernels side by side
+//! (`KERNELS_ONLY=1` stops there), a phase table (medians of 3), the counting choices
 //! (runs against one atomic per pixel; the ID image against counting as drawn; counting as
 //! drawn against the compute shader), then divan's end-to-end figures with pixels as items:
 //! for any mesh (`end_to_end`, the ID image) and for a grid heightfield as `masking` draws a
@@ -56,6 +57,10 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn main() {
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
     println!("adapter: {}", gpu().adapter_name);
+    kernels();
+    if std::env::var("KERNELS_ONLY").is_ok() {
+        return;
+    }
     println!(
         "{:>9} {:>7} {:>10} {:>10} {:>10} {:>12} {:>14}",
         "facets", "R", "render ms", "count ms", "readbk ms", "end-end Mpx/s", "render Mfacet/s"
@@ -197,6 +202,47 @@ fn main() {
         }
     }
     divan::main();
+}
+
+/// The compute shader's two kernels on the same directions, end to end per direction at
+/// 4096² (θ = 70°, five azimuths, the two alternating, medians), on Gaussians of 2.1 M and
+/// 8.4 M facets (README, "Strips").
+fn kernels() {
+    use facetvis::raster::compute::Kernel;
+    println!(
+        "{:>9} {:>7} {:>12} {:>12}",
+        "facets", "R", "by rank ms", "strips ms"
+    );
+    for n in [1024, 2048] {
+        let s = Gaussian {
+            n,
+            alpha: 0.5,
+            corr: 0.0625,
+            seed: 1,
+        }
+        .build("bench")
+        .unwrap();
+        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+        let (mut ranks, mut strips) = (vec![], vec![]);
+        for phi in [30.0, 0.0, 45.0, 120.0, 250.0] {
+            let omega = Direction::new(70.0, phi).unwrap().omega();
+            for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)] {
+                r.set_compute_kernel(Some(kernel));
+                r.count(omega, 4096).unwrap();
+                let t = std::time::Instant::now();
+                let c = r.count(omega, 4096).unwrap();
+                assert_eq!(c.mode, CountMode::Compute);
+                out.push(t.elapsed().as_secs_f64());
+            }
+        }
+        println!(
+            "{:>9} {:>7} {:>12.1} {:>12.1}",
+            s.facet_count(),
+            4096,
+            median(ranks) * 1e3,
+            median(strips) * 1e3
+        );
+    }
 }
 
 #[divan::bench(args = [1024, 4096], consts = [256, 1024], sample_count = 3, sample_size = 1)]

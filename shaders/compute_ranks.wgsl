@@ -1,6 +1,6 @@
 // Rasterizing a grid heightfield in a compute shader, for small facets: one invocation per
 // cell with two facets a cell (`raster_cells`), one per facet with four (`raster_ranks`); no
-// vertex or index buffer, no fixed-function pipeline (src/raster/rasterizer.rs,
+// vertex or index buffer, no fixed-function pipeline (src/raster/compute/ranks.rs,
 // `CountMode::Compute`).
 //
 // The facets come in the front-to-back order of src/raster/order.rs, and the shader walks it
@@ -49,7 +49,7 @@ struct Order {
 @group(0) @binding(1) var<uniform> order: Order;
 // Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
 // split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute.rs, `ComputeRaster::new`).
+// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
 @group(0) @binding(2) var<storage, read> heights: array<f32>;
 @group(0) @binding(6) var<storage, read> axes: array<f32>;
 @group(0) @binding(3) var<storage, read_write> keys: array<atomic<u32>>;

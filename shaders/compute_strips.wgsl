@@ -1,6 +1,6 @@
 // Rasterizing and counting a grid heightfield in a compute shader, for small facets: no vertex
 // or index buffer, no fixed-function pipeline, no image of ids and no counting pass
-// (src/raster/compute.rs, `CountMode::Compute`).
+// (src/raster/compute/strips.rs, `CountMode::Compute`).
 //
 // The image is cut into strips 32 pixels wide, one invocation each, and the image is one bit
 // a pixel, "taken": a strip's row is one word, which only its invocation touches. The
@@ -23,7 +23,7 @@
 // llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
 // together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that
 // it ran in full, and a dispatch where one did not sets bit 16 of `counts[0]`: the direction
-// is then drawn again in smaller chunks (src/raster/compute.rs).
+// is then drawn again in smaller chunks (src/raster/compute/strips.rs).
 //
 struct Params {
     // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
@@ -48,7 +48,7 @@ struct Order {
 @group(0) @binding(1) var<uniform> order: Order;
 // Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
 // split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute.rs, `ComputeRaster::new`).
+// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
 @group(0) @binding(2) var<storage, read> heights: array<f32>;
 @group(0) @binding(3) var<storage, read_write> taken: array<u32>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
