@@ -17,8 +17,12 @@
 // Which cells reach into a strip: a grid vertex (i, j) lies at pixel x = k0 + kx·i + ky·j
 // (`lines`, from the view and the grid's spacing; screen x does not depend on height), so a
 // line's cells that may reach into pixels x0–x1 are a range, widened by 1/4 pixel each side
-// (the f32 positions and their snapping are within 1/200 pixel of that line) and by a cell
-// at each rounding; a cell taken in wrongly only costs time, as it is clipped to the strip.
+// and by a cell at each rounding. The snapped corners lie within 1/25 pixel of that line, for
+// images up to 32768 pixels wide (the widest whose image one binding holds): f32 positions
+// (2^-24 of the extent), the f32 affine map and the f32 line (a few ulps of values under
+// 2^15 pixels, 2^-9 each) and the 1/512-pixel snap; a line along which x moves by at most
+// 10^-6 pixels a cell is taken as constant (under 1/25 pixel over 32768 cells). A cell taken in wrongly only costs time: it is clipped to the
+// strip.
 //
 // llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
 // together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that
