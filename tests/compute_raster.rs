@@ -252,6 +252,26 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     assert_eq!(c.counts, r.count(omega, 256).unwrap().counts);
 }
 
+/// At 8192² (cells of 16 pixels) the keys by rank (4 bytes a pixel, 256 MB) exceed one storage binding and the
+/// strips' bits (8 MB) do not: the strips draw it, and the kernel by rank, where asked for,
+/// hands the direction to counting as drawn rather than binding what cannot be bound.
+#[test]
+fn a_kernel_whose_image_exceeds_one_binding_is_not_used() {
+    let s = load(Some("gaussian:n=512,seed=3"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let omega = Direction::new(30.0, 10.0).unwrap().omega();
+    let chosen = r.count(omega, 8192).unwrap();
+    assert_eq!(chosen.mode, CountMode::Compute);
+    r.set_compute_kernel(Some(Kernel::Strips));
+    assert_eq!(r.count(omega, 8192).unwrap().counts, chosen.counts);
+    r.set_compute_kernel(Some(Kernel::Ranks));
+    let ranks = r.count(omega, 8192).unwrap();
+    assert_eq!(ranks.mode, CountMode::Drawn);
+    let g = |c: &facetvis::raster::RasterCounts| c.visible_area() / c.view.projected_area;
+    assert!((g(&ranks) - g(&chosen)).abs() < 1e-3);
+}
+
 /// By default the compute shader is used only where facets are small on the image.
 #[test]
 fn the_compute_shader_is_chosen_for_small_facets_only() {

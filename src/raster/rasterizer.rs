@@ -315,8 +315,9 @@ impl<'g> Rasterizer<'g> {
             && !want_ids
             && view.shifts.len() == 1
             && self.order.is_some()
-            && (ComputeRaster::strips_fit(self.gpu, &tile)
-                || ComputeRaster::ranks_fit(self.gpu, &tile))
+            && [Kernel::Strips, Kernel::Ranks]
+                .into_iter()
+                .any(|k| ComputeRaster::fits(self.gpu, &tile, k))
             && compute::suits(pixels, view.counted_front, self.compute_limit))
         .then_some(tile)
     }
@@ -342,7 +343,11 @@ impl<'g> Rasterizer<'g> {
             return Ok(None);
         };
         let (matrix, words) = (view.matrix(tile), grid.words(&order));
-        let Some(kernel) = self.kernel.or_else(|| raster.kernel(gpu, tile, matrix)) else {
+        let kernel = match self.kernel {
+            Some(k) => ComputeRaster::fits(gpu, tile, k).then_some(k),
+            None => raster.kernel(gpu, tile, matrix),
+        };
+        let Some(kernel) = kernel else {
             return Ok(None);
         };
         let counts = match kernel {
@@ -623,7 +628,7 @@ impl<'g> Rasterizer<'g> {
                     tiles: 1,
                     mode: CountMode::Compute,
                     render_seconds,
-                    // Counted and read back in the same submission as drawn.
+                    // Counting and reading back are within `render_seconds` here.
                     count_seconds: 0.0,
                     readback_seconds: 0.0,
                 };

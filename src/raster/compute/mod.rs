@@ -107,12 +107,23 @@ fn axes_of(
 }
 
 impl ComputeRaster {
+    /// Whether `kernel` can draw `tile`: its image fits one binding (and, in strips, the device
+    /// takes immediates).
+    pub fn fits(gpu: &Gpu, tile: &Tile, kernel: Kernel) -> bool {
+        match kernel {
+            Kernel::Ranks => Self::ranks_fit(gpu, tile),
+            Kernel::Strips => {
+                gpu.pipelines().raster_strips.is_some() && Self::strips_fit(gpu, tile)
+            }
+        }
+    }
+
     /// The kernel for a direction drawn in `tile` by `matrix`: by the cells' width on the
-    /// image ([`Kernel::for_cells`]), where the image fits that kernel's binding, else the
-    /// other; `None` where neither fits.
+    /// image ([`Kernel::for_cells`]) where both can draw it, else the one that can; `None`
+    /// where neither can.
     pub fn kernel(&self, gpu: &Gpu, tile: &Tile, matrix: [[f32; 4]; 3]) -> Option<Kernel> {
-        let strips = gpu.pipelines().raster_strips.is_some() && Self::strips_fit(gpu, tile);
-        let ranks = Self::ranks_fit(gpu, tile);
+        let strips = Self::fits(gpu, tile, Kernel::Strips);
+        let ranks = Self::fits(gpu, tile, Kernel::Ranks);
         let wide = self
             .lines(tile, matrix)
             .map(|l| f64::from(l[1].abs().max(l[2].abs())));
