@@ -8,7 +8,8 @@
 //! |ΔG1|; and each method's peak resident memory in bytes per facet, measured as a user gets it:
 //! a fresh process of this bench generates the surface and runs the one method once (the
 //! raster's with its Vulkan device, the exact one's without), like `facetvis masking`.
-//! Rasterizer set-up (upload of the mesh) is timed apart: a sweep pays it once.
+//! Rasterizer set-up is timed apart, and the first direction (the warm-up, where the mesh or
+//! the compute shader's positions are uploaded) is left out: a sweep pays those once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
 //! methods per direction at 2 M facets, the exact one also at θ = 30° and 85°.
 
