@@ -42,9 +42,10 @@ pub enum Kernel {
 
 /// The cells' width on the image, in pixels along a line (rows or columns, whichever is the
 /// wider), from which strips are used: measured on lavapipe at 4096² (README, "Strips";
-/// `cargo bench --bench raster`), strips were 1.35× faster than ranks with cells of 3.5–4
-/// pixels (2 M facets) and 1.15× slower with cells of 1.7–2 (8.4 M facets); each strip pays
-/// per cell it meets, ranks per pixel. Between those two, not at a measured crossover.
+/// `cargo bench --bench raster`), strips were 1.2–1.35× faster than ranks with cells of
+/// 3.5–4 pixels (2 M facets) and 1.1–1.3× slower with cells of 1.7–2 (8.4 M facets); each
+/// strip pays per cell it meets, ranks per pixel. Between those two, not at a measured
+/// crossover.
 pub const STRIPS_FROM_CELL_PIXELS: f64 = 2.8;
 
 impl Kernel {
