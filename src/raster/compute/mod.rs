@@ -229,6 +229,27 @@ impl ComputeRaster {
     }
 }
 
+/// A kernel's image of `bytes` (keys by rank, bits in strips), kept in `slot` and reused
+/// while large enough, refusing first what the machine cannot hold.
+fn image_of<'k>(
+    slot: &'k mut Option<(wgpu::Buffer, u64)>,
+    gpu: &Gpu,
+    (label, bytes): (&str, u64),
+) -> Result<&'k wgpu::Buffer> {
+    if slot.as_ref().is_none_or(|(_, cap)| *cap < bytes) {
+        *slot = None;
+        crate::memory::ensure_fits("the compute raster's image", bytes)?;
+        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        *slot = Some((buf, bytes));
+    }
+    Ok(&slot.as_ref().expect("allocated").0)
+}
+
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,

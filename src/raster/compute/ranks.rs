@@ -6,7 +6,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{entry, ComputeRaster};
+use super::{entry, image_of, ComputeRaster};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -56,7 +56,7 @@ impl ComputeRaster {
         }
         let stride = tile.width.next_multiple_of(4);
         let pixels = stride as u64 * tile.height as u64;
-        let keys = keys_of(&mut self.keys, gpu, pixels)?;
+        let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let device = &gpu.device;
         let init = |label, contents: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -140,25 +140,4 @@ impl ComputeRaster {
         gpu.wait()?;
         Ok(true)
     }
-}
-
-/// The keys of a tile of `pixels`, reused while large enough.
-fn keys_of<'k>(
-    slot: &'k mut Option<(wgpu::Buffer, u64)>,
-    gpu: &Gpu,
-    pixels: u64,
-) -> Result<&'k wgpu::Buffer> {
-    let bytes = pixels * 4;
-    if slot.as_ref().is_none_or(|(_, cap)| *cap < bytes) {
-        *slot = None;
-        crate::memory::ensure_fits("the compute raster's image", bytes)?;
-        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("compute raster keys"),
-            size: bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        *slot = Some((buf, bytes));
-    }
-    Ok(&slot.as_ref().expect("allocated").0)
 }

@@ -14,7 +14,7 @@
 
 use wgpu::util::DeviceExt;
 
-use super::{entry, ComputeRaster};
+use super::{entry, image_of, ComputeRaster};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -74,7 +74,7 @@ impl ComputeRaster {
         };
         let strips = tile.width.div_ceil(32);
         let bytes = image_bytes(tile);
-        let taken = taken_of(&mut self.taken, gpu, bytes)?;
+        let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
         let device = &gpu.device;
         let init = |label, contents: &[u8]| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -175,24 +175,4 @@ fn unpack(words: &[u32], facets: usize) -> Vec<u32> {
 /// The bytes of a tile's image: a bit a pixel, each row whole words.
 fn image_bytes(tile: &Tile) -> u64 {
     tile.width.div_ceil(32) as u64 * 4 * tile.height as u64
-}
-
-/// The image of a tile of `bytes`, reused while large enough.
-fn taken_of<'k>(
-    slot: &'k mut Option<(wgpu::Buffer, u64)>,
-    gpu: &Gpu,
-    bytes: u64,
-) -> Result<&'k wgpu::Buffer> {
-    if slot.as_ref().is_none_or(|(_, cap)| *cap < bytes) {
-        *slot = None;
-        crate::memory::ensure_fits("the compute raster's image", bytes)?;
-        let buf = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("compute raster image"),
-            size: bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        *slot = Some((buf, bytes));
-    }
-    Ok(&slot.as_ref().expect("allocated").0)
 }
