@@ -1,6 +1,7 @@
 // Rasterizing and counting a grid heightfield in a compute shader, for small facets: no vertex
 // or index buffer, no fixed-function pipeline, no image of ids and no counting pass
-// (src/raster/compute/strips.rs, `CountMode::Compute`).
+// (src/raster/compute/strips.rs, `CountMode::Compute`). Corners, snapping and coverage are
+// grid_cells.wgsl's, compiled before this file.
 //
 // The image is cut into strips 32 pixels wide, one invocation each, and the image is one bit
 // a pixel, "taken": a strip's row is one word, which only its invocation touches. The
@@ -21,8 +22,8 @@
 // images up to 32768 pixels wide (the widest whose image one binding holds): f32 positions
 // (2^-24 of the extent), the f32 affine map and the f32 line (a few ulps of values under
 // 2^15 pixels, 2^-9 each) and the 1/512-pixel snap; a line along which x moves by at most
-// 10^-6 pixels a cell is taken as constant (under 1/25 pixel over 32768 cells). A cell taken in wrongly only costs time: it is clipped to the
-// strip.
+// 10^-6 pixels a cell is taken as constant (under 1/25 pixel over 32768 cells). A cell taken
+// in wrongly only costs time: it is clipped to the strip.
 //
 // llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
 // together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that
@@ -30,96 +31,17 @@
 // is then drawn again in smaller chunks (src/raster/compute/strips.rs).
 //
 struct Params {
-    // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
-    row_x: vec4<f32>,
-    row_y: vec4<f32>,
-    // width, height (pixels), words of the image per row (32 pixels a word: the strips), 0
-    size: vec4<u32>,
+    // Its size's z: words of the image per row (32 pixels a word: the strips).
+    view: View,
     // k0, kx, ky: the pixel x of grid vertex (i, j) is k0 + kx·i + ky·j; 0
     lines: vec4<f32>,
 }
 
-struct Order {
-    // cells along x, cells along y, facets per cell, walk flips (bit 0: x, bit 1: y)
-    grid: vec4<u32>,
-    // the cell's slots, first drawn first
-    within: vec4<u32>,
-    // per slot: its corners' codes (0–3 the cell's corners, 4 its centre)
-    pattern: array<vec4<u32>, 4>,
-}
-
 @group(0) @binding(0) var<uniform> prm: Params;
-@group(0) @binding(1) var<uniform> order: Order;
-// Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
-// split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
-@group(0) @binding(2) var<storage, read> heights: array<f32>;
 @group(0) @binding(3) var<storage, read_write> taken: array<u32>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
-@group(0) @binding(5) var<storage, read> axes: array<f32>;
 // This dispatch's lines of cells in the walk, [x, y), and whether they are columns (z = 1).
 var<immediate> chunk: vec4<u32>;
-
-// The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
-fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
-    let nx = order.grid.x + 1u;
-    let ny = order.grid.y + 1u;
-    if (c == 4u) {
-        let v = nx * ny + j * order.grid.x + i;
-        let x = axes[nx + ny + i];
-        let y = axes[nx + ny + order.grid.x + j];
-        return vec4<f32>(x, y, heights[v], 1.0);
-    }
-    let ii = i + select(0u, 1u, c == 1u || c == 2u);
-    let jj = j + select(0u, 1u, c >= 2u);
-    return vec4<f32>(axes[ii], axes[nx + jj], heights[jj * nx + ii], 1.0);
-}
-
-// A position on the pixel grid (x right, y down), in 1/256 pixel.
-fn snapped(p: vec4<f32>) -> vec2<i32> {
-    let hw = f32(prm.size.x) * 0.5;
-    let hh = f32(prm.size.y) * 0.5;
-    let x = dot(prm.row_x, p) * hw + hw;
-    let y = hh - dot(prm.row_y, p) * hh;
-    return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
-}
-
-// 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it
-// turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
-fn owns(n: vec2<i32>) -> i32 {
-    return select(-1, 0, n.x > 0 || (n.x == 0 && n.y > 0));
-}
-
-// A front-facing facet's edges, relative to an origin o (a cell's first corner): a point q
-// (relative to o) is taken when all(nx·q.x + ny·q.y ≥ d); culled facets have `front` false.
-struct Edges {
-    nx: vec3<i32>,
-    ny: vec3<i32>,
-    d: vec3<i32>,
-    lo: vec2<i32>,
-    hi: vec2<i32>,
-    front: bool,
-}
-
-fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
-    var e: Edges;
-    e.lo = min(a, min(b0, c0));
-    e.hi = max(a, max(b0, c0));
-    let ab = b0 - a;
-    let ac = c0 - a;
-    // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here.
-    e.front = ab.x * ac.y - ab.y * ac.x < 0;
-    // Turned so that the inside is positive.
-    let b = c0;
-    let c = b0;
-    let n0 = vec2<i32>(a.y - b.y, b.x - a.x);
-    let n1 = vec2<i32>(b.y - c.y, c.x - b.x);
-    let n2 = vec2<i32>(c.y - a.y, a.x - c.x);
-    e.nx = vec3<i32>(n0.x, n1.x, n2.x);
-    e.ny = vec3<i32>(n0.y, n1.y, n2.y);
-    e.d = vec3<i32>(dot(n0, a - o) - owns(n0), dot(n1, b - o) - owns(n1), dot(n2, c - o) - owns(n2));
-    return e;
-}
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
 // facet drawn before took: the union of their boxes is visited once, each pixel going to the
@@ -141,8 +63,8 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     let left = i32(strip) * 32;
     let x0 = max((flo.x + 127) >> 8u, left);
     let y0 = max((flo.y + 127) >> 8u, 0);
-    let x1 = min((fhi.x - 128) >> 8u, min(left + 31, i32(prm.size.x) - 1));
-    let y1 = min((fhi.y - 128) >> 8u, i32(prm.size.y) - 1);
+    let x1 = min((fhi.x - 128) >> 8u, min(left + 31, i32(prm.view.size.x) - 1));
+    let y1 = min((fhi.y - 128) >> 8u, i32(prm.view.size.y) - 1);
     var won = vec2<u32>(0u);
     if (x0 > x1) {
         return won;
@@ -172,7 +94,7 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
         short = short || x <= x1;
         let m = ma | mb;
         if (m != 0u) {
-            let at = u32(y) * prm.size.z + strip;
+            let at = u32(y) * prm.view.size.z + strip;
             let free = ~taken[at];
             taken[at] = taken[at] | m;
             won = won + vec2<u32>(countOneBits(ma & free), countOneBits(mb & free));
@@ -181,13 +103,6 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     }
     short = short || y <= y1;
     return won;
-}
-
-// Corner code `code` of a cell (0–3 its corners, 4 its centre); selects, not an indexed
-// array, which llvmpipe would keep in memory.
-fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>) -> vec2<i32> {
-    let low = select(select(p3, p2, code == 2u), select(p1, p0, code == 0u), code < 2u);
-    return select(low, p4, code == 4u);
 }
 
 // Slot s's entry of `won` set to n.
@@ -210,21 +125,19 @@ fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>,
 // Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
 fn cell(i: u32, j: u32, strip: u32) {
     let slots = order.grid.z;
-    let p0 = snapped(corner(i, j, 0u));
-    let p1 = snapped(corner(i, j, 1u));
-    let p2 = snapped(corner(i, j, 2u));
-    let p3 = snapped(corner(i, j, 3u));
+    let p0 = snapped(corner(i, j, 0u), prm.view);
+    let p1 = snapped(corner(i, j, 1u), prm.view);
+    let p2 = snapped(corner(i, j, 2u), prm.view);
+    let p3 = snapped(corner(i, j, 3u), prm.view);
     var p4 = p0;
     if (slots == 4u) {
-        p4 = snapped(corner(i, j, 4u));
+        p4 = snapped(corner(i, j, 4u), prm.view);
     }
     // The size check comes first: past it, the orientations' products may wrap, and a
     // front-facing facet could pass for a culled one.
     let lo = min(min(min(p0, p1), min(p2, p3)), p4);
     let hi = max(max(max(p0, p1), max(p2, p3)), p4);
-    let far = 1 << 28u;
-    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
-    if (outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384) {
+    if (too_large(lo, hi)) {
         atomicOr(&counts[0], 1u);
         return;
     }
@@ -255,7 +168,7 @@ var<private> short: bool = false;
 @compute @workgroup_size(8, 1, 1)
 fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     let strip = gid.x;
-    if (strip >= prm.size.z) {
+    if (strip >= prm.view.size.z) {
         return;
     }
     let rows = chunk.z == 0u;

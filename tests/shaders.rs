@@ -1,6 +1,8 @@
 //! Every WGSL shader parses and validates with naga (all validation flags, all capabilities the
 //! device is asked for), without a GPU.
 
+use facetvis::raster::shaders;
+
 fn validate(name: &str, src: &str) {
     let module = naga::front::wgsl::parse_str(src)
         .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(src)));
@@ -31,34 +33,36 @@ fn every_shader_validates() {
             "shaders/ holds WGSL only: {p:?}"
         );
         let mut src = std::fs::read_to_string(&p).unwrap();
-        if p.ends_with("count_drawn.wgsl") {
+        let name = p.file_name().unwrap().to_str().unwrap();
+        if name == "count_drawn.wgsl" {
             // Compiled after ids.wgsl (its vertex stage and VertexOut), as the binary does.
-            src = format!("{}\n{src}", facetvis::raster::shaders::IDS);
+            src = shaders::after(shaders::IDS, &src);
+        } else if name.starts_with("compute_") {
+            // Compiled after grid_cells.wgsl (the corners, snapping and edges they share).
+            src = shaders::after(shaders::GRID_CELLS, &src);
         }
         validate(&p.display().to_string(), &src);
         n += 1;
     }
     assert!(
-        n >= 5,
-        "expected the ID, count, count_drawn, compute_ranks and compute_strips shaders, found {n}"
+        n >= 6,
+        "expected the ID, count, count_drawn, grid_cells, compute_ranks and compute_strips \
+         shaders, found {n}"
     );
-    // The sources the binary embeds are these files.
-    validate("embedded ids", facetvis::raster::shaders::IDS);
-    validate("embedded count", facetvis::raster::shaders::COUNT);
+    // The sources the binary embeds are these files, joined as the pipelines join them.
+    validate("embedded ids", shaders::IDS);
+    validate("embedded count", shaders::COUNT);
+    validate("embedded grid_cells", shaders::GRID_CELLS);
     validate(
         "embedded compute_ranks",
-        facetvis::raster::shaders::COMPUTE_RANKS,
+        &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_RANKS),
     );
     validate(
         "embedded compute_strips",
-        facetvis::raster::shaders::COMPUTE_STRIPS,
+        &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
     );
     validate(
         "embedded count_drawn",
-        &format!(
-            "{}\n{}",
-            facetvis::raster::shaders::IDS,
-            facetvis::raster::shaders::COUNT_DRAWN
-        ),
+        &shaders::after(shaders::IDS, shaders::COUNT_DRAWN),
     );
 }

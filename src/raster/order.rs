@@ -120,7 +120,7 @@ impl GridOrder {
 
 /// What a shader needs to walk a direction's order itself: the facet at each rank
 /// ([`DirectionOrder::facet`]) and its corners ([`GridOrder::corners`]), as
-/// `shaders/compute_ranks.wgsl` and `shaders/compute_strips.wgsl` read them.
+/// `shaders/grid_cells.wgsl` (`Order`) declares them for both compute kernels.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct OrderWords {

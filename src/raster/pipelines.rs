@@ -90,7 +90,7 @@ impl Pipelines {
             &[storage(0, wgpu::ShaderStages::FRAGMENT)],
         );
         let count_drawn = early.then(|| {
-            let src = format!("{}\n{}", shaders::IDS, shaders::COUNT_DRAWN);
+            let src = shaders::after(shaders::IDS, shaders::COUNT_DRAWN);
             let m = module("count_drawn.wgsl", &src);
             let pl = pipeline_layout(device, "count drawn", &[&view_layout, &drawn_layout]);
             render_pipeline(
@@ -120,8 +120,14 @@ impl Pipelines {
                 cache: None,
             })
         };
-        let ranks_module = module("compute_ranks.wgsl", shaders::COMPUTE_RANKS);
-        let strips_module = module("compute_strips.wgsl", shaders::COMPUTE_STRIPS);
+        let ranks_module = module(
+            "compute_ranks.wgsl",
+            &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_RANKS),
+        );
+        let strips_module = module(
+            "compute_strips.wgsl",
+            &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
+        );
         let c = wgpu::ShaderStages::COMPUTE;
         let raster_ranks_layout = layout(
             device,
@@ -149,7 +155,7 @@ impl Pipelines {
                 storage_read(2),
                 storage(3, c),
                 storage(4, c),
-                storage_read(5),
+                storage_read(6),
             ],
         );
         Pipelines {

@@ -6,7 +6,17 @@ pub const IDS: &str = include_str!("../../shaders/ids.wgsl");
 pub const COUNT: &str = include_str!("../../shaders/count.wgsl");
 /// Fragment, compiled after [`IDS`]: counting the pixels as they are drawn, front to back.
 pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");
-/// Compute: rasterizing a grid heightfield's small facets by rank, and counting by rank.
+/// Compute, compiled before each of the two kernels below: a grid cell's corners, their
+/// snapping and its facets' edge functions.
+pub const GRID_CELLS: &str = include_str!("../../shaders/grid_cells.wgsl");
+/// Compute, compiled after [`GRID_CELLS`]: rasterizing a grid heightfield's small facets by rank, and counting by rank.
 pub const COMPUTE_RANKS: &str = include_str!("../../shaders/compute_ranks.wgsl");
-/// Compute: rasterizing and counting a grid heightfield's small facets strip by strip.
+/// Compute, compiled after [`GRID_CELLS`]: rasterizing and counting a grid heightfield's small
+/// facets strip by strip.
 pub const COMPUTE_STRIPS: &str = include_str!("../../shaders/compute_strips.wgsl");
+
+/// A shader compiled after the one it builds on, as one module (WGSL has no include):
+/// [`COUNT_DRAWN`] after [`IDS`], the compute kernels after [`GRID_CELLS`].
+pub fn after(base: &str, src: &str) -> String {
+    format!("{base}\n{src}")
+}

@@ -103,7 +103,7 @@ impl ComputeRaster {
                 entry(2, &self.heights),
                 entry(3, taken),
                 entry(4, &self.counts),
-                entry(5, &self.axes),
+                entry(6, &self.axes),
             ],
         });
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a

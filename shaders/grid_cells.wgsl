@@ -1,0 +1,111 @@
+// What the compute shaders share (compute_ranks.wgsl, compute_strips.wgsl), compiled before
+// each of them (src/raster/shaders.rs): the grid's layout and walk, a cell's corners, their
+// snapping to the pixel grid, and a facet's edge functions under the top-left rule.
+//
+// Coverage is decided in exact integer arithmetic: a corner's pixel position (f32, from the
+// view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does; a
+// pixel belongs to a facet when its centre lies strictly inside, or on an edge that is a top
+// or a left one (the top-left rule): two facets that share an edge never both take, nor both
+// miss, a pixel centre on it.
+
+// The view, as each kernel's parameters begin.
+struct View {
+    // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
+    row_x: vec4<f32>,
+    row_y: vec4<f32>,
+    // width, height (pixels), the kernel's row stride of its image, 0
+    size: vec4<u32>,
+}
+
+struct Order {
+    // cells along x, cells along y, facets per cell, walk flips (bit 0: x, bit 1: y)
+    grid: vec4<u32>,
+    // the cell's slots, first drawn first
+    within: vec4<u32>,
+    // per slot: its corners' codes (0–3 the cell's corners, 4 its centre)
+    pattern: array<vec4<u32>, 4>,
+}
+
+@group(0) @binding(1) var<uniform> order: Order;
+// Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
+// split) per column and row of cells their centres' x and y: all relative to the mesh centre,
+// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
+@group(0) @binding(2) var<storage, read> heights: array<f32>;
+@group(0) @binding(6) var<storage, read> axes: array<f32>;
+
+// The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
+fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
+    let nx = order.grid.x + 1u;
+    let ny = order.grid.y + 1u;
+    if (c == 4u) {
+        let v = nx * ny + j * order.grid.x + i;
+        let x = axes[nx + ny + i];
+        let y = axes[nx + ny + order.grid.x + j];
+        return vec4<f32>(x, y, heights[v], 1.0);
+    }
+    let ii = i + select(0u, 1u, c == 1u || c == 2u);
+    let jj = j + select(0u, 1u, c >= 2u);
+    return vec4<f32>(axes[ii], axes[nx + jj], heights[jj * nx + ii], 1.0);
+}
+
+// A position on the pixel grid (x right, y down), in 1/256 pixel.
+fn snapped(p: vec4<f32>, v: View) -> vec2<i32> {
+    let hw = f32(v.size.x) * 0.5;
+    let hh = f32(v.size.y) * 0.5;
+    let x = dot(v.row_x, p) * hw + hw;
+    let y = hh - dot(v.row_y, p) * hh;
+    return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
+}
+
+// 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it
+// turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
+fn owns(n: vec2<i32>) -> i32 {
+    return select(-1, 0, n.x > 0 || (n.x == 0 && n.y > 0));
+}
+
+// A front-facing facet's edges, relative to an origin o (a cell's first corner): a point q
+// (relative to o) is taken when all(nx·q.x + ny·q.y ≥ d); culled facets have `front` false.
+struct Edges {
+    nx: vec3<i32>,
+    ny: vec3<i32>,
+    d: vec3<i32>,
+    lo: vec2<i32>,
+    hi: vec2<i32>,
+    front: bool,
+}
+
+fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
+    var e: Edges;
+    e.lo = min(a, min(b0, c0));
+    e.hi = max(a, max(b0, c0));
+    let ab = b0 - a;
+    let ac = c0 - a;
+    // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here.
+    e.front = ab.x * ac.y - ab.y * ac.x < 0;
+    // Turned so that the inside is positive.
+    let b = c0;
+    let c = b0;
+    let n0 = vec2<i32>(a.y - b.y, b.x - a.x);
+    let n1 = vec2<i32>(b.y - c.y, c.x - b.x);
+    let n2 = vec2<i32>(c.y - a.y, a.x - c.x);
+    e.nx = vec3<i32>(n0.x, n1.x, n2.x);
+    e.ny = vec3<i32>(n0.y, n1.y, n2.y);
+    e.d = vec3<i32>(dot(n0, a - o) - owns(n0), dot(n1, b - o) - owns(n1), dot(n2, c - o) - owns(n2));
+    return e;
+}
+
+// Corner code `code` of a cell (0–3 its corners, 4 its centre); selects, not an indexed
+// array, which llvmpipe would keep in memory.
+fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>) -> vec2<i32> {
+    let low = select(select(p3, p2, code == 2u), select(p1, p0, code == 0u), code < 2u);
+    return select(low, p4, code == 4u);
+}
+
+// A corner too far off the image for its subpixel position to fit an i32 (clamped), or a
+// box over 2^14 subpixels (64 pixels) on a side: past this check the edge functions' products
+// stay below 2^28 and their sums below 2^30.
+fn too_large(lo: vec2<i32>, hi: vec2<i32>) -> bool {
+    let far = 1 << 28u;
+    let outside = any(lo <= vec2<i32>(-far)) || any(hi >= vec2<i32>(far));
+    return outside || hi.x - lo.x >= 16384 || hi.y - lo.y >= 16384;
+}
