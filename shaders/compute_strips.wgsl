@@ -95,9 +95,9 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
         let m = ma | mb;
         if (m != 0u) {
             let at = u32(y) * prm.view.size.z + strip;
-            let free = ~taken[at];
-            taken[at] = taken[at] | m;
-            won = won + vec2<u32>(countOneBits(ma & free), countOneBits(mb & free));
+            let before = taken[at];
+            taken[at] = before | m;
+            won = won + vec2<u32>(countOneBits(ma & ~before), countOneBits(mb & ~before));
         }
         y = y + 1;
     }
@@ -122,9 +122,14 @@ fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>,
     return put(put(vec4<u32>(0u), sa, w.x), sb, w.y);
 }
 
+// Facets a cell (2 or 4, `order.grid.z`): a constant of the pipeline, because llvmpipe runs
+// both sides of every branch (masked; only a loop's further turns are skipped), and the
+// second pair's code would cost two-facet cells half their time.
+override SLOTS: u32 = 2u;
+
 // Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
 fn cell(i: u32, j: u32, strip: u32) {
-    let slots = order.grid.z;
+    let slots = SLOTS;
     let p0 = snapped(corner(i, j, 0u), prm.view);
     let p1 = snapped(corner(i, j, 1u), prm.view);
     let p2 = snapped(corner(i, j, 2u), prm.view);
@@ -154,7 +159,7 @@ fn cell(i: u32, j: u32, strip: u32) {
     if (any(won.xy != vec2<u32>(0u))) {
         atomicAdd(&counts[1u + c * (slots / 2u)], won.x | (won.y << 16u));
     }
-    if (any(won.zw != vec2<u32>(0u))) {
+    if (SLOTS == 4u && any(won.zw != vec2<u32>(0u))) {
         atomicAdd(&counts[2u + c * 2u], won.z | (won.w << 16u));
     }
 }
@@ -213,11 +218,8 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
                 break;
             }
             let m = select(n, n0 + n1 - 1u - n, flip_in);
-            if (rows) {
-                cell(m, o, strip);
-            } else {
-                cell(o, m, strip);
-            }
+            // One call, not one on each side of a branch: both would run.
+            cell(select(o, m, rows), select(m, o, rows), strip);
             n = n + 1u;
         }
         short = short || n < n1;

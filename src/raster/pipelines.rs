@@ -55,9 +55,10 @@ pub struct Pipelines {
     pub count_ranks: wgpu::ComputePipeline,
     pub raster_ranks_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
-    /// In strips: one invocation per strip of the image (bindings 0–5: view, order, heights, image, counts,
-    /// axes; 16 bytes of immediates); only where the device takes immediates.
-    pub raster_strips: Option<wgpu::ComputePipeline>,
+    /// In strips: one invocation per strip of the image (bindings 0–4 and 6: view, order,
+    /// heights, image, counts, axes; 16 bytes of immediates), for two facets a cell and for
+    /// four; only where the device takes immediates.
+    pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
     pub raster_strips_layout: wgpu::BindGroupLayout,
 }
 
@@ -102,10 +103,11 @@ impl Pipelines {
                 DRAWN_DEPTH_FORMAT,
             )
         });
-        let compute = |module: &wgpu::ShaderModule,
-                       entry: &str,
-                       group: &wgpu::BindGroupLayout,
-                       immediate_size: u32| {
+        let compute_with = |module: &wgpu::ShaderModule,
+                            entry: &str,
+                            group: &wgpu::BindGroupLayout,
+                            immediate_size: u32,
+                            constants: &[(&str, f64)]| {
             let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
                 label: Some(entry),
                 bind_group_layouts: &[Some(group)],
@@ -116,9 +118,18 @@ impl Pipelines {
                 layout: Some(&pl),
                 module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             })
+        };
+        let compute = |module: &wgpu::ShaderModule,
+                       entry: &str,
+                       group: &wgpu::BindGroupLayout,
+                       immediate_size: u32| {
+            compute_with(module, entry, group, immediate_size, &[])
         };
         let ranks_module = module(
             "compute_ranks.wgsl",
@@ -179,11 +190,23 @@ impl Pipelines {
             raster_ranks_layout,
             count_ranks_layout,
             // Its chunk of lines comes as immediates (push constants), which cost nothing a
-            // dispatch where rebinding a uniform costs 8 ms on lavapipe.
+            // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
+            // are a constant of the pipeline, so that two-facet cells do not run the code of
+            // the other two (llvmpipe runs both sides of every branch, see the shader).
             raster_strips: device
                 .features()
                 .contains(wgpu::Features::IMMEDIATES)
-                .then(|| compute(&strips_module, "raster_strips", &raster_strips_layout, 16)),
+                .then(|| {
+                    [2.0, 4.0].map(|slots| {
+                        compute_with(
+                            &strips_module,
+                            "raster_strips",
+                            &raster_strips_layout,
+                            16,
+                            &[("SLOTS", slots)],
+                        )
+                    })
+                }),
             raster_strips_layout,
             count_drawn,
             drawn_layout,

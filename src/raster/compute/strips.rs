@@ -113,6 +113,7 @@ impl ComputeRaster {
         let Some(pipeline) = &pipelines.raster_strips else {
             return Ok(None);
         };
+        let pipeline = &pipeline[usize::from(order_words.grid[2] == 4)];
         loop {
             let per = self.lines_per_dispatch.min(lines_out).max(1);
             let mut enc = device.create_command_encoder(&Default::default());
