@@ -213,7 +213,9 @@ fn kernels() {
         "{:>9} {:>7} {:>12} {:>12}",
         "facets", "R", "by rank ms", "strips ms"
     );
-    for n in [1024, 2048] {
+    // Cells 3.5–4 pixels wide on the image at 2 M facets and 4096², 1.7–2 at 8.4 M facets,
+    // and half as wide at each halving of R: both sides of the crossover.
+    for (n, resolutions) in [(1024, &[4096, 2048, 1024, 512][..]), (2048, &[4096][..])] {
         let s = Gaussian {
             n,
             alpha: 0.5,
@@ -223,25 +225,28 @@ fn kernels() {
         .build("bench")
         .unwrap();
         let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-        let (mut ranks, mut strips) = (vec![], vec![]);
-        for phi in [30.0, 0.0, 45.0, 120.0, 250.0] {
-            let omega = Direction::new(70.0, phi).unwrap().omega();
-            for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)] {
-                r.set_compute_kernel(Some(kernel));
-                r.count(omega, 4096).unwrap();
-                let t = std::time::Instant::now();
-                let c = r.count(omega, 4096).unwrap();
-                assert_eq!(c.mode, CountMode::Compute);
-                out.push(t.elapsed().as_secs_f64());
+        for &res in resolutions {
+            let (mut ranks, mut strips) = (vec![], vec![]);
+            for phi in [30.0, 0.0, 45.0, 120.0, 250.0] {
+                let omega = Direction::new(70.0, phi).unwrap().omega();
+                for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)]
+                {
+                    r.set_compute_kernel(Some(kernel));
+                    r.count(omega, res).unwrap();
+                    let t = std::time::Instant::now();
+                    let c = r.count(omega, res).unwrap();
+                    assert_eq!(c.mode, CountMode::Compute);
+                    out.push(t.elapsed().as_secs_f64());
+                }
             }
+            println!(
+                "{:>9} {:>7} {:>12.1} {:>12.1}",
+                s.facet_count(),
+                res,
+                median(ranks) * 1e3,
+                median(strips) * 1e3
+            );
         }
-        println!(
-            "{:>9} {:>7} {:>12.1} {:>12.1}",
-            s.facet_count(),
-            4096,
-            median(ranks) * 1e3,
-            median(strips) * 1e3
-        );
     }
 }
 

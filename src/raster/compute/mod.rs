@@ -41,12 +41,11 @@ pub enum Kernel {
 }
 
 /// The cells' width on the image, in pixels along a line (rows or columns, whichever is the
-/// wider), from which strips are used: measured on lavapipe at 4096² (README, "Strips";
-/// `cargo bench --bench raster`), strips were 1.2–1.35× faster than ranks with cells of
-/// 3.5–4 pixels (2 M facets) and 1.1–1.3× slower with cells of 1.7–2 (8.4 M facets); each
-/// strip pays per cell it meets, ranks per pixel. Between those two, not at a measured
-/// crossover.
-pub const STRIPS_FROM_CELL_PIXELS: f64 = 2.8;
+/// wider), from which strips are used: measured on lavapipe (README, "Strips"; `KERNELS_ONLY=1
+/// cargo bench --bench raster`), each strip pays per cell it meets and the kernel by rank per
+/// pixel, and at 2 M facets strips were 1.2–1.3× faster with cells of 1.7–4 pixels, as fast
+/// at 0.9–1 (1024², and 33.5 M facets at 4096²) and 1.15× slower at 0.45–0.5 (512²).
+pub const STRIPS_FROM_CELL_PIXELS: f64 = 1.0;
 
 impl Kernel {
     /// The kernel for cells `cell_pixels` wide on the image (see [`STRIPS_FROM_CELL_PIXELS`]).
