@@ -77,19 +77,31 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
         let qy = y * 256 + 128 - o.y;
         var ma = 0u;
         var mb = 0u;
+        // The edge functions at the row's first pixel and their step a pixel (within the
+        // bounds above, one pixel past the box included), and two pixels a turn: a loop's
+        // turn costs llvmpipe more than the tests (8 % of the kernel's time).
+        let ra = ea.nx * (x0 * 256 + 128 - o.x) + ea.ny * qy - ea.d;
+        let rb = eb.nx * (x0 * 256 + 128 - o.x) + eb.ny * qy - eb.d;
+        let sa = ea.nx * 256;
+        let sb = eb.nx * 256;
         var x = x0;
         loop {
             if (x > x1) {
                 break;
             }
-            let qx = x * 256 + 128 - o.x;
+            let a0 = ra + sa * (x - x0);
+            let b0 = rb + sb * (x - x0);
+            let a1 = a0 + sa;
+            let b1 = b0 + sb;
             let bit = 1u << u32(x - left);
-            if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
-                ma = ma | bit;
-            } else if (eb.front && all(eb.nx * qx + eb.ny * qy >= eb.d)) {
-                mb = mb | bit;
-            }
-            x = x + 1;
+            let second = x + 1 <= x1;
+            let in_a0 = ea.front && all(a0 >= vec3<i32>(0));
+            let in_a1 = ea.front && second && all(a1 >= vec3<i32>(0));
+            let in_b0 = eb.front && !in_a0 && all(b0 >= vec3<i32>(0));
+            let in_b1 = eb.front && second && !in_a1 && all(b1 >= vec3<i32>(0));
+            ma = ma | select(0u, bit, in_a0) | select(0u, bit << 1u, in_a1);
+            mb = mb | select(0u, bit, in_b0) | select(0u, bit << 1u, in_b1);
+            x = x + 2;
         }
         short = short || x <= x1;
         let m = ma | mb;
