@@ -17,13 +17,17 @@
 //
 // Which cells reach into a strip: a grid vertex (i, j) lies at pixel x = k0 + kx·i + ky·j
 // (`lines`, from the view and the grid's spacing; screen x does not depend on height), so a
-// line's cells that may reach into pixels x0–x1 are a range, widened by 1/4 pixel each side
-// and by a cell at each rounding. The snapped corners lie within 1/25 pixel of that line, for
-// images up to 32768 pixels wide (the widest whose image one binding holds): f32 positions
-// (2^-24 of the extent), the f32 affine map and the f32 line (a few ulps of values under
-// 2^15 pixels, 2^-9 each) and the 1/512-pixel snap; a line along which x moves by at most
-// 10^-6 pixels a cell is taken as constant (under 1/25 pixel over 32768 cells). A cell taken
-// in wrongly only costs time: it is clipped to the strip.
+// line's cells that may reach into pixels x0–x1 are a range, widened by 1/4 pixel each side.
+// The snapped corners lie within 1/25 pixel of that line, for images up to 32768 pixels wide
+// (the widest whose image one binding holds): f32 positions (2^-24 of the extent), the f32
+// affine map and the f32 line (a few ulps of values under 2^15 pixels, 2^-9 each) and the
+// 1/512-pixel snap; a line along which x moves by at most 10^-6 pixels a cell is taken as
+// constant (under 1/25 pixel over 32768 cells). The range's ends, in cells, are quotients
+// whose numerators (x0 − hi − base: a product and two sums, each rounded by at most 2^-9
+// pixel) stay within the 1/4 pixel as well (1/25 + 3·2^-9 < 1/4), and whose division errs by
+// 2^-24 of a value under 2^15 cells: the ends are rounded inwards after widening them by
+// 2^-8 cell. A cell taken in wrongly only costs time: it is clipped to the strip. (Rounded
+// outwards instead, the ends took about two cells more a line and strip, 1.2× the visits.)
 //
 // llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
 // together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that
@@ -216,8 +220,8 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (abs(k_in) > 1e-6) {
             let s0 = (x0 - hi - base) / k_in;
             let s1 = (x1 - lo - base) / k_in;
-            first = max(floor(min(s0, s1)), 0.0);
-            end = min(ceil(max(s0, s1)), last);
+            first = max(ceil(min(s0, s1) - 1.0 / 256.0), 0.0);
+            end = min(floor(max(s0, s1) + 1.0 / 256.0), last);
         } else if (base + hi < x0 || base + lo > x1) {
             end = -1.0;
         }

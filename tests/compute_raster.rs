@@ -27,7 +27,7 @@ fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
     ]
 }
 
-/// The rule, written again on the CPU with no shortcut: every front-facing facet (clockwise
+/// The rule, written again on the CPU with no shortcut but the facet's box: every front-facing facet (clockwise
 /// with y down) takes the pixel centres strictly inside it and those on its top and left edges;
 /// a pixel belongs to the facet drawn first, in the surface's front-to-back order, among those
 /// that take it. Per facet, its pixels.
@@ -71,8 +71,14 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
             let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
             nx > 0 || (nx == 0 && ny > 0)
         };
-        for y in 0..h as i64 {
-            for x in 0..w as i64 {
+        // Only the facet's box of pixels can hold its pixel centres.
+        let (lo, hi) = (
+            [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
+            [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
+        );
+        let ys = (lo[1] >> 8).max(0)..=(hi[1] >> 8).min(h as i64 - 1);
+        for y in ys {
+            for x in (lo[0] >> 8).max(0)..=(hi[0] >> 8).min(w as i64 - 1) {
                 let p = [x * 256 + 128, y * 256 + 128];
                 let inside = (0..3).all(|e| {
                     let (a, b) = (t[e], t[(e + 1) % 3]);
@@ -91,6 +97,30 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
         counts[f] += 1;
     }
     counts
+}
+
+/// Cells under 2 pixels wide on the image, where a strip meets a dozen of them a line: the
+/// strips find every cell that reaches into them (the ends of each line's range of cells are
+/// rounded inwards, within a margin), so their counts are the mirror's.
+#[test]
+fn the_strips_find_every_cell_that_reaches_into_them_where_cells_are_small() {
+    let (nx, ny) = (150, 110);
+    let z: Vec<f64> = (0..nx * ny)
+        .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
+        .collect();
+    let s = facetvis::surface::height_grid::HeightGrid::new("fine", nx, ny, 1.0, 0.6, z)
+        .unwrap()
+        .mesh("fine", Split::Anti)
+        .unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    r.set_compute_kernel(Some(Kernel::Strips));
+    for (t, p) in common::ROUGH_DIRECTIONS {
+        let omega = Direction::new(t, p).unwrap().omega();
+        let c = r.count(omega, 256).unwrap();
+        assert_eq!(c.mode, CountMode::Compute, "θ {t} φ {p}");
+        assert_eq!(c.counts, mirror(&s, &c.view, omega), "θ {t} φ {p}");
+    }
 }
 
 /// The GPU's counts are the mirror's, pixel for pixel summed per facet, by either kernel, for
