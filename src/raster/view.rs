@@ -321,6 +321,34 @@ impl Sums {
         counted: &[bool],
         front: &mut [bool],
     ) -> Sums {
+        let (first, last) = tris
+            .iter()
+            .flatten()
+            .fold((u32::MAX, 0), |(l, h), &v| (l.min(v), h.max(v)));
+        if tris.is_empty() {
+            return Sums::EMPTY;
+        }
+        if (last - first) as usize <= 3 * tris.len() {
+            // A chunk of a grid (or of any mesh numbered by neighbourhood) uses about half as
+            // many vertices as it has facets: each is projected once, not about six times
+            // (the view took half the time). The same values either way.
+            let near: Vec<[f64; 3]> = positions[first as usize..=last as usize]
+                .iter()
+                .map(|&p| proj(p))
+                .collect();
+            Sums::add(|v| near[(v - first) as usize], tris, counted, front)
+        } else {
+            Sums::add(|v| proj(positions[v as usize]), tris, counted, front)
+        }
+    }
+
+    /// The facets' sums, with `at` giving each vertex projected.
+    fn add(
+        at: impl Fn(u32) -> [f64; 3],
+        tris: &[[u32; 3]],
+        counted: &[bool],
+        front: &mut [bool],
+    ) -> Sums {
         // Without branches on the facet (a tenth or more face away, at random): a facet that
         // does not count adds nothing, its corners put at ±∞ in the boxes. 15 % faster.
         let mut s = Sums::EMPTY;
@@ -328,7 +356,7 @@ impl Sums {
         let lower = |x: f64, y: f64| if y < x { y } else { x };
         let upper = |x: f64, y: f64| if y > x { y } else { x };
         for ((tri, &cnt), fr) in tris.iter().zip(counted).zip(front.iter_mut()) {
-            let [a, b, c] = tri.map(|k| proj(positions[k as usize]));
+            let [a, b, c] = tri.map(&at);
             let twice = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
             let faces = twice > 0.0;
             let adds = faces & cnt;
