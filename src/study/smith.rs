@@ -36,7 +36,9 @@ pub struct MeshSlopes {
 impl MeshSlopes {
     /// The slopes of the up-facing facets that `counted` marks (the boundary's facets).
     pub fn new(s: &Surface, counted: &[bool]) -> MeshSlopes {
-        let mut v = Vec::new();
+        // Sized once: grown by doubling, its last copy held 1.5× the slopes (24 bytes a
+        // facet) at once, the sweep's peak.
+        let mut v = Vec::with_capacity(counted.iter().filter(|&&c| c).count());
         let mut total = 0.0;
         for i in (0..s.facet_count()).filter(|&i| counted[i]) {
             if let Some(g) = crate::surface::stats::facet_slope(s.area_vector(i)) {
