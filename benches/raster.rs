@@ -229,8 +229,7 @@ fn kernels() {
             let (mut ranks, mut strips) = (vec![], vec![]);
             for phi in [30.0, 0.0, 45.0, 120.0, 250.0] {
                 let omega = Direction::new(70.0, phi).unwrap().omega();
-                for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)]
-                {
+                for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)] {
                     r.set_compute_kernel(Some(kernel));
                     r.count(omega, res).unwrap();
                     let t = std::time::Instant::now();

@@ -363,11 +363,17 @@ impl Sums {
             *fr = faces;
             s.counted_front += adds as usize;
             s.projected_area += if adds { 0.5 * twice } else { 0.0 };
-            let (wl, wh) = (lower(lower(a[2], b[2]), c[2]), upper(upper(a[2], b[2]), c[2]));
+            let (wl, wh) = (
+                lower(lower(a[2], b[2]), c[2]),
+                upper(upper(a[2], b[2]), c[2]),
+            );
             s.wlo = lower(s.wlo, if faces { wl } else { inf });
             s.whi = upper(s.whi, if faces { wh } else { ninf });
             for k in 0..2 {
-                let (l, h) = (lower(lower(a[k], b[k]), c[k]), upper(upper(a[k], b[k]), c[k]));
+                let (l, h) = (
+                    lower(lower(a[k], b[k]), c[k]),
+                    upper(upper(a[k], b[k]), c[k]),
+                );
                 s.lo[k] = lower(s.lo[k], if adds { l } else { inf });
                 s.hi[k] = upper(s.hi[k], if adds { h } else { ninf });
             }
