@@ -9,7 +9,8 @@ pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");
 /// Compute, compiled before each of the two kernels below: a grid cell's corners, their
 /// snapping and its facets' edge functions.
 pub const GRID_CELLS: &str = include_str!("../../shaders/grid_cells.wgsl");
-/// Compute, compiled after [`GRID_CELLS`]: rasterizing a grid heightfield's small facets by rank, and counting by rank.
+/// Compute, compiled after [`GRID_CELLS`]: rasterizing a grid heightfield's small facets by
+/// rank, and counting by rank.
 pub const COMPUTE_RANKS: &str = include_str!("../../shaders/compute_ranks.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing and counting a grid heightfield's small
 /// facets strip by strip.
