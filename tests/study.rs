@@ -94,6 +94,38 @@ fn sweep_writes_csv_json_and_plot_that_agree_with_the_oracle() {
     }
 }
 
+/// An azimuthal sweep of 12 φ: the legend fits in the plot (it once had an entry per φ and
+/// series, 48 here, running off the image's top and bottom edges), so the image's edges stay
+/// blank.
+#[test]
+fn a_sweep_of_many_azimuths_keeps_its_legend_inside_the_plot() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("sw");
+    facetvis(&[
+        "sweep",
+        SURFACE,
+        "--theta",
+        "70",
+        "--phi",
+        "0:330:30",
+        "--method",
+        "exact",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let img = image::open(out.join("sweep.png")).unwrap().to_rgb8();
+    let (w, h) = img.dimensions();
+    for y in (0..6).chain(h - 6..h) {
+        for x in 0..w {
+            assert_eq!(
+                img.get_pixel(x, y).0,
+                [255, 255, 255],
+                "pixel ({x}, {y}) is drawn on"
+            );
+        }
+    }
+}
+
 #[test]
 fn shards_merge_into_the_unsharded_sweep() {
     let d = tempfile::tempdir().unwrap();

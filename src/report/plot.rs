@@ -69,6 +69,10 @@ const SMITH: [SmithCurve; 3] = [
     ("Smith GGX", |r| r.smith_ggx, 2, 4),
 ];
 
+/// The most φ the sweep's legend names, each by its colour (beyond, every k-th): with the
+/// series' five entries they fill the upper panel's height.
+pub const MAX_PHI_LABELS: usize = 14;
+
 /// One series of the difference panel: φ index, series name, dash pattern, (θ, pp) points.
 type Difference = (usize, &'static str, u32, u32, Vec<(f64, f64)>);
 
@@ -77,9 +81,10 @@ const GRID: RGBAColor = RGBAColor(0, 0, 0, 0.08);
 const NO_LINES: RGBAColor = RGBAColor(255, 255, 255, 0.0);
 
 /// G1 against θ for each φ and method, with the Smith curves, and under it the difference to
-/// exact in percentage points (what a reader of such a plot is looking for). Every legend sample
-/// is drawn as its series is: colour per φ, a solid line for exact, crosses for raster, the
-/// dash pattern (and markers) of each Smith model.
+/// exact in percentage points (what a reader of such a plot is looking for). The legend names
+/// each φ by its colour and each series by its style (a solid line for exact, crosses for
+/// raster, the dash pattern and markers of each Smith model, in black): an entry per φ and
+/// series ran off the image with a dozen φ. Beyond [`MAX_PHI_LABELS`] φ, every k-th is named.
 pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
     fonts();
     let what = "sweep.png";
@@ -122,6 +127,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         let mut phis: Vec<f64> = rec.rows.iter().map(|r| r.phi_deg).collect();
         phis.sort_by(f64::total_cmp);
         phis.dedup();
+        let every = phis.len().div_ceil(MAX_PHI_LABELS);
         let exact_of = |phi: f64, theta: f64| {
             rec.rows
                 .iter()
@@ -158,23 +164,24 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
             if !exact.is_empty() {
                 chart
                     .draw_series(LineSeries::new(exact.clone(), c.stroke_width(3)))
-                    .map_err(err(what))?
-                    .label(format!("exact, φ = {phi}°"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(3))
-                    });
+                    .map_err(err(what))?;
             }
             let raster = at(Method::Raster);
             if !raster.is_empty() {
                 chart
                     .draw_series(raster.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
-                    .map_err(err(what))?
-                    .label(format!(
-                        "raster R = {}, φ = {phi}°",
-                        rec.info.resolutions.first().copied().unwrap_or(0)
-                    ))
-                    .legend(move |(x, y)| Cross::new((x + 12, y), 6, c.stroke_width(2)));
+                    .map_err(err(what))?;
                 diffs.push((i, "raster", 0, 0, minus_exact(&raster)));
+            }
+            // The φ's entry: its colour.
+            if i % every == 0 {
+                chart
+                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                    .map_err(err(what))?
+                    .label(format!("φ = {phi}°"))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
+                    });
             }
             for (k, (name, f, dash, gap)) in SMITH.into_iter().enumerate() {
                 let pts = smith(f);
@@ -185,19 +192,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                         gap,
                         c.stroke_width(2),
                     ))
-                    .map_err(err(what))?
-                    .label(format!("{name}, φ = {phi}°"))
-                    .legend(move |(x, y)| {
-                        let line = DashedPathElement::new(
-                            vec![(x, y), (x + 24, y)],
-                            dash,
-                            gap,
-                            c.stroke_width(2),
-                        );
-                        let mark =
-                            Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, c.stroke_width(2));
-                        EmptyElement::at((0, 0)) + line + mark
-                    });
+                    .map_err(err(what))?;
                 if k == 0 {
                     chart
                         .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
@@ -205,6 +200,46 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 }
                 diffs.push((i, name, dash, gap, minus_exact(&pts)));
             }
+        }
+        // The series' entries: their styles, in black.
+        let ink = BLACK.to_rgba();
+        let methods =
+            [Method::Exact, Method::Raster].map(|m| rec.rows.iter().any(|r| r.method == m));
+        if methods[0] {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(err(what))?
+                .label("exact")
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], ink.stroke_width(3))
+                });
+        }
+        if methods[1] {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(err(what))?
+                .label(format!(
+                    "raster R = {}",
+                    rec.info.resolutions.first().copied().unwrap_or(0)
+                ))
+                .legend(move |(x, y)| Cross::new((x + 12, y), 6, ink.stroke_width(2)));
+        }
+        for (k, (name, _, dash, gap)) in SMITH.into_iter().enumerate() {
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+                .map_err(err(what))?
+                .label(name)
+                .legend(move |(x, y)| {
+                    let line = DashedPathElement::new(
+                        vec![(x, y), (x + 24, y)],
+                        dash,
+                        gap,
+                        ink.stroke_width(2),
+                    );
+                    let mark =
+                        Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, ink.stroke_width(2));
+                    EmptyElement::at((0, 0)) + line + mark
+                });
         }
         chart
             .configure_series_labels()
