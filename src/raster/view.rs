@@ -410,6 +410,71 @@ mod tests {
         )
     }
 
+    /// A chunk of a grid projects its compact range of vertices once (`Sums::of`); the same
+    /// grid with its vertices scattered far apart projects them per facet. Both views are the
+    /// same to the bit.
+    #[test]
+    fn projecting_a_chunk_s_vertices_once_changes_nothing() {
+        let n = 257;
+        let positions: Vec<[f64; 3]> = (0..n * n)
+            .map(|k| {
+                let (i, j) = ((k % n) as f64, (k / n) as f64);
+                [
+                    i * 0.01,
+                    j * 0.013,
+                    0.05 * (i * 0.37).sin() * (j * 0.21).cos(),
+                ]
+            })
+            .collect();
+        let at = |i: usize, j: usize| (j * n + i) as u32;
+        let triangles: Vec<[u32; 3]> = (0..n - 1)
+            .flat_map(|j| {
+                (0..n - 1).flat_map(move |i| {
+                    [
+                        [at(i, j), at(i + 1, j), at(i, j + 1)],
+                        [at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)],
+                    ]
+                })
+            })
+            .collect();
+        // Vertex v renumbered to v·p mod n² (p prime to n²): a chunk's vertices then span
+        // nearly all of them, more than three per facet.
+        let (m, p) = (n * n, 7919);
+        let mut scattered = vec![[0.0; 3]; m];
+        for (v, &q) in positions.iter().enumerate() {
+            scattered[v * p % m] = q;
+        }
+        let renumbered: Vec<[u32; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|v| (v as usize * p % m) as u32))
+            .collect();
+        let span = |t: &[[u32; 3]]| {
+            let vs = t.iter().flatten();
+            (vs.clone().max().unwrap() - vs.min().unwrap()) as usize
+        };
+        assert!(span(&renumbered[..CHUNK]) > 3 * CHUNK && span(&triangles[..CHUNK]) < CHUNK);
+        let counted: Vec<bool> = (0..triangles.len()).map(|f| f % 7 != 3).collect();
+        let centre = [1.3, 1.7, 0.0];
+        for omega in [[0.6, -0.4, 0.3], [-0.8, 0.1, 0.25]] {
+            let view = |p: &[[f64; 3]], t: &[[u32; 3]]| {
+                View::new(p, t, &counted, centre, omega, &Boundary::None, 512).unwrap()
+            };
+            let (a, b) = (view(&positions, &triangles), view(&scattered, &renumbered));
+            assert_eq!(a.projected_area.to_bits(), b.projected_area.to_bits());
+            assert_eq!(a.counted_front, b.counted_front);
+            assert_eq!(a.front, b.front);
+            assert_eq!(a.grid, b.grid);
+            assert_eq!((a.w_near, a.w_far), (b.w_near, b.w_far));
+            // Some counted facets face away, and most face the viewer.
+            let n_counted = counted.iter().filter(|&&c| c).count();
+            assert!(
+                a.counted_front > n_counted / 2 && a.counted_front < n_counted,
+                "{} of {n_counted}",
+                a.counted_front
+            );
+        }
+    }
+
     #[test]
     fn grid_fits_the_measured_box_with_square_pixels() {
         let (p, t) = square();
