@@ -91,6 +91,66 @@ impl Gpu {
         })
     }
 
+    /// A storage buffer of `bytes` that the host reads back, and where the device cannot map
+    /// it in place (its memory is not the host's), the buffer to copy it into first.
+    pub fn readable_storage(
+        &self,
+        label: &str,
+        bytes: u64,
+    ) -> (wgpu::Buffer, Option<wgpu::Buffer>) {
+        use wgpu::BufferUsages as U;
+        let buffer = |label: String, usage| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(&label),
+                size: bytes,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let in_place = if self.write_in_place {
+            U::MAP_READ
+        } else {
+            U::empty()
+        };
+        let storage = buffer(
+            label.to_string(),
+            U::STORAGE | U::COPY_SRC | U::COPY_DST | in_place,
+        );
+        let readback = (!self.write_in_place)
+            .then(|| buffer(format!("{label} readback"), U::MAP_READ | U::COPY_DST));
+        (storage, readback)
+    }
+
+    /// Maps a buffer for reading (the callback fires inside `poll`) and reads it in place.
+    pub(crate) fn read_mapped<T>(
+        &self,
+        buf: &wgpu::Buffer,
+        read: impl FnOnce(&[u8]) -> T,
+    ) -> Result<T> {
+        let slice = buf.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|_| Error::new(&self.adapter_name, "buffer mapping never completed"))?
+            .map_err(|e| {
+                Error::new(
+                    &self.adapter_name,
+                    format!("cannot map a readback buffer ({e})"),
+                )
+            })?;
+        let data = read(&slice.get_mapped_range().map_err(|e| {
+            Error::new(
+                &self.adapter_name,
+                format!("cannot read a mapped buffer ({e})"),
+            )
+        })?);
+        buf.unmap();
+        Ok(data)
+    }
+
     /// The usage that lets a buffer created mapped be written in place (see
     /// [`Gpu::write_in_place`]); without it wgpu writes a zeroed staging copy of the same size
     /// first.

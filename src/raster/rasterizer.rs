@@ -215,28 +215,14 @@ impl<'g> Rasterizer<'g> {
         let centre = facetvis_oracle::bounds_centre(positions);
         let counted = boundary.counted(positions, triangles);
         let device = &gpu.device;
-        let buffer = |label, size, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let (counts, readback) = gpu.readable_storage("counts", counts_bytes);
         use wgpu::BufferUsages as U;
-        // Where the device's memory is the host's, the counts are read in place.
-        let in_place = gpu.write_in_place;
-        let counts = buffer(
-            "counts",
-            counts_bytes,
-            U::STORAGE
-                | U::COPY_SRC
-                | U::COPY_DST
-                | if in_place { U::MAP_READ } else { U::empty() },
-        );
-        let readback =
-            (!in_place).then(|| buffer("counts readback", counts_bytes, U::MAP_READ | U::COPY_DST));
-        let uniform = buffer("view", 48, U::UNIFORM | U::COPY_DST);
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("view"),
+            size: 48,
+            usage: U::UNIFORM | U::COPY_DST,
+            mapped_at_creation: false,
+        });
         let pipelines = gpu.pipelines();
         let view_group = buffer_group(device, "view", &pipelines.view_layout, &uniform);
         let drawn_group = (counts_bytes <= gpu.limits.max_storage_buffer_binding_size)
@@ -943,9 +929,8 @@ impl<'g> Rasterizer<'g> {
             }
             None => &self.counts,
         };
-        read_mapped(self.gpu, from, |raw| {
-            bytemuck::cast_slice::<u8, u32>(raw).to_vec()
-        })
+        self.gpu
+            .read_mapped(from, |raw| bytemuck::cast_slice::<u8, u32>(raw).to_vec())
     }
 
     /// Copies the ID texture (rows padded to 256 bytes) and strips the padding.
@@ -981,7 +966,7 @@ impl<'g> Rasterizer<'g> {
             },
         );
         self.gpu.queue.submit([enc.finish()]);
-        read_mapped(self.gpu, &buf, |raw| {
+        self.gpu.read_mapped(&buf, |raw| {
             let mut out = Vec::with_capacity((tile.width * tile.height) as usize);
             for y in 0..tile.height as usize {
                 let line = &raw[y * row as usize..y * row as usize + tile.width as usize * 4];
@@ -1027,36 +1012,6 @@ impl crate::raster::binning::IndexSink for MappedIndices<'_> {
                 .copy_from_slice(bytemuck::cast_slice(piece));
         }
     }
-}
-
-/// Maps a buffer for reading (the callback fires inside `poll`) and reads it in place.
-pub(crate) fn read_mapped<T>(
-    gpu: &Gpu,
-    buf: &wgpu::Buffer,
-    read: impl FnOnce(&[u8]) -> T,
-) -> Result<T> {
-    let slice = buf.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.wait()?;
-    rx.recv()
-        .map_err(|_| Error::new(&gpu.adapter_name, "buffer mapping never completed"))?
-        .map_err(|e| {
-            Error::new(
-                &gpu.adapter_name,
-                format!("cannot map a readback buffer ({e})"),
-            )
-        })?;
-    let data = read(&slice.get_mapped_range().map_err(|e| {
-        Error::new(
-            &gpu.adapter_name,
-            format!("cannot read a mapped buffer ({e})"),
-        )
-    })?);
-    buf.unmap();
-    Ok(data)
 }
 
 /// Refuses, before uploading, a mesh the adapter's buffers or the machine cannot hold. The

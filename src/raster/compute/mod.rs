@@ -188,31 +188,7 @@ impl ComputeRaster {
             (axes[cx] as f64 - origin[0]) / cx as f64,
             (axes[nx + cy] as f64 - origin[1]) / cy as f64,
         ];
-        let buffer = |label, size, usage| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        // Where the device's memory is the host's, the counts are read in place.
-        let in_place = gpu.write_in_place;
-        let counts = buffer(
-            "compute raster counts",
-            count_bytes,
-            U::STORAGE
-                | U::COPY_SRC
-                | U::COPY_DST
-                | if in_place { U::MAP_READ } else { U::empty() },
-        );
-        let readback = (!in_place).then(|| {
-            buffer(
-                "compute raster readback",
-                count_bytes,
-                U::MAP_READ | U::COPY_DST,
-            )
-        });
+        let (counts, readback) = gpu.readable_storage("compute raster counts", count_bytes);
         Ok(Some(ComputeRaster {
             heights: init("grid heights", bytemuck::cast_slice(&heights), U::STORAGE),
             axes: init("grid axes", bytemuck::cast_slice(&axes), U::STORAGE),

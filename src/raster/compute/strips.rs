@@ -135,7 +135,7 @@ impl ComputeRaster {
             gpu.queue.submit([enc.finish()]);
             let from = self.readback.as_ref().unwrap_or(&self.counts);
             let facets = self.facets;
-            let out = crate::raster::rasterizer::read_mapped(gpu, from, |raw| {
+            let out = gpu.read_mapped(from, |raw| {
                 let words: &[u32] = bytemuck::cast_slice(raw);
                 match words[0] {
                     0 => Try::Counts(unpack(&words[1..], facets)),
