@@ -53,13 +53,14 @@ pub struct Pipelines {
     /// The raster pass for two facets a cell, one invocation per cell (same bindings).
     pub raster_cells: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
-    pub raster_ranks_layout: wgpu::BindGroupLayout,
+    /// Bindings 0–4 and 6 of both kernels' raster pass: view, order, heights, image (keys by
+    /// rank, bits in strips), counts, axes.
+    pub raster_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
     /// In strips: one invocation per strip of the image (bindings 0–4 and 6: view, order,
     /// heights, image, counts, axes; 16 bytes of immediates), for two facets a cell and for
     /// four; only where the device takes immediates.
     pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
-    pub raster_strips_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -140,9 +141,10 @@ impl Pipelines {
             &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
         );
         let c = wgpu::ShaderStages::COMPUTE;
-        let raster_ranks_layout = layout(
+        // Both kernels' raster pass: view, order, heights, image, counts, axes.
+        let raster_layout = layout(
             device,
-            "raster ranks",
+            "raster",
             &[
                 uniform(0, c),
                 uniform(1, c),
@@ -156,18 +158,6 @@ impl Pipelines {
             device,
             "count ranks",
             &[uniform(0, c), storage(4, c), storage_read(5)],
-        );
-        let raster_strips_layout = layout(
-            device,
-            "raster strips",
-            &[
-                uniform(0, c),
-                uniform(1, c),
-                storage_read(2),
-                storage(3, c),
-                storage(4, c),
-                storage_read(6),
-            ],
         );
         Pipelines {
             ids: render_pipeline(
@@ -184,10 +174,9 @@ impl Pipelines {
             ),
             count_runs: compute(&count_module, "count_runs", &count_layout, 0),
             count_pixels: compute(&count_module, "count_pixels", &count_layout, 0),
-            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_ranks_layout, 0),
-            raster_cells: compute(&ranks_module, "raster_cells", &raster_ranks_layout, 0),
+            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_layout, 0),
+            raster_cells: compute(&ranks_module, "raster_cells", &raster_layout, 0),
             count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout, 0),
-            raster_ranks_layout,
             count_ranks_layout,
             // Its chunk of lines comes as immediates (push constants), which cost nothing a
             // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
@@ -201,13 +190,13 @@ impl Pipelines {
                         compute_with(
                             &strips_module,
                             "raster_strips",
-                            &raster_strips_layout,
+                            &raster_layout,
                             16,
                             &[("SLOTS", slots)],
                         )
                     })
                 }),
-            raster_strips_layout,
+            raster_layout,
             count_drawn,
             drawn_layout,
             view_layout,

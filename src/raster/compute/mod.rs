@@ -225,6 +225,36 @@ fn image_of<'k>(
     Ok(&slot.as_ref().expect("allocated").0)
 }
 
+/// The view as both kernels' parameters begin (`shaders/grid_cells.wgsl`, `View`): the affine
+/// map to NDC x and y, and the image's width, height and row stride (in the kernel's units).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ViewWords {
+    row_x: [f32; 4],
+    row_y: [f32; 4],
+    size: [u32; 4],
+}
+
+impl ViewWords {
+    fn new(tile: &Tile, matrix: [[f32; 4]; 3], stride: u32) -> ViewWords {
+        ViewWords {
+            row_x: matrix[0],
+            row_y: matrix[1],
+            size: [tile.width, tile.height, stride, 0],
+        }
+    }
+}
+
+/// A uniform buffer holding `contents`.
+fn uniform(gpu: &Gpu, label: &str, contents: &[u8]) -> wgpu::Buffer {
+    gpu.device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents,
+            usage: wgpu::BufferUsages::UNIFORM,
+        })
+}
+
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,

@@ -4,23 +4,19 @@
 //! (one `atomicMax` of `~rank`); a second pass counts each row's runs by rank. Fully parallel,
 //! it is the faster where the cells are small on the image (see [`super::Kernel`]).
 
-use wgpu::util::DeviceExt;
-
-use super::{entry, image_of, ComputeRaster};
+use super::{entry, image_of, uniform, ComputeRaster, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
 use crate::raster::pipelines::Pipelines;
 use crate::raster::view::Tile;
 
-/// The shader's per-direction uniform: the view's affine map to NDC x and y, and the image.
+/// The shader's per-direction uniform.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Params {
-    row_x: [f32; 4],
-    row_y: [f32; 4],
-    /// Width, height, the keys' row stride (a multiple of 4), 0.
-    size: [u32; 4],
+    /// Its stride: the keys' row stride (a multiple of 4).
+    view: ViewWords,
     /// The part of the counts bound: first id, length, 0, 0.
     part: [u32; 4],
 }
@@ -58,13 +54,7 @@ impl ComputeRaster {
         let pixels = stride as u64 * tile.height as u64;
         let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let device = &gpu.device;
-        let init = |label, contents: &[u8]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: wgpu::BufferUsages::UNIFORM,
-            })
-        };
+        let init = |label, contents: &[u8]| uniform(gpu, label, contents);
         // Per part of the counts: its uniform and its slice.
         let parts: Vec<(wgpu::Buffer, wgpu::BufferBinding)> = (0..ids.div_ceil(span))
             .map(|k| {
@@ -72,9 +62,7 @@ impl ComputeRaster {
                 let params = init(
                     "compute raster view",
                     bytemuck::bytes_of(&Params {
-                        row_x: matrix[0],
-                        row_y: matrix[1],
-                        size: [tile.width, tile.height, stride, 0],
+                        view: ViewWords::new(tile, matrix, stride),
                         part: [base as u32, len as u32, 0, 0],
                     }),
                 );
@@ -89,7 +77,7 @@ impl ComputeRaster {
         let order = init("compute raster order", bytemuck::bytes_of(order));
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),
-            layout: &pipelines.raster_ranks_layout,
+            layout: &pipelines.raster_layout,
             entries: &[
                 entry(0, &parts[0].0),
                 entry(1, &order),

@@ -12,23 +12,19 @@
 //! several dispatches, and where an invocation ran short, the direction is drawn again with
 //! half as many lines a dispatch.
 
-use wgpu::util::DeviceExt;
-
-use super::{entry, image_of, ComputeRaster};
+use super::{entry, image_of, uniform, ComputeRaster, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
 use crate::raster::pipelines::Pipelines;
 use crate::raster::view::Tile;
 
-/// The shader's per-direction uniform: the view's affine map to NDC x and y, and the image.
+/// The shader's per-direction uniform.
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Params {
-    row_x: [f32; 4],
-    row_y: [f32; 4],
-    /// Width, height, the image's words per row (32 pixels a word: the strips), 0.
-    size: [u32; 4],
+    /// Its stride: the image's words per row (32 pixels a word: the strips).
+    view: ViewWords,
     /// k0, kx, ky: grid vertex (i, j) at pixel x k0 + kx·i + ky·j; 0.
     lines: [f32; 4],
 }
@@ -76,27 +72,19 @@ impl ComputeRaster {
         let bytes = image_bytes(tile);
         let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
         let device = &gpu.device;
-        let init = |label, contents: &[u8]| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage: wgpu::BufferUsages::UNIFORM,
-            })
-        };
-        let params = init(
+        let params = uniform(
+            gpu,
             "compute raster view",
             bytemuck::bytes_of(&Params {
-                row_x: matrix[0],
-                row_y: matrix[1],
-                size: [tile.width, tile.height, strips, 0],
+                view: ViewWords::new(tile, matrix, strips),
                 lines,
             }),
         );
         let order_words = *order;
-        let order = init("compute raster order", bytemuck::bytes_of(order));
+        let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
-            layout: &pipelines.raster_strips_layout,
+            layout: &pipelines.raster_layout,
             entries: &[
                 entry(0, &params),
                 entry(1, &order),
