@@ -119,15 +119,9 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     // The pixels of the front-facing facets' box (within the cell's, which bounds the
     // products).
-    var flo = min(ea.lo, eb.lo);
-    var fhi = max(ea.hi, eb.hi);
-    if (!ea.front) {
-        flo = eb.lo;
-        fhi = eb.hi;
-    } else if (!eb.front) {
-        flo = ea.lo;
-        fhi = ea.hi;
-    }
+    let fb = front_box(ea, eb);
+    let flo = fb.xy;
+    let fhi = fb.zw;
     let x0 = max((flo.x + 127) >> 8u, 0);
     let y0 = max((flo.y + 127) >> 8u, 0);
     let x1 = min((fhi.x - 128) >> 8u, i32(prm.view.size.x) - 1);

@@ -54,15 +54,9 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     if (!ea.front && !eb.front) {
         return vec2<u32>(0u);
     }
-    var flo = min(ea.lo, eb.lo);
-    var fhi = max(ea.hi, eb.hi);
-    if (!ea.front) {
-        flo = eb.lo;
-        fhi = eb.hi;
-    } else if (!eb.front) {
-        flo = ea.lo;
-        fhi = ea.hi;
-    }
+    let fb = front_box(ea, eb);
+    let flo = fb.xy;
+    let fhi = fb.zw;
     // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the strip and the image.
     let left = i32(strip) * 32;
     let x0 = max((flo.x + 127) >> 8u, left);

@@ -94,6 +94,14 @@ fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
     return e;
 }
 
+// The box (lo.xy, hi.xy) of two facets' front-facing ones (at least one faces the viewer).
+fn front_box(ea: Edges, eb: Edges) -> vec4<i32> {
+    let both = vec4<i32>(min(ea.lo, eb.lo), max(ea.hi, eb.hi));
+    let a = vec4<i32>(ea.lo, ea.hi);
+    let b = vec4<i32>(eb.lo, eb.hi);
+    return select(select(both, a, !eb.front), b, !ea.front);
+}
+
 // Corner code `code` of a cell (0–3 its corners, 4 its centre); selects, not an indexed
 // array, which llvmpipe would keep in memory.
 fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>) -> vec2<i32> {
