@@ -4,8 +4,9 @@
 use divan::counter::ItemsCount;
 use divan::Bencher;
 use facetvis::direction::Direction;
-use facetvis::surface::generate::Gaussian;
 use facetvis_oracle::{visible_areas, Boundary};
+
+mod common;
 
 /// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
 #[global_allocator]
@@ -17,14 +18,7 @@ fn main() {
 
 #[divan::bench(args = [64, 128, 256, 512], consts = [30, 60, 80], sample_count = 5, sample_size = 1)]
 fn gaussian_periodic<const THETA: u32>(bencher: Bencher, n: usize) {
-    let s = Gaussian {
-        n,
-        alpha: 0.5,
-        corr: 0.0625,
-        seed: 1,
-    }
-    .build("bench")
-    .unwrap();
+    let s = common::gaussian(n);
     let omega = Direction::new(THETA as f64, 30.0).unwrap().omega();
     let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
     bencher

@@ -12,10 +12,12 @@ use divan::Bencher;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::raster::{CountMode, Gpu, Rasterizer};
-use facetvis::surface::generate::Gaussian;
 use facetvis::surface::Surface;
 use facetvis_oracle::Boundary;
 use std::sync::OnceLock;
+
+mod common;
+use common::median;
 
 /// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
 #[global_allocator]
@@ -31,27 +33,10 @@ fn surface(n: usize) -> &'static Surface {
     let all = S.get_or_init(|| {
         [256, 1024]
             .iter()
-            .map(|&n| {
-                (
-                    n,
-                    Gaussian {
-                        n,
-                        alpha: 0.5,
-                        corr: 0.0625,
-                        seed: 1,
-                    }
-                    .build("bench")
-                    .unwrap(),
-                )
-            })
+            .map(|&n| (n, common::gaussian(n)))
             .collect()
     });
     &all.iter().find(|(k, _)| *k == n).expect("prepared").1
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn main() {
@@ -216,14 +201,7 @@ fn kernels() {
     // Cells 3.5–4 pixels wide on the image at 2 M facets and 4096², 1.7–2 at 8.4 M facets,
     // and half as wide at each halving of R: both sides of the crossover.
     for (n, resolutions) in [(1024, &[4096, 2048, 1024, 512][..]), (2048, &[4096][..])] {
-        let s = Gaussian {
-            n,
-            alpha: 0.5,
-            corr: 0.0625,
-            seed: 1,
-        }
-        .build("bench")
-        .unwrap();
+        let s = common::gaussian(n);
         let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
         for &res in resolutions {
             let (mut ranks, mut strips) = (vec![], vec![]);

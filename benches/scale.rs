@@ -19,26 +19,17 @@ use divan::counter::ItemsCount;
 use divan::Bencher;
 use facetvis::direction::Direction;
 use facetvis::raster::{CountMode, Gpu, Rasterizer};
-use facetvis::surface::generate::Gaussian;
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
+
+mod common;
+use common::{gaussian, median};
 
 /// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 const RES: u32 = 4096;
-
-fn gaussian(n: usize) -> Surface {
-    Gaussian {
-        n,
-        alpha: 0.5,
-        corr: 0.0625,
-        seed: 1,
-    }
-    .build("bench")
-    .unwrap()
-}
 
 fn omega() -> [f64; 3] {
     Direction::new(70.0, 30.0).unwrap().omega()
@@ -88,11 +79,6 @@ fn peak_of(method: &str, n: usize) -> u64 {
         .trim()
         .parse()
         .expect("a byte count")
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
 }
 
 fn main() {
