@@ -37,7 +37,7 @@ fn every_shader_validates() {
         if name == "count_drawn.wgsl" {
             // Compiled after ids.wgsl (its vertex stage and VertexOut), as the binary does.
             src = shaders::after(shaders::IDS, &src);
-        } else if name.starts_with("compute_") {
+        } else if name.starts_with("compute_") || name == "snap_corners.wgsl" {
             // Compiled after grid_cells.wgsl (the corners, snapping and edges they share).
             src = shaders::after(shaders::GRID_CELLS, &src);
         }
@@ -45,9 +45,9 @@ fn every_shader_validates() {
         n += 1;
     }
     assert!(
-        n >= 6,
-        "expected the ID, count, count_drawn, grid_cells, compute_ranks and compute_strips \
-         shaders, found {n}"
+        n >= 7,
+        "expected the ID, count, count_drawn, grid_cells, compute_ranks, snap_corners and \
+         compute_strips shaders, found {n}"
     );
     // The sources the binary embeds are these files, joined as the pipelines join them.
     validate("embedded ids", shaders::IDS);
@@ -56,6 +56,10 @@ fn every_shader_validates() {
     validate(
         "embedded compute_ranks",
         &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_RANKS),
+    );
+    validate(
+        "embedded snap_corners",
+        &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
     );
     validate(
         "embedded compute_strips",

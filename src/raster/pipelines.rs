@@ -28,6 +28,8 @@ pub struct Instance {
 /// The ID-buffer formats: facet id + 1 (0 = nothing) and depth.
 pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// A snapped grid vertex for the strips: x and y on the pixel grid, in 1/256 pixel.
+pub const SNAPPED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Sint;
 /// Counting as drawn keeps only whether a pixel is taken (every fragment has one depth), so the
 /// narrowest depth format does.
 pub const DRAWN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth16Unorm;
@@ -53,14 +55,19 @@ pub struct Pipelines {
     /// The raster pass for two facets a cell, one invocation per cell (same bindings).
     pub raster_cells: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
-    /// Bindings 0–4 and 6 of both kernels' raster pass: view, order, heights, image (keys by
-    /// rank, bits in strips), counts, axes.
+    /// Bindings 0–4 and 6 of the raster pass by rank: view, order, heights, keys, counts, axes.
     pub raster_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
-    /// In strips: one invocation per strip of the image (bindings 0–4 and 6: view, order,
-    /// heights, image, counts, axes; 16 bytes of immediates), for two facets a cell and for
-    /// four; only where the device takes immediates.
+    /// Before the strips, per direction: the grid's vertices, then its cell centres, snapped to
+    /// the pixel grid (bindings 0, 1, 2, 6: view, order, heights, axes; 7, 8: the snapped
+    /// corners and centres, written).
+    pub snap: [wgpu::ComputePipeline; 2],
+    pub snap_layout: wgpu::BindGroupLayout,
+    /// In strips: one invocation per strip of the image (bindings 0, 1, 3, 4, 7, 8: view,
+    /// order, image, counts, the snapped corners and centres; 16 bytes of immediates), for two
+    /// facets a cell and for four; only where the device takes immediates.
     pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
+    pub strips_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -140,8 +147,38 @@ impl Pipelines {
             "compute_strips.wgsl",
             &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
         );
+        let snap_module = module(
+            "snap_corners.wgsl",
+            &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
+        );
         let c = wgpu::ShaderStages::COMPUTE;
-        // Both kernels' raster pass: view, order, heights, image, counts, axes.
+        // Snapping: view, order, heights, axes, and the snapped corners and centres written.
+        let snap_layout = layout(
+            device,
+            "snap corners",
+            &[
+                uniform(0, c),
+                uniform(1, c),
+                storage_read(2),
+                storage_read(6),
+                snapped_texture(7, true),
+                snapped_texture(8, true),
+            ],
+        );
+        // In strips: view, order, image, counts, and the snapped corners and centres read.
+        let strips_layout = layout(
+            device,
+            "raster strips",
+            &[
+                uniform(0, c),
+                uniform(1, c),
+                storage(3, c),
+                storage(4, c),
+                snapped_texture(7, false),
+                snapped_texture(8, false),
+            ],
+        );
+        // The kernel by rank's raster pass: view, order, heights, image, counts, axes.
         let raster_layout = layout(
             device,
             "raster",
@@ -182,6 +219,9 @@ impl Pipelines {
             // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
             // are a constant of the pipeline, so that two-facet cells do not run the code of
             // the other two (llvmpipe runs both sides of every branch, see the shader).
+            snap: ["snap_corners", "snap_centres"]
+                .map(|entry| compute(&snap_module, entry, &snap_layout, 0)),
+            snap_layout,
             raster_strips: device
                 .features()
                 .contains(wgpu::Features::IMMEDIATES)
@@ -190,13 +230,14 @@ impl Pipelines {
                         compute_with(
                             &strips_module,
                             "raster_strips",
-                            &raster_layout,
+                            &strips_layout,
                             16,
                             &[("SLOTS", slots)],
                         )
                     })
                 }),
             raster_layout,
+            strips_layout,
             count_drawn,
             drawn_layout,
             view_layout,
@@ -339,6 +380,30 @@ fn storage_read(binding: u32) -> wgpu::BindGroupLayoutEntry {
         wgpu::ShaderStages::COMPUTE,
         wgpu::BufferBindingType::Storage { read_only: true },
     )
+}
+
+/// The snapped corners or centres of a grid (`SNAPPED_FORMAT`): written by the snapping pass
+/// (`write`), read by the strips.
+fn snapped_texture(binding: u32, write: bool) -> wgpu::BindGroupLayoutEntry {
+    let ty = if write {
+        wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format: SNAPPED_FORMAT,
+            view_dimension: wgpu::TextureViewDimension::D2,
+        }
+    } else {
+        wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Sint,
+            view_dimension: wgpu::TextureViewDimension::D2,
+            multisampled: false,
+        }
+    };
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty,
+        count: None,
+    }
 }
 
 fn uint_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {

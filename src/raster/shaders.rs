@@ -12,12 +12,15 @@ pub const GRID_CELLS: &str = include_str!("../../shaders/grid_cells.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing a grid heightfield's small facets by
 /// rank, and counting by rank.
 pub const COMPUTE_RANKS: &str = include_str!("../../shaders/compute_ranks.wgsl");
+/// Compute, compiled after [`GRID_CELLS`]: a grid's vertices and cell centres snapped to the
+/// pixel grid, once per direction, for [`COMPUTE_STRIPS`].
+pub const SNAP_CORNERS: &str = include_str!("../../shaders/snap_corners.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing and counting a grid heightfield's small
 /// facets strip by strip.
 pub const COMPUTE_STRIPS: &str = include_str!("../../shaders/compute_strips.wgsl");
 
 /// A shader compiled after the one it builds on, as one module (WGSL has no include):
-/// [`COUNT_DRAWN`] after [`IDS`], the compute kernels after [`GRID_CELLS`].
+/// [`COUNT_DRAWN`] after [`IDS`], the compute kernels and [`SNAP_CORNERS`] after [`GRID_CELLS`].
 pub fn after(base: &str, src: &str) -> String {
     format!("{base}\n{src}")
 }

@@ -77,6 +77,9 @@ pub struct ComputeRaster {
     /// Lines of cells per dispatch: halved whenever an invocation runs short.
     pub(crate) lines_per_dispatch: u32,
     taken: Option<(wgpu::Buffer, u64)>,
+    /// In strips: the grid's vertices and cell centres snapped to the pixel grid, per
+    /// direction; `None` where the grid is wider than a texture (then strips are not used).
+    snapped: Option<Snapped>,
     /// By rank: the keys, a rank a pixel.
     keys: Option<(wgpu::Buffer, u64)>,
 }
@@ -122,7 +125,7 @@ impl ComputeRaster {
     /// image ([`Kernel::for_cells`]) where both can draw it, else the one that can; `None`
     /// where neither can.
     pub fn kernel(&self, gpu: &Gpu, tile: &Tile, matrix: [[f32; 4]; 3]) -> Option<Kernel> {
-        let strips = Self::fits(gpu, tile, Kernel::Strips);
+        let strips = self.snapped.is_some() && Self::fits(gpu, tile, Kernel::Strips);
         let ranks = Self::fits(gpu, tile, Kernel::Ranks);
         let wide = self
             .lines(tile, matrix)
@@ -154,9 +157,10 @@ impl ComputeRaster {
         if bytes > binding || count_bytes > binding {
             return Ok(None);
         }
+        let snapped_bytes = Snapped::bytes(grid);
         crate::memory::ensure_fits(
-            "the compute raster's heights and counts",
-            bytes + 2 * count_bytes,
+            "the compute raster's heights, counts and snapped corners",
+            bytes + 2 * count_bytes + snapped_bytes,
         )?;
         let Some((mut axes, ys)) = axes_of(positions, centre, 0, [cx + 1, cy + 1]) else {
             return Ok(None);
@@ -199,8 +203,61 @@ impl ComputeRaster {
             facets: cx * cy * slots,
             lines_per_dispatch: 64,
             taken: None,
+            snapped: Snapped::new(gpu, grid),
             keys: None,
         }))
+    }
+}
+
+/// The snapped corners of a grid ([`crate::raster::pipelines::SNAPPED_FORMAT`]): a texel per
+/// vertex, and one per cell for the centres (1 × 1 where the cells have none).
+struct Snapped {
+    corners: wgpu::TextureView,
+    centres: wgpu::TextureView,
+}
+
+impl Snapped {
+    /// The textures' sizes: the vertices', then the centres'.
+    fn sizes(grid: &GridOrder) -> [[u32; 2]; 2] {
+        let [cx, cy] = grid.cells().map(|c| c as u32);
+        let centres = if grid.centres() { [cx, cy] } else { [1, 1] };
+        [[cx + 1, cy + 1], centres]
+    }
+
+    fn bytes(grid: &GridOrder) -> u64 {
+        Self::sizes(grid)
+            .iter()
+            .map(|[w, h]| 8 * *w as u64 * *h as u64)
+            .sum()
+    }
+
+    /// `None` where the grid has more vertices a side than a texture holds.
+    fn new(gpu: &Gpu, grid: &GridOrder) -> Option<Snapped> {
+        let sizes = Self::sizes(grid);
+        let max = gpu.limits.max_texture_dimension_2d;
+        if sizes.iter().flatten().any(|&d| d > max) {
+            return None;
+        }
+        let [corners, centres] = sizes.map(|[width, height]| {
+            gpu.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some("snapped corners"),
+                    size: wgpu::Extent3d {
+                        width,
+                        height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: crate::raster::pipelines::SNAPPED_FORMAT,
+                    usage: wgpu::TextureUsages::STORAGE_BINDING
+                        | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        });
+        Some(Snapped { corners, centres })
     }
 }
 
@@ -259,6 +316,13 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
         resource: buffer.as_entire_binding(),
+    }
+}
+
+fn texture_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::TextureView(view),
     }
 }
 

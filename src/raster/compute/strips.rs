@@ -12,7 +12,7 @@
 //! several dispatches, and where an invocation ran short, the direction is drawn again with
 //! half as many lines a dispatch.
 
-use super::{entry, image_of, uniform, ComputeRaster, ViewWords};
+use super::{entry, image_of, texture_entry, uniform, ComputeRaster, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -82,16 +82,33 @@ impl ComputeRaster {
         );
         let order_words = *order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("raster strips"),
-            layout: &pipelines.raster_layout,
+        let Some(snapped) = &self.snapped else {
+            return Ok(None);
+        };
+        let corners = texture_entry(7, &snapped.corners);
+        let centres = texture_entry(8, &snapped.centres);
+        let snap_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("snap corners"),
+            layout: &pipelines.snap_layout,
             entries: &[
                 entry(0, &params),
                 entry(1, &order),
                 entry(2, &self.heights),
+                entry(6, &self.axes),
+                corners.clone(),
+                centres.clone(),
+            ],
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("raster strips"),
+            layout: &pipelines.strips_layout,
+            entries: &[
+                entry(0, &params),
+                entry(1, &order),
                 entry(3, taken),
                 entry(4, &self.counts),
-                entry(6, &self.axes),
+                corners,
+                centres,
             ],
         });
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a
@@ -109,6 +126,14 @@ impl ComputeRaster {
             enc.clear_buffer(&self.counts, 0, None);
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_bind_group(0, &snap_group, &[]);
+                let [cx, cy] = [order_words.grid[0], order_words.grid[1]];
+                pass.set_pipeline(&pipelines.snap[0]);
+                pass.dispatch_workgroups((cx + 1).div_ceil(8), (cy + 1).div_ceil(8), 1);
+                if order_words.grid[2] == 4 {
+                    pass.set_pipeline(&pipelines.snap[1]);
+                    pass.dispatch_workgroups(cx.div_ceil(8), cy.div_ceil(8), 1);
+                }
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 for w0 in (0..lines_out).step_by(per as usize) {
