@@ -10,7 +10,8 @@
 // lowest rank, so each pixel keeps the largest key `~rank` (0 = nothing drawn) by one
 // `atomicMax`, in whatever order the invocations run; no depth is needed.
 //
-// Coverage is grid_cells.wgsl's (compiled before this file): exact, under the top-left rule.
+// Coverage is grid_cells.wgsl's (compiled before this file): exact, under the top-left rule,
+// from the corners that snap_corners.wgsl snapped for this direction.
 // Edge functions are evaluated relative to a corner, within a box under 64 pixels on a side (a
 // cell's box, for `raster_cells`); a larger facet, or one so far off the image that its
 // corners might not fit an i32, is not drawn but counted in `counts[0]`, and the direction is
@@ -51,9 +52,9 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
         j = order.grid.y - 1u - j;
     }
     let codes = order.pattern[order.within[gid.x & (order.grid.z - 1u)]];
-    let a = snapped(corner(i, j, codes.x), prm.view);
-    let b = snapped(corner(i, j, codes.y), prm.view);
-    let c = snapped(corner(i, j, codes.z), prm.view);
+    let a = at(i, j, codes.x);
+    let b = at(i, j, codes.y);
+    let c = at(i, j, codes.z);
     let e = edges(a, b, c, a);
     if (too_large(e.lo, e.hi)) {
         atomicAdd(&counts[0], 1u);
@@ -80,7 +81,7 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
 }
 
 // Two facets a cell (the `anti` and `main` splits): invocation (x, y) draws the x-th cell of
-// the y-th row of cells in the walk, its four corners snapped once and its pixels visited once;
+// the y-th row of cells in the walk, its four corners fetched once and its pixels visited once;
 // at each, the cell's first facet in drawing order that takes it (the nearer, where both do)
 // is the cell's candidate.
 @compute @workgroup_size(64, 1, 1)
@@ -98,10 +99,10 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     if ((order.grid.w & 2u) != 0u) {
         j = order.grid.y - 1u - j;
     }
-    let p0 = snapped(corner(i, j, 0u), prm.view);
-    let p1 = snapped(corner(i, j, 1u), prm.view);
-    let p2 = snapped(corner(i, j, 2u), prm.view);
-    let p3 = snapped(corner(i, j, 3u), prm.view);
+    let p0 = at(i, j, 0u);
+    let p1 = at(i, j, 1u);
+    let p2 = at(i, j, 2u);
+    let p3 = at(i, j, 3u);
     let ca = order.pattern[order.within[0]];
     let cb = order.pattern[order.within[1]];
     let ea = edges(pick(ca.x, p0, p1, p2, p3, p0), pick(ca.y, p0, p1, p2, p3, p0), pick(ca.z, p0, p1, p2, p3, p0), p0);

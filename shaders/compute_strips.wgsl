@@ -46,11 +46,6 @@ struct Params {
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 // This dispatch's lines of cells in the walk, [x, y), and whether they are columns (z = 1).
 var<immediate> chunk: vec4<u32>;
-// Per grid vertex, and per cell its centre (where cells have one), its snapped position
-// (snap_corners.wgsl, run before this pass in each direction): corner codes 0–3 of cell
-// (i, j) are vertices (i, j), (i + 1, j), (i + 1, j + 1) and (i, j + 1), as `corner` has them.
-@group(0) @binding(7) var corners: texture_2d<i32>;
-@group(0) @binding(8) var centres: texture_2d<i32>;
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
 // facet drawn before took: the union of their boxes is visited once, each pixel going to the
@@ -145,13 +140,13 @@ override SLOTS: u32 = 2u;
 // Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
 fn cell(i: u32, j: u32, strip: u32) {
     let slots = SLOTS;
-    let p0 = textureLoad(corners, vec2<u32>(i, j), 0).xy;
-    let p1 = textureLoad(corners, vec2<u32>(i + 1u, j), 0).xy;
-    let p2 = textureLoad(corners, vec2<u32>(i + 1u, j + 1u), 0).xy;
-    let p3 = textureLoad(corners, vec2<u32>(i, j + 1u), 0).xy;
+    let p0 = at(i, j, 0u);
+    let p1 = at(i, j, 1u);
+    let p2 = at(i, j, 2u);
+    let p3 = at(i, j, 3u);
     var p4 = p0;
     if (slots == 4u) {
-        p4 = textureLoad(centres, vec2<u32>(i, j), 0).xy;
+        p4 = at(i, j, 4u);
     }
     // The size check comes first: past it, the orientations' products may wrap, and a
     // front-facing facet could pass for a culled one.

@@ -1,6 +1,7 @@
-// What the compute shaders share (compute_ranks.wgsl, compute_strips.wgsl), compiled before
-// each of them (src/raster/shaders.rs): the grid's layout and walk, a cell's corners, their
-// snapping to the pixel grid, and a facet's edge functions under the top-left rule.
+// What the compute shaders share (compute_ranks.wgsl, compute_strips.wgsl, and the snapping
+// before them, snap_corners.wgsl), compiled before each of them (src/raster/shaders.rs): the
+// grid's layout and walk, a cell's snapped corners, and a facet's edge functions under the
+// top-left rule.
 //
 // Coverage is decided in exact integer arithmetic: a corner's pixel position (f32, from the
 // view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does; a
@@ -27,34 +28,20 @@ struct Order {
 }
 
 @group(0) @binding(1) var<uniform> order: Order;
-// Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
-// split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
-@group(0) @binding(2) var<storage, read> heights: array<f32>;
-@group(0) @binding(6) var<storage, read> axes: array<f32>;
+// Per grid vertex (layer 0), and per cell its centre (layer 1, where cells have one), its
+// position on the pixel grid in 1/256 pixel (x right, y down), as snap_corners.wgsl snaps it
+// in each direction before either kernel runs.
+@group(0) @binding(7) var snapped: texture_2d_array<i32>;
 
-// The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
-fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
-    let nx = order.grid.x + 1u;
-    let ny = order.grid.y + 1u;
-    if (c == 4u) {
-        let v = nx * ny + j * order.grid.x + i;
-        let x = axes[nx + ny + i];
-        let y = axes[nx + ny + order.grid.x + j];
-        return vec4<f32>(x, y, heights[v], 1.0);
-    }
-    let ii = i + select(0u, 1u, c == 1u || c == 2u);
-    let jj = j + select(0u, 1u, c >= 2u);
-    return vec4<f32>(axes[ii], axes[nx + jj], heights[jj * nx + ii], 1.0);
-}
-
-// A position on the pixel grid (x right, y down), in 1/256 pixel.
-fn snapped(p: vec4<f32>, v: View) -> vec2<i32> {
-    let hw = f32(v.size.x) * 0.5;
-    let hh = f32(v.size.y) * 0.5;
-    let x = dot(v.row_x, p) * hw + hw;
-    let y = hh - dot(v.row_y, p) * hh;
-    return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
+// The snapped position of corner code c of cell (i, j): vertices (i, j), (i + 1, j),
+// (i + 1, j + 1), (i, j + 1) for codes 0–3 (`GridOrder::corners`), its centre for 4. One
+// texel fetch, a vector gather on llvmpipe, where a storage-buffer load is a loop over the
+// SIMD lanes (and both sides of a branch would run).
+fn at(i: u32, j: u32, c: u32) -> vec2<i32> {
+    let centre = c == 4u;
+    let ii = i + select(0u, 1u, (c == 1u || c == 2u) && !centre);
+    let jj = j + select(0u, 1u, c >= 2u && !centre);
+    return textureLoad(snapped, vec2<u32>(ii, jj), select(0u, 1u, centre), 0).xy;
 }
 
 // 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it

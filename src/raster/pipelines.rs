@@ -49,25 +49,25 @@ pub struct Pipelines {
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
     pub count_layout: wgpu::BindGroupLayout,
     /// The compute-shader rasterizers of grid heightfields ([`crate::raster::compute`]). By
-    /// rank: its raster pass (bindings 0–4 and 6: view, order, heights, keys, counts, axes)
-    /// and its counting pass (bindings 0, 4, 5: view, counts, keys read).
+    /// rank: its raster pass (`raster_layout`) and its counting pass (bindings 0, 4, 5: view,
+    /// counts, keys read).
     pub raster_ranks: wgpu::ComputePipeline,
     /// The raster pass for two facets a cell, one invocation per cell (same bindings).
     pub raster_cells: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
-    /// Bindings 0–4 and 6 of the raster pass by rank: view, order, heights, keys, counts, axes.
+    /// Bindings 0, 1, 3, 4 and 7 of both kernels' raster pass: view, order, image (keys by
+    /// rank, bits in strips), counts, and the snapped corners.
     pub raster_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
-    /// Before the strips, per direction: the grid's vertices, then its cell centres, snapped to
-    /// the pixel grid (bindings 0, 1, 2, 6: view, order, heights, axes; 7, 8: the snapped
-    /// corners and centres, written).
+    /// Before either kernel, per direction: the grid's vertices, then its cell centres,
+    /// snapped to the pixel grid (bindings 0, 1, 2, 6: view, order, heights, axes; 9: the
+    /// snapped corners, written).
     pub snap: [wgpu::ComputePipeline; 2],
     pub snap_layout: wgpu::BindGroupLayout,
-    /// In strips: one invocation per strip of the image (bindings 0, 1, 3, 4, 7, 8: view,
-    /// order, image, counts, the snapped corners and centres; 16 bytes of immediates), for two
-    /// facets a cell and for four; only where the device takes immediates.
+    /// In strips: one invocation per strip of the image (`raster_layout`; 16 bytes of
+    /// immediates), for two facets a cell and for four; only where the device takes
+    /// immediates.
     pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
-    pub strips_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -152,7 +152,7 @@ impl Pipelines {
             &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
         );
         let c = wgpu::ShaderStages::COMPUTE;
-        // Snapping: view, order, heights, axes, and the snapped corners and centres written.
+        // Snapping: view, order, heights, axes, and the snapped corners written.
         let snap_layout = layout(
             device,
             "snap corners",
@@ -161,34 +161,19 @@ impl Pipelines {
                 uniform(1, c),
                 storage_read(2),
                 storage_read(6),
-                snapped_texture(7, true),
-                snapped_texture(8, true),
+                snapped_texture(9, true),
             ],
         );
-        // In strips: view, order, image, counts, and the snapped corners and centres read.
-        let strips_layout = layout(
-            device,
-            "raster strips",
-            &[
-                uniform(0, c),
-                uniform(1, c),
-                storage(3, c),
-                storage(4, c),
-                snapped_texture(7, false),
-                snapped_texture(8, false),
-            ],
-        );
-        // The kernel by rank's raster pass: view, order, heights, image, counts, axes.
+        // Both kernels' raster pass: view, order, image, counts, and the snapped corners.
         let raster_layout = layout(
             device,
             "raster",
             &[
                 uniform(0, c),
                 uniform(1, c),
-                storage_read(2),
                 storage(3, c),
                 storage(4, c),
-                storage_read(6),
+                snapped_texture(7, false),
             ],
         );
         let count_ranks_layout = layout(
@@ -230,14 +215,13 @@ impl Pipelines {
                         compute_with(
                             &strips_module,
                             "raster_strips",
-                            &strips_layout,
+                            &raster_layout,
                             16,
                             &[("SLOTS", slots)],
                         )
                     })
                 }),
             raster_layout,
-            strips_layout,
             count_drawn,
             drawn_layout,
             view_layout,
@@ -382,19 +366,19 @@ fn storage_read(binding: u32) -> wgpu::BindGroupLayoutEntry {
     )
 }
 
-/// The snapped corners or centres of a grid (`SNAPPED_FORMAT`): written by the snapping pass
-/// (`write`), read by the strips.
+/// The snapped corners of a grid (`SNAPPED_FORMAT`, layer 0 the vertices, layer 1 the cell
+/// centres): written by the snapping pass (`write`), read by the kernels.
 fn snapped_texture(binding: u32, write: bool) -> wgpu::BindGroupLayoutEntry {
     let ty = if write {
         wgpu::BindingType::StorageTexture {
             access: wgpu::StorageTextureAccess::WriteOnly,
             format: SNAPPED_FORMAT,
-            view_dimension: wgpu::TextureViewDimension::D2,
+            view_dimension: wgpu::TextureViewDimension::D2Array,
         }
     } else {
         wgpu::BindingType::Texture {
             sample_type: wgpu::TextureSampleType::Sint,
-            view_dimension: wgpu::TextureViewDimension::D2,
+            view_dimension: wgpu::TextureViewDimension::D2Array,
             multisampled: false,
         }
     };

@@ -18,6 +18,7 @@ use wgpu::util::DeviceExt;
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::GridOrder;
+use crate::raster::pipelines::Pipelines;
 use crate::raster::view::Tile;
 
 /// The most image pixels per front-facing facet at which the compute shader is used by
@@ -59,10 +60,12 @@ impl Kernel {
 }
 
 /// A grid heightfield on the GPU for the compute shaders, with the counts of the strips and
-/// the image of the last direction (keys by rank, bits in strips). Positions are relative to the mesh centre in f32, the
-/// same values as the vertex buffer's, but held as a grid's: a height per vertex, an x per
-/// column and a y per row (and, with cell centres, an x and a y per column and row of cells),
-/// 4 bytes a vertex where xyz took 12, so that one storage binding holds 33.5 M vertices.
+/// the image of the last direction (keys by rank, bits in strips). Positions are relative to
+/// the mesh centre in f32, the same values as the vertex buffer's, but held as a grid's: a
+/// height per vertex, an x per column and a y per row (and, with cell centres, an x and a y
+/// per column and row of cells), 4 bytes a vertex where xyz took 12, so that one storage
+/// binding holds 33.5 M vertices. In each direction they are snapped once to the pixel grid,
+/// 8 bytes a vertex in a texture ([`Snapped`]), from which both kernels fetch their corners.
 pub struct ComputeRaster {
     heights: wgpu::Buffer,
     axes: wgpu::Buffer,
@@ -77,8 +80,8 @@ pub struct ComputeRaster {
     /// Lines of cells per dispatch: halved whenever an invocation runs short.
     pub(crate) lines_per_dispatch: u32,
     taken: Option<(wgpu::Buffer, u64)>,
-    /// In strips: the grid's vertices and cell centres snapped to the pixel grid, per
-    /// direction; `None` where the grid is wider than a texture (then strips are not used).
+    /// The grid's vertices and cell centres snapped to the pixel grid, per direction, for both
+    /// kernels; `None` where the grid is wider than a texture (then neither is used).
     snapped: Option<Snapped>,
     /// By rank: the keys, a rank a pixel.
     keys: Option<(wgpu::Buffer, u64)>,
@@ -125,8 +128,9 @@ impl ComputeRaster {
     /// image ([`Kernel::for_cells`]) where both can draw it, else the one that can; `None`
     /// where neither can.
     pub fn kernel(&self, gpu: &Gpu, tile: &Tile, matrix: [[f32; 4]; 3]) -> Option<Kernel> {
-        let strips = self.snapped.is_some() && Self::fits(gpu, tile, Kernel::Strips);
-        let ranks = Self::fits(gpu, tile, Kernel::Ranks);
+        let snapped = self.snapped.is_some();
+        let strips = snapped && Self::fits(gpu, tile, Kernel::Strips);
+        let ranks = snapped && Self::fits(gpu, tile, Kernel::Ranks);
         let wide = self
             .lines(tile, matrix)
             .map(|l| f64::from(l[1].abs().max(l[2].abs())));
@@ -209,55 +213,117 @@ impl ComputeRaster {
     }
 }
 
-/// The snapped corners of a grid ([`crate::raster::pipelines::SNAPPED_FORMAT`]): a texel per
-/// vertex, and one per cell for the centres (1 × 1 where the cells have none).
+/// The snapped corners of a grid ([`crate::raster::pipelines::SNAPPED_FORMAT`]), written in
+/// each direction before either kernel runs: a texel per vertex in layer 0, and where the
+/// cells have centres, one per cell in layer 1.
 struct Snapped {
-    corners: wgpu::TextureView,
-    centres: wgpu::TextureView,
+    view: wgpu::TextureView,
+    /// Vertices along x and y, and whether there is a layer of centres.
+    size: [u32; 2],
+    centres: bool,
 }
 
 impl Snapped {
-    /// The textures' sizes: the vertices', then the centres'.
-    fn sizes(grid: &GridOrder) -> [[u32; 2]; 2] {
-        let [cx, cy] = grid.cells().map(|c| c as u32);
-        let centres = if grid.centres() { [cx, cy] } else { [1, 1] };
-        [[cx + 1, cy + 1], centres]
+    fn layers(grid: &GridOrder) -> u32 {
+        1 + u32::from(grid.centres())
+    }
+
+    fn size(grid: &GridOrder) -> [u32; 2] {
+        grid.cells().map(|c| c as u32 + 1)
     }
 
     fn bytes(grid: &GridOrder) -> u64 {
-        Self::sizes(grid)
-            .iter()
-            .map(|[w, h]| 8 * *w as u64 * *h as u64)
-            .sum()
+        let [w, h] = Self::size(grid);
+        8 * w as u64 * h as u64 * Self::layers(grid) as u64
     }
 
     /// `None` where the grid has more vertices a side than a texture holds.
     fn new(gpu: &Gpu, grid: &GridOrder) -> Option<Snapped> {
-        let sizes = Self::sizes(grid);
-        let max = gpu.limits.max_texture_dimension_2d;
-        if sizes.iter().flatten().any(|&d| d > max) {
+        let [width, height] = Self::size(grid);
+        if width.max(height) > gpu.limits.max_texture_dimension_2d {
             return None;
         }
-        let [corners, centres] = sizes.map(|[width, height]| {
-            gpu.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some("snapped corners"),
-                    size: wgpu::Extent3d {
-                        width,
-                        height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: crate::raster::pipelines::SNAPPED_FORMAT,
-                    usage: wgpu::TextureUsages::STORAGE_BINDING
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
+        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("snapped corners"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: Self::layers(grid),
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: crate::raster::pipelines::SNAPPED_FORMAT,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
         });
-        Some(Snapped { corners, centres })
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(wgpu::TextureViewDimension::D2Array),
+            ..Default::default()
+        });
+        Some(Snapped {
+            view,
+            size: [width, height],
+            centres: grid.centres(),
+        })
+    }
+
+    /// The binding of the texture (7 where the kernels read it, 9 where snapping writes it).
+    fn entry(&self, binding: u32) -> wgpu::BindGroupEntry<'_> {
+        wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(&self.view),
+        }
+    }
+}
+
+/// A direction's snapping of the corners, ready to record before a kernel.
+struct Snap {
+    group: wgpu::BindGroup,
+    size: [u32; 2],
+    centres: bool,
+}
+
+impl Snap {
+    /// Records the snapping into `pass`.
+    fn record(&self, pipelines: &Pipelines, pass: &mut wgpu::ComputePass<'_>) {
+        pass.set_bind_group(0, &self.group, &[]);
+        let [w, h] = self.size;
+        pass.set_pipeline(&pipelines.snap[0]);
+        pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
+        if self.centres {
+            pass.set_pipeline(&pipelines.snap[1]);
+            pass.dispatch_workgroups((w - 1).div_ceil(8), (h - 1).div_ceil(8), 1);
+        }
+    }
+}
+
+impl ComputeRaster {
+    /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]),
+    /// `order` is its order's uniform. `None` where the grid is wider than a texture.
+    fn snap(
+        &self,
+        gpu: &Gpu,
+        pipelines: &Pipelines,
+        (params, order): (&wgpu::Buffer, &wgpu::Buffer),
+    ) -> Option<Snap> {
+        let snapped = self.snapped.as_ref()?;
+        let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("snap corners"),
+            layout: &pipelines.snap_layout,
+            entries: &[
+                entry(0, params),
+                entry(1, order),
+                entry(2, &self.heights),
+                entry(6, &self.axes),
+                snapped.entry(9),
+            ],
+        });
+        Some(Snap {
+            group,
+            size: snapped.size,
+            centres: snapped.centres,
+        })
     }
 }
 
@@ -319,12 +385,7 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     }
 }
 
-fn texture_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: wgpu::BindingResource::TextureView(view),
-    }
-}
+
 
 #[cfg(test)]
 mod tests {

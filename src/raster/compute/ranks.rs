@@ -52,7 +52,6 @@ impl ComputeRaster {
         }
         let stride = tile.width.next_multiple_of(4);
         let pixels = stride as u64 * tile.height as u64;
-        let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let device = &gpu.device;
         let init = |label, contents: &[u8]| uniform(gpu, label, contents);
         // Per part of the counts: its uniform and its slice.
@@ -75,19 +74,23 @@ impl ComputeRaster {
             })
             .collect();
         let order = init("compute raster order", bytemuck::bytes_of(order));
+        let Some(snap) = self.snap(gpu, pipelines, (&parts[0].0, &order)) else {
+            return Ok(false);
+        };
+        let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
+        let snapped = self.snapped.as_ref().expect("snapped with the snap");
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),
             layout: &pipelines.raster_layout,
             entries: &[
                 entry(0, &parts[0].0),
                 entry(1, &order),
-                entry(2, &self.heights),
                 entry(3, keys),
                 wgpu::BindGroupEntry {
                     binding: 4,
                     resource: wgpu::BindingResource::Buffer(parts[0].1.clone()),
                 },
-                entry(6, &self.axes),
+                snapped.entry(7),
             ],
         });
         let counting: Vec<wgpu::BindGroup> = parts
@@ -111,6 +114,7 @@ impl ComputeRaster {
         enc.clear_buffer(keys, 0, Some(pixels * 4));
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
+            snap.record(pipelines, &mut pass);
             pass.set_pipeline(if by_cell {
                 &pipelines.raster_cells
             } else {

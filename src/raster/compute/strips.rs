@@ -12,7 +12,7 @@
 //! several dispatches, and where an invocation ran short, the direction is drawn again with
 //! half as many lines a dispatch.
 
-use super::{entry, image_of, texture_entry, uniform, ComputeRaster, ViewWords};
+use super::{entry, image_of, uniform, ComputeRaster, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -70,7 +70,6 @@ impl ComputeRaster {
         };
         let strips = tile.width.div_ceil(32);
         let bytes = image_bytes(tile);
-        let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
         let device = &gpu.device;
         let params = uniform(
             gpu,
@@ -82,33 +81,20 @@ impl ComputeRaster {
         );
         let order_words = *order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let Some(snapped) = &self.snapped else {
+        let Some(snap) = self.snap(gpu, pipelines, (&params, &order)) else {
             return Ok(None);
         };
-        let corners = texture_entry(7, &snapped.corners);
-        let centres = texture_entry(8, &snapped.centres);
-        let snap_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("snap corners"),
-            layout: &pipelines.snap_layout,
-            entries: &[
-                entry(0, &params),
-                entry(1, &order),
-                entry(2, &self.heights),
-                entry(6, &self.axes),
-                corners.clone(),
-                centres.clone(),
-            ],
-        });
+        let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
+        let snapped = self.snapped.as_ref().expect("snapped with the snap");
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
-            layout: &pipelines.strips_layout,
+            layout: &pipelines.raster_layout,
             entries: &[
                 entry(0, &params),
                 entry(1, &order),
                 entry(3, taken),
                 entry(4, &self.counts),
-                corners,
-                centres,
+                snapped.entry(7),
             ],
         });
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a
@@ -126,14 +112,7 @@ impl ComputeRaster {
             enc.clear_buffer(&self.counts, 0, None);
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_bind_group(0, &snap_group, &[]);
-                let [cx, cy] = [order_words.grid[0], order_words.grid[1]];
-                pass.set_pipeline(&pipelines.snap[0]);
-                pass.dispatch_workgroups((cx + 1).div_ceil(8), (cy + 1).div_ceil(8), 1);
-                if order_words.grid[2] == 4 {
-                    pass.set_pipeline(&pipelines.snap[1]);
-                    pass.dispatch_workgroups(cx.div_ceil(8), cy.div_ceil(8), 1);
-                }
+                snap.record(pipelines, &mut pass);
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 for w0 in (0..lines_out).step_by(per as usize) {
