@@ -385,8 +385,6 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     }
 }
 
-
-
 #[cfg(test)]
 mod tests {
     use super::*;
