@@ -199,8 +199,11 @@ fn kernels() {
         "facets", "R", "by rank ms", "strips ms"
     );
     // Cells 3.5–4 pixels wide on the image at 2 M facets and 4096², 1.7–2 at 8.4 M facets,
-    // and half as wide at each halving of R: both sides of the crossover.
-    for (n, resolutions) in [(1024, &[4096, 2048, 1024, 512][..]), (2048, &[4096][..])] {
+    // and half as wide at each halving of R: both sides of the crossover (0.4 pixel).
+    for (n, resolutions) in [
+        (1024, &[4096, 2048, 1024, 512, 256][..]),
+        (2048, &[4096][..]),
+    ] {
         let s = common::gaussian(n);
         let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
         for &res in resolutions {

@@ -42,11 +42,13 @@ pub enum Kernel {
 }
 
 /// The cells' width on the image, in pixels along a line (rows or columns, whichever is the
-/// wider), from which strips are used: measured on lavapipe (README, "Strips"; `KERNELS_ONLY=1
-/// cargo bench --bench raster`), each strip pays per cell it meets and the kernel by rank per
-/// pixel, and at 2 M facets strips were 1.2–1.3× faster with cells of 1.7–4 pixels, as fast
-/// at 0.9–1 (1024², and 33.5 M facets at 4096²) and 1.15× slower at 0.45–0.5 (512²).
-pub const STRIPS_FROM_CELL_PIXELS: f64 = 1.0;
+/// wider), from which strips are used: measured on lavapipe (README, "Corners snapped once";
+/// `KERNELS_ONLY=1 cargo bench --bench raster`), each strip pays per cell it meets and the
+/// kernel by rank per pixel. Since both fetch snapped corners, strips were 1.2–1.4× faster
+/// with cells of 0.9–1 pixel (2 M facets at 1024², 8.4 M at 2048², 33.5 M at 4096²),
+/// 1.02–1.08× with 0.45–0.5, and as fast as by rank with 0.22–0.25 (2 M at 256², 8.4 M at
+/// 512²).
+pub const STRIPS_FROM_CELL_PIXELS: f64 = 0.4;
 
 impl Kernel {
     /// The kernel for cells `cell_pixels` wide on the image (see [`STRIPS_FROM_CELL_PIXELS`]).
