@@ -318,3 +318,38 @@ fn the_compute_shader_is_chosen_for_small_facets_only() {
     r.set_compute_limit(f64::INFINITY);
     assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Runs);
 }
+
+/// Both kernels fetch their corners from a texture of the grid's vertices: a grid with more
+/// vertices a side than a texture holds is drawn otherwise (counted as drawn, with that
+/// mode's counts), and one with exactly as many is still drawn by the compute shader.
+#[test]
+fn a_grid_wider_than_a_texture_is_drawn_otherwise() {
+    use facetvis::surface::height_grid::HeightGrid;
+    let max = gpu().limits.max_texture_dimension_2d as usize;
+    let omega = Direction::new(60.0, 30.0).unwrap().omega();
+    for (nx, computed) in [(max, true), (max + 1, false)] {
+        let z: Vec<f64> = (0..nx * 3).map(|k| 0.5 * (k as f64 * 0.37).sin()).collect();
+        let s = HeightGrid::new("wide", nx, 3, 1.0, 1.0, z)
+            .unwrap()
+            .mesh("wide", Split::Anti)
+            .unwrap();
+        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+        r.set_compute_limit(f64::INFINITY);
+        for kernel in [None, Some(Kernel::Strips), Some(Kernel::Ranks)] {
+            r.set_compute_kernel(kernel);
+            let c = r.count(omega, 2048).unwrap();
+            let want = if computed {
+                CountMode::Compute
+            } else {
+                CountMode::Drawn
+            };
+            assert_eq!(c.mode, want, "{nx} vertices a row, {kernel:?}");
+            if !computed {
+                r.set_count_mode(CountMode::Drawn);
+                let drawn = r.count(omega, 2048).unwrap();
+                r.set_count_mode(CountMode::Compute);
+                assert_eq!(c.counts, drawn.counts, "{nx} vertices a row, {kernel:?}");
+            }
+        }
+    }
+}
