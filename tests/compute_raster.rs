@@ -27,10 +27,10 @@ fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
     ]
 }
 
-/// The rule, written again on the CPU with no shortcut but the facet's box: every front-facing facet (clockwise
-/// with y down) takes the pixel centres strictly inside it and those on its top and left edges;
-/// a pixel belongs to the facet drawn first, in the surface's front-to-back order, among those
-/// that take it. Per facet, its pixels.
+/// The rule, written again on the CPU with no shortcut but the facet's box: every
+/// front-facing facet (clockwise with y down) takes the pixel centres strictly inside it and
+/// those on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
+/// front-to-back order, among those that take it. Per facet, its pixels.
 fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
     let (w, h) = (view.grid.width, view.grid.height);
     let tile = facetvis::raster::view::Tile {

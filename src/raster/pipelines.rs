@@ -1,7 +1,8 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
-//! mesh): the ID pass (vertex + fragment), the two counting entry points, counting as drawn
-//! and the compute-shader rasterizer's two passes, with their bind-group layouts. Descriptors are spelled out once, through the small
-//! helpers below.
+//! mesh): the ID pass (vertex + fragment), the two counting entry points, counting as drawn,
+//! and the compute-shader rasterizer's passes (snapping, its two kernels, counting by rank),
+//! with their bind-group layouts. Descriptors are spelled out once, through the small helpers
+//! below.
 
 use crate::raster::shaders;
 
@@ -28,7 +29,7 @@ pub struct Instance {
 /// The ID-buffer formats: facet id + 1 (0 = nothing) and depth.
 pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-/// A snapped grid vertex for the strips: x and y on the pixel grid, in 1/256 pixel.
+/// A snapped grid vertex for the compute kernels: x and y on the pixel grid, in 1/256 pixel.
 pub const SNAPPED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Sint;
 /// Counting as drawn keeps only whether a pixel is taken (every fragment has one depth), so the
 /// narrowest depth format does.
@@ -200,13 +201,13 @@ impl Pipelines {
             raster_cells: compute(&ranks_module, "raster_cells", &raster_layout, 0),
             count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout, 0),
             count_ranks_layout,
+            snap: ["snap_corners", "snap_centres"]
+                .map(|entry| compute(&snap_module, entry, &snap_layout, 0)),
+            snap_layout,
             // Its chunk of lines comes as immediates (push constants), which cost nothing a
             // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
             // are a constant of the pipeline, so that two-facet cells do not run the code of
             // the other two (llvmpipe runs both sides of every branch, see the shader).
-            snap: ["snap_corners", "snap_centres"]
-                .map(|entry| compute(&snap_module, entry, &snap_layout, 0)),
-            snap_layout,
             raster_strips: device
                 .features()
                 .contains(wgpu::Features::IMMEDIATES)

@@ -321,13 +321,13 @@ impl Sums {
         counted: &[bool],
         front: &mut [bool],
     ) -> Sums {
+        if tris.is_empty() {
+            return Sums::EMPTY;
+        }
         let (first, last) = tris
             .iter()
             .flatten()
             .fold((u32::MAX, 0), |(l, h), &v| (l.min(v), h.max(v)));
-        if tris.is_empty() {
-            return Sums::EMPTY;
-        }
         if (last - first) as usize <= 3 * tris.len() {
             // A chunk of a grid (or of any mesh numbered by neighbourhood) uses about half as
             // many vertices as it has facets: each is projected once, not about six times

@@ -218,6 +218,7 @@ impl ComputeRaster {
 /// The snapped corners of a grid ([`crate::raster::pipelines::SNAPPED_FORMAT`]), written in
 /// each direction before either kernel runs: a texel per vertex in layer 0, and where the
 /// cells have centres, one per cell in layer 1.
+#[derive(Clone)]
 struct Snapped {
     view: wgpu::TextureView,
     /// Vertices along x and y, and whether there is a layer of centres.
@@ -279,24 +280,29 @@ impl Snapped {
     }
 }
 
-/// A direction's snapping of the corners, ready to record before a kernel.
+/// A direction's snapping of the corners, ready to record before a kernel, and the texture
+/// (a handle) that the kernel then reads.
 struct Snap {
     group: wgpu::BindGroup,
-    size: [u32; 2],
-    centres: bool,
+    snapped: Snapped,
 }
 
 impl Snap {
     /// Records the snapping into `pass`.
     fn record(&self, pipelines: &Pipelines, pass: &mut wgpu::ComputePass<'_>) {
         pass.set_bind_group(0, &self.group, &[]);
-        let [w, h] = self.size;
+        let [w, h] = self.snapped.size;
         pass.set_pipeline(&pipelines.snap[0]);
         pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
-        if self.centres {
+        if self.snapped.centres {
             pass.set_pipeline(&pipelines.snap[1]);
             pass.dispatch_workgroups((w - 1).div_ceil(8), (h - 1).div_ceil(8), 1);
         }
+    }
+
+    /// The snapped corners as the kernels bind them.
+    fn entry(&self) -> wgpu::BindGroupEntry<'_> {
+        self.snapped.entry(7)
     }
 }
 
@@ -323,8 +329,7 @@ impl ComputeRaster {
         });
         Some(Snap {
             group,
-            size: snapped.size,
-            centres: snapped.centres,
+            snapped: snapped.clone(),
         })
     }
 }

@@ -53,12 +53,12 @@ impl ComputeRaster {
         let stride = tile.width.next_multiple_of(4);
         let pixels = stride as u64 * tile.height as u64;
         let device = &gpu.device;
-        let init = |label, contents: &[u8]| uniform(gpu, label, contents);
         // Per part of the counts: its uniform and its slice.
         let parts: Vec<(wgpu::Buffer, wgpu::BufferBinding)> = (0..ids.div_ceil(span))
             .map(|k| {
                 let (base, len) = (k * span, span.min(ids - k * span));
-                let params = init(
+                let params = uniform(
+                    gpu,
                     "compute raster view",
                     bytemuck::bytes_of(&Params {
                         view: ViewWords::new(tile, matrix, stride),
@@ -73,12 +73,11 @@ impl ComputeRaster {
                 (params, slice)
             })
             .collect();
-        let order = init("compute raster order", bytemuck::bytes_of(order));
+        let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
         let Some(snap) = self.snap(gpu, pipelines, (&parts[0].0, &order)) else {
             return Ok(false);
         };
         let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
-        let snapped = self.snapped.as_ref().expect("snapped with the snap");
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),
             layout: &pipelines.raster_layout,
@@ -90,7 +89,7 @@ impl ComputeRaster {
                     binding: 4,
                     resource: wgpu::BindingResource::Buffer(parts[0].1.clone()),
                 },
-                snapped.entry(7),
+                snap.entry(),
             ],
         });
         let counting: Vec<wgpu::BindGroup> = parts

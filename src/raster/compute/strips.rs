@@ -85,7 +85,6 @@ impl ComputeRaster {
             return Ok(None);
         };
         let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
-        let snapped = self.snapped.as_ref().expect("snapped with the snap");
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
             layout: &pipelines.raster_layout,
@@ -94,7 +93,7 @@ impl ComputeRaster {
                 entry(1, &order),
                 entry(3, taken),
                 entry(4, &self.counts),
-                snapped.entry(7),
+                snap.entry(),
             ],
         });
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a
