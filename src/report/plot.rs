@@ -80,6 +80,31 @@ type Difference = (usize, &'static str, u32, u32, Vec<(f64, f64)>);
 const GRID: RGBAColor = RGBAColor(0, 0, 0, 0.08);
 const NO_LINES: RGBAColor = RGBAColor(255, 255, 255, 0.0);
 
+/// The sweep's chart (θ in degrees against G1).
+type SweepChart<'a> = ChartContext<
+    'a,
+    BitMapBackend<'a>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A legend entry that stands for no series of its own: `label`, drawn by `sample`.
+fn legend_entry<'a, E>(
+    chart: &mut SweepChart<'a>,
+    what: &str,
+    label: impl Into<String>,
+    sample: impl Fn((i32, i32)) -> E + 'a,
+) -> Result<()>
+where
+    E: IntoDynElement<'a, BitMapBackend<'a>, (i32, i32)>,
+{
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(err(what))?
+        .label(label)
+        .legend(sample);
+    Ok(())
+}
+
 /// G1 against θ for each φ and method, with the Smith curves, and under it the difference to
 /// exact in percentage points (what a reader of such a plot is looking for). The legend names
 /// each φ by its colour and each series by its style (a solid line for exact, crosses for
@@ -175,13 +200,9 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
             }
             // The φ's entry: its colour.
             if i % every == 0 {
-                chart
-                    .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                    .map_err(err(what))?
-                    .label(format!("φ = {phi}°"))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
-                    });
+                legend_entry(&mut chart, what, format!("φ = {phi}°"), move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
+                })?;
             }
             for (k, (name, f, dash, gap)) in SMITH.into_iter().enumerate() {
                 let pts = smith(f);
@@ -206,40 +227,31 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         let methods =
             [Method::Exact, Method::Raster].map(|m| rec.rows.iter().any(|r| r.method == m));
         if methods[0] {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(err(what))?
-                .label("exact")
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], ink.stroke_width(3))
-                });
+            legend_entry(&mut chart, what, "exact", move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], ink.stroke_width(3))
+            })?;
         }
         if methods[1] {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(err(what))?
-                .label(format!(
-                    "raster R = {}",
-                    rec.info.resolutions.first().copied().unwrap_or(0)
-                ))
-                .legend(move |(x, y)| Cross::new((x + 12, y), 6, ink.stroke_width(2)));
+            let r = rec.info.resolutions.first().copied().unwrap_or(0);
+            legend_entry(
+                &mut chart,
+                what,
+                format!("raster R = {r}"),
+                move |(x, y)| Cross::new((x + 12, y), 6, ink.stroke_width(2)),
+            )?;
         }
         for (k, (name, _, dash, gap)) in SMITH.into_iter().enumerate() {
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
-                .map_err(err(what))?
-                .label(name)
-                .legend(move |(x, y)| {
-                    let line = DashedPathElement::new(
-                        vec![(x, y), (x + 24, y)],
-                        dash,
-                        gap,
-                        ink.stroke_width(2),
-                    );
-                    let mark =
-                        Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, ink.stroke_width(2));
-                    EmptyElement::at((0, 0)) + line + mark
-                });
+            legend_entry(&mut chart, what, name, move |(x, y)| {
+                let line = DashedPathElement::new(
+                    vec![(x, y), (x + 24, y)],
+                    dash,
+                    gap,
+                    ink.stroke_width(2),
+                );
+                let mark =
+                    Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, ink.stroke_width(2));
+                EmptyElement::at((0, 0)) + line + mark
+            })?;
         }
         chart
             .configure_series_labels()
