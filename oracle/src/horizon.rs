@@ -337,16 +337,6 @@ fn sweep(
     passed
 }
 
-/// A key that orders f32s as `f32::total_cmp` does.
-fn ordered(x: f32) -> u32 {
-    let b = x.to_bits();
-    if b >> 31 == 1 {
-        !b
-    } else {
-        b | 1 << 31
-    }
-}
-
 /// The largest `f32` at most x.
 fn down(x: f64) -> f32 {
     let y = x as f32;
@@ -539,10 +529,10 @@ pub(crate) fn hidden(
     // step is that low.
     let join = |c: &Cover| steps.below(c.h_min as f64).map_or(u32::MAX, |k| k as u32);
     // In order of their steps: sorted by h_min, of which the step is a monotone function
-    // (compared as f32 bits, not by the step itself, whose floor at each of the sort's
+    // (compared by `total_cmp`, not by the step itself, whose floor at each of the sort's
     // n log n comparisons took 17 % of the exact method's time at 2 M facets and θ = 85°),
     // then with the covers that join at no step (the lowest h_min) moved last.
-    covers.par_sort_unstable_by_key(|c| ordered(c.h_min));
+    covers.par_sort_unstable_by(|a, b| a.h_min.total_cmp(&b.h_min));
     let none = covers.partition_point(|c| join(c) == u32::MAX);
     covers.rotate_left(none);
     let ids: Vec<u32> = (0..n as u32)
@@ -603,34 +593,6 @@ mod tests {
     use super::*;
     use crate::visibility::{compute_with, Keep};
     use crate::Boundary;
-
-    /// `ordered` sorts f32s as `total_cmp` does, signed zeros, infinities and subnormals
-    /// included.
-    #[test]
-    fn ordered_keys_sort_as_total_cmp() {
-        let mut xs = vec![
-            f32::NEG_INFINITY,
-            -3.5,
-            -1.0,
-            -f32::MIN_POSITIVE,
-            -f32::from_bits(1),
-            -0.0,
-            0.0,
-            f32::from_bits(1),
-            f32::MIN_POSITIVE,
-            1.0,
-            2.5e30,
-            f32::INFINITY,
-        ];
-        let want = xs.clone();
-        xs.reverse();
-        xs.swap(3, 8);
-        xs.sort_unstable_by_key(|&x| ordered(x));
-        assert_eq!(
-            xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-            want.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
-        );
-    }
 
     /// A smooth n × n grid heightfield over the unit square (a few waves, slopes near 1), split
     /// into two triangles a cell, as grid surfaces are.
