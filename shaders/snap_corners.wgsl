@@ -9,27 +9,25 @@
 // corner took three (its x, y and height).
 
 @group(0) @binding(0) var<uniform> view: View;
-// Per mesh vertex its height; per grid column its x and per grid row its y, then (the centre
-// split) per column and row of cells their centres' x and y: all relative to the mesh centre,
-// as f32 (src/raster/compute/mod.rs, `ComputeRaster::new`).
-@group(0) @binding(2) var<storage, read> heights: array<f32>;
-@group(0) @binding(6) var<storage, read> axes: array<f32>;
+// Per grid vertex its height (layer 0) and per cell its centre's (layer 1, where cells have
+// one); per grid column its x (layer 0), per grid row its y (1), and (the centre split) per
+// column and row of cells their centres' x and y (2, 3): all relative to the mesh centre, as
+// f32 (src/raster/compute/mod.rs, `ComputeRaster::new`). Textures, not storage buffers: on
+// llvmpipe a texel fetch is one gather, a storage-buffer load a loop over the SIMD lanes.
+@group(0) @binding(2) var heights: texture_2d_array<f32>;
+@group(0) @binding(6) var axes: texture_2d_array<f32>;
 // grid_cells.wgsl's `snapped`, written: layer 0 the vertices, layer 1 the centres.
 @group(0) @binding(9) var out: texture_storage_2d_array<rg32sint, write>;
 
-// The position of corner code c of cell (i, j), the mesh vertex `GridOrder::corners` names.
-fn corner(i: u32, j: u32, c: u32) -> vec4<f32> {
-    let nx = order.grid.x + 1u;
-    let ny = order.grid.y + 1u;
-    if (c == 4u) {
-        let v = nx * ny + j * order.grid.x + i;
-        let x = axes[nx + ny + i];
-        let y = axes[nx + ny + order.grid.x + j];
-        return vec4<f32>(x, y, heights[v], 1.0);
-    }
-    let ii = i + select(0u, 1u, c == 1u || c == 2u);
-    let jj = j + select(0u, 1u, c >= 2u);
-    return vec4<f32>(axes[ii], axes[nx + jj], heights[jj * nx + ii], 1.0);
+fn axis(n: u32, layer: u32) -> f32 {
+    return textureLoad(axes, vec2<u32>(n, 0u), layer, 0).r;
+}
+
+// The position of grid vertex (i, j), or of cell (i, j)'s centre.
+fn corner(i: u32, j: u32, centre: bool) -> vec4<f32> {
+    let k = select(0u, 2u, centre);
+    let h = textureLoad(heights, vec2<u32>(i, j), select(0u, 1u, centre), 0).r;
+    return vec4<f32>(axis(i, k), axis(j, k + 1u), h, 1.0);
 }
 
 // A position on the pixel grid (x right, y down), in 1/256 pixel.
@@ -44,13 +42,13 @@ fn snapped_at(p: vec4<f32>) -> vec2<i32> {
 @compute @workgroup_size(8, 8, 1)
 fn snap_corners(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x <= order.grid.x && gid.y <= order.grid.y) {
-        textureStore(out, gid.xy, 0u, vec4<i32>(snapped_at(corner(gid.x, gid.y, 0u)), 0, 0));
+        textureStore(out, gid.xy, 0u, vec4<i32>(snapped_at(corner(gid.x, gid.y, false)), 0, 0));
     }
 }
 
 @compute @workgroup_size(8, 8, 1)
 fn snap_centres(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (gid.x < order.grid.x && gid.y < order.grid.y) {
-        textureStore(out, gid.xy, 1u, vec4<i32>(snapped_at(corner(gid.x, gid.y, 4u)), 0, 0));
+        textureStore(out, gid.xy, 1u, vec4<i32>(snapped_at(corner(gid.x, gid.y, true)), 0, 0));
     }
 }

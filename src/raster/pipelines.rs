@@ -160,8 +160,8 @@ impl Pipelines {
             &[
                 uniform(0, c),
                 uniform(1, c),
-                storage_read(2),
-                storage_read(6),
+                float_texture(2),
+                float_texture(6),
                 snapped_texture(9, true),
             ],
         );
@@ -387,6 +387,20 @@ fn snapped_texture(binding: u32, write: bool) -> wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty,
+        count: None,
+    }
+}
+
+/// The grid's heights and axes (`r32float`, 2D arrays), read by the snapping.
+fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable: false },
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+            multisampled: false,
+        },
         count: None,
     }
 }

@@ -65,12 +65,20 @@ impl Kernel {
 /// the image of the last direction (keys by rank, bits in strips). Positions are relative to
 /// the mesh centre in f32, the same values as the vertex buffer's, but held as a grid's: a
 /// height per vertex, an x per column and a y per row (and, with cell centres, an x and a y
-/// per column and row of cells), 4 bytes a vertex where xyz took 12, so that one storage
-/// binding holds 33.5 M vertices. In each direction they are snapped once to the pixel grid,
-/// 8 bytes a vertex in a texture ([`Snapped`]), from which both kernels fetch their corners.
+/// per column and row of cells), 4 bytes a vertex where xyz took 12. In each direction they
+/// are snapped once to the pixel grid, 8 bytes a vertex in a texture ([`Snapped`]), from which
+/// both kernels fetch their corners.
+///
+/// Heights and axes are textures too, not storage buffers: on llvmpipe a storage-buffer load
+/// is a loop over the SIMD lanes and a texel fetch one gather, and the snapping's three loads
+/// a vertex were all of its time (README, "Heights in textures").
 pub struct ComputeRaster {
-    heights: wgpu::Buffer,
-    axes: wgpu::Buffer,
+    /// Per vertex its height (layer 0, `nx × ny`), and per cell its centre's (layer 1, where
+    /// cells have one, in its first `cx × cy` texels).
+    heights: wgpu::TextureView,
+    /// Rows: the columns' x, the rows' y, and where cells have centres, the cells' columns'
+    /// x and rows' y.
+    axes: wgpu::TextureView,
     /// The first grid column's x and row's y, and the grid's spacing (relative to the centre).
     origin: [f64; 2],
     spacing: [f64; 2],
@@ -83,8 +91,8 @@ pub struct ComputeRaster {
     pub(crate) lines_per_dispatch: u32,
     taken: Option<(wgpu::Buffer, u64)>,
     /// The grid's vertices and cell centres snapped to the pixel grid, per direction, for both
-    /// kernels; `None` where the grid is wider than a texture (then neither is used).
-    snapped: Option<Snapped>,
+    /// kernels.
+    snapped: Snapped,
     /// By rank: the keys, a rank a pixel.
     keys: Option<(wgpu::Buffer, u64)>,
 }
@@ -130,9 +138,8 @@ impl ComputeRaster {
     /// image ([`Kernel::for_cells`]) where both can draw it, else the one that can; `None`
     /// where neither can.
     pub fn kernel(&self, gpu: &Gpu, tile: &Tile, matrix: [[f32; 4]; 3]) -> Option<Kernel> {
-        let snapped = self.snapped.is_some();
-        let strips = snapped && Self::fits(gpu, tile, Kernel::Strips);
-        let ranks = snapped && Self::fits(gpu, tile, Kernel::Ranks);
+        let strips = Self::fits(gpu, tile, Kernel::Strips);
+        let ranks = Self::fits(gpu, tile, Kernel::Ranks);
         let wide = self
             .lines(tile, matrix)
             .map(|l| f64::from(l[1].abs().max(l[2].abs())));
@@ -146,8 +153,8 @@ impl ComputeRaster {
 
     /// Uploads the positions of a grid heightfield laid out as `grid`, once per surface,
     /// refusing first what the machine cannot hold. `None` where its vertices do not lie on
-    /// its grid's axes, or its heights or counts exceed one storage binding: then the surface
-    /// is never drawn by the compute shader.
+    /// its grid's axes, it has more vertices a side than a texture holds, or its counts exceed
+    /// one storage binding: then the surface is never drawn by the compute shader.
     pub fn new(
         gpu: &Gpu,
         positions: &[[f64; 3]],
@@ -159,8 +166,9 @@ impl ComputeRaster {
         let slots = if grid.centres() { 4 } else { 2 };
         let count_bytes = 4 * (1 + (cx * cy * slots / 2) as u64);
         let bytes = positions.len() as u64 * 4;
+        let size = Snapped::size(grid);
         let binding = gpu.limits.max_storage_buffer_binding_size;
-        if bytes > binding || count_bytes > binding {
+        if size[0].max(size[1]) > gpu.limits.max_texture_dimension_2d || count_bytes > binding {
             return Ok(None);
         }
         let snapped_bytes = Snapped::bytes(grid);
@@ -183,15 +191,6 @@ impl ComputeRaster {
             .with_min_len(4096)
             .map(|v| relative(positions, centre, v, 2))
             .collect();
-        let device = &gpu.device;
-        let init = |label, contents: &[u8], usage| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        use wgpu::BufferUsages as U;
         let nx = cx + 1;
         let origin = [axes[0] as f64, axes[nx] as f64];
         let spacing = [
@@ -199,9 +198,27 @@ impl ComputeRaster {
             (axes[nx + cy] as f64 - origin[1]) / cy as f64,
         ];
         let (counts, readback) = gpu.readable_storage("compute raster counts", count_bytes);
+        let layers = Snapped::layers(grid);
+        let (ny, w) = (cy + 1, nx.max(cy + 1));
+        let mut blocks = vec![(0, [nx, ny], &heights[..nx * ny])];
+        if grid.centres() {
+            blocks.push((1, [cx, cy], &heights[nx * ny..]));
+        }
+        let heights = float_texture(gpu, "grid heights", (size, layers), &blocks);
+        let mut rows = vec![];
+        let mut at = 0;
+        for (k, n) in [nx, ny, cx, cy]
+            .into_iter()
+            .enumerate()
+            .take(2 * layers as usize)
+        {
+            rows.push((k as u32, [n, 1], &axes[at..at + n]));
+            at += n;
+        }
+        let axes = float_texture(gpu, "grid axes", ([w as u32, 1], rows.len() as u32), &rows);
         Ok(Some(ComputeRaster {
-            heights: init("grid heights", bytemuck::cast_slice(&heights), U::STORAGE),
-            axes: init("grid axes", bytemuck::cast_slice(&axes), U::STORAGE),
+            heights,
+            axes,
             origin,
             spacing,
             counts,
@@ -240,12 +257,9 @@ impl Snapped {
         8 * w as u64 * h as u64 * Self::layers(grid) as u64
     }
 
-    /// `None` where the grid has more vertices a side than a texture holds.
-    fn new(gpu: &Gpu, grid: &GridOrder) -> Option<Snapped> {
+    /// Its texture, for a grid with at most a texture's side of vertices a side.
+    fn new(gpu: &Gpu, grid: &GridOrder) -> Snapped {
         let [width, height] = Self::size(grid);
-        if width.max(height) > gpu.limits.max_texture_dimension_2d {
-            return None;
-        }
         let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("snapped corners"),
             size: wgpu::Extent3d {
@@ -264,11 +278,11 @@ impl Snapped {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
-        Some(Snapped {
+        Snapped {
             view,
             size: [width, height],
             centres: grid.centres(),
-        })
+        }
     }
 
     /// The binding of the texture (7 where the kernels read it, 9 where snapping writes it).
@@ -308,29 +322,29 @@ impl Snap {
 
 impl ComputeRaster {
     /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]),
-    /// `order` is its order's uniform. `None` where the grid is wider than a texture.
+    /// `order` is its order's uniform.
     fn snap(
         &self,
         gpu: &Gpu,
         pipelines: &Pipelines,
         (params, order): (&wgpu::Buffer, &wgpu::Buffer),
-    ) -> Option<Snap> {
-        let snapped = self.snapped.as_ref()?;
+    ) -> Snap {
+        let snapped = &self.snapped;
         let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("snap corners"),
             layout: &pipelines.snap_layout,
             entries: &[
                 entry(0, params),
                 entry(1, order),
-                entry(2, &self.heights),
-                entry(6, &self.axes),
+                texture_entry(2, &self.heights),
+                texture_entry(6, &self.axes),
                 snapped.entry(9),
             ],
         });
-        Some(Snap {
+        Snap {
             group,
             snapped: snapped.clone(),
-        })
+        }
     }
 }
 
@@ -383,6 +397,66 @@ fn uniform(gpu: &Gpu, label: &str, contents: &[u8]) -> wgpu::Buffer {
             contents,
             usage: wgpu::BufferUsages::UNIFORM,
         })
+}
+
+fn texture_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::TextureView(view),
+    }
+}
+
+/// An `r32float` 2D array texture of `size` texels and `layers` layers, written in
+/// `blocks`: (layer, width and height from texel (0, 0), the values row by row).
+fn float_texture(
+    gpu: &Gpu,
+    label: &str,
+    (size, layers): ([u32; 2], u32),
+    blocks: &[(u32, [usize; 2], &[f32])],
+) -> wgpu::TextureView {
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: layers,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::R32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for &(layer, [w, h], values) in blocks {
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d {
+                    x: 0,
+                    y: 0,
+                    z: layer,
+                },
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(values),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * w as u32),
+                rows_per_image: Some(h as u32),
+            },
+            wgpu::Extent3d {
+                width: w as u32,
+                height: h as u32,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    })
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {

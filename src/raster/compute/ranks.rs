@@ -74,9 +74,7 @@ impl ComputeRaster {
             })
             .collect();
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let Some(snap) = self.snap(gpu, pipelines, (&parts[0].0, &order)) else {
-            return Ok(false);
-        };
+        let snap = self.snap(gpu, pipelines, (&parts[0].0, &order));
         let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),

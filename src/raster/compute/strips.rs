@@ -81,9 +81,7 @@ impl ComputeRaster {
         );
         let order_words = *order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let Some(snap) = self.snap(gpu, pipelines, (&params, &order)) else {
-            return Ok(None);
-        };
+        let snap = self.snap(gpu, pipelines, (&params, &order));
         let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
