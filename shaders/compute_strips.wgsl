@@ -19,7 +19,7 @@
 // (`lines`, from the view and the grid's spacing; screen x does not depend on height), so a
 // line's cells that may reach into pixels x0–x1 are a range, widened by 1/4 pixel each side.
 // The snapped corners lie within 1/25 pixel of that line, for images up to 32768 pixels wide
-// (the widest whose image one binding holds): f32 positions (2^-24 of the extent), the f32
+// (wider tiles are not drawn here, `strips_fit`): f32 positions (2^-24 of the extent), the f32
 // affine map and the f32 line (a few ulps of values under 2^15 pixels, 2^-9 each) and the
 // 1/512-pixel snap; a line along which x moves by at most 10^-6 pixels a cell is taken as
 // constant (under 1/25 pixel over 32768 cells). The range's ends, in cells, are quotients
@@ -42,7 +42,9 @@ struct Params {
 }
 
 @group(0) @binding(0) var<uniform> prm: Params;
-@group(0) @binding(3) var<storage, read_write> taken: array<u32>;
+// A texel per strip (x) and row (y): on llvmpipe a texel load is one gather, where a
+// storage-buffer load is a loop over the SIMD lanes.
+@group(0) @binding(3) var taken: texture_storage_2d<r32uint, read_write>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 // This dispatch's lines of cells in the walk, [x, y), and whether they are columns (z = 1).
 var<immediate> chunk: vec4<u32>;
@@ -104,9 +106,9 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
         short = short || x <= x1;
         let m = ma | mb;
         if (m != 0u) {
-            let at = u32(y) * prm.view.size.z + strip;
-            let before = taken[at];
-            taken[at] = before | m;
+            let at = vec2<u32>(strip, u32(y));
+            let before = textureLoad(taken, at).r;
+            textureStore(taken, at, vec4<u32>(before | m));
             won = won + vec2<u32>(countOneBits(ma & ~before), countOneBits(mb & ~before));
         }
         y = y + 1;

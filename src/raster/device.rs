@@ -58,10 +58,13 @@ impl Gpu {
             info.device_type,
             wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
         );
-        // Counting as drawn needs the depth test forced before the fragment shader; buffers
-        // are written and read in place where the device's memory is the host's.
+        // Counting as drawn needs the depth test forced before the fragment shader, the
+        // compute shader in strips immediates and cleared textures; buffers are written and
+        // read in place where the device's memory is the host's.
         let mut features = adapter.features()
-            & (wgpu::Features::SHADER_EARLY_DEPTH_TEST | wgpu::Features::IMMEDIATES);
+            & (wgpu::Features::SHADER_EARLY_DEPTH_TEST
+                | wgpu::Features::IMMEDIATES
+                | wgpu::Features::CLEAR_TEXTURE);
         if unified {
             features |= adapter.features() & wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
         }

@@ -31,6 +31,9 @@ pub const ID_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// A snapped grid vertex for the compute kernels: x and y on the pixel grid, in 1/256 pixel.
 pub const SNAPPED_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg32Sint;
+/// The strips kernel's image: 32 pixels a texel, one bit each (read and written in place,
+/// which WebGPU guarantees for this format).
+pub const IMAGE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 /// Counting as drawn keeps only whether a pixel is taken (every fragment has one depth), so the
 /// narrowest depth format does.
 pub const DRAWN_DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth16Unorm;
@@ -56,8 +59,8 @@ pub struct Pipelines {
     /// The raster pass for two facets a cell, one invocation per cell (same bindings).
     pub raster_cells: wgpu::ComputePipeline,
     pub count_ranks: wgpu::ComputePipeline,
-    /// Bindings 0, 1, 3, 4 and 7 of both kernels' raster pass: view, order, image (keys by
-    /// rank, bits in strips), counts, and the snapped corners.
+    /// Bindings 0, 1, 3, 4 and 7 of the raster pass by rank: view, order, keys, counts, and
+    /// the snapped corners.
     pub raster_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
     /// Before either kernel, per direction: the grid's vertices, then its cell centres,
@@ -65,10 +68,13 @@ pub struct Pipelines {
     /// snapped corners, written).
     pub snap: [wgpu::ComputePipeline; 2],
     pub snap_layout: wgpu::BindGroupLayout,
-    /// In strips: one invocation per strip of the image (`raster_layout`; 16 bytes of
+    /// In strips: one invocation per strip of the image (`strips_layout`; 16 bytes of
     /// immediates), for two facets a cell and for four; only where the device takes
-    /// immediates.
+    /// immediates and clears textures.
     pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
+    /// Bindings 0, 1, 3, 4 and 7 of the raster pass in strips: as `raster_layout`, but its
+    /// image is a storage texture (bits, [`IMAGE_FORMAT`]).
+    pub strips_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -165,7 +171,7 @@ impl Pipelines {
                 snapped_texture(9, true),
             ],
         );
-        // Both kernels' raster pass: view, order, image, counts, and the snapped corners.
+        // The raster pass by rank: view, order, keys, counts, and the snapped corners.
         let raster_layout = layout(
             device,
             "raster",
@@ -173,6 +179,18 @@ impl Pipelines {
                 uniform(0, c),
                 uniform(1, c),
                 storage(3, c),
+                storage(4, c),
+                snapped_texture(7, false),
+            ],
+        );
+        // In strips: view, order, its image (a storage texture), counts, snapped corners.
+        let strips_layout = layout(
+            device,
+            "raster strips",
+            &[
+                uniform(0, c),
+                uniform(1, c),
+                image_texture(3),
                 storage(4, c),
                 snapped_texture(7, false),
             ],
@@ -210,19 +228,20 @@ impl Pipelines {
             // the other two (llvmpipe runs both sides of every branch, see the shader).
             raster_strips: device
                 .features()
-                .contains(wgpu::Features::IMMEDIATES)
+                .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE)
                 .then(|| {
                     [2.0, 4.0].map(|slots| {
                         compute_with(
                             &strips_module,
                             "raster_strips",
-                            &raster_layout,
+                            &strips_layout,
                             16,
                             &[("SLOTS", slots)],
                         )
                     })
                 }),
             raster_layout,
+            strips_layout,
             count_drawn,
             drawn_layout,
             view_layout,
@@ -400,6 +419,20 @@ fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
             sample_type: wgpu::TextureSampleType::Float { filterable: false },
             view_dimension: wgpu::TextureViewDimension::D2Array,
             multisampled: false,
+        },
+        count: None,
+    }
+}
+
+/// The strips kernel's image (`IMAGE_FORMAT`), read and written by the kernel.
+fn image_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::ReadWrite,
+            format: IMAGE_FORMAT,
+            view_dimension: wgpu::TextureViewDimension::D2,
         },
         count: None,
     }

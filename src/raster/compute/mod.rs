@@ -89,7 +89,8 @@ pub struct ComputeRaster {
     facets: usize,
     /// Lines of cells per dispatch: halved whenever an invocation runs short.
     pub(crate) lines_per_dispatch: u32,
-    taken: Option<(wgpu::Buffer, u64)>,
+    /// In strips: the image, kept while large enough.
+    taken: Option<strips::Image>,
     /// The grid's vertices and cell centres snapped to the pixel grid, per direction, for both
     /// kernels.
     snapped: Snapped,

@@ -12,7 +12,7 @@
 //! several dispatches, and where an invocation ran short, the direction is drawn again with
 //! half as many lines a dispatch.
 
-use super::{entry, image_of, uniform, ComputeRaster, ViewWords};
+use super::{entry, uniform, ComputeRaster, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -49,10 +49,11 @@ impl ComputeRaster {
         ])
     }
 
-    /// Whether the image of a tile (a bit a pixel, rows of whole words) fits one storage
-    /// binding.
+    /// Whether the image of a tile (a bit a pixel, rows of whole words) fits a texture, and the
+    /// tile is at most 32768 pixels wide (the shader's bound on where a line's cells lie).
     pub fn strips_fit(gpu: &Gpu, tile: &Tile) -> bool {
-        image_bytes(tile) <= gpu.limits.max_storage_buffer_binding_size
+        let side = gpu.limits.max_texture_dimension_2d;
+        tile.width <= 32768 && tile.width.div_ceil(32) <= side && tile.height <= side
     }
 
     /// Rasterizes and counts the image (one tile): per facet (in the mesh's numbering) its
@@ -69,7 +70,6 @@ impl ComputeRaster {
             return Ok(None);
         };
         let strips = tile.width.div_ceil(32);
-        let bytes = image_bytes(tile);
         let device = &gpu.device;
         let params = uniform(
             gpu,
@@ -82,14 +82,17 @@ impl ComputeRaster {
         let order_words = *order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
         let snap = self.snap(gpu, pipelines, (&params, &order));
-        let taken = image_of(&mut self.taken, gpu, ("compute raster image", bytes))?;
+        let taken = Image::of(&mut self.taken, gpu, [strips, tile.height])?;
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
-            layout: &pipelines.raster_layout,
+            layout: &pipelines.strips_layout,
             entries: &[
                 entry(0, &params),
                 entry(1, &order),
-                entry(3, taken),
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(&taken.view),
+                },
                 entry(4, &self.counts),
                 snap.entry(),
             ],
@@ -105,7 +108,7 @@ impl ComputeRaster {
         loop {
             let per = self.lines_per_dispatch.min(lines_out).max(1);
             let mut enc = device.create_command_encoder(&Default::default());
-            enc.clear_buffer(taken, 0, Some(bytes));
+            enc.clear_texture(&taken.texture, &Default::default());
             enc.clear_buffer(&self.counts, 0, None);
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
@@ -162,7 +165,48 @@ fn unpack(words: &[u32], facets: usize) -> Vec<u32> {
         .collect()
 }
 
-/// The bytes of a tile's image: a bit a pixel, each row whole words.
-fn image_bytes(tile: &Tile) -> u64 {
-    tile.width.div_ceil(32) as u64 * 4 * tile.height as u64
+/// The image: a bit a pixel, a texel (`r32uint`) per strip and row. A storage texture, not a
+/// storage buffer: on llvmpipe a texel load is one gather where a storage-buffer load is a
+/// loop over the SIMD lanes, and the rows' loads and stores were a fifth of the kernel's time
+/// (README, "The image in a texture").
+pub(super) struct Image {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    size: [u32; 2],
+}
+
+impl Image {
+    /// The image kept in `slot` if it holds `size` texels, else a new one, refusing first
+    /// what the machine cannot hold.
+    fn of<'k>(slot: &'k mut Option<Image>, gpu: &Gpu, size: [u32; 2]) -> Result<&'k Image> {
+        if slot
+            .as_ref()
+            .is_none_or(|im| im.size[0] < size[0] || im.size[1] < size[1])
+        {
+            *slot = None;
+            let bytes = 4 * size[0] as u64 * size[1] as u64;
+            crate::memory::ensure_fits("the compute raster's image", bytes)?;
+            let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("compute raster image"),
+                size: wgpu::Extent3d {
+                    width: size[0],
+                    height: size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: crate::raster::pipelines::IMAGE_FORMAT,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_DST,
+                view_formats: &[],
+            });
+            let view = texture.create_view(&Default::default());
+            *slot = Some(Image {
+                texture,
+                view,
+                size,
+            });
+        }
+        Ok(slot.as_ref().expect("allocated"))
+    }
 }
