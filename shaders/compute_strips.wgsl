@@ -69,48 +69,56 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     if (x0 > x1) {
         return won;
     }
+    // The pixels x0..x1 of a row, and the facets' edge functions at (x0, y0) and their steps
+    // a pixel along x and y (within the bounds above, one pixel past the box included).
+    let w = u32(x1 - x0 + 1);
+    let span = select((1u << w) - 1u, 0xffffffffu, w >= 32u) << u32(x0 - left);
+    let keep_a = select(0u, span, ea.front);
+    let keep_b = select(0u, span, eb.front);
+    let q0 = vec2<i32>(x0 * 256 + 128, y0 * 256 + 128) - o;
+    var ra = ea.nx * q0.x + ea.ny * q0.y - ea.d;
+    var rb = eb.nx * q0.x + eb.ny * q0.y - eb.d;
+    let sa = ea.nx * 256;
+    let sb = eb.nx * 256;
+    let sa2 = sa + sa;
+    let sb2 = sb + sb;
+    let ta = ea.ny * 256;
+    let tb = eb.ny * 256;
     var y = y0;
     loop {
         if (y > y1) {
             break;
         }
-        let qy = y * 256 + 128 - o.y;
         var ma = 0u;
         var mb = 0u;
-        // The edge functions at the row's first pixel and their step a pixel (within the
-        // bounds above, one pixel past the box included), and two pixels a turn: a loop's
-        // turn costs llvmpipe more than the tests (8 % of the kernel's time).
-        let ra = ea.nx * (x0 * 256 + 128 - o.x) + ea.ny * qy - ea.d;
-        let rb = eb.nx * (x0 * 256 + 128 - o.x) + eb.ny * qy - eb.d;
-        let sa = ea.nx * 256;
-        let sb = eb.nx * 256;
+        // Two pixels a turn (a loop's turn costs llvmpipe more than the tests), the second
+        // one past x1 where the row is odd: `span` drops it.
         var x = x0;
+        var a0 = ra;
+        var b0 = rb;
         loop {
             if (x > x1) {
                 break;
             }
-            let a0 = ra + sa * (x - x0);
-            let b0 = rb + sb * (x - x0);
             let a1 = a0 + sa;
             let b1 = b0 + sb;
             let bit = 1u << u32(x - left);
-            let second = x + 1 <= x1;
-            let in_a0 = ea.front && all(a0 >= vec3<i32>(0));
-            let in_a1 = ea.front && second && all(a1 >= vec3<i32>(0));
-            let in_b0 = eb.front && !in_a0 && all(b0 >= vec3<i32>(0));
-            let in_b1 = eb.front && second && !in_a1 && all(b1 >= vec3<i32>(0));
-            ma = ma | select(0u, bit, in_a0) | select(0u, bit << 1u, in_a1);
-            mb = mb | select(0u, bit, in_b0) | select(0u, bit << 1u, in_b1);
+            ma = ma | select(0u, bit, all(a0 >= vec3<i32>(0))) | select(0u, bit << 1u, all(a1 >= vec3<i32>(0)));
+            mb = mb | select(0u, bit, all(b0 >= vec3<i32>(0))) | select(0u, bit << 1u, all(b1 >= vec3<i32>(0)));
+            a0 = a0 + sa2;
+            b0 = b0 + sb2;
             x = x + 2;
         }
+        // A pixel goes to the first facet that takes it.
+        ma = ma & keep_a;
+        mb = mb & keep_b & ~ma;
         short = short || x <= x1;
-        let m = ma | mb;
-        if (m != 0u) {
-            let at = vec2<u32>(strip, u32(y));
-            let before = textureLoad(taken, at).r;
-            textureStore(taken, at, vec4<u32>(before | m));
-            won = won + vec2<u32>(countOneBits(ma & ~before), countOneBits(mb & ~before));
-        }
+        let at = vec2<u32>(strip, u32(y));
+        let before = textureLoad(taken, at).r;
+        textureStore(taken, at, vec4<u32>(before | ma | mb));
+        won = won + vec2<u32>(countOneBits(ma & ~before), countOneBits(mb & ~before));
+        ra = ra + ta;
+        rb = rb + tb;
         y = y + 1;
     }
     short = short || y <= y1;
@@ -124,10 +132,10 @@ fn put(won: vec4<u32>, s: u32, n: u32) -> vec4<u32> {
 
 // Slots within[k] and within[k + 1] of a cell, in that order: their pixels, per slot.
 fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p4: vec2<i32>, strip: u32) -> vec4<u32> {
-    let sa = order.within[k];
-    let sb = order.within[k + 1u];
-    let ca = order.pattern[sa];
-    let cb = order.pattern[sb];
+    let sa = select(slots_hi.x, slots_lo.x, k == 0u);
+    let sb = select(slots_hi.y, slots_lo.y, k == 0u);
+    let ca = select(codes[2], codes[0], k == 0u);
+    let cb = select(codes[3], codes[1], k == 0u);
     let ea = edges(pick(ca.x, p0, p1, p2, p3, p4), pick(ca.y, p0, p1, p2, p3, p4), pick(ca.z, p0, p1, p2, p3, p4), p0);
     let eb = edges(pick(cb.x, p0, p1, p2, p3, p4), pick(cb.y, p0, p1, p2, p3, p4), pick(cb.z, p0, p1, p2, p3, p4), p0);
     let w = draw(ea, eb, p0, strip);
@@ -176,6 +184,12 @@ fn cell(i: u32, j: u32, strip: u32) {
     }
 }
 
+// The cell's slots in drawing order and their corners' codes (`order`), read once per
+// invocation: an indexed uniform is a gather on llvmpipe.
+var<private> slots_lo: vec2<u32>;
+var<private> slots_hi: vec2<u32>;
+var<private> codes: array<vec4<u32>, 4>;
+
 // Set where a loop ran short (llvmpipe's limit, above).
 var<private> short: bool = false;
 
@@ -188,6 +202,12 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (strip >= prm.view.size.z) {
         return;
     }
+    slots_lo = order.within.xy;
+    slots_hi = order.within.zw;
+    codes[0] = order.pattern[order.within.x];
+    codes[1] = order.pattern[order.within.y];
+    codes[2] = order.pattern[order.within.z];
+    codes[3] = order.pattern[order.within.w];
     let rows = chunk.z == 0u;
     let n_in = select(order.grid.y, order.grid.x, rows);
     let n_out = select(order.grid.x, order.grid.y, rows);
