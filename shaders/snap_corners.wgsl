@@ -7,6 +7,10 @@
 // (grid_cells.wgsl, `at`). Before, each cell loaded and snapped its own corners, in every
 // strip that met it: on llvmpipe a storage-buffer load is a loop over the SIMD lanes, and a
 // corner took three (its x, y and height).
+//
+// The snapping draws: a triangle over each layer of the snapped texture, a fragment per texel
+// (`Snap::record`). llvmpipe writes a render target a quad of pixels at once; a compute
+// shader's texel stores were a loop over the SIMD lanes.
 
 @group(0) @binding(0) var<uniform> view: View;
 // Per grid vertex its height (layer 0) and per cell its centre's (layer 1, where cells have
@@ -16,8 +20,6 @@
 // llvmpipe a texel fetch is one gather, a storage-buffer load a loop over the SIMD lanes.
 @group(0) @binding(2) var heights: texture_2d_array<f32>;
 @group(0) @binding(6) var axes: texture_2d_array<f32>;
-// grid_cells.wgsl's `snapped`, written: layer 0 the vertices, layer 1 the centres.
-@group(0) @binding(9) var out: texture_storage_2d_array<rg32sint, write>;
 
 fn axis(n: u32, layer: u32) -> f32 {
     return textureLoad(axes, vec2<u32>(n, 0u), layer, 0).r;
@@ -39,16 +41,19 @@ fn snapped_at(p: vec4<f32>) -> vec2<i32> {
     return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn snap_corners(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x <= order.grid.x && gid.y <= order.grid.y) {
-        textureStore(out, gid.xy, 0u, vec4<i32>(snapped_at(corner(gid.x, gid.y, false)), 0, 0));
-    }
+// A triangle over the whole target (a layer of the snapped texture, one texel per vertex or
+// cell): one fragment per texel, at its centre.
+@vertex
+fn cover(@builtin(vertex_index) k: u32) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(f32((k & 1u) * 4u) - 1.0, f32((k >> 1u) * 4u) - 1.0, 0.0, 1.0);
 }
 
-@compute @workgroup_size(8, 8, 1)
-fn snap_centres(@builtin(global_invocation_id) gid: vec3<u32>) {
-    if (gid.x < order.grid.x && gid.y < order.grid.y) {
-        textureStore(out, gid.xy, 1u, vec4<i32>(snapped_at(corner(gid.x, gid.y, true)), 0, 0));
-    }
+@fragment
+fn snap_corners(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
+    return vec4<i32>(snapped_at(corner(u32(p.x), u32(p.y), false)), 0, 0);
+}
+
+@fragment
+fn snap_centres(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
+    return vec4<i32>(snapped_at(corner(u32(p.x), u32(p.y), true)), 0, 0);
 }

@@ -64,9 +64,9 @@ pub struct Pipelines {
     pub raster_layout: wgpu::BindGroupLayout,
     pub count_ranks_layout: wgpu::BindGroupLayout,
     /// Before either kernel, per direction: the grid's vertices, then its cell centres,
-    /// snapped to the pixel grid (bindings 0, 1, 2, 6: view, order, heights, axes; 9: the
-    /// snapped corners, written).
-    pub snap: [wgpu::ComputePipeline; 2],
+    /// snapped to the pixel grid (bindings 0, 2, 6: view, heights, axes), drawn into a layer
+    /// of the snapped corners each.
+    pub snap: [wgpu::RenderPipeline; 2],
     pub snap_layout: wgpu::BindGroupLayout,
     /// In strips: one invocation per strip of the image (`strips_layout`; 16 bytes of
     /// immediates), for two facets a cell and for four; only where the device takes
@@ -159,17 +159,12 @@ impl Pipelines {
             &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
         );
         let c = wgpu::ShaderStages::COMPUTE;
-        // Snapping: view, order, heights, axes, and the snapped corners written.
+        // Snapping: view, heights, axes; it draws the snapped corners.
+        let f = wgpu::ShaderStages::FRAGMENT;
         let snap_layout = layout(
             device,
             "snap corners",
-            &[
-                uniform(0, c),
-                uniform(1, c),
-                float_texture(2),
-                float_texture(6),
-                snapped_texture(9, true),
-            ],
+            &[uniform(0, f), float_texture(2, f), float_texture(6, f)],
         );
         // The raster pass by rank: view, order, keys, counts, and the snapped corners.
         let raster_layout = layout(
@@ -180,7 +175,7 @@ impl Pipelines {
                 uniform(1, c),
                 storage(3, c),
                 storage(4, c),
-                snapped_texture(7, false),
+                snapped_texture(7),
             ],
         );
         // In strips: view, order, its image (a storage texture), counts, snapped corners.
@@ -192,7 +187,7 @@ impl Pipelines {
                 uniform(1, c),
                 image_texture(3),
                 storage(4, c),
-                snapped_texture(7, false),
+                snapped_texture(7),
             ],
         );
         let count_ranks_layout = layout(
@@ -220,7 +215,7 @@ impl Pipelines {
             count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout, 0),
             count_ranks_layout,
             snap: ["snap_corners", "snap_centres"]
-                .map(|entry| compute(&snap_module, entry, &snap_layout, 0)),
+                .map(|entry| snap_pipeline(device, &snap_module, &snap_layout, entry)),
             snap_layout,
             // Its chunk of lines comes as immediates (push constants), which cost nothing a
             // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
@@ -308,6 +303,39 @@ fn render_pipeline(
     })
 }
 
+/// The snapping (`cover`, then `fragment`): a triangle over a layer of the snapped texture,
+/// a fragment per texel, written as it comes (no depth, no blending). A fragment shader, not a
+/// compute one: llvmpipe writes a render target a whole quad of pixels at once, where a compute
+/// shader's texel stores are a loop over the SIMD lanes.
+fn snap_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::BindGroupLayout,
+    fragment: &str,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(fragment),
+        layout: Some(&pipeline_layout(device, fragment, &[layout])),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("cover"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some(fragment),
+            compilation_options: Default::default(),
+            targets: &[Some(SNAPPED_FORMAT.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 /// A bind group of one layout whose binding 0 is a whole buffer.
 pub fn buffer_group(
     device: &wgpu::Device,
@@ -387,34 +415,25 @@ fn storage_read(binding: u32) -> wgpu::BindGroupLayoutEntry {
 }
 
 /// The snapped corners of a grid (`SNAPPED_FORMAT`, layer 0 the vertices, layer 1 the cell
-/// centres): written by the snapping pass (`write`), read by the kernels.
-fn snapped_texture(binding: u32, write: bool) -> wgpu::BindGroupLayoutEntry {
-    let ty = if write {
-        wgpu::BindingType::StorageTexture {
-            access: wgpu::StorageTextureAccess::WriteOnly,
-            format: SNAPPED_FORMAT,
-            view_dimension: wgpu::TextureViewDimension::D2Array,
-        }
-    } else {
-        wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Sint,
-            view_dimension: wgpu::TextureViewDimension::D2Array,
-            multisampled: false,
-        }
-    };
+/// centres), read by the kernels.
+fn snapped_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
-        ty,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Sint,
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+            multisampled: false,
+        },
         count: None,
     }
 }
 
 /// The grid's heights and axes (`r32float`, 2D arrays), read by the snapping.
-fn float_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
+fn float_texture(binding: u32, visibility: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
+        visibility,
         ty: wgpu::BindingType::Texture {
             sample_type: wgpu::TextureSampleType::Float { filterable: false },
             view_dimension: wgpu::TextureViewDimension::D2Array,

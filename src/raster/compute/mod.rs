@@ -238,10 +238,12 @@ impl ComputeRaster {
 /// cells have centres, one per cell in layer 1.
 #[derive(Clone)]
 struct Snapped {
+    /// All layers, as the kernels read them.
     view: wgpu::TextureView,
-    /// Vertices along x and y, and whether there is a layer of centres.
+    /// Each layer, as the snapping draws it.
+    targets: Vec<wgpu::TextureView>,
+    /// Vertices along x and y.
     size: [u32; 2],
-    centres: bool,
 }
 
 impl Snapped {
@@ -272,25 +274,27 @@ impl Snapped {
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
             format: crate::raster::pipelines::SNAPPED_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             dimension: Some(wgpu::TextureViewDimension::D2Array),
             ..Default::default()
         });
+        let targets = (0..Self::layers(grid))
+            .map(|layer| {
+                texture.create_view(&wgpu::TextureViewDescriptor {
+                    dimension: Some(wgpu::TextureViewDimension::D2),
+                    base_array_layer: layer,
+                    array_layer_count: Some(1),
+                    ..Default::default()
+                })
+            })
+            .collect();
         Snapped {
             view,
+            targets,
             size: [width, height],
-            centres: grid.centres(),
-        }
-    }
-
-    /// The binding of the texture (7 where the kernels read it, 9 where snapping writes it).
-    fn entry(&self, binding: u32) -> wgpu::BindGroupEntry<'_> {
-        wgpu::BindGroupEntry {
-            binding,
-            resource: wgpu::BindingResource::TextureView(&self.view),
         }
     }
 }
@@ -303,43 +307,54 @@ struct Snap {
 }
 
 impl Snap {
-    /// Records the snapping into `pass`.
-    fn record(&self, pipelines: &Pipelines, pass: &mut wgpu::ComputePass<'_>) {
-        pass.set_bind_group(0, &self.group, &[]);
+    /// Records the snapping into `enc`, before the kernel's pass: a render pass a layer, the
+    /// vertices on the whole of layer 0, the centres on the first `w − 1 × h − 1` texels of
+    /// layer 1.
+    fn record(&self, pipelines: &Pipelines, enc: &mut wgpu::CommandEncoder) {
         let [w, h] = self.snapped.size;
-        pass.set_pipeline(&pipelines.snap[0]);
-        pass.dispatch_workgroups(w.div_ceil(8), h.div_ceil(8), 1);
-        if self.snapped.centres {
-            pass.set_pipeline(&pipelines.snap[1]);
-            pass.dispatch_workgroups((w - 1).div_ceil(8), (h - 1).div_ceil(8), 1);
+        for (layer, target) in self.snapped.targets.iter().enumerate() {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("snap corners"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: target,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                ..Default::default()
+            });
+            pass.set_pipeline(&pipelines.snap[layer]);
+            pass.set_bind_group(0, &self.group, &[]);
+            if layer == 1 {
+                pass.set_scissor_rect(0, 0, w - 1, h - 1);
+            }
+            pass.draw(0..3, 0..1);
         }
     }
 
-    /// The snapped corners as the kernels bind them.
+    /// The snapped corners as the kernels bind them (binding 7).
     fn entry(&self) -> wgpu::BindGroupEntry<'_> {
-        self.snapped.entry(7)
+        wgpu::BindGroupEntry {
+            binding: 7,
+            resource: wgpu::BindingResource::TextureView(&self.snapped.view),
+        }
     }
 }
 
 impl ComputeRaster {
-    /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]),
-    /// `order` is its order's uniform.
-    fn snap(
-        &self,
-        gpu: &Gpu,
-        pipelines: &Pipelines,
-        (params, order): (&wgpu::Buffer, &wgpu::Buffer),
-    ) -> Snap {
+    /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]).
+    fn snap(&self, gpu: &Gpu, pipelines: &Pipelines, params: &wgpu::Buffer) -> Snap {
         let snapped = &self.snapped;
         let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("snap corners"),
             layout: &pipelines.snap_layout,
             entries: &[
                 entry(0, params),
-                entry(1, order),
                 texture_entry(2, &self.heights),
                 texture_entry(6, &self.axes),
-                snapped.entry(9),
             ],
         });
         Snap {

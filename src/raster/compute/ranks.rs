@@ -74,7 +74,7 @@ impl ComputeRaster {
             })
             .collect();
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let snap = self.snap(gpu, pipelines, (&parts[0].0, &order));
+        let snap = self.snap(gpu, pipelines, &parts[0].0);
         let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),
@@ -109,9 +109,9 @@ impl ComputeRaster {
             .collect();
         let mut enc = device.create_command_encoder(&Default::default());
         enc.clear_buffer(keys, 0, Some(pixels * 4));
+        snap.record(pipelines, &mut enc);
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
-            snap.record(pipelines, &mut pass);
             pass.set_pipeline(if by_cell {
                 &pipelines.raster_cells
             } else {

@@ -81,7 +81,7 @@ impl ComputeRaster {
         );
         let order_words = *order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let snap = self.snap(gpu, pipelines, (&params, &order));
+        let snap = self.snap(gpu, pipelines, &params);
         let taken = Image::of(&mut self.taken, gpu, [strips, tile.height])?;
         let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
@@ -110,9 +110,9 @@ impl ComputeRaster {
             let mut enc = device.create_command_encoder(&Default::default());
             enc.clear_texture(&taken.texture, &Default::default());
             enc.clear_buffer(&self.counts, 0, None);
+            snap.record(pipelines, &mut enc);
             {
                 let mut pass = enc.begin_compute_pass(&Default::default());
-                snap.record(pipelines, &mut pass);
                 pass.set_pipeline(pipeline);
                 pass.set_bind_group(0, &group, &[]);
                 for w0 in (0..lines_out).step_by(per as usize) {
