@@ -72,7 +72,9 @@ pub struct RasterCounts {
 impl RasterCounts {
     /// Σ visible area of the counted facets: pixels × the exact pixel area.
     pub fn visible_area(&self) -> f64 {
-        self.counts.iter().map(|&c| c as f64).sum::<f64>() * self.view.grid.pixel_area()
+        // Summed as integers (exact, and vectorised): the same value as summing the counts
+        // as f64, whose partial sums are integers below 2^53.
+        self.counts.iter().map(|&c| u64::from(c)).sum::<u64>() as f64 * self.view.grid.pixel_area()
     }
 
     /// The G1 measurement these counts give (the denominator is the view's analytic one).
@@ -120,6 +122,8 @@ pub struct Rasterizer<'g> {
     positions: &'g [[f64; 3]],
     triangles: &'g [[u32; 3]],
     counted: Vec<bool>,
+    /// Whether every facet counts (no window): then no counts need clearing.
+    all_counted: bool,
     boundary: Boundary,
     centre: [f64; 3],
     /// The vertex buffer, uploaded when first drawn (the compute shader needs none).
@@ -233,6 +237,7 @@ impl<'g> Rasterizer<'g> {
             pipelines,
             positions,
             triangles,
+            all_counted: counted.iter().all(|&k| k),
             counted,
             boundary,
             centre,
@@ -363,12 +368,20 @@ impl<'g> Rasterizer<'g> {
             return Ok(None);
         };
         let seconds = t0.elapsed().as_secs_f64();
+        self.clear_uncounted(&mut counts);
+        Ok(Some((counts, seconds)))
+    }
+
+    /// Facets a window does not count drew their ids (they occlude); they own no pixels.
+    fn clear_uncounted(&self, counts: &mut [u32]) {
+        if self.all_counted {
+            return;
+        }
         for (c, &k) in counts.iter_mut().zip(&self.counted) {
             if !k {
                 *c = 0;
             }
         }
-        Ok(Some((counts, seconds)))
     }
 
     /// Uploads the mesh, once, piece by piece into the mapped vertex buffer (see
@@ -651,12 +664,7 @@ impl<'g> Rasterizer<'g> {
         }
         let t2 = Instant::now();
         let mut counts = self.read_counts()?;
-        // Facets a window does not count drew their ids (they occlude); they own no pixels.
-        for (c, &k) in counts.iter_mut().zip(&self.counted) {
-            if !k {
-                *c = 0;
-            }
-        }
+        self.clear_uncounted(&mut counts);
         let readback_seconds = t2.elapsed().as_secs_f64();
         let mode = match (drawn, self.count_mode) {
             (true, _) => CountMode::Drawn,
