@@ -148,12 +148,8 @@ fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>,
 override SLOTS: u32 = 2u;
 
 // Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
-fn cell(i: u32, j: u32, strip: u32) {
+fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>) {
     let slots = SLOTS;
-    let p0 = at(i, j, 0u);
-    let p1 = at(i, j, 1u);
-    let p2 = at(i, j, 2u);
-    let p3 = at(i, j, 3u);
     var p4 = p0;
     if (slots == 4u) {
         p4 = at(i, j, 4u);
@@ -189,6 +185,14 @@ fn cell(i: u32, j: u32, strip: u32) {
 var<private> slots_lo: vec2<u32>;
 var<private> slots_hi: vec2<u32>;
 var<private> codes: array<vec4<u32>, 4>;
+
+// Edge k of line o: vertices (k, o) and (k, o + 1) of a row of cells (xy, zw), (o, k) and
+// (o + 1, k) of a column.
+fn edge(o: u32, k: u32, rows: bool) -> vec4<i32> {
+    let a = select(vec2<u32>(o, k), vec2<u32>(k, o), rows);
+    let b = a + select(vec2<u32>(1u, 0u), vec2<u32>(0u, 1u), rows);
+    return vec4<i32>(textureLoad(snapped, a, 0u, 0).xy, textureLoad(snapped, b, 0u, 0).xy);
+}
 
 // Set where a loop ran short (llvmpipe's limit, above).
 var<private> short: bool = false;
@@ -244,14 +248,22 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
         // As integers, one past the end: an empty range runs no cell.
         let n0 = u32(max(first, 0.0));
         let n1 = u32(max(end + 1.0, first));
+        // A cell's corners are its two edges across the line, k = m and m + 1 (vertices
+        // (k, o) and (k, o + 1) of a row, (o, k) and (o + 1, k) of a column): the walk
+        // carries the edge it leaves a cell by into the next and fetches only the other.
+        var carried = edge(o, select(n0, n1, flip_in), rows);
         var n = n0;
         loop {
             if (n >= n1) {
                 break;
             }
             let m = select(n, n0 + n1 - 1u - n, flip_in);
+            let fresh = edge(o, select(m + 1u, m, flip_in), rows);
+            let lower = select(carried, fresh, flip_in);
+            let upper = select(fresh, carried, flip_in);
+            carried = fresh;
             // One call, not one on each side of a branch: both would run.
-            cell(select(o, m, rows), select(m, o, rows), strip);
+            cell(select(o, m, rows), select(m, o, rows), strip, lower.xy, select(lower.zw, upper.xy, rows), upper.zw, select(upper.xy, lower.zw, rows));
             n = n + 1u;
         }
         short = short || n < n1;
