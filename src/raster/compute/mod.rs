@@ -187,11 +187,6 @@ impl ComputeRaster {
             };
             axes.extend(xc.into_iter().chain(yc));
         }
-        let heights: Vec<f32> = (0..positions.len())
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|v| relative(positions, centre, v, 2))
-            .collect();
         let nx = cx + 1;
         let origin = [axes[0] as f64, axes[nx] as f64];
         let spacing = [
@@ -201,11 +196,26 @@ impl ComputeRaster {
         let (counts, readback) = gpu.readable_storage("compute raster counts", count_bytes);
         let layers = Snapped::layers(grid);
         let (ny, w) = (cy + 1, nx.max(cy + 1));
-        let mut blocks = vec![(0, [nx, ny], &heights[..nx * ny])];
+        // The heights in pieces of about 1 MB, each flushed before the next is made: the host
+        // never holds them all, nor a staging copy of them all.
+        let mut layouts = vec![(0, nx, ny, 0)];
         if grid.centres() {
-            blocks.push((1, [cx, cy], &heights[nx * ny..]));
+            layouts.push((1, cx, cy, nx * ny));
         }
-        let heights = float_texture(gpu, "grid heights", (size, layers), &blocks);
+        let pieces = layouts.into_iter().flat_map(|(layer, w, h, first)| {
+            let rows = (UPLOAD_TEXELS / w).max(1);
+            (0..h).step_by(rows).map(move |y0| {
+                let h = rows.min(h - y0);
+                let at = first + y0 * w;
+                let values = (at..at + w * h)
+                    .into_par_iter()
+                    .with_min_len(4096)
+                    .map(|v| relative(positions, centre, v, 2))
+                    .collect();
+                (layer, y0, [w, h], values)
+            })
+        });
+        let heights = float_texture(gpu, "grid heights", (size, layers), pieces)?;
         let mut rows = vec![];
         let mut at = 0;
         for (k, n) in [nx, ny, cx, cy]
@@ -213,10 +223,10 @@ impl ComputeRaster {
             .enumerate()
             .take(2 * layers as usize)
         {
-            rows.push((k as u32, [n, 1], &axes[at..at + n]));
+            rows.push((k as u32, 0, [n, 1], axes[at..at + n].to_vec()));
             at += n;
         }
-        let axes = float_texture(gpu, "grid axes", ([w as u32, 1], rows.len() as u32), &rows);
+        let axes = float_texture(gpu, "grid axes", ([w as u32, 1], rows.len() as u32), rows)?;
         Ok(Some(ComputeRaster {
             heights,
             axes,
@@ -422,14 +432,18 @@ fn texture_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry
     }
 }
 
-/// An `r32float` 2D array texture of `size` texels and `layers` layers, written in
-/// `blocks`: (layer, width and height from texel (0, 0), the values row by row).
+/// Texels a piece of an upload to a texture.
+const UPLOAD_TEXELS: usize = 1 << 18;
+
+/// An `r32float` 2D array texture of `size` texels and `layers` layers, written in `pieces`:
+/// (layer, first row, width and height from texel (0, first row), the values row by row),
+/// each piece submitted and its staging copy freed before the next is made.
 fn float_texture(
     gpu: &Gpu,
     label: &str,
     (size, layers): ([u32; 2], u32),
-    blocks: &[(u32, [usize; 2], &[f32])],
-) -> wgpu::TextureView {
+    pieces: impl IntoIterator<Item = (u32, usize, [usize; 2], Vec<f32>)>,
+) -> Result<wgpu::TextureView> {
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d {
@@ -444,19 +458,19 @@ fn float_texture(
         usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     });
-    for &(layer, [w, h], values) in blocks {
+    for (layer, y0, [w, h], values) in pieces {
         gpu.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d {
                     x: 0,
-                    y: 0,
+                    y: y0 as u32,
                     z: layer,
                 },
                 aspect: wgpu::TextureAspect::All,
             },
-            bytemuck::cast_slice(values),
+            bytemuck::cast_slice(&values),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(4 * w as u32),
@@ -468,11 +482,14 @@ fn float_texture(
                 depth_or_array_layers: 1,
             },
         );
+        // Submitted and waited for, the piece's staging copy is freed.
+        gpu.queue.submit([]);
+        gpu.wait()?;
     }
-    texture.create_view(&wgpu::TextureViewDescriptor {
+    Ok(texture.create_view(&wgpu::TextureViewDescriptor {
         dimension: Some(wgpu::TextureViewDimension::D2Array),
         ..Default::default()
-    })
+    }))
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
