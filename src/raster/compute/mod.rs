@@ -71,7 +71,7 @@ impl Kernel {
 ///
 /// Heights and axes are textures too, not storage buffers: on llvmpipe a storage-buffer load
 /// is a loop over the SIMD lanes and a texel fetch one gather, and the snapping's three loads
-/// a vertex were all of its time (README, "Heights in textures").
+/// a vertex were all of its time (README, "Textures, and fewer steps in the strips").
 pub struct ComputeRaster {
     /// Per vertex its height (layer 0, `nx × ny`), and per cell its centre's (layer 1, where
     /// cells have one, in its first `cx × cy` texels).
@@ -374,8 +374,8 @@ impl ComputeRaster {
     }
 }
 
-/// A kernel's image of `bytes` (keys by rank, bits in strips), kept in `slot` and reused
-/// while large enough, refusing first what the machine cannot hold.
+/// The kernel by rank's image of `bytes` (its keys), kept in `slot` and reused while large
+/// enough, refusing first what the machine cannot hold.
 fn image_of<'k>(
     slot: &'k mut Option<(wgpu::Buffer, u64)>,
     gpu: &Gpu,
