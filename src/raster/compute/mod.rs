@@ -71,7 +71,7 @@ impl Kernel {
 ///
 /// Heights and axes are textures too, not storage buffers: on llvmpipe a storage-buffer load
 /// is a loop over the SIMD lanes and a texel fetch one gather, and the snapping's three loads
-/// a vertex were all of its time (README, "Textures, and fewer steps in the strips").
+/// a vertex were most of its time (README, "Textures, and fewer steps in the strips").
 pub struct ComputeRaster {
     /// Per vertex its height (layer 0, `nx × ny`), and per cell its centre's (layer 1, where
     /// cells have one, in its first `cx × cy` texels).
