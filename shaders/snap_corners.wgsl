@@ -1,5 +1,5 @@
 // Snapping a grid's vertices and cell centres to the pixel grid, once per direction, for both
-// compute kernels; compiled after grid_cells.wgsl (its View and Order).
+// compute kernels; compiled after grid_cells.wgsl (its View).
 //
 // Coverage is decided in exact integer arithmetic: a corner's pixel position (f32, from the
 // view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does.

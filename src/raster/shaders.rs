@@ -6,14 +6,14 @@ pub const IDS: &str = include_str!("../../shaders/ids.wgsl");
 pub const COUNT: &str = include_str!("../../shaders/count.wgsl");
 /// Fragment, compiled after [`IDS`]: counting the pixels as they are drawn, front to back.
 pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");
-/// Compute, compiled before the snapping and each of the two kernels below: a grid's layout,
-/// a cell's snapped corners and its facets' edge functions.
+/// Compiled before the snapping and each of the two kernels below: a grid's layout, a cell's
+/// snapped corners and its facets' edge functions.
 pub const GRID_CELLS: &str = include_str!("../../shaders/grid_cells.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing a grid heightfield's small facets by
 /// rank, and counting by rank.
 pub const COMPUTE_RANKS: &str = include_str!("../../shaders/compute_ranks.wgsl");
-/// Compute, compiled after [`GRID_CELLS`]: a grid's vertices and cell centres snapped to the
-/// pixel grid, once per direction, for both kernels.
+/// Vertex and fragment, compiled after [`GRID_CELLS`]: a grid's vertices and cell centres
+/// snapped to the pixel grid, once per direction, drawn into a texture for both kernels.
 pub const SNAP_CORNERS: &str = include_str!("../../shaders/snap_corners.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing and counting a grid heightfield's small
 /// facets strip by strip.
