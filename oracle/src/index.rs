@@ -13,6 +13,8 @@
 //! scan the entries of boxes that began in cells it has already read.
 
 use rayon::prelude::*;
+use std::sync::atomic::AtomicU32;
+use std::sync::atomic::Ordering::Relaxed;
 
 /// Axis-aligned box in grid units, closed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -165,32 +167,45 @@ impl Index {
             ny = (ny / f).ceil();
         }
         // Each run's size, summed so that `start[r]` is where run r ends; placing each item at
-        // its run's end, less one, leaves `start[r]` where the run begins.
-        let mut idx = loop {
-            let mut idx = Index::empty(bounds, extent, [nx, ny]);
-            let mut entries = 0u64;
-            idx.each_entry(ids, &bbox, |idx, _, r| {
-                idx.start[r] = idx.start[r].wrapping_add(1);
-                entries += 1;
+        // its run's end, less one, leaves `start[r]` where the run begins. Both passes run in
+        // parallel over the items, counting and placing with atomic steps (two threads rarely
+        // share a cell): the order in which a run fills is then arbitrary, and sorting the
+        // runs makes it the one order. (At 2 M facets and θ = 0 the two passes took 0.36 s of
+        // the exact method's 2 s serial, 0.26–0.33 s in parallel: they wait on memory.)
+        let (idx, start) = loop {
+            let idx = Index::empty(bounds, extent, [nx, ny]);
+            let runs = RUNS * idx.n[0] * idx.n[1] + 1;
+            let start: Vec<AtomicU32> = (0..runs).map(|_| AtomicU32::new(0)).collect();
+            idx.each_entry(ids, &bbox, |_, r| {
+                start[r].fetch_add(1, Relaxed);
             });
+            let entries: u64 = start.par_iter().map(|c| c.load(Relaxed) as u64).sum();
             if entries <= max_entries {
-                break idx;
+                break (idx, start);
             }
             (nx, ny) = ((nx / 2.0).ceil(), (ny / 2.0).ceil());
         };
-        for k in 1..idx.start.len() {
-            idx.start[k] += idx.start[k - 1];
+        let mut total = 0u32;
+        for c in &start {
+            total += c.load(Relaxed);
+            c.store(total, Relaxed);
         }
-        idx.items = vec![0; *idx.start.last().unwrap() as usize];
-        idx.each_entry(ids, &bbox, |idx, id, r| {
-            idx.start[r] -= 1;
-            idx.items[idx.start[r] as usize] = id;
+        let items: Vec<AtomicU32> = (0..total).map(|_| AtomicU32::new(0)).collect();
+        idx.each_entry(ids, &bbox, |id, r| {
+            let at = start[r].fetch_sub(1, Relaxed) - 1;
+            items[at as usize].store(id, Relaxed);
         });
+        let mut idx = Index {
+            start: start.into_iter().map(AtomicU32::into_inner).collect(),
+            items: items.into_iter().map(AtomicU32::into_inner).collect(),
+            ..idx
+        };
         idx.sort_runs(key);
         idx
     }
 
-    /// An index of `n` cells over `bounds` (`extent` wide), with no items.
+    /// An index of `n` cells over `bounds` (`extent` wide), with no items (and `start` left
+    /// empty: the build fills it).
     fn empty(bounds: Rect, extent: [f64; 2], n: [f64; 2]) -> Index {
         let cell = [
             ((extent[0] / n[0]).ceil() as i64).max(1),
@@ -201,29 +216,28 @@ impl Index {
             origin: bounds.min,
             per_unit: [1.0 / cell[0] as f64, 1.0 / cell[1] as f64],
             n,
-            start: vec![0; RUNS * n[0] * n[1] + 1],
+            start: vec![],
             items: vec![],
             bounds,
         }
     }
 
-    /// Calls `f(self, id, run)` for each cell of each item's box, with the run that holds the
-    /// item there.
+    /// Calls `f(id, run)` for each cell of each item's box, with the run that holds the item
+    /// there; in parallel over the items.
     fn each_entry(
-        &mut self,
+        &self,
         ids: &[u32],
-        bbox: impl Fn(u32) -> Rect,
-        mut f: impl FnMut(&mut Index, u32, usize),
+        bbox: &(impl Fn(u32) -> Rect + Sync),
+        f: impl Fn(u32, usize) + Sync,
     ) {
-        for &id in ids {
+        ids.par_iter().with_min_len(4096).for_each(|&id| {
             let (x0, x1, y0, y1) = self.range(&bbox(id));
             for y in y0..=y1 {
                 for x in x0..=x1 {
-                    let r = self.run(x, y, Run::of(x == x0, y == y0));
-                    f(self, id, r);
+                    f(id, self.run(x, y, Run::of(x == x0, y == y0)));
                 }
             }
-        }
+        });
     }
 
     /// Where run `k` of cell (x, y) begins, in `start`.
@@ -258,16 +272,31 @@ impl Index {
             let mut k = start.partition_point(|&s| (s as usize) <= at) - 1;
             let end = at + stretch.len();
             let mut keyed: Vec<(f64, u32)> = Vec::new();
+            // Decreasing key, ties by increasing item.
+            let by_key = |x: &(f64, u32), y: &(f64, u32)| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1));
             while k + 1 < start.len() && (start[k] as usize) < end {
                 let (a, b) = (start[k] as usize - at, start[k + 1] as usize - at);
                 let run = &mut stretch[a..b];
+                k += 1;
+                // Most runs hold one or two items (two a run on average, a grid at 2 M facets).
+                match run.len() {
+                    0 | 1 => continue,
+                    2 => {
+                        let x = (key(run[0]), run[0]);
+                        let y = (key(run[1]), run[1]);
+                        if by_key(&y, &x).is_lt() {
+                            run.swap(0, 1);
+                        }
+                        continue;
+                    }
+                    _ => {}
+                }
                 keyed.clear();
                 keyed.extend(run.iter().map(|&it| (key(it), it)));
-                keyed.sort_unstable_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+                keyed.sort_unstable_by(by_key);
                 for (dst, (_, it)) in run.iter_mut().zip(&keyed) {
                     *dst = *it;
                 }
-                k += 1;
             }
         });
     }
@@ -417,6 +446,36 @@ mod tests {
             reported_all < 2 * met,
             "{reported_all} reported for {met} meetings"
         );
+    }
+
+    #[test]
+    fn the_same_index_on_any_number_of_threads() {
+        // Enough items for the parallel passes to split, placed in whatever order the threads
+        // reach the cells: the runs' sort leaves one index.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let boxes: Vec<Rect> = (0..40_000)
+            .map(|_| {
+                let min = [rng.random_range(0..2000), rng.random_range(0..2000)];
+                let d = [rng.random_range(0..30), rng.random_range(0..30)];
+                Rect {
+                    min,
+                    max: [min[0] + d[0], min[1] + d[1]],
+                }
+            })
+            .collect();
+        let ids: Vec<u32> = (0..40_000).collect();
+        let build = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| Index::build(&ids, |i| boxes[i as usize], |i| (i % 3) as f64))
+        };
+        let (one, four) = (build(1), build(4));
+        assert_eq!(one.start, four.start);
+        assert_eq!(one.items, four.items);
+        assert!(one.items.len() > ids.len());
     }
 
     #[test]
