@@ -803,8 +803,9 @@ struct Ctx<'a> {
 
 struct Scratch {
     cands: Vec<(f64, u32, u32)>,
-    /// Candidates apart from the facet on the grid: (facet, copy).
-    apart: Vec<(u32, u32)>,
+    /// Candidates apart from the facet on the grid: their boxes on f's screen and their L1
+    /// perimeters, kept from the corners that the candidates' tests fetched.
+    apart: Vec<(Rect, f64)>,
     lines: Vec<Line>,
     pieces: Vec<Piece>,
     out: Vec<Piece>,
@@ -871,8 +872,8 @@ impl Ctx<'_> {
         // Apart candidates hide nothing on the grid; only what is still visible can be
         // reached by them within the snapping bands.
         if !sc.pieces.is_empty() {
-            for &(g, si) in &sc.apart {
-                self.touch(g, si, &mut acc);
+            for (gbox, perimeter) in &sc.apart {
+                acc.touch(gbox, *perimeter);
             }
         }
         Ok(self.finish(&ff, sc, &acc))
@@ -908,7 +909,7 @@ impl Ctx<'_> {
                 }
                 let gp = corners.map(|q| add(q, sh.off));
                 if apart(&ff.p, &gp) {
-                    apart_ones.push((g, si as u32));
+                    apart_ones.push((Rect::of(&gp), l1_perimeter(&gp)));
                 } else if !self.behind_plane(ff, g, &gp, sh.dw) {
                     cands.push((-(g_max + sh.dw), g, si as u32));
                 }
@@ -945,22 +946,6 @@ impl Ctx<'_> {
             let (x, y) = (gp[k][0] as f64, gp[k][1] as f64);
             w[k] + dw - ff.depth(x, y, [0, 0], 0.0) < -t
         })
-    }
-
-    /// A candidate apart from f on the grid hides nothing; before snapping it may still overlap
-    /// f within the bands, so when its box meets what is left visible (after every occluder
-    /// has cut) its perimeter enters the bound, as for any occluder that touches f. That the
-    /// final visible box suffices: the true visible region lies within delta of the pieces
-    /// found, outside the bands already counted, and g's box is more than `MARGIN` from them.
-    fn touch(&self, g: u32, si: u32, acc: &mut Accrued) {
-        let p = self.facets.corners(g as usize);
-        if Rect::of(&p)
-            .shifted(self.shifts[si as usize].off)
-            .meets(&acc.vis_box, MARGIN)
-        {
-            acc.perimeters += l1_perimeter(&p);
-            acc.touched += 1.0;
-        }
     }
 
     /// Removes from f's visible pieces what candidate g (copy si) hides, keeping the bound's
@@ -1145,6 +1130,18 @@ struct Accrued {
 }
 
 impl Accrued {
+    /// A candidate apart from f on the grid hides nothing; before snapping it may still overlap
+    /// f within the bands, so when its box meets what is left visible (after every occluder
+    /// has cut) its perimeter enters the bound, as for any occluder that touches f. That the
+    /// final visible box suffices: the true visible region lies within delta of the pieces
+    /// found, outside the bands already counted, and g's box is more than `MARGIN` from them.
+    fn touch(&mut self, gbox: &Rect, perimeter: f64) {
+        if gbox.meets(&self.vis_box, MARGIN) {
+            self.perimeters += perimeter;
+            self.touched += 1.0;
+        }
+    }
+
     /// An occluder g cut the pieces: its boundary shapes them, and the visible box shrinks.
     fn hidden_by(&mut self, gf: &Front, pieces: &[Piece]) {
         self.perimeters += gf.perimeter;
