@@ -191,7 +191,7 @@ var<private> codes: array<vec4<u32>, 4>;
 fn edge(o: u32, k: u32, rows: bool) -> vec4<i32> {
     let a = select(vec2<u32>(o, k), vec2<u32>(k, o), rows);
     let b = a + select(vec2<u32>(1u, 0u), vec2<u32>(0u, 1u), rows);
-    return vec4<i32>(textureLoad(snapped, a, 0u, 0).xy, textureLoad(snapped, b, 0u, 0).xy);
+    return vec4<i32>(at(a.x, a.y, 0u), at(b.x, b.y, 0u));
 }
 
 // Set where a loop ran short (llvmpipe's limit, above).
