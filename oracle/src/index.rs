@@ -302,6 +302,30 @@ impl Index {
         });
     }
 
+    /// Every item once, tile by tile, in parallel over tiles of `tile × tile` cells: each item
+    /// from the cell where its box begins (its run `Both` there), the cells of a tile row by
+    /// row. Work that asks the index about each item in this order finds the neighbours'
+    /// entries and data in cache, whatever order the items were numbered in.
+    pub fn home_tiles(
+        &self,
+        tile: usize,
+    ) -> impl IndexedParallelIterator<Item = impl Iterator<Item = u32> + '_> + '_ {
+        let across = self.n[0].div_ceil(tile);
+        let tiles = across * self.n[1].div_ceil(tile);
+        (0..tiles).into_par_iter().map(move |t| {
+            let (x0, y0) = (t % across * tile, t / across * tile);
+            let (x1, y1) = ((x0 + tile).min(self.n[0]), (y0 + tile).min(self.n[1]));
+            (y0..y1).flat_map(move |y| {
+                (x0..x1).flat_map(move |x| {
+                    let k = self.run(x, y, Run::Both);
+                    self.items[self.start[k] as usize..self.start[k + 1] as usize]
+                        .iter()
+                        .copied()
+                })
+            })
+        })
+    }
+
     /// The cell column (k = 0) or row (k = 1) of coordinate `v`. Any non-decreasing map
     /// finds every meeting box: if two boxes share a point v, the cell of v is in the range of
     /// both. Offset, conversion to `f64`, scaling and truncation each keep the order, and a
@@ -477,6 +501,47 @@ mod tests {
         assert_eq!(one.start, four.start);
         assert_eq!(one.items, four.items);
         assert!(one.items.len() > ids.len());
+    }
+
+    #[test]
+    fn the_tiles_hold_every_item_once_near_its_neighbours() {
+        // Boxes of a few cells each, ids in a shuffled order, some of the ids left out.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let boxes: Vec<Rect> = (0..20_000)
+            .map(|_| {
+                let min = [rng.random_range(-500..1500), rng.random_range(0..900)];
+                let d = [rng.random_range(0..40), rng.random_range(0..12)];
+                Rect {
+                    min,
+                    max: [min[0] + d[0], min[1] + d[1]],
+                }
+            })
+            .collect();
+        let ids: Vec<u32> = (0..20_000).filter(|i| i % 7 != 3).rev().collect();
+        let idx = Index::build(&ids, |i| boxes[i as usize], |i| (i % 5) as f64);
+        for tile in [1, 3, 32, 100_000] {
+            let tiles: Vec<Vec<u32>> = idx.home_tiles(tile).map(|t| t.collect()).collect();
+            let mut got: Vec<u32> = tiles.iter().flatten().copied().collect();
+            got.sort_unstable();
+            let mut want = ids.clone();
+            want.sort_unstable();
+            assert_eq!(got, want, "tile {tile}");
+            // A tile's items begin in its cells: their boxes' lowest corners are within a
+            // tile's extent of each other.
+            let cell = [1.0 / idx.per_unit[0], 1.0 / idx.per_unit[1]];
+            for t in tiles.iter().filter(|t| !t.is_empty()) {
+                for k in 0..2 {
+                    let lo = t.iter().map(|&i| boxes[i as usize].min[k]).min().unwrap();
+                    let hi = t.iter().map(|&i| boxes[i as usize].min[k]).max().unwrap();
+                    assert!(
+                        ((hi - lo) as f64) < tile as f64 * cell[k],
+                        "tile {tile}: corners {lo}..{hi} on axis {k}, cells of {}",
+                        cell[k]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

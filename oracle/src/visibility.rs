@@ -2,6 +2,8 @@
 //! front-facing facets in front of it, computed as exact convex pieces.
 
 use std::borrow::Cow;
+use std::sync::atomic::Ordering::Relaxed;
+use std::sync::atomic::{AtomicU32, AtomicU64};
 
 use rayon::prelude::*;
 
@@ -364,30 +366,43 @@ pub(crate) fn compute_with(
     ))
 }
 
-/// The per-facet results, grid units until [`sum_up`] turns them into length units.
+/// The per-facet results, grid units until [`sum_up`] turns them into length units. Each is
+/// written once, by the thread that worked on the facet, in whatever order the work goes
+/// (`f64` values by their bits).
 struct PerFacet {
-    visible: Vec<f64>,
-    bound: Vec<f64>,
-    boundary: Vec<f64>,
-    edges: Vec<u32>,
+    visible: Vec<AtomicU64>,
+    bound: Vec<AtomicU64>,
+    boundary: Vec<AtomicU64>,
+    edges: Vec<AtomicU32>,
     /// Regions or grid pieces of the facets worked on, when kept.
     extras: Vec<Extra>,
 }
 
 impl PerFacet {
     fn new(n: usize) -> PerFacet {
+        let zeros = || (0..n).map(|_| AtomicU64::new(0)).collect();
         PerFacet {
-            visible: vec![0.0; n],
-            bound: vec![0.0; n],
-            boundary: vec![0.0; n],
-            edges: vec![0; n],
+            visible: zeros(),
+            bound: zeros(),
+            boundary: zeros(),
+            edges: (0..n).map(|_| AtomicU32::new(0)).collect(),
             extras: Vec::new(),
         }
     }
 }
 
+/// Values written as bits, back as `f64`s (in place: the two have one layout).
+fn floats(v: Vec<AtomicU64>) -> Vec<f64> {
+    v.into_iter()
+        .map(|a| f64::from_bits(a.into_inner()))
+        .collect()
+}
+
 /// What a facet keeps besides its numbers (regions or grid pieces, when asked).
 type Extra = (u32, Vec<Vec<[f64; 2]>>, (Vec<Line>, Vec<Piece>));
+
+/// Tiles of the index (cells on a side) in which the facets are worked on.
+const TILE: usize = 32;
 
 /// Every counted facet worked on in parallel, its numbers written in place; the error of the
 /// lowest facet that failed, so that a run's answer does not depend on the threads.
@@ -401,39 +416,37 @@ fn work(
     let extras: std::sync::Mutex<Vec<Extra>> = Default::default();
     // One scratch per thread at a time, lent to each job (rayon makes many jobs).
     let scratches = Pool::new();
-    (
-        per.visible.par_iter_mut(),
-        per.bound.par_iter_mut(),
-        per.boundary.par_iter_mut(),
-        per.edges.par_iter_mut(),
-    )
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(256)
-        .for_each_init(
-            || scratches.lease(Scratch::new),
-            |sc, (f, (visible, bound, boundary, edges))| {
-                if !counted[f] || ctx.facets.flags[f] & HIDDEN != 0 {
-                    return;
+    let each = |sc: &mut Scratch, f: u32| {
+        let f = f as usize;
+        if !counted[f] || ctx.facets.flags[f] & HIDDEN != 0 {
+            return;
+        }
+        match ctx.facet(f as u32, sc) {
+            Ok(r) => {
+                per.visible[f].store(r.area.to_bits(), Relaxed);
+                per.bound[f].store(r.bound.to_bits(), Relaxed);
+                per.boundary[f].store(r.boundary_l1.to_bits(), Relaxed);
+                per.edges[f].store(r.edges, Relaxed);
+                if keep_extras {
+                    let mut x = extras.lock().expect("no panics while held");
+                    x.push((f as u32, r.regions, r.grid));
                 }
-                match ctx.facet(f as u32, sc) {
-                    Ok(r) => {
-                        (*visible, *bound, *boundary, *edges) =
-                            (r.area, r.bound, r.boundary_l1, r.edges);
-                        if keep_extras {
-                            let mut x = extras.lock().expect("no panics while held");
-                            x.push((f as u32, r.regions, r.grid));
-                        }
-                    }
-                    Err(e) => {
-                        let mut first = failed.lock().expect("no panics while held");
-                        if first.as_ref().is_none_or(|(g, _)| f < *g) {
-                            *first = Some((f, e));
-                        }
-                    }
+            }
+            Err(e) => {
+                let mut first = failed.lock().expect("no panics while held");
+                if first.as_ref().is_none_or(|(g, _)| f < *g) {
+                    *first = Some((f, e));
                 }
-            },
-        );
+            }
+        }
+    };
+    // Tile by tile, so that the neighbours that the candidates' queries visit are still in
+    // cache: numbered row by row, a large grid's rows in front of a facet are too far back
+    // (at 8.4 M facets the work took 4.4 against 4.6 s, at 33.5 M 16.7 against 16.8–18.6).
+    ctx.index.home_tiles(TILE).for_each_init(
+        || scratches.lease(Scratch::new),
+        |sc, facets| facets.for_each(|f| each(sc, f)),
+    );
     if let Some((_, e)) = failed.into_inner().expect("no panics while held") {
         return Err(e);
     }
@@ -682,12 +695,15 @@ fn sum_up(
 ) -> Output {
     let n_all = counted.len();
     let PerFacet {
-        mut visible,
-        bound: mut facet_bound,
-        boundary: mut visible_boundary,
-        edges: visible_edges,
+        visible,
+        bound,
+        boundary,
+        edges,
         extras,
     } = per;
+    let (mut visible, mut facet_bound, mut visible_boundary) =
+        (floats(visible), floats(bound), floats(boundary));
+    let visible_edges: Vec<u32> = edges.into_iter().map(AtomicU32::into_inner).collect();
     let mut projected = vec![0.0; n_all];
     let (mut pa_sum, mut va_sum, mut bound_sum) = (Neumaier::default(), Neumaier::default(), 0.0);
     let mut pa_bound = bands.band_counted;
