@@ -140,30 +140,33 @@ impl Piece {
     }
 
     /// Split by line `l`, with `sides[k]` the side of vertex k of line `l`: the part right of
-    /// it (outside an occluder whose edge it is) and the part left of it. A part without positive
-    /// area is `None`; `self` moves into whichever part it wholly is (no copy). `tag` hears,
-    /// vertex by vertex, what the left part is made of: `Some(k)` for this piece's vertex k,
-    /// `None` for a crossing made by the split.
-    pub fn split_known(
-        self,
+    /// it (outside an occluder whose edge it is) and the part left of it. Which of them have
+    /// positive area is returned; only when both do are they written, into `right` and `left`
+    /// (cleared first), and otherwise the piece itself is the one part. `tag` hears, vertex by
+    /// vertex, what the left part is made of: `Some(k)` for this piece's vertex k, `None` for a
+    /// crossing made by the split.
+    pub fn split_into(
+        &self,
         lines: &[Line],
         l: u32,
         sides: &[i32],
         mut tag: impl FnMut(Option<usize>),
-    ) -> (Option<Piece>, Option<Piece>) {
+        right: &mut Piece,
+        left: &mut Piece,
+    ) -> Split {
         let n = self.verts.len();
         let any_pos = sides.iter().any(|&s| s > 0);
         let any_neg = sides.iter().any(|&s| s < 0);
         match (any_neg, any_pos) {
-            (false, false) => (None, None),
-            (true, false) => (Some(self), None),
+            (false, false) => Split::Neither,
+            (true, false) => Split::Right,
             (false, true) => {
                 (0..n).for_each(|k| tag(Some(k)));
-                (None, Some(self))
+                Split::Left
             }
             (true, true) => {
-                let mut right = Piece::default();
-                let mut left = Piece::default();
+                right.clear();
+                left.clear();
                 for k in 0..n {
                     let v = self.verts[k];
                     let e = self.edges[k];
@@ -171,8 +174,8 @@ impl Piece {
                     // The left part keeps s ≥ 0; along the clip line it runs from the exit to
                     // the entry. The right part mirrors it.
                     let kept = left.verts.len();
-                    push_side(&mut left, v, e, s0, s1, l, lines, 1);
-                    push_side(&mut right, v, e, s0, s1, l, lines, -1);
+                    push_side(left, v, e, s0, s1, l, lines, 1);
+                    push_side(right, v, e, s0, s1, l, lines, -1);
                     // What push_side added to the left part: this vertex when s0 ≥ 0, then a
                     // crossing when the edge changes side.
                     let own = s0 >= 0;
@@ -183,10 +186,25 @@ impl Piece {
                         tag(None);
                     }
                 }
-                (Some(right), Some(left))
+                Split::Both
             }
         }
     }
+
+    fn clear(&mut self) {
+        self.verts.clear();
+        self.edges.clear();
+    }
+}
+
+/// Where a piece lies against a line ([`Piece::split_into`]): on neither side with positive
+/// area, wholly right of it, wholly left, or across it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Split {
+    Neither,
+    Right,
+    Left,
+    Both,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -219,10 +237,16 @@ fn push_side(
 mod tests {
     use super::*;
 
-    /// Splits by line l, the sides found here.
+    /// Splits by line l, the sides found here: each part, `None` without area.
     fn split(piece: Piece, lines: &[Line], l: u32) -> (Option<Piece>, Option<Piece>) {
         let sides: Vec<i32> = piece.verts.iter().map(|v| v.side(lines, l)).collect();
-        piece.split_known(lines, l, &sides, |_| {})
+        let (mut right, mut left) = (Piece::default(), Piece::default());
+        match piece.split_into(lines, l, &sides, |_| {}, &mut right, &mut left) {
+            Split::Neither => (None, None),
+            Split::Right => (Some(piece), None),
+            Split::Left => (None, Some(piece)),
+            Split::Both => (Some(right), Some(left)),
+        }
     }
 
     fn square_table() -> (Vec<Line>, Piece) {
@@ -252,11 +276,15 @@ mod tests {
         let (mut lines, sq) = square_table();
         lines.push(Line::through([-1, 3], [5, 1])); // oblique, crossing edges 1 and 3
         lines.push(Line::through([0, 0], [4, 4])); // the diagonal, through two corners
+
+        // The parts' buffers are reused, as the cut reuses them: each split clears them.
+        let (mut right, mut left) = (Piece::default(), Piece::default());
         for l in [4, 5] {
             let sides: Vec<i32> = sq.verts.iter().map(|v| v.side(&lines, l)).collect();
             let mut tags = vec![];
-            let (_, left) = sq.clone().split_known(&lines, l, &sides, |t| tags.push(t));
-            let left = left.unwrap();
+            let split = sq.split_into(&lines, l, &sides, |t| tags.push(t), &mut right, &mut left);
+            assert_eq!(split, Split::Both);
+            assert_eq!(right.area().0 + left.area().0, 16.0);
             assert_eq!(tags.len(), left.verts.len());
             for (v, t) in left.verts.iter().zip(&tags) {
                 match t {

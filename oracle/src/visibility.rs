@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use crate::boundary::Boundary;
 use crate::frame::{Dd, Frame};
 use crate::index::{Index, Rect};
-use crate::piece::{Piece, Vertex};
+use crate::piece::{Piece, Split, Vertex};
 use crate::pool::Pool;
 use crate::predicates::{add, apart, orient, Line, P};
 use crate::OracleError;
@@ -1203,6 +1203,9 @@ pub(crate) struct CutScratch {
     /// Per vertex of the part still being cut: the piece's vertex it is, or [`NEW`].
     tags: Vec<u32>,
     next: Vec<u32>,
+    /// The part still being cut, and the part of it inside the line that cuts it now.
+    rest: Piece,
+    left: Piece,
 }
 
 /// A tag of a vertex made by a split, whose sides are not in the table.
@@ -1255,15 +1258,16 @@ pub(crate) fn cut_by_triangle(
     // Split by the three lines in turn. The part still being cut is made of the piece's
     // vertices, whose sides are in the table, and of crossings made on the way, whose sides
     // are found when needed.
+    // The part still being cut is split in place, in `cs.rest`: its outside part is written
+    // straight into `parts`, its inside part into `cs.left`, which then takes its place.
     parts.clear();
-    let mut rest = Some(piece.as_ref().clone());
+    cs.rest.clone_from(piece.as_ref());
     cs.tags.clear();
     cs.tags.extend(0..n as u32);
     for k in 0..3 {
-        let Some(r) = rest.take() else { break };
         let l = base + k as u32;
         cs.sides.clear();
-        for (v, &t) in r.verts.iter().zip(&cs.tags) {
+        for (v, &t) in cs.rest.verts.iter().zip(&cs.tags) {
             cs.sides.push(if t == NEW {
                 v.side(lines, l)
             } else {
@@ -1272,26 +1276,27 @@ pub(crate) fn cut_by_triangle(
         }
         cs.next.clear();
         let (tags, next) = (&cs.tags, &mut cs.next);
-        let (right, left) = r.split_known(lines, l, &cs.sides, |from| {
-            next.push(from.map_or(NEW, |j| tags[j]));
-        });
+        parts.push(Piece::default());
+        let right = parts.last_mut().expect("just pushed");
+        let tag = |from: Option<usize>| next.push(from.map_or(NEW, |j| tags[j]));
+        match cs
+            .rest
+            .split_into(lines, l, &cs.sides, tag, right, &mut cs.left)
+        {
+            Split::Both => std::mem::swap(&mut cs.rest, &mut cs.left),
+            Split::Left => {
+                parts.pop();
+            }
+            Split::Right | Split::Neither => {
+                // It missed the triangle after all (near a corner).
+                out.push(piece.into_owned());
+                return None;
+            }
+        }
         std::mem::swap(&mut cs.tags, &mut cs.next);
-        if let Some(o) = right {
-            parts.push(o);
-        }
-        rest = left;
     }
-    match rest {
-        Some(inside) => {
-            out.append(parts);
-            Some(inside)
-        }
-        None => {
-            // It missed the triangle after all (near a corner).
-            out.push(piece.into_owned());
-            None
-        }
-    }
+    out.append(parts);
+    Some(std::mem::take(&mut cs.rest))
 }
 
 /// The grid box of the pieces, each vertex padded by its position error. The extremes are
