@@ -822,6 +822,8 @@ struct Scratch {
     /// Candidates apart from the facet on the grid: their boxes on f's screen and their L1
     /// perimeters, kept from the corners that the candidates' tests fetched.
     apart: Vec<(Rect, f64)>,
+    /// Their perimeters' sum: what they all add to the bound while nothing has cut f.
+    apart_perimeters: f64,
     lines: Vec<Line>,
     pieces: Vec<Piece>,
     out: Vec<Piece>,
@@ -835,6 +837,7 @@ impl Scratch {
         Scratch {
             cands: vec![],
             apart: vec![],
+            apart_perimeters: 0.0,
             lines: vec![],
             pieces: vec![],
             out: vec![],
@@ -888,8 +891,17 @@ impl Ctx<'_> {
         // Apart candidates hide nothing on the grid; only what is still visible can be
         // reached by them within the snapping bands.
         if !sc.pieces.is_empty() {
-            for (gbox, perimeter) in &sc.apart {
-                acc.touch(gbox, *perimeter);
+            if acc.vis_box == ff.bbox {
+                // Nothing has cut f: what is still visible has f's own box, and every apart
+                // candidate's box met it within the margin to be a candidate, so each of them
+                // touches, and their sums enter whole (sums of integers, exact in any order).
+                debug_assert!(sc.apart.iter().all(|(b, _)| b.meets(&ff.bbox, MARGIN)));
+                acc.perimeters += sc.apart_perimeters;
+                acc.touched += sc.apart.len() as f64;
+            } else {
+                for (gbox, perimeter) in &sc.apart {
+                    acc.touch(gbox, *perimeter);
+                }
             }
         }
         Ok(self.finish(&ff, sc, &acc))
@@ -902,6 +914,7 @@ impl Ctx<'_> {
     fn candidates(&self, f: u32, ff: &Front, sc: &mut Scratch) {
         sc.cands.clear();
         sc.apart.clear();
+        let mut apart_perimeters = 0.0;
         for (si, sh) in self.shifts.iter().enumerate() {
             let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]).grown(MARGIN);
             let (cands, apart_ones) = (&mut sc.cands, &mut sc.apart);
@@ -925,13 +938,16 @@ impl Ctx<'_> {
                 }
                 let gp = corners.map(|q| add(q, sh.off));
                 if apart(&ff.p, &gp) {
-                    apart_ones.push((Rect::of(&gp), l1_perimeter(&gp)));
+                    let perimeter = l1_perimeter(&gp);
+                    apart_perimeters += perimeter;
+                    apart_ones.push((Rect::of(&gp), perimeter));
                 } else if !self.behind_plane(ff, g, &gp, sh.dw) {
                     cands.push((-(g_max + sh.dw), g, si as u32));
                 }
                 true
             });
         }
+        sc.apart_perimeters = apart_perimeters;
         // (g, copy) is unique, so the order is total.
         sc.cands
             .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
