@@ -302,6 +302,11 @@ impl Index {
         });
     }
 
+    /// How many cells the index has.
+    pub fn cells(&self) -> usize {
+        self.n[0] * self.n[1]
+    }
+
     /// Every item once, tile by tile, in parallel over tiles of `tile × tile` cells: each item
     /// from the cell where its box begins (its run `Both` there), the cells of a tile row by
     /// row. Work that asks the index about each item in this order finds the neighbours'

@@ -401,8 +401,11 @@ fn floats(v: Vec<AtomicU64>) -> Vec<f64> {
 /// What a facet keeps besides its numbers (regions or grid pieces, when asked).
 type Extra = (u32, Vec<Vec<[f64; 2]>>, (Vec<Line>, Vec<Piece>));
 
-/// Tiles of the index (cells on a side) in which the facets are worked on.
+/// The largest tiles of the index (cells on a side) in which the facets are worked on, and the
+/// fewest tiles a thread gets on average (smaller tiles where a surface has few cells), so that
+/// the threads stay busy to the end.
 const TILE: usize = 32;
+const TILES_PER_THREAD: usize = 16;
 
 /// Every counted facet worked on in parallel, its numbers written in place; the error of the
 /// lowest facet that failed, so that a run's answer does not depend on the threads.
@@ -443,7 +446,9 @@ fn work(
     // Tile by tile, so that the neighbours that the candidates' queries visit are still in
     // cache: numbered row by row, a large grid's rows in front of a facet are too far back
     // (at 8.4 M facets the work took 4.4 against 4.6 s, at 33.5 M 16.7 against 16.8–18.6).
-    ctx.index.home_tiles(TILE).for_each_init(
+    let per_tile = ctx.index.cells() / (TILES_PER_THREAD * rayon::current_num_threads()).max(1);
+    let tile = (per_tile as f64).sqrt().clamp(1.0, TILE as f64) as usize;
+    ctx.index.home_tiles(tile).for_each_init(
         || scratches.lease(Scratch::new),
         |sc, facets| facets.for_each(|f| each(sc, f)),
     );
