@@ -379,13 +379,14 @@ struct PerFacet {
 }
 
 impl PerFacet {
+    /// Zeroed in parallel: a fresh page is faulted in where it is first written.
     fn new(n: usize) -> PerFacet {
-        let zeros = || (0..n).map(|_| AtomicU64::new(0)).collect();
+        let zeros = || (0..n).into_par_iter().map(|_| AtomicU64::new(0)).collect();
         PerFacet {
             visible: zeros(),
             bound: zeros(),
             boundary: zeros(),
-            edges: (0..n).map(|_| AtomicU32::new(0)).collect(),
+            edges: (0..n).into_par_iter().map(|_| AtomicU32::new(0)).collect(),
             extras: Vec::new(),
         }
     }
@@ -1276,11 +1277,10 @@ pub(crate) fn cut_by_triangle(
     if (0..3).all(|k| side(k).iter().all(|&s| s >= 0)) {
         return Some(piece.into_owned());
     }
-    // Split by the three lines in turn. The part still being cut is made of the piece's
-    // vertices, whose sides are in the table, and of crossings made on the way, whose sides
-    // are found when needed.
-    // The part still being cut is split in place, in `cs.rest`: its outside part is written
-    // straight into `parts`, its inside part into `cs.left`, which then takes its place.
+    // Split by the three lines in turn. The part still being cut (`cs.rest`) is made of the
+    // piece's vertices, whose sides are in the table, and of crossings made on the way, whose
+    // sides are found when needed. Each split writes its outside part straight into `parts`
+    // and its inside part into `cs.left`, which then takes the place of the rest.
     parts.clear();
     cs.rest.clone_from(piece.as_ref());
     cs.tags.clear();
