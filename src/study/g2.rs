@@ -81,7 +81,8 @@ fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f
     }
     let f = if all > 0.0 { both / all } else { 0.0 };
     let m = MeshSlopes::new(s, counted);
-    let (lo, li) = (m.lambda(view), m.lambda(light));
+    let l = m.lambdas(&[view, light]);
+    let (lo, li) = (l[0], l[1]);
     (f, f / ((1.0 + lo) * (1.0 + li)), f / (1.0 + lo + li))
 }
 

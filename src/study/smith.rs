@@ -25,35 +25,65 @@ pub fn ggx_lambda(alpha: f64, theta_deg: f64) -> f64 {
 
 /// The mesh's own Smith Λ: (1/μ) Σᵢ wᵢ max(0, qᵢ − μ), μ = cot θ, qᵢ the facet's slope rising
 /// toward the viewer's azimuth, wᵢ its share of horizontal area (up-facing counted facets).
+///
+/// The slopes are not stored (24 bytes a facet, a fifth of a sweep's peak at 2 M facets): they
+/// are read from the facets' area vectors a, all of a sweep's directions in one pass
+/// ([`MeshSlopes::lambdas`]), by `stats::facet_slope`'s definition (slopes −a_x/a_z, −a_y/a_z,
+/// weight a_z, for a_z > 0), in which wᵢ max(0, qᵢ − μ) is
+/// max(0, −(a_x cos φ + a_y sin φ) − μ a_z) / Σ a_z: no division per facet.
 #[derive(Debug, Clone)]
-pub struct MeshSlopes {
-    /// (∂z/∂x, ∂z/∂y, weight) per up-facing counted facet, weights summing to 1.
-    slopes: Vec<(f64, f64, f64)>,
+pub struct MeshSlopes<'s> {
+    surface: &'s Surface,
+    /// The boundary's facets.
+    counted: &'s [bool],
+    /// Σ a_z over the up-facing counted facets: their horizontal area.
+    horizontal: f64,
     /// Slope covariance [σxx, σxy, σyy] of the same facets (`surface::stats`).
     pub covariance: [f64; 3],
 }
 
-impl MeshSlopes {
+/// Facets per parallel chunk of a sum over the facets; the chunks' sums are added in order,
+/// so a sum is the same on any number of threads.
+const CHUNK: usize = 1 << 14;
+
+impl<'s> MeshSlopes<'s> {
     /// The slopes of the up-facing facets that `counted` marks (the boundary's facets).
-    pub fn new(s: &Surface, counted: &[bool]) -> MeshSlopes {
-        // Sized once: grown by doubling, its last copy held 1.5× the slopes (24 bytes a
-        // facet) at once, the sweep's peak.
-        let mut v = Vec::with_capacity(counted.iter().filter(|&&c| c).count());
-        let mut total = 0.0;
-        for i in (0..s.facet_count()).filter(|&i| counted[i]) {
-            if let Some(g) = crate::surface::stats::facet_slope(s.area_vector(i)) {
-                total += g.2;
-                v.push(g);
-            }
-        }
-        for e in &mut v {
-            e.2 /= total.max(f64::MIN_POSITIVE);
-        }
+    pub fn new(s: &'s Surface, counted: &'s [bool]) -> MeshSlopes<'s> {
         let st = crate::surface::stats::slope_stats_where(s, |i| counted[i]);
-        MeshSlopes {
-            slopes: v,
+        let mut m = MeshSlopes {
+            surface: s,
+            counted,
+            horizontal: 0.0,
             covariance: st.covariance,
-        }
+        };
+        m.horizontal = m.sums(1, |a, out| out[0] += a[2])[0];
+        m
+    }
+
+    /// Per k < n, Σ over the up-facing counted facets' area vectors a of what `add(a, out)`
+    /// adds to `out[k]`: one pass over the facets for all n sums.
+    fn sums(&self, n: usize, add: impl Fn([f64; 3], &mut [f64]) + Sync) -> Vec<f64> {
+        use rayon::prelude::*;
+        let parts: Vec<Vec<f64>> = self
+            .counted
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(k, counted)| {
+                let first = k * CHUNK;
+                let mut out = vec![0.0; n];
+                for (i, _) in counted.iter().enumerate().filter(|(_, &c)| c) {
+                    let a = self.surface.area_vector(first + i);
+                    if a[2] > 0.0 {
+                        add(a, &mut out);
+                    }
+                }
+                out
+            })
+            .collect();
+        parts.into_iter().fold(vec![0.0; n], |mut all, part| {
+            all.iter_mut().zip(part).for_each(|(x, y)| *x += y);
+            all
+        })
     }
 
     /// The Beckmann α seen along azimuth φ, from the full slope covariance:
@@ -68,18 +98,36 @@ impl MeshSlopes {
     }
 
     pub fn lambda(&self, d: Direction) -> f64 {
-        let t = d.theta_deg.to_radians();
-        if t.tan() <= 0.0 {
-            return 0.0;
-        }
-        let mu = 1.0 / t.tan();
-        let (s, c) = d.phi_deg.to_radians().sin_cos();
-        let sum: f64 = self
-            .slopes
+        self.lambdas(&[d])[0]
+    }
+
+    /// Λ of each direction, in one pass over the facets (a pass costs about seven times the
+    /// sum it makes, since it forms each facet's area vector).
+    pub fn lambdas(&self, dirs: &[Direction]) -> Vec<f64> {
+        // (cos φ, sin φ, μ) per direction; none where θ = 0 (Λ = 0).
+        let views: Vec<Option<[f64; 3]>> = dirs
             .iter()
-            .map(|&(gx, gy, w)| w * (gx * c + gy * s - mu).max(0.0))
-            .sum();
-        sum / mu
+            .map(|d| {
+                let t = d.theta_deg.to_radians().tan();
+                let (s, c) = d.phi_deg.to_radians().sin_cos();
+                (t > 0.0).then(|| [c, s, 1.0 / t])
+            })
+            .collect();
+        let rising = self.sums(dirs.len(), |a, out| {
+            for (o, v) in out.iter_mut().zip(&views) {
+                if let Some([c, s, mu]) = *v {
+                    *o += (-(a[0] * c + a[1] * s) - mu * a[2]).max(0.0);
+                }
+            }
+        });
+        rising
+            .into_iter()
+            .zip(&views)
+            .map(|(r, v)| match v {
+                Some([_, _, mu]) if self.horizontal > 0.0 => r / self.horizontal / mu,
+                _ => 0.0,
+            })
+            .collect()
     }
 }
 
@@ -95,9 +143,22 @@ pub struct SmithG1 {
 
 impl SmithG1 {
     pub fn of(m: &MeshSlopes, d: Direction) -> SmithG1 {
+        SmithG1::with_lambda(m, d, m.lambda(d))
+    }
+
+    /// The predictions of each direction, the mesh's Λ of all of them in one pass.
+    pub fn all(m: &MeshSlopes, dirs: &[Direction]) -> Vec<SmithG1> {
+        let lambdas = m.lambdas(dirs);
+        dirs.iter()
+            .zip(lambdas)
+            .map(|(&d, l)| SmithG1::with_lambda(m, d, l))
+            .collect()
+    }
+
+    fn with_lambda(m: &MeshSlopes, d: Direction, lambda: f64) -> SmithG1 {
         let alpha = m.alpha(d.phi_deg);
         SmithG1 {
-            mesh: 1.0 / (1.0 + m.lambda(d)),
+            mesh: 1.0 / (1.0 + lambda),
             beckmann: 1.0 / (1.0 + beckmann_lambda(alpha, d.theta_deg)),
             ggx: 1.0 / (1.0 + ggx_lambda(alpha, d.theta_deg)),
             alpha,
@@ -169,7 +230,8 @@ mod tests {
             }
             .build("v")
             .unwrap();
-            let sl = MeshSlopes::new(&s, &vec![true; s.facet_count()]);
+            let all = vec![true; s.facet_count()];
+            let sl = MeshSlopes::new(&s, &all);
             for phi in [0.0, 45.0, 90.0, 135.0, 200.0, angle + 90.0] {
                 let want = 2f64.sqrt() * m * (phi - angle).to_radians().cos().abs();
                 let got = sl.alpha(phi);
@@ -191,6 +253,55 @@ mod tests {
             // Looking along the grooves nothing is masked, and the analytic models agree.
             let along = SmithG1::of(&sl, Direction::new(75.0, angle + 90.0).unwrap());
             assert!((along.beckmann - 1.0).abs() < 1e-9 && (along.ggx - 1.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn mesh_lambdas_are_smith_s_sum_over_the_facets_slopes() {
+        // Smith's Λ as defined, from each facet's slopes and weight (`facet_slope`), against
+        // the division-free sum over area vectors, all directions in one pass; with some
+        // facets left out, and facets facing down (a fold) among them.
+        let mut s = crate::surface::generate::Gaussian {
+            n: 48,
+            alpha: 0.6,
+            corr: 0.1,
+            seed: 7,
+        }
+        .build("g")
+        .unwrap();
+        s.triangles[5].swap(1, 2);
+        let counted: Vec<bool> = (0..s.facet_count()).map(|f| f % 7 != 3).collect();
+        let dirs: Vec<Direction> = [(0.0, 0.0), (30.0, 10.0), (60.0, 135.0), (85.0, 290.0)]
+            .iter()
+            .map(|&(t, p)| Direction::new(t, p).unwrap())
+            .collect();
+        let got = MeshSlopes::new(&s, &counted).lambdas(&dirs);
+        let slopes: Vec<(f64, f64, f64)> = (0..s.facet_count())
+            .filter(|&f| counted[f])
+            .filter_map(|f| crate::surface::stats::facet_slope(s.area_vector(f)))
+            .collect();
+        let total: f64 = slopes.iter().map(|g| g.2).sum();
+        for (d, got) in dirs.iter().zip(got) {
+            let want = if d.theta_deg == 0.0 {
+                0.0
+            } else {
+                let mu = 1.0 / d.theta_deg.to_radians().tan();
+                let (sn, c) = d.phi_deg.to_radians().sin_cos();
+                slopes
+                    .iter()
+                    .map(|&(gx, gy, w)| w / total * (gx * c + gy * sn - mu).max(0.0))
+                    .sum::<f64>()
+                    / mu
+            };
+            assert!(
+                (got - want).abs() <= 1e-12 * want.max(1e-3),
+                "θ={} φ={}: {got} vs {want}",
+                d.theta_deg,
+                d.phi_deg
+            );
+            if d.theta_deg >= 60.0 {
+                assert!(want > 1e-3, "a direction that masks: {want}");
+            }
         }
     }
 

@@ -93,17 +93,18 @@ pub fn run(
     };
     let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
     let predicted = model.as_ref().map(|m| m.predicted_error);
-    let slopes = MeshSlopes::new(s, &crate::boundary::counted_facets(s, &boundary));
+    let counted = crate::boundary::counted_facets(s, &boundary);
+    let slopes = MeshSlopes::new(s, &counted);
     let mine: Vec<(usize, Direction)> = dirs
         .iter()
         .copied()
         .enumerate()
         .filter(|(k, _)| cfg.shard.takes(*k))
         .collect();
+    let smith = SmithG1::all(&slopes, &mine.iter().map(|m| m.1).collect::<Vec<_>>());
     progress.begin("sweep", mine.len());
     let mut rows = Vec::new();
-    for (k, d) in mine {
-        let sm = SmithG1::of(&slopes, d);
+    for ((k, d), sm) in mine.into_iter().zip(smith) {
         let row = |method: Method, g1, vis, proj, bound, res, secs| SweepRow {
             direction: k,
             theta_deg: d.theta_deg,
