@@ -6,8 +6,9 @@
 //! render, count, readback; the median of 3 after one warm-up) and Mpix/s, and beside it the
 //! same direction counted from the ID image (`ID img s`, how non-grid meshes are counted);
 //! |ΔG1|; and each method's peak resident memory in bytes per facet, measured as a user gets it:
-//! a fresh process of this bench generates the surface and runs the one method once (the
-//! raster's with its Vulkan device, the exact one's without), like `facetvis masking`.
+//! a fresh process of this bench generates the surface and runs a sweep of the one direction by
+//! the one method (the raster's with its Vulkan device, the exact one's without), Smith's
+//! predictions included, like `facetvis sweep`.
 //! Rasterizer set-up is timed apart, and the first direction (the warm-up, where the mesh or
 //! the compute shader's positions are uploaded) is left out: a sweep pays those once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
@@ -17,7 +18,12 @@ use std::time::Instant;
 
 use divan::counter::ItemsCount;
 use divan::Bencher;
+use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
+use facetvis::method::Methods;
+use facetvis::study::grid::Shard;
+use facetvis::study::progress::Silent;
+use facetvis::study::sweep::{self, SweepConfig};
 use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
@@ -47,22 +53,29 @@ fn peak_rss() -> u64 {
 /// The environment variable that makes this bench a child measuring one method's peak.
 const CHILD: &str = "FACETVIS_BENCH_PEAK_OF";
 
-/// In a child (`CHILD=exact:N` or `raster:N`): generates the surface, runs the method once for
-/// the direction, prints the process's peak resident bytes and exits.
+/// In a child (`CHILD=exact:N` or `raster:N`): generates the surface, sweeps the one direction
+/// by the method, prints the process's peak resident bytes and exits.
 fn child(spec: &str) -> ! {
     let (method, n) = spec.split_once(':').expect("METHOD:N");
     let n: usize = n.parse().expect("N");
-    let gpu = (method == "raster").then(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let raster = method == "raster";
+    let gpu = raster.then(|| Gpu::acquire(None).expect("a Vulkan adapter"));
     let s = gaussian(n);
-    match &gpu {
-        Some(gpu) => {
-            let mut r = Rasterizer::of_surface(gpu, &s, Boundary::None).unwrap();
-            r.count(omega(), RES).unwrap();
-        }
-        None => {
-            visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap();
-        }
-    }
+    let cfg = SweepConfig {
+        thetas: vec![70.0],
+        phis: vec![30.0],
+        methods: if raster {
+            Methods::RASTER
+        } else {
+            Methods::EXACT
+        },
+        resolution: RES,
+        target_error: None,
+        boundary: BoundaryMode::None,
+        shard: Shard::WHOLE,
+    };
+    let record = sweep::run(&s, "bench", &cfg, gpu.as_ref(), &Silent).unwrap();
+    assert_eq!(record.rows.len(), 1);
     println!("{}", peak_rss());
     std::process::exit(0)
 }
