@@ -72,9 +72,16 @@ pub struct RasterCounts {
 impl RasterCounts {
     /// Σ visible area of the counted facets: pixels × the exact pixel area.
     pub fn visible_area(&self) -> f64 {
-        // Summed as integers (exact, and vectorised): the same value as summing the counts
-        // as f64, whose partial sums are integers below 2^53.
-        self.counts.iter().map(|&c| u64::from(c)).sum::<u64>() as f64 * self.view.grid.pixel_area()
+        // Summed as integers (exact, vectorised, in parallel and in any order): the same value
+        // as summing the counts as f64, whose partial sums are integers below 2^53.
+        use rayon::prelude::*;
+        let pixels: u64 = self
+            .counts
+            .par_iter()
+            .with_min_len(1 << 16)
+            .map(|&c| u64::from(c))
+            .sum();
+        pixels as f64 * self.view.grid.pixel_area()
     }
 
     /// The G1 measurement these counts give (the denominator is the view's analytic one).
@@ -377,11 +384,16 @@ impl<'g> Rasterizer<'g> {
         if self.all_counted {
             return;
         }
-        for (c, &k) in counts.iter_mut().zip(&self.counted) {
-            if !k {
-                *c = 0;
-            }
-        }
+        use rayon::prelude::*;
+        counts
+            .par_iter_mut()
+            .zip(&self.counted)
+            .with_min_len(1 << 16)
+            .for_each(|(c, &k)| {
+                if !k {
+                    *c = 0;
+                }
+            });
     }
 
     /// Uploads the mesh, once, piece by piece into the mapped vertex buffer (see
