@@ -1,8 +1,8 @@
 //! Both methods at scale: Gaussian heightfields of 2 M, 8 M and 33.5 M facets (n = 1024, 2048,
 //! 4096), finite patch, θ = 70°, φ = 30°, the raster at 4096². `cargo bench --bench scale`.
 //!
-//! Printed first, per surface: generation time; the exact method's time for the direction and
-//! facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
+//! Printed first, per surface: generation time; the exact method's time for the direction (the
+//! median of 3) and facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
 //! render, count, readback; the median of 3 after one warm-up) and Mpix/s, and beside it the
 //! same direction counted from the ID image (`ID img s`, how non-grid meshes are counted);
 //! |ΔG1|; and each method's peak resident memory in bytes per facet, measured as a user gets it:
@@ -127,11 +127,20 @@ fn main() {
         let s = gaussian(n);
         let gen = t.elapsed().as_secs_f64();
         let f = s.facet_count() as f64;
-        let t = Instant::now();
-        let v = visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None).unwrap();
-        let exact = t.elapsed().as_secs_f64();
-        let g_exact = v.g1().unwrap();
-        drop(v);
+        // The exact method's direction: the median of 3 (one sample swung by ±20 % here).
+        let mut g_exact = 0.0;
+        let exact = median(
+            (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    let v = visible_areas(&s.positions, &s.triangles, omega(), &Boundary::None)
+                        .unwrap();
+                    let dt = t.elapsed().as_secs_f64();
+                    g_exact = v.g1().unwrap();
+                    dt
+                })
+                .collect(),
+        );
         let t = Instant::now();
         let mut r = Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
         let setup = t.elapsed().as_secs_f64();
