@@ -21,10 +21,10 @@ use divan::Bencher;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::method::Methods;
+use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::study::grid::Shard;
 use facetvis::study::progress::Silent;
 use facetvis::study::sweep::{self, SweepConfig};
-use facetvis::raster::{CountMode, Gpu, Rasterizer};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
 
