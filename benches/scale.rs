@@ -2,13 +2,13 @@
 //! 4096), finite patch, θ = 70°, φ = 30°, the raster at 4096². `cargo bench --bench scale`.
 //!
 //! Printed first, per surface: generation time; the exact method's time for the direction (the
-//! median of 3) and facets/s; the raster's end-to-end time per direction (what a sweep pays: CPU view, binning,
-//! render, count, readback; the median of 3 after one warm-up) and Mpix/s, and beside it the
-//! same direction counted from the ID image (`ID img s`, how non-grid meshes are counted);
-//! |ΔG1|; and each method's peak resident memory in bytes per facet, measured as a user gets it:
-//! a fresh process of this bench generates the surface and runs a sweep of the one direction by
-//! the one method (the raster's with its Vulkan device, the exact one's without), Smith's
-//! predictions included, like `facetvis sweep`.
+//! median of 3) and facets/s; the raster's end-to-end time per direction (what a sweep pays:
+//! CPU view, binning, render, count, readback; the median of 3 after one warm-up) and Mpix/s,
+//! and beside it the same direction counted from the ID image (`ID img s`, how non-grid meshes
+//! are counted); |ΔG1|; and each method's peak resident memory in bytes per facet, measured as
+//! a user gets it: a fresh process of this bench generates the surface and runs a sweep of the
+//! one direction by the one method (the raster's with its Vulkan device, the exact one's
+//! without), Smith's predictions included, like `facetvis sweep`.
 //! Rasterizer set-up is timed apart, and the first direction (the warm-up, where the mesh or
 //! the compute shader's positions are uploaded) is left out: a sweep pays those once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two

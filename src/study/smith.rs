@@ -101,8 +101,9 @@ impl<'s> MeshSlopes<'s> {
         self.lambdas(&[d])[0]
     }
 
-    /// Λ of each direction, in one pass over the facets (a pass costs about seven times the
-    /// sum it makes, since it forms each facet's area vector).
+    /// Λ of each direction, in one pass over the facets: a pass forms each facet's area vector
+    /// again, which at 2 M facets took 16 ms where a direction's sum over stored slopes took
+    /// 2.4 ms, so the directions share it.
     pub fn lambdas(&self, dirs: &[Direction]) -> Vec<f64> {
         // (cos φ, sin φ, μ) per direction; none where θ = 0 (Λ = 0).
         let views: Vec<Option<[f64; 3]>> = dirs
