@@ -36,7 +36,7 @@ pub struct MeshSlopes<'s> {
     surface: &'s Surface,
     /// The boundary's facets.
     counted: &'s [bool],
-    /// Σ a_z over the up-facing counted facets: their horizontal area.
+    /// Σ a_z over the up-facing counted facets: their horizontal area (`SlopeStats`').
     horizontal: f64,
     /// Slope covariance [σxx, σxy, σyy] of the same facets (`surface::stats`).
     pub covariance: [f64; 3],
@@ -50,14 +50,12 @@ impl<'s> MeshSlopes<'s> {
     /// The slopes of the up-facing facets that `counted` marks (the boundary's facets).
     pub fn new(s: &'s Surface, counted: &'s [bool]) -> MeshSlopes<'s> {
         let st = crate::surface::stats::slope_stats_where(s, |i| counted[i]);
-        let mut m = MeshSlopes {
+        MeshSlopes {
             surface: s,
             counted,
-            horizontal: 0.0,
+            horizontal: st.horizontal_area,
             covariance: st.covariance,
-        };
-        m.horizontal = m.sums(1, |a, out| out[0] += a[2])[0];
-        m
+        }
     }
 
     /// Per k < n, Σ over the up-facing counted facets' area vectors a of what `add(a, out)`
