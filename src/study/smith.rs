@@ -58,32 +58,6 @@ impl<'s> MeshSlopes<'s> {
         }
     }
 
-    /// Per k < n, Σ over the up-facing counted facets' area vectors a of what `add(a, out)`
-    /// adds to `out[k]`: one pass over the facets for all n sums.
-    fn sums(&self, n: usize, add: impl Fn([f64; 3], &mut [f64]) + Sync) -> Vec<f64> {
-        use rayon::prelude::*;
-        let parts: Vec<Vec<f64>> = self
-            .counted
-            .par_chunks(CHUNK)
-            .enumerate()
-            .map(|(k, counted)| {
-                let first = k * CHUNK;
-                let mut out = vec![0.0; n];
-                for (i, _) in counted.iter().enumerate().filter(|(_, &c)| c) {
-                    let a = self.surface.area_vector(first + i);
-                    if a[2] > 0.0 {
-                        add(a, &mut out);
-                    }
-                }
-                out
-            })
-            .collect();
-        parts.into_iter().fold(vec![0.0; n], |mut all, part| {
-            all.iter_mut().zip(part).for_each(|(x, y)| *x += y);
-            all
-        })
-    }
-
     /// The Beckmann α seen along azimuth φ, from the full slope covariance:
     /// α(φ)² = 2 (cos²φ σxx + 2 cos φ sin φ σxy + sin²φ σyy), twice the variance of the slope
     /// along φ (an isotropic Beckmann surface has per-axis slope variance α²/2).
@@ -112,13 +86,34 @@ impl<'s> MeshSlopes<'s> {
                 (t > 0.0).then(|| [c, s, 1.0 / t])
             })
             .collect();
-        let rising = self.sums(dirs.len(), |a, out| {
-            for (o, v) in out.iter_mut().zip(&views) {
-                if let Some([c, s, mu]) = *v {
-                    *o += (-(a[0] * c + a[1] * s) - mu * a[2]).max(0.0);
+        // Per chunk of facets, each direction's Σ over its up-facing counted facets.
+        use rayon::prelude::*;
+        let parts: Vec<Vec<f64>> = self
+            .counted
+            .par_chunks(CHUNK)
+            .enumerate()
+            .map(|(k, counted)| {
+                let mut out = vec![0.0; dirs.len()];
+                for (i, _) in counted.iter().enumerate().filter(|(_, &c)| c) {
+                    let a = self.surface.area_vector(k * CHUNK + i);
+                    if a[2] <= 0.0 {
+                        continue;
+                    }
+                    for (o, v) in out.iter_mut().zip(&views) {
+                        if let Some([c, s, mu]) = *v {
+                            *o += (-(a[0] * c + a[1] * s) - mu * a[2]).max(0.0);
+                        }
+                    }
                 }
-            }
-        });
+                out
+            })
+            .collect();
+        let rising = parts
+            .into_iter()
+            .fold(vec![0.0; dirs.len()], |mut all, part| {
+                all.iter_mut().zip(part).for_each(|(x, y)| *x += y);
+                all
+            });
         rising
             .into_iter()
             .zip(&views)
