@@ -3,9 +3,12 @@
 //!
 //! Printed first, per surface: generation time; the exact method's time for the direction (the
 //! median of 3) and facets/s; the raster's end-to-end time per direction (what a sweep pays:
-//! CPU view, binning, render, count, readback; the median of 3 after one warm-up) and Mpix/s,
-//! and beside it the same direction counted from the ID image (`ID img s`, how non-grid meshes
-//! are counted); |ΔG1|; and each method's peak resident memory in bytes per facet, measured as
+//! CPU view, binning, render, count, readback; the median of 3 after one warm-up) and Mpix/s;
+//! the same direction in a sweep's batch of 8 (`batch s`, a direction's share of
+//! `Rasterizer::count_totals` on 8 copies of it, where its totals are summed on the GPU: the
+//! median of 3 batches after the warm-up) and Mpix/s; and beside them the same direction
+//! counted from the ID image (`ID img s`, how non-grid meshes are counted); |ΔG1|; and each
+//! method's peak resident memory in bytes per facet, measured as
 //! a user gets it: a fresh process of this bench generates the surface and runs a sweep of the
 //! one direction by the one method (the raster's with its Vulkan device, the exact one's
 //! without), Smith's predictions included, like `facetvis sweep`.
@@ -109,7 +112,7 @@ fn main() {
         rayon::current_num_threads()
     );
     println!(
-        "{:>9} {:>7} | {:>8} {:>9} {:>6} | {:>7} {:>8} {:>8} {:>6} {:>8} | {:>8}",
+        "{:>9} {:>7} | {:>8} {:>9} {:>6} | {:>7} {:>8} {:>8} {:>7} {:>8} {:>6} {:>8} | {:>8}",
         "facets",
         "gen s",
         "exact s",
@@ -117,6 +120,8 @@ fn main() {
         "B/fct",
         "setup s",
         "raster s",
+        "Mpix/s",
+        "batch s",
         "Mpix/s",
         "B/fct",
         "ID img s",
@@ -158,6 +163,19 @@ fn main() {
             }
         }
         let raster = median(times);
+        let eight = [omega(); 8];
+        let batch = median(
+            (0..3)
+                .map(|_| {
+                    let t = Instant::now();
+                    let totals = r.count_totals(&eight, RES).unwrap();
+                    let dt = t.elapsed().as_secs_f64() / eight.len() as f64;
+                    let g = totals[0].visible_area() / totals[0].projected_area;
+                    assert_eq!(g, g_raster, "a batch's total is the direction's own");
+                    dt
+                })
+                .collect(),
+        );
         // The same direction counted from the ID image instead (the count for other meshes and
         // boundaries), for the ratio: medians of 3.
         r.set_count_mode(CountMode::Runs);
@@ -173,7 +191,7 @@ fn main() {
         drop(r);
         let (exact_peak, raster_peak) = (peak_of("exact", n), peak_of("raster", n));
         println!(
-            "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>6.0} {:>8.3} | {:>8.1e}",
+            "{:>9} {:>7.2} | {:>8.2} {:>9.2} {:>6.0} | {:>7.2} {:>8.3} {:>8.0} {:>7.3} {:>8.0} {:>6.0} {:>8.3} | {:>8.1e}",
             s.facet_count(),
             gen,
             exact,
@@ -182,6 +200,8 @@ fn main() {
             setup,
             raster,
             pixels / raster / 1e6,
+            batch,
+            pixels / batch / 1e6,
             raster_peak as f64 / f,
             ids,
             (g_raster - g_exact).abs()
@@ -217,4 +237,28 @@ fn raster_2m_4096(bencher: Bencher) {
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))
         .bench_local(|| r.count(omega(), RES).unwrap());
+}
+
+/// A sweep's batch at 2 M facets, as `facetvis sweep` draws it: 8 directions (θ = 70°, φ every
+/// 45°) in one `Rasterizer::count_totals`; the pixels counted are the 8 directions'.
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn raster_2m_4096_sweep_batch(bencher: Bencher) {
+    static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
+    let gpu = G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let s = two_million();
+    let mut r = Rasterizer::of_surface(gpu, s, Boundary::None).unwrap();
+    let omegas: Vec<[f64; 3]> = (0..8)
+        .map(|k| Direction::new(70.0, 45.0 * k as f64).unwrap().omega())
+        .collect();
+    let pixels: usize = omegas
+        .iter()
+        .map(|&o| {
+            let g = r.view(o, RES).unwrap().grid;
+            g.width as usize * g.height as usize
+        })
+        .sum();
+    r.count_totals(&omegas, RES).unwrap();
+    bencher
+        .counter(ItemsCount::new(pixels))
+        .bench_local(|| r.count_totals(&omegas, RES).unwrap());
 }

@@ -9,7 +9,7 @@ use facetvis::direction::Direction;
 use facetvis::raster::compute::Kernel;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
-use facetvis::raster::{CountMode, Rasterizer};
+use facetvis::raster::{CountMode, RasterTotal, Rasterizer};
 use facetvis::surface::height_grid::Split;
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
@@ -352,4 +352,61 @@ fn a_grid_wider_than_a_texture_is_drawn_otherwise() {
             }
         }
     }
+}
+
+/// A sweep's batch of directions (`count_totals`): those drawn in strips go to the GPU in one
+/// submission and their counts are summed there. Each direction's total must be the one
+/// `count` gives for it alone, summed on the CPU from the per-facet counts, however the
+/// direction is drawn: in strips (run short at first, then drawn again in smaller parts, all
+/// in the batch), by rank, falling back to counting as drawn, or with a window.
+#[test]
+fn a_batch_of_directions_gives_each_direction_its_own_total() {
+    let omegas: Vec<[f64; 3]> = [(70.0, 30.0), (0.0, 0.0), (85.0, 200.0), (45.0, -100.0)]
+        .map(|(t, p)| Direction::new(t, p).unwrap().omega())
+        .to_vec();
+    let compare = |r: &mut Rasterizer, batch: &[RasterTotal], res, mode, what: &str| {
+        assert_eq!(batch.len(), omegas.len());
+        for (t, &o) in batch.iter().zip(&omegas) {
+            let alone = r.count(o, res).unwrap();
+            assert_eq!(alone.mode, mode, "{what} R {res}");
+            assert_eq!(*t, alone.total(t.seconds), "{what} R {res} ω {o:?}");
+            assert!(t.pixels > 0, "{what} R {res}");
+        }
+    };
+    let check = |r: &mut Rasterizer, res: u32, mode: CountMode, what: &str| {
+        let batch = r.count_totals(&omegas, res).unwrap();
+        compare(r, &batch, res, mode, what);
+    };
+    let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    // Whole lines of cells a dispatch run short at 2048² (see above): drawn again, in the
+    // batch, in smaller parts.
+    assert_eq!(r.count(omegas[0], 256).unwrap().mode, CountMode::Compute);
+    assert!(r.set_compute_lines(512).is_some());
+    let batch = r.count_totals(&omegas, 2048).unwrap();
+    assert!(
+        r.set_compute_lines(512).unwrap() < 512,
+        "the batch never ran short"
+    );
+    compare(&mut r, &batch, 2048, CountMode::Compute, "strips run short");
+    check(&mut r, 1024, CountMode::Compute, "strips");
+    // Cells of a quarter pixel: by rank, one by one.
+    r.set_compute_kernel(Some(Kernel::Ranks));
+    check(&mut r, 1024, CountMode::Compute, "by rank");
+    r.set_compute_kernel(None);
+    // Facets too large for the shader: counted as drawn instead.
+    let big = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &big, Boundary::None).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    r.set_compute_kernel(Some(Kernel::Strips));
+    check(&mut r, 2048, CountMode::Drawn, "too large");
+    // A window: not every facet counts, so not summed on the GPU.
+    let small = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();
+    let window = Boundary::Window {
+        x: [0.25, 0.75],
+        y: [0.25, 0.75],
+    };
+    let mut r = Rasterizer::of_surface(gpu(), &small, window).unwrap();
+    check(&mut r, 512, CountMode::Runs, "window");
 }

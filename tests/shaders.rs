@@ -11,7 +11,7 @@ fn validate(name: &str, src: &str) {
     // other shaders need none.
     let caps = if name.contains("count_drawn") {
         naga::valid::Capabilities::EARLY_DEPTH_TEST
-    } else if name.contains("compute_strips") {
+    } else if name.contains("compute_strips") || name.contains("sum_counts") {
         naga::valid::Capabilities::IMMEDIATES
     } else {
         naga::valid::Capabilities::empty()
@@ -45,9 +45,9 @@ fn every_shader_validates() {
         n += 1;
     }
     assert!(
-        n >= 7,
-        "expected the ID, count, count_drawn, grid_cells, compute_ranks, snap_corners and \
-         compute_strips shaders, found {n}"
+        n >= 8,
+        "expected the ID, count, count_drawn, grid_cells, compute_ranks, snap_corners, \
+         compute_strips and sum_counts shaders, found {n}"
     );
     // The sources the binary embeds are these files, joined as the pipelines join them.
     validate("embedded ids", shaders::IDS);
@@ -65,6 +65,7 @@ fn every_shader_validates() {
         "embedded compute_strips",
         &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
     );
+    validate("embedded sum_counts", shaders::SUM_COUNTS);
     validate(
         "embedded count_drawn",
         &shaders::after(shaders::IDS, shaders::COUNT_DRAWN),

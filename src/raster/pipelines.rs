@@ -1,8 +1,8 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
 //! mesh): the ID pass (vertex + fragment), the two counting entry points, counting as drawn,
-//! and the compute-shader rasterizer's passes (snapping, its two kernels, counting by rank),
-//! with their bind-group layouts. Descriptors are spelled out once, through the small helpers
-//! below.
+//! and the compute-shader rasterizer's passes (snapping, its two kernels, counting by rank,
+//! summing a direction's counts), with their bind-group layouts. Descriptors are spelled out
+//! once, through the small helpers below.
 
 use crate::raster::shaders;
 
@@ -75,6 +75,11 @@ pub struct Pipelines {
     /// Bindings 0, 1, 3, 4 and 7 of the raster pass in strips: as `raster_layout`, but its
     /// image is a storage texture (bits, [`IMAGE_FORMAT`]).
     pub strips_layout: wgpu::BindGroupLayout,
+    /// After the strips, for several directions a submission: a direction's flags and
+    /// visible pixels summed from the counts into its slot of the totals (`sum_layout`: the
+    /// counts, the totals; the slot as 16 bytes of immediates). Made where the strips are.
+    pub sum_counts: Option<wgpu::ComputePipeline>,
+    pub sum_layout: wgpu::BindGroupLayout,
 }
 
 impl Pipelines {
@@ -190,6 +195,10 @@ impl Pipelines {
                 snapped_texture(7),
             ],
         );
+        let sum_layout = layout(device, "sum counts", &[storage_read(0), storage(1, c)]);
+        let strips_features = device
+            .features()
+            .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE);
         let count_ranks_layout = layout(
             device,
             "count ranks",
@@ -221,20 +230,22 @@ impl Pipelines {
             // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
             // are a constant of the pipeline, so that two-facet cells do not run the code of
             // the other two (llvmpipe runs both sides of every branch, see the shader).
-            raster_strips: device
-                .features()
-                .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE)
-                .then(|| {
-                    [2.0, 4.0].map(|slots| {
-                        compute_with(
-                            &strips_module,
-                            "raster_strips",
-                            &strips_layout,
-                            16,
-                            &[("SLOTS", slots)],
-                        )
-                    })
-                }),
+            raster_strips: strips_features.then(|| {
+                [2.0, 4.0].map(|slots| {
+                    compute_with(
+                        &strips_module,
+                        "raster_strips",
+                        &strips_layout,
+                        16,
+                        &[("SLOTS", slots)],
+                    )
+                })
+            }),
+            sum_counts: strips_features.then(|| {
+                let m = module("sum_counts.wgsl", shaders::SUM_COUNTS);
+                compute(&m, "sum_counts", &sum_layout, 16)
+            }),
+            sum_layout,
             raster_layout,
             strips_layout,
             count_drawn,

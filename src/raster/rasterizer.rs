@@ -4,8 +4,9 @@
 //! back. A grid heightfield can instead be drawn front to back and its pixels counted as they
 //! are drawn ([`CountMode::Drawn`]), or, where its facets are small on the image, be drawn and
 //! counted by rank in that order by a compute shader ([`CountMode::Compute`], see
-//! [`crate::raster::compute`]). The programs come from the device's [`Pipelines`], created once
-//! per device.
+//! [`crate::raster::compute`]). A sweep asks for several directions' totals at once
+//! ([`Rasterizer::count_totals`]): those drawn in strips go in one submission and only their
+//! sums come back. The programs come from the device's [`Pipelines`], created once per device.
 
 use std::time::Instant;
 
@@ -13,7 +14,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
-use crate::raster::compute::{self, ComputeRaster, Kernel};
+use crate::raster::compute::{self, ComputeRaster, Kernel, StripsView};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{DirectionOrder, GridOrder};
@@ -72,6 +73,12 @@ pub struct RasterCounts {
 impl RasterCounts {
     /// Σ visible area of the counted facets: pixels × the exact pixel area.
     pub fn visible_area(&self) -> f64 {
+        self.total(0.0).visible_area()
+    }
+
+    /// What G1 needs of these counts: their sum, with the view's pixel and projected areas;
+    /// `seconds` is what the direction took.
+    pub fn total(&self, seconds: f64) -> RasterTotal {
         // Summed as integers (exact, vectorised, in parallel and in any order): the same value
         // as summing the counts as f64, whose partial sums are integers below 2^53.
         use rayon::prelude::*;
@@ -81,7 +88,7 @@ impl RasterCounts {
             .with_min_len(1 << 16)
             .map(|&c| u64::from(c))
             .sum();
-        pixels as f64 * self.view.grid.pixel_area()
+        RasterTotal::of(&self.view, pixels, self.mode, seconds)
     }
 
     /// The G1 measurement these counts give (the denominator is the view's analytic one).
@@ -93,8 +100,54 @@ impl RasterCounts {
         resolution: u32,
         seconds: f64,
     ) -> crate::measurement::Measurement {
+        self.total(seconds).measurement(gpu, dir, mode, resolution)
+    }
+}
+
+/// One direction's visible pixels, with what G1 needs of its view: what a sweep keeps of a
+/// direction ([`Rasterizer::count_totals`]), with no per-facet counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RasterTotal {
+    /// Pixels won by the counted facets.
+    pub pixels: u64,
+    /// The exact area of a pixel, and Σ projected area of the counted front-facing facets
+    /// (analytic, f64).
+    pub pixel_area: f64,
+    pub projected_area: f64,
+    /// How many facets are counted and front-facing.
+    pub counted_front: usize,
+    pub mode: CountMode,
+    /// The direction's seconds (in a batch, its share of the batch's).
+    pub seconds: f64,
+}
+
+impl RasterTotal {
+    fn of(view: &View, pixels: u64, mode: CountMode, seconds: f64) -> RasterTotal {
+        RasterTotal {
+            pixels,
+            pixel_area: view.grid.pixel_area(),
+            projected_area: view.projected_area,
+            counted_front: view.counted_front,
+            mode,
+            seconds,
+        }
+    }
+
+    /// Σ visible area of the counted facets: pixels × the exact pixel area.
+    pub fn visible_area(&self) -> f64 {
+        self.pixels as f64 * self.pixel_area
+    }
+
+    /// The G1 measurement of this direction (the denominator is the view's analytic one).
+    pub fn measurement(
+        &self,
+        gpu: &Gpu,
+        dir: crate::direction::Direction,
+        mode: crate::boundary::BoundaryMode,
+        resolution: u32,
+    ) -> crate::measurement::Measurement {
         let visible = self.visible_area();
-        let projected = self.view.projected_area;
+        let projected = self.projected_area;
         crate::measurement::Measurement {
             method: crate::method::Method::Raster,
             theta_deg: dir.theta_deg,
@@ -102,14 +155,14 @@ impl RasterCounts {
             g1: (projected > 0.0).then(|| visible / projected),
             visible_area: visible,
             projected_area: projected,
-            seconds,
+            seconds: self.seconds,
             error_bound: None,
             g1_bound: None,
             resolution: Some(resolution),
             predicted_error: None,
             adapter: Some(gpu.adapter_name.clone()),
             boundary: mode.label(),
-            counted_facets: self.view.counted_front,
+            counted_facets: self.counted_front,
         }
     }
 }
@@ -334,18 +387,11 @@ impl<'g> Rasterizer<'g> {
         let grid = self.order.expect("computed with an order");
         let order = grid.along(omega);
         let (gpu, pipelines) = (self.gpu, self.pipelines);
-        if self.compute.is_none() {
-            self.compute = Some(ComputeRaster::new(gpu, self.positions, self.centre, &grid)?);
-        }
-        let Some(Some(raster)) = self.compute.as_mut() else {
+        let (matrix, words) = (view.matrix(tile), grid.words(&order));
+        let Some(kernel) = self.compute_kernel(tile, matrix)? else {
             return Ok(None);
         };
-        let (matrix, words) = (view.matrix(tile), grid.words(&order));
-        let kernel = match self.kernel {
-            Some(k) => ComputeRaster::fits(gpu, tile, k).then_some(k),
-            None => raster.kernel(gpu, tile, matrix),
-        };
-        let Some(kernel) = kernel else {
+        let Some(Some(raster)) = self.compute.as_mut() else {
             return Ok(None);
         };
         let counts = match kernel {
@@ -377,6 +423,53 @@ impl<'g> Rasterizer<'g> {
         let seconds = t0.elapsed().as_secs_f64();
         self.clear_uncounted(&mut counts);
         Ok(Some((counts, seconds)))
+    }
+
+    /// The compute-shader rasterizer of this surface, made on its first use; `None` where the
+    /// surface cannot be drawn by it (see [`ComputeRaster::new`]).
+    fn compute_raster(&mut self) -> Result<Option<&mut ComputeRaster>> {
+        if self.compute.is_none() {
+            let grid = self.order.expect("computed with an order");
+            let raster = ComputeRaster::new(self.gpu, self.positions, self.centre, &grid)?;
+            self.compute = Some(raster);
+        }
+        Ok(self.compute.as_mut().and_then(Option::as_mut))
+    }
+
+    /// The compute shader's kernel for a direction drawn in `tile` by `matrix`: the one set
+    /// where it can draw the tile, else the one chosen for it ([`ComputeRaster::kernel`]);
+    /// `None` where the surface or the tile cannot be drawn by either.
+    fn compute_kernel(&mut self, tile: &Tile, matrix: [[f32; 4]; 3]) -> Result<Option<Kernel>> {
+        let (gpu, set) = (self.gpu, self.kernel);
+        let Some(raster) = self.compute_raster()? else {
+            return Ok(None);
+        };
+        Ok(match set {
+            Some(k) => ComputeRaster::fits(gpu, tile, k).then_some(k),
+            None => raster.kernel(gpu, tile, matrix),
+        })
+    }
+
+    /// Where a direction is drawn in strips with every facet counted, so that its counts can
+    /// be summed on the GPU ([`Rasterizer::count_totals`]): its tile and matrix, and its order.
+    fn strips_of(&mut self, view: &View, omega: [f64; 3]) -> Result<Option<StripsView>> {
+        if !self.all_counted || self.pipelines.sum_counts.is_none() {
+            return Ok(None);
+        }
+        let Some(tile) = self.computed_tile(view, false) else {
+            return Ok(None);
+        };
+        let matrix = view.matrix(&tile);
+        if self.compute_kernel(&tile, matrix)? != Some(Kernel::Strips) {
+            return Ok(None);
+        }
+        let grid = self.order.expect("computed with an order");
+        let order = grid.words(&grid.along(omega));
+        Ok(Some(StripsView {
+            tile,
+            matrix,
+            order,
+        }))
     }
 
     /// Facets a window does not count drew their ids (they occlude); they own no pixels.
@@ -623,7 +716,60 @@ impl<'g> Rasterizer<'g> {
         Ok((c, ids))
     }
 
-    /// One direction: bin, then per tile render and count, then read the counts back.
+    /// Several directions at resolution R, per direction its visible pixels (not its
+    /// per-facet counts): what a sweep needs. The directions drawn in strips by the compute
+    /// shader, with every facet counted, go to the GPU in one submission, their counts
+    /// summed there ([`ComputeRaster::totals_in_strips`]); the others, and any the strips
+    /// could not draw, one by one as [`Rasterizer::count`] draws them. The totals are
+    /// `count`'s, direction by direction; each direction's seconds are an equal share of the
+    /// whole call's.
+    pub fn count_totals(
+        &mut self,
+        omegas: &[[f64; 3]],
+        resolution: u32,
+    ) -> Result<Vec<RasterTotal>> {
+        let t0 = Instant::now();
+        let mut totals = Vec::with_capacity(omegas.len());
+        let mut batch = vec![];
+        for &omega in omegas {
+            // Only what G1 needs is kept of each view: a view holds a flag a facet.
+            let view = self.view(omega, resolution)?;
+            if let Some(strips) = self.strips_of(&view, omega)? {
+                batch.push((totals.len(), strips));
+                totals.push(RasterTotal::of(&view, 0, CountMode::Compute, 0.0));
+            } else {
+                let (c, _) = self.count_view(view, omega, resolution, false)?;
+                totals.push(c.total(0.0));
+            }
+        }
+        if !batch.is_empty() {
+            let views: Vec<_> = batch.iter().map(|(_, v)| *v).collect();
+            let (gpu, pipelines) = (self.gpu, self.pipelines);
+            // Strips were chosen for these, so the compute rasterizer exists.
+            let pixels = match self.compute_raster()? {
+                Some(raster) => raster.totals_in_strips(gpu, pipelines, &views)?,
+                None => vec![None; views.len()],
+            };
+            for ((i, _), p) in batch.into_iter().zip(pixels) {
+                match p {
+                    Some(p) => totals[i].pixels = p,
+                    None => {
+                        let view = self.view(omegas[i], resolution)?;
+                        let (c, _) = self.draw_and_count(view, omegas[i], resolution, false)?;
+                        totals[i] = c.total(0.0);
+                    }
+                }
+            }
+        }
+        let share = t0.elapsed().as_secs_f64() / omegas.len().max(1) as f64;
+        for t in &mut totals {
+            t.seconds = share;
+        }
+        Ok(totals)
+    }
+
+    /// One direction: its view, then the compute shader where it draws it, else
+    /// [`Rasterizer::draw_and_count`].
     fn render_and_count(
         &mut self,
         omega: [f64; 3],
@@ -631,6 +777,17 @@ impl<'g> Rasterizer<'g> {
         want_ids: bool,
     ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let view = self.view(omega, resolution)?;
+        self.count_view(view, omega, resolution, want_ids)
+    }
+
+    /// As [`Rasterizer::render_and_count`], from the direction's view.
+    fn count_view(
+        &mut self,
+        view: View,
+        omega: [f64; 3],
+        resolution: u32,
+        want_ids: bool,
+    ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         if let Some(tile) = self.computed_tile(&view, want_ids) {
             if let Some((counts, render_seconds)) = self.count_computed(&view, &tile, omega)? {
                 let c = RasterCounts {
@@ -646,6 +803,18 @@ impl<'g> Rasterizer<'g> {
                 return Ok((c, None));
             }
         }
+        self.draw_and_count(view, omega, resolution, want_ids)
+    }
+
+    /// One direction by the fixed-function pipeline: bin, then per tile render and count
+    /// (or count as drawn), then read the counts back.
+    fn draw_and_count(
+        &mut self,
+        view: View,
+        omega: [f64; 3],
+        resolution: u32,
+        want_ids: bool,
+    ) -> Result<(RasterCounts, Option<Vec<u32>>)> {
         let drawn = self.counts_drawn(&view, want_ids);
         let tiles = self.tiles_of(&view, resolution, want_ids, !drawn)?;
         self.upload_vertices()?;

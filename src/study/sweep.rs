@@ -62,8 +62,12 @@ pub struct SweepRecord {
     pub rows: Vec<SweepRow>,
 }
 
-/// Runs a sweep (its shard of directions), reporting progress per direction.
-/// Runs a sweep (`gpu` for the raster), telling `progress` after each direction.
+/// The raster's directions a batch ([`Rasterizer::count_totals`]: those drawn in strips go to
+/// the GPU in one submission). Progress is told per batch, so a batch stays short.
+pub const DIRECTIONS_A_BATCH: usize = 8;
+
+/// Runs a sweep (its shard of directions; `gpu` for the raster), telling `progress` after
+/// each direction (the raster's in batches of [`DIRECTIONS_A_BATCH`]).
 pub fn run(
     s: &Surface,
     name: &str,
@@ -104,51 +108,61 @@ pub fn run(
     let smith = SmithG1::all(&slopes, &mine.iter().map(|m| m.1).collect::<Vec<_>>());
     progress.begin("sweep", mine.len());
     let mut rows = Vec::new();
-    for ((k, d), sm) in mine.into_iter().zip(smith) {
-        let row = |method: Method, g1, vis, proj, bound, res, secs| SweepRow {
-            direction: k,
-            theta_deg: d.theta_deg,
-            phi_deg: d.phi_deg,
-            method,
-            g1,
-            visible_area: vis,
-            projected_area: proj,
-            error_bound: bound,
-            resolution: res,
-            predicted_error: res.and(predicted),
-            seconds: secs,
-            smith_mesh: sm.mesh,
-            smith_beckmann: sm.beckmann,
-            smith_ggx: sm.ggx,
-            smith_alpha: sm.alpha,
+    for (batch, smith) in mine
+        .chunks(DIRECTIONS_A_BATCH)
+        .zip(smith.chunks(DIRECTIONS_A_BATCH))
+    {
+        let totals = match raster.as_mut() {
+            Some(r) => {
+                let omegas: Vec<[f64; 3]> = batch.iter().map(|(_, d)| d.omega()).collect();
+                r.count_totals(&omegas, resolution)?
+            }
+            None => vec![],
         };
-        if cfg.methods.exact {
-            let m = exact.measure(s, name, d, cfg.boundary)?;
-            rows.push(row(
-                Method::Exact,
-                m.g1,
-                m.visible_area,
-                m.projected_area,
-                m.error_bound,
-                None,
-                m.seconds,
-            ));
+        for (j, (&(k, d), sm)) in batch.iter().zip(smith).enumerate() {
+            let row = |method: Method, g1, vis, proj, bound, res, secs| SweepRow {
+                direction: k,
+                theta_deg: d.theta_deg,
+                phi_deg: d.phi_deg,
+                method,
+                g1,
+                visible_area: vis,
+                projected_area: proj,
+                error_bound: bound,
+                resolution: res,
+                predicted_error: res.and(predicted),
+                seconds: secs,
+                smith_mesh: sm.mesh,
+                smith_beckmann: sm.beckmann,
+                smith_ggx: sm.ggx,
+                smith_alpha: sm.alpha,
+            };
+            if cfg.methods.exact {
+                let m = exact.measure(s, name, d, cfg.boundary)?;
+                rows.push(row(
+                    Method::Exact,
+                    m.g1,
+                    m.visible_area,
+                    m.projected_area,
+                    m.error_bound,
+                    None,
+                    m.seconds,
+                ));
+            }
+            if let (Some(t), Some(g)) = (totals.get(j), gpu) {
+                let m = t.measurement(g, d, cfg.boundary, resolution);
+                rows.push(row(
+                    Method::Raster,
+                    m.g1,
+                    m.visible_area,
+                    m.projected_area,
+                    None,
+                    Some(resolution),
+                    m.seconds,
+                ));
+            }
+            progress.step();
         }
-        if let (Some(r), Some(g)) = (raster.as_mut(), gpu) {
-            let t0 = std::time::Instant::now();
-            let c = r.count(d.omega(), resolution)?;
-            let m = c.measurement(g, d, cfg.boundary, resolution, t0.elapsed().as_secs_f64());
-            rows.push(row(
-                Method::Raster,
-                m.g1,
-                m.visible_area,
-                m.projected_area,
-                None,
-                Some(resolution),
-                m.seconds,
-            ));
-        }
-        progress.step();
     }
     progress.end();
     let info = RunInfo::new(

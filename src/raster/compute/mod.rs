@@ -13,6 +13,8 @@
 mod ranks;
 mod strips;
 
+pub use strips::StripsView;
+
 use wgpu::util::DeviceExt;
 
 use crate::error::Result;

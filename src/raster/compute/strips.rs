@@ -3,7 +3,9 @@
 //! [`crate::raster::order`], so that the first facet to take a pixel is the nearest. The image
 //! is one bit a pixel, and each facet counts the pixels it takes as it draws them: no depth,
 //! no ids, no counting pass over the image, no atomics on the image, and no CPU work per facet
-//! and direction but unpacking the counts. Its image is 1/32 of the keys' by rank, and it is
+//! and direction but unpacking the counts (and none at all for a sweep's batch of directions,
+//! recorded into one submission with each direction's counts summed on the GPU:
+//! [`ComputeRaster::totals_in_strips`]). Its image is 1/32 of the keys' by rank, and it is
 //! the faster where the cells are large enough on the image (see [`super::Kernel`]).
 //!
 //! llvmpipe ends all the loops of an invocation once they have run 65535 times together
@@ -63,14 +65,132 @@ impl ComputeRaster {
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
-        (tile, matrix): (&Tile, [[f32; 4]; 3]),
+        view: (&Tile, [[f32; 4]; 3]),
         order: &OrderWords,
     ) -> Result<Option<Vec<u32>>> {
-        let Some(lines) = self.lines(tile, matrix) else {
+        let Some(draw) = self.prepare(gpu, pipelines, view, order)? else {
+            return Ok(None);
+        };
+        loop {
+            let per = self.lines_per_dispatch.min(draw.lines_out).max(1);
+            let mut enc = gpu.device.create_command_encoder(&Default::default());
+            self.record(&draw, pipelines, per, &mut enc);
+            if let Some(copy) = &self.readback {
+                enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
+            }
+            gpu.queue.submit([enc.finish()]);
+            let from = self.readback.as_ref().unwrap_or(&self.counts);
+            let facets = self.facets;
+            let out = gpu.read_mapped(from, |raw| {
+                let words: &[u32] = bytemuck::cast_slice(raw);
+                match Try::of(words[0]) {
+                    Try::Drawn => Ok(unpack(&words[1..], facets)),
+                    t => Err(t),
+                }
+            })?;
+            match out {
+                Ok(c) => return Ok(Some(c)),
+                Err(Try::Short) if per > 1 => self.lines_per_dispatch = per / 2,
+                Err(_) => return Ok(None),
+            }
+        }
+    }
+
+    /// Several directions in strips in one submission, each drawn, its counts summed on the
+    /// GPU (`shaders/sum_counts.wgsl`) and only its flags and total read back: per direction
+    /// its visible pixels, or `None` where a cell was too large to draw here (then that
+    /// direction must be drawn otherwise). Directions where an invocation ran short are drawn
+    /// again, together, with half as many lines a dispatch. Only for surfaces whose facets
+    /// all count (a finite patch: the sum is over every facet).
+    pub fn totals_in_strips(
+        &mut self,
+        gpu: &Gpu,
+        pipelines: &Pipelines,
+        views: &[StripsView],
+    ) -> Result<Vec<Option<u64>>> {
+        let mut out = vec![None; views.len()];
+        // One image as large as the largest direction's, so that none is replaced while the
+        // directions before it still hold it.
+        let size = views.iter().fold([0, 0], |[w, h], v| {
+            [w.max(v.tile.width.div_ceil(32)), h.max(v.tile.height)]
+        });
+        Image::of(&mut self.taken, gpu, size)?;
+        let mut draws = vec![];
+        for (k, v) in views.iter().enumerate() {
+            if let Some(d) = self.prepare(gpu, pipelines, (&v.tile, v.matrix), &v.order)? {
+                draws.push((k, d));
+            }
+        }
+        let (Some(sum), false) = (&pipelines.sum_counts, draws.is_empty()) else {
+            return Ok(out);
+        };
+        let device = &gpu.device;
+        let bytes = 8 * draws.len() as u64;
+        let (totals, readback) = gpu.readable_storage("direction totals", bytes);
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sum counts"),
+            layout: &pipelines.sum_layout,
+            entries: &[entry(0, &self.counts), entry(1, &totals)],
+        });
+        // Two facets a word after the flags, and an invocation sums 256 words (the shader).
+        let groups = (self.facets.div_ceil(2) as u32)
+            .div_ceil(256)
+            .div_ceil(64)
+            .max(1);
+        loop {
+            let per = draws
+                .iter()
+                .map(|(_, d)| self.lines_per_dispatch.min(d.lines_out).max(1))
+                .collect::<Vec<_>>();
+            let mut enc = device.create_command_encoder(&Default::default());
+            enc.clear_buffer(&totals, 0, None);
+            for (slot, ((_, d), &per)) in draws.iter().zip(&per).enumerate() {
+                self.record(d, pipelines, per, &mut enc);
+                let mut pass = enc.begin_compute_pass(&Default::default());
+                pass.set_pipeline(sum);
+                pass.set_bind_group(0, &group, &[]);
+                pass.set_immediates(0, bytemuck::bytes_of(&[slot as u32, 0, 0, 0]));
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+            if let Some(copy) = &readback {
+                enc.copy_buffer_to_buffer(&totals, 0, copy, 0, None);
+            }
+            gpu.queue.submit([enc.finish()]);
+            let words: Vec<u32> = gpu.read_mapped(readback.as_ref().unwrap_or(&totals), |raw| {
+                bytemuck::cast_slice(raw).to_vec()
+            })?;
+            let mut again = vec![];
+            for (slot, ((k, d), per)) in draws.into_iter().zip(per).enumerate() {
+                match Try::of(words[2 * slot]) {
+                    Try::Drawn => out[k] = Some(u64::from(words[2 * slot + 1])),
+                    Try::Short if per > 1 => {
+                        self.lines_per_dispatch = self.lines_per_dispatch.min(per / 2);
+                        again.push((k, d));
+                    }
+                    _ => {}
+                }
+            }
+            if again.is_empty() {
+                return Ok(out);
+            }
+            draws = again;
+        }
+    }
+
+    /// A direction's uniforms and bind groups in strips, ready to record; `None` where screen
+    /// x depends on height or the device has no strips.
+    fn prepare(
+        &mut self,
+        gpu: &Gpu,
+        pipelines: &Pipelines,
+        (tile, matrix): (&Tile, [[f32; 4]; 3]),
+        order: &OrderWords,
+    ) -> Result<Option<Draw>> {
+        let (Some(lines), Some(pipeline)) = (self.lines(tile, matrix), &pipelines.raster_strips)
+        else {
             return Ok(None);
         };
         let strips = tile.width.div_ceil(32);
-        let device = &gpu.device;
         let params = uniform(
             gpu,
             "compute raster view",
@@ -83,7 +203,7 @@ impl ComputeRaster {
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
         let snap = self.snap(gpu, pipelines, &params);
         let taken = Image::of(&mut self.taken, gpu, [strips, tile.height])?;
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
             layout: &pipelines.strips_layout,
             entries: &[
@@ -98,60 +218,75 @@ impl ComputeRaster {
             ],
         });
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a
-        // column, else columns; and per dispatch as many as ran in full last time.
+        // column, else columns.
         let rows = lines[1].abs() >= lines[2].abs();
-        let lines_out = order_words.grid[if rows { 1 } else { 0 }];
-        let Some(pipeline) = &pipelines.raster_strips else {
-            return Ok(None);
-        };
-        let pipeline = &pipeline[usize::from(order_words.grid[2] == 4)];
-        loop {
-            let per = self.lines_per_dispatch.min(lines_out).max(1);
-            let mut enc = device.create_command_encoder(&Default::default());
-            enc.clear_texture(&taken.texture, &Default::default());
-            enc.clear_buffer(&self.counts, 0, None);
-            snap.record(pipelines, &mut enc);
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(pipeline);
-                pass.set_bind_group(0, &group, &[]);
-                for w0 in (0..lines_out).step_by(per as usize) {
-                    let chunk = [w0, w0 + per, !rows as u32, 0];
-                    pass.set_immediates(0, bytemuck::bytes_of(&chunk));
-                    pass.dispatch_workgroups(strips.div_ceil(WORKGROUP), 1, 1);
-                }
-            }
-            if let Some(copy) = &self.readback {
-                enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
-            }
-            gpu.queue.submit([enc.finish()]);
-            let from = self.readback.as_ref().unwrap_or(&self.counts);
-            let facets = self.facets;
-            let out = gpu.read_mapped(from, |raw| {
-                let words: &[u32] = bytemuck::cast_slice(raw);
-                match words[0] {
-                    0 => Try::Counts(unpack(&words[1..], facets)),
-                    f if f & 0xffff != 0 => Try::TooLarge,
-                    _ => Try::Short,
-                }
-            })?;
-            match out {
-                Try::Counts(c) => return Ok(Some(c)),
-                Try::TooLarge => return Ok(None),
-                Try::Short if per == 1 => return Ok(None),
-                Try::Short => self.lines_per_dispatch = per / 2,
-            }
+        Ok(Some(Draw {
+            group,
+            snap,
+            image: taken.texture.clone(),
+            pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
+            rows,
+            lines_out: order_words.grid[if rows { 1 } else { 0 }],
+            strips,
+        }))
+    }
+
+    /// Records a direction into `enc`: the image and counts cleared, the corners snapped,
+    /// then its lines of cells, `per` a dispatch.
+    fn record(&self, d: &Draw, pipelines: &Pipelines, per: u32, enc: &mut wgpu::CommandEncoder) {
+        enc.clear_texture(&d.image, &Default::default());
+        enc.clear_buffer(&self.counts, 0, None);
+        d.snap.record(pipelines, enc);
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&d.pipeline);
+        pass.set_bind_group(0, &d.group, &[]);
+        for w0 in (0..d.lines_out).step_by(per as usize) {
+            let chunk = [w0, w0 + per, !d.rows as u32, 0];
+            pass.set_immediates(0, bytemuck::bytes_of(&chunk));
+            pass.dispatch_workgroups(d.strips.div_ceil(WORKGROUP), 1, 1);
         }
     }
 }
 
-/// What one try at a direction gave.
+/// A direction to draw in strips: its tile (the whole image), the tile's matrix, and the
+/// direction's front-to-back order.
+#[derive(Debug, Clone, Copy)]
+pub struct StripsView {
+    pub tile: Tile,
+    pub matrix: [[f32; 4]; 3],
+    pub order: OrderWords,
+}
+
+/// A direction ready to record in strips ([`ComputeRaster::prepare`]).
+struct Draw {
+    group: wgpu::BindGroup,
+    snap: super::Snap,
+    image: wgpu::Texture,
+    pipeline: wgpu::ComputePipeline,
+    /// Whether the walk's lines of cells are rows (else columns), and how many there are.
+    rows: bool,
+    lines_out: u32,
+    /// Strips (invocations) across the image.
+    strips: u32,
+}
+
+/// What one try at a direction gave, by its flags (`counts[0]`).
 enum Try {
-    Counts(Vec<u32>),
+    Drawn,
     /// A cell too large for the shader: the direction is drawn otherwise.
     TooLarge,
     /// An invocation ran short of loop iterations (llvmpipe's limit, see the shader).
     Short,
+}
+
+impl Try {
+    fn of(flags: u32) -> Try {
+        match flags {
+            0 => Try::Drawn,
+            f if f & 0xffff != 0 => Try::TooLarge,
+            _ => Try::Short,
+        }
+    }
 }
 
 /// Per facet its pixels, from two facets' a word (the even one in the low half): facet
