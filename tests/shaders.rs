@@ -11,7 +11,7 @@ fn validate(name: &str, src: &str) {
     // other shaders need none.
     let caps = if name.contains("count_drawn") {
         naga::valid::Capabilities::EARLY_DEPTH_TEST
-    } else if name.contains("compute_strips") || name.contains("sum_counts") {
+    } else if name.contains("compute_strips") || name.contains("sum_taken") {
         naga::valid::Capabilities::IMMEDIATES
     } else {
         naga::valid::Capabilities::empty()
@@ -47,7 +47,7 @@ fn every_shader_validates() {
     assert!(
         n >= 8,
         "expected the ID, count, count_drawn, grid_cells, compute_ranks, snap_corners, \
-         compute_strips and sum_counts shaders, found {n}"
+         compute_strips and sum_taken shaders, found {n}"
     );
     // The sources the binary embeds are these files, joined as the pipelines join them.
     validate("embedded ids", shaders::IDS);
@@ -65,7 +65,7 @@ fn every_shader_validates() {
         "embedded compute_strips",
         &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
     );
-    validate("embedded sum_counts", shaders::SUM_COUNTS);
+    validate("embedded sum_taken", shaders::SUM_TAKEN);
     validate(
         "embedded count_drawn",
         &shaders::after(shaders::IDS, shaders::COUNT_DRAWN),

@@ -1,7 +1,7 @@
 //! The raster's GPU programs, created once per device (they depend on the device, never on a
 //! mesh): the ID pass (vertex + fragment), the two counting entry points, counting as drawn,
 //! and the compute-shader rasterizer's passes (snapping, its two kernels, counting by rank,
-//! summing a direction's counts), with their bind-group layouts. Descriptors are spelled out
+//! summing a direction's image), with their bind-group layouts. Descriptors are spelled out
 //! once, through the small helpers below.
 
 use crate::raster::shaders;
@@ -76,9 +76,10 @@ pub struct Pipelines {
     /// image is a storage texture (bits, [`IMAGE_FORMAT`]).
     pub strips_layout: wgpu::BindGroupLayout,
     /// After the strips, for several directions a submission: a direction's flags and
-    /// visible pixels summed from the counts into its slot of the totals (`sum_layout`: the
-    /// counts, the totals; the slot as 16 bytes of immediates). Made where the strips are.
-    pub sum_counts: Option<wgpu::ComputePipeline>,
+    /// visible pixels (the image's bits) into its slot of the totals (`sum_layout`: the
+    /// image, the totals, the counts; the slot and the image's size as 16 bytes of
+    /// immediates). Made where the strips are.
+    pub sum_taken: Option<wgpu::ComputePipeline>,
     pub sum_layout: wgpu::BindGroupLayout,
 }
 
@@ -195,7 +196,11 @@ impl Pipelines {
                 snapped_texture(7),
             ],
         );
-        let sum_layout = layout(device, "sum counts", &[storage_read(0), storage(1, c)]);
+        let sum_layout = layout(
+            device,
+            "sum taken",
+            &[image_texture(0), storage(1, c), storage_read(2)],
+        );
         let strips_features = device
             .features()
             .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE);
@@ -241,9 +246,9 @@ impl Pipelines {
                     )
                 })
             }),
-            sum_counts: strips_features.then(|| {
-                let m = module("sum_counts.wgsl", shaders::SUM_COUNTS);
-                compute(&m, "sum_counts", &sum_layout, 16)
+            sum_taken: strips_features.then(|| {
+                let m = module("sum_taken.wgsl", shaders::SUM_TAKEN);
+                compute(&m, "sum_taken", &sum_layout, 16)
             }),
             sum_layout,
             raster_layout,

@@ -453,7 +453,7 @@ impl<'g> Rasterizer<'g> {
     /// Where a direction is drawn in strips with every facet counted, so that its counts can
     /// be summed on the GPU ([`Rasterizer::count_totals`]): its tile and matrix, and its order.
     fn strips_of(&mut self, view: &View, omega: [f64; 3]) -> Result<Option<StripsView>> {
-        if !self.all_counted || self.pipelines.sum_counts.is_none() {
+        if !self.all_counted || self.pipelines.sum_taken.is_none() {
             return Ok(None);
         }
         let Some(tile) = self.computed_tile(view, false) else {

@@ -18,9 +18,9 @@ pub const SNAP_CORNERS: &str = include_str!("../../shaders/snap_corners.wgsl");
 /// Compute, compiled after [`GRID_CELLS`]: rasterizing and counting a grid heightfield's small
 /// facets strip by strip.
 pub const COMPUTE_STRIPS: &str = include_str!("../../shaders/compute_strips.wgsl");
-/// Compute: a direction's visible pixels summed from the strips' counts, for several
+/// Compute: a direction's visible pixels summed from the strips' image, for several
 /// directions a submission.
-pub const SUM_COUNTS: &str = include_str!("../../shaders/sum_counts.wgsl");
+pub const SUM_TAKEN: &str = include_str!("../../shaders/sum_taken.wgsl");
 
 /// A shader compiled after the one it builds on, as one module (WGSL has no include):
 /// [`COUNT_DRAWN`] after [`IDS`], the compute kernels and [`SNAP_CORNERS`] after [`GRID_CELLS`].

@@ -96,8 +96,9 @@ impl ComputeRaster {
         }
     }
 
-    /// Several directions in strips in one submission, each drawn, its counts summed on the
-    /// GPU (`shaders/sum_counts.wgsl`) and only its flags and total read back: per direction
+    /// Several directions in strips in one submission, each drawn, the pixels of its image
+    /// summed on the GPU (`shaders/sum_taken.wgsl`: the sum of its counts) and only its flags
+    /// and total read back: per direction
     /// its visible pixels, or `None` where a cell was too large to draw here (then that
     /// direction must be drawn otherwise). Directions where an invocation ran short are drawn
     /// again, together, with half as many lines a dispatch. Only for surfaces whose facets
@@ -121,36 +122,49 @@ impl ComputeRaster {
                 draws.push((k, d));
             }
         }
-        let (Some(sum), false) = (&pipelines.sum_counts, draws.is_empty()) else {
+        let (Some(sum), false) = (&pipelines.sum_taken, draws.is_empty()) else {
             return Ok(out);
         };
         let device = &gpu.device;
         let bytes = 8 * draws.len() as u64;
         let (totals, readback) = gpu.readable_storage("direction totals", bytes);
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sum counts"),
-            layout: &pipelines.sum_layout,
-            entries: &[entry(0, &self.counts), entry(1, &totals)],
-        });
-        // Two facets a word after the flags, and an invocation sums 256 words (the shader).
-        let groups = (self.facets.div_ceil(2) as u32)
-            .div_ceil(256)
-            .div_ceil(64)
-            .max(1);
+        let group = |d: &Draw| {
+            device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("sum taken"),
+                layout: &pipelines.sum_layout,
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: wgpu::BindingResource::TextureView(&d.image_view),
+                    },
+                    entry(1, &totals),
+                    entry(2, &self.counts),
+                ],
+            })
+        };
+        let mut draws: Vec<_> = draws
+            .into_iter()
+            .map(|(k, d)| {
+                let g = group(&d);
+                (k, d, g)
+            })
+            .collect();
         loop {
             let per = draws
                 .iter()
-                .map(|(_, d)| self.lines_per_dispatch.min(d.lines_out).max(1))
+                .map(|(_, d, _)| self.lines_per_dispatch.min(d.lines_out).max(1))
                 .collect::<Vec<_>>();
             let mut enc = device.create_command_encoder(&Default::default());
             enc.clear_buffer(&totals, 0, None);
-            for (slot, ((_, d), &per)) in draws.iter().zip(&per).enumerate() {
+            for (slot, ((_, d, group), &per)) in draws.iter().zip(&per).enumerate() {
                 self.record(d, pipelines, per, &mut enc);
+                // An invocation a row of the image.
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(sum);
-                pass.set_bind_group(0, &group, &[]);
-                pass.set_immediates(0, bytemuck::bytes_of(&[slot as u32, 0, 0, 0]));
-                pass.dispatch_workgroups(groups, 1, 1);
+                pass.set_bind_group(0, group, &[]);
+                let image = [slot as u32, d.strips, d.rows_of_image, 0];
+                pass.set_immediates(0, bytemuck::bytes_of(&image));
+                pass.dispatch_workgroups(d.rows_of_image.div_ceil(64), 1, 1);
             }
             if let Some(copy) = &readback {
                 enc.copy_buffer_to_buffer(&totals, 0, copy, 0, None);
@@ -160,12 +174,12 @@ impl ComputeRaster {
                 bytemuck::cast_slice(raw).to_vec()
             })?;
             let mut again = vec![];
-            for (slot, ((k, d), per)) in draws.into_iter().zip(per).enumerate() {
+            for (slot, ((k, d, g), per)) in draws.into_iter().zip(per).enumerate() {
                 match Try::of(words[2 * slot]) {
                     Try::Drawn => out[k] = Some(u64::from(words[2 * slot + 1])),
                     Try::Short if per > 1 => {
                         self.lines_per_dispatch = self.lines_per_dispatch.min(per / 2);
-                        again.push((k, d));
+                        again.push((k, d, g));
                     }
                     _ => {}
                 }
@@ -224,6 +238,8 @@ impl ComputeRaster {
             group,
             snap,
             image: taken.texture.clone(),
+            image_view: taken.view.clone(),
+            rows_of_image: tile.height,
             pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
             rows,
             lines_out: order_words.grid[if rows { 1 } else { 0 }],
@@ -261,7 +277,10 @@ pub struct StripsView {
 struct Draw {
     group: wgpu::BindGroup,
     snap: super::Snap,
+    /// The image, its view, and the rows of it that the direction draws.
     image: wgpu::Texture,
+    image_view: wgpu::TextureView,
+    rows_of_image: u32,
     pipeline: wgpu::ComputePipeline,
     /// Whether the walk's lines of cells are rows (else columns), and how many there are.
     rows: bool,
