@@ -136,10 +136,11 @@ fn a_mesh_beyond_one_counts_binding_is_rasterized() {
 
 /// Counting as drawn (front to back, one atomic per pixel that passes the depth test) gives
 /// the counts of the ID image, pixel for pixel, on grid heightfields: each split, anisotropic
-/// spacing, finite, windowed and periodic, in every quadrant of φ and on its axes. A facet
-/// drawn out of order would count the pixels it overdraws a second time. (Only two facets
-/// within f32 rounding of each other along a ray could legitimately differ; these surfaces
-/// have none.)
+/// spacing, finite, windowed and periodic (its copies drawn front to back too, the surface
+/// among them), in every quadrant of φ and on its axes. A facet drawn out of order would
+/// count the pixels it overdraws a second time; a copy drawn before the surface where it lies
+/// behind it would take the surface's pixels. (Only two facets within f32 rounding of each
+/// other along a ray could legitimately differ; these surfaces have none.)
 #[test]
 fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     use facetvis::raster::CountMode;
@@ -153,6 +154,10 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
             surface("gaussian:n=32,alpha=0.6,corr=0.1,seed=5"),
             BoundaryMode::Periodic,
         ),
+        (
+            surface("gaussian:n=24,alpha=0.8,corr=0.15,seed=9"),
+            BoundaryMode::Periodic,
+        ),
     ];
     for (s, mode) in &cases {
         let b = mode.resolve(s, "grid").unwrap();
@@ -163,13 +168,10 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
             let ids = r.count(omega, 600).unwrap();
             r.set_count_mode(CountMode::Drawn);
             let drawn = r.count(omega, 600).unwrap();
-            // Periodic copies are drawn too, and the order does not cover them.
-            let want = if drawn.view.shifts.len() > 1 {
-                CountMode::Runs
-            } else {
-                CountMode::Drawn
-            };
-            assert_eq!(drawn.mode, want, "{mode:?} θ {t} φ {p}");
+            assert_eq!(drawn.mode, CountMode::Drawn, "{mode:?} θ {t} φ {p}");
+            if *mode == BoundaryMode::Periodic {
+                assert!(drawn.view.shifts.len() > 1, "θ {t} φ {p}: no copies");
+            }
             assert_eq!(ids.mode, CountMode::Runs);
             // Each pixel counts once: the counts add up to the pixels the ID image covers.
             if drawn.mode == CountMode::Drawn {

@@ -13,8 +13,18 @@
 //! (Keys, spacing dx × dy: `main` (lower right, upper left) = (0, d·(−dy, dx)); `anti`
 //! (lower left, upper right) = (0, d·(dy, dx)); `centre` (bottom, right, top, left)
 //! = (−dx·d_y, dy·d_x, dx·d_y, −dy·d_x).) A facet with n·ω ≤ 0 is not drawn at all, which
-//! changes no order among the others. Periodic copies only occlude: they are drawn first, in
-//! any order, and the surface itself after them.
+//! changes no order among the others.
+//!
+//! **Periodic copies** (the surface shifted by (a·lx, b·ly), integers a and b, drawn to
+//! occlude) are drawn whole, one after another, each in the surface's order
+//! ([`copies_in_order`]). Let q, in copy B, hide p, in copy A, with the period covering the
+//! grid (its xy extent W ≤ lx, ly). q's x is p's moved by λω_x, so with ω_x > 0, q_x ≥ p_x;
+//! and q_x < B.a·lx + W ≤ (B.a + 1)·lx while p_x ≥ A.a·lx, so B.a > A.a − 1: B.a ≥ A.a
+//! (≤ with ω_x < 0, and = with ω_x = 0), and likewise b. So where B ≠ A, B's key
+//! a·sign(ω_x) + b·sign(ω_y) is larger than A's, and copies drawn by decreasing key draw every
+//! occluder first; within a copy the order above holds. A copy nearer the viewer is drawn
+//! before the surface and one farther away after it: drawn first, a farther copy would take
+//! pixels that the surface hides from it.
 //!
 //! The order holds for the exact geometry; with `f32` depths a later fragment can pass the
 //! depth test only where two facets are within rounding of each other along the ray, which is
@@ -118,6 +128,24 @@ impl GridOrder {
     }
 }
 
+/// The order in which to draw the copies `shifts` of a periodic surface (xy shifts, whole
+/// multiples of `period`; the surface itself among them, unshifted) for a view along ω, front
+/// to back: indices into `shifts`, by decreasing key a·sign(ω_x) + b·sign(ω_y) for the shift
+/// (a·lx, b·ly), ties in the given order. Front to back only where the period covers the
+/// surface's xy extent (see the module's proof).
+pub fn copies_in_order(shifts: &[[f64; 2]], period: [f64; 2], omega: [f64; 3]) -> Vec<usize> {
+    // In whole periods, as integers (a float key would order −0 before +0).
+    let sign = |w: f64| i64::from(w > 0.0) - i64::from(w < 0.0);
+    let key = |s: [f64; 2]| {
+        (0..2)
+            .map(|k| (s[k] / period[k]).round() as i64 * sign(omega[k]))
+            .sum::<i64>()
+    };
+    let mut out: Vec<usize> = (0..shifts.len()).collect();
+    out.sort_by_key(|&c| std::cmp::Reverse(key(shifts[c])));
+    out
+}
+
 /// What a shader needs to walk a direction's order itself: the facet at each rank
 /// ([`DirectionOrder::facet`]) and its corners ([`GridOrder::corners`]), as
 /// `shaders/grid_cells.wgsl` (`Order`) declares them for both compute kernels.
@@ -202,6 +230,27 @@ impl DirectionOrder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Copies by decreasing a·sign(ω_x) + b·sign(ω_y): seen from +x, +y, the copy at (+1, +1)
+    /// comes first and the surface before the copies behind it; seen along y alone, the
+    /// copies that differ in x only keep their given order among the surface's peers.
+    #[test]
+    fn copies_come_front_to_back() {
+        let shifts = [[0.0, 0.0], [-2.0, 0.0], [2.0, 3.0], [0.0, -3.0], [2.0, 0.0]];
+        let period = [2.0, 3.0];
+        assert_eq!(
+            copies_in_order(&shifts, period, [0.3, 0.2, 0.9]),
+            vec![2, 4, 0, 1, 3]
+        );
+        assert_eq!(
+            copies_in_order(&shifts, period, [-0.3, 0.2, 0.9]),
+            vec![1, 0, 2, 3, 4]
+        );
+        assert_eq!(
+            copies_in_order(&shifts, period, [0.0, -0.2, 0.9]),
+            vec![3, 0, 1, 4, 2]
+        );
+    }
     use crate::surface::height_grid::HeightGrid;
     use crate::vector::{cross, dot, sub};
 

@@ -17,7 +17,7 @@ use crate::raster::binning::{bin_facets, Bins};
 use crate::raster::compute::{self, ComputeRaster, Kernel, StripsView};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
-use crate::raster::order::{DirectionOrder, GridOrder};
+use crate::raster::order::{copies_in_order, DirectionOrder, GridOrder};
 use crate::raster::pipelines::{
     buffer_group, Instance, Pipelines, Vertex, DEPTH_FORMAT, DRAWN_DEPTH_FORMAT, ID_FORMAT,
 };
@@ -37,9 +37,10 @@ pub enum CountMode {
     /// As they are drawn, front to back, with no ID buffer and no pass over the image: each
     /// pixel counts once, for the first facet drawn over it, by one atomic in the fragment
     /// shader (grid heightfields, see [`crate::raster::order`]; the default for a finite patch
-    /// of one, see [`Rasterizer::of_surface`]). Where it cannot be used (a mesh with no known
-    /// front-to-back order, periodic copies, which the order does not cover, counts in several
-    /// parts, the ID image asked for, a device that cannot test depth first), the count is by
+    /// of one where the compute shader is not used, and for a periodic one, see
+    /// [`Rasterizer::of_surface`]). Where it cannot be used (a mesh with no known front-to-back
+    /// order, periodic copies whose period does not cover the grid, counts in several parts,
+    /// the ID image asked for, a device that cannot test depth first), the count is by
     /// `Runs`.
     Drawn,
     /// One atomic per pixel (kept to measure the choice against).
@@ -198,6 +199,9 @@ pub struct Rasterizer<'g> {
     count_mode: CountMode,
     /// The surface's front-to-back order, for counting as drawn.
     order: Option<GridOrder>,
+    /// The period, where periodic copies can be drawn in that order too: the boundary is
+    /// periodic and its period covers the grid (see [`copies_in_order`]).
+    copies_period: Option<[f64; 2]>,
     /// The compute-shader rasterizer's positions and image, made on its first use (`Some(None)`:
     /// the surface cannot be drawn by it, see [`ComputeRaster::new`]), and the most image
     /// pixels per facet at which it is used.
@@ -308,6 +312,7 @@ impl<'g> Rasterizer<'g> {
             uniform,
             count_mode: CountMode::Runs,
             order: None,
+            copies_period: None,
             compute: None,
             compute_limit: compute::MAX_PIXELS_PER_FACET,
             kernel: None,
@@ -322,12 +327,13 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
-    /// grid heightfield. A finite patch of one is
-    /// then counted by the compute shader where its facets are small on the image, else as
-    /// drawn ([`CountMode::Compute`], [`CountMode::Drawn`]): counting as drawn measured
-    /// 1.1–1.4× faster end to end than the ID image on lavapipe, the compute shader 1.3–2×
-    /// faster again on small facets, while with a window the measurements went both ways
-    /// (README, "Raster").
+    /// grid heightfield. A finite patch of one is then counted by the compute shader where its
+    /// facets are small on the image, else as drawn ([`CountMode::Compute`],
+    /// [`CountMode::Drawn`]): counting as drawn measured 1.1–1.4× faster end to end than the ID
+    /// image on lavapipe, the compute shader 1.3–2× faster again on small facets. A periodic
+    /// one whose period covers its grid is counted as drawn, its copies front to back too
+    /// ([`copies_in_order`]): 1.0–1.4× faster than the ID image. With a window the
+    /// measurements went both ways (README, "Raster").
     pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
         let finite = matches!(boundary, Boundary::None);
         let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;
@@ -335,16 +341,22 @@ impl<'g> Rasterizer<'g> {
         if r.order.is_some() && finite {
             r.count_mode = CountMode::Compute;
         }
+        if let (Some(_), Boundary::Periodic { lx, ly }) = (r.order, boundary) {
+            let (lo, hi) = s.bounds();
+            if hi[0] - lo[0] <= lx && hi[1] - lo[1] <= ly {
+                r.copies_period = Some([lx, ly]);
+                r.count_mode = CountMode::Drawn;
+            }
+        }
         Ok(r)
     }
 
-    /// Whether a direction's pixels are counted as drawn (see [`CountMode::Drawn`]). The order
-    /// is the surface's own: with periodic copies drawn too, the first facet drawn over a pixel
-    /// need not be the nearest.
+    /// Whether a direction's pixels are counted as drawn (see [`CountMode::Drawn`]): with
+    /// periodic copies, only where they too can be drawn front to back.
     fn counts_drawn(&self, view: &View, want_ids: bool) -> bool {
         matches!(self.count_mode, CountMode::Drawn | CountMode::Compute)
             && !want_ids
-            && view.shifts.len() == 1
+            && (view.shifts.len() == 1 || self.copies_period.is_some())
             && self.order.is_some()
             && self.pipelines.count_drawn.is_some()
             && self.drawn_group.is_some()
@@ -821,7 +833,21 @@ impl<'g> Rasterizer<'g> {
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
         let order = drawn.then(|| self.order.expect("drawn").along(omega));
-        let bins = self.bin_and_upload(&view, &rects, order.as_ref())?;
+        let mut bins = self.bin_and_upload(&view, &rects, order.as_ref())?;
+        if drawn {
+            // Copies front to back, the surface among them (one copy: the surface alone).
+            let mut rank = vec![0; view.shifts.len()];
+            let period = self.copies_period.unwrap_or([1.0, 1.0]);
+            for (k, c) in copies_in_order(&view.shifts, period, omega)
+                .into_iter()
+                .enumerate()
+            {
+                rank[c] = k;
+            }
+            for draws in &mut bins.draws {
+                draws.sort_by_key(|(s, _)| rank[*s as usize]);
+            }
+        }
         let mut render_seconds = t_bin.elapsed().as_secs_f64();
         let mut count_seconds = 0.0;
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
@@ -999,8 +1025,9 @@ impl<'g> Rasterizer<'g> {
     }
 
     /// The ID pass of one tile: every draw of the tile, nearest fragment wins. Counting as
-    /// drawn (`drawn`): depth only, the copies' draws first (they only occlude), then the
-    /// surface's, front to back, each fragment that passes adding to its facet's count.
+    /// drawn (`drawn`): depth only, the draws in the order given (the copies and the surface
+    /// front to back), each fragment that passes adding to its facet's count (the copies'
+    /// to none: they only occlude).
     fn render_tile(
         &self,
         view: &View,
@@ -1063,12 +1090,14 @@ impl<'g> Rasterizer<'g> {
                 self.indices.as_ref().expect("uploaded").slice(..),
                 wgpu::IndexFormat::Uint32,
             );
-            // The surface first, as the oracle breaks depth ties; counting as drawn needs its
-            // facets last instead, after the copies that hide them.
-            let (own, copies): (Vec<_>, Vec<_>) = draws.iter().partition(|(s, _)| *s == 0);
-            let ordered = if drawn { [copies, own] } else { [own, copies] };
-            for (s, range) in ordered.into_iter().flatten() {
-                pass.draw_indexed(range.clone(), 0, *s..*s + 1);
+            // The ID pass draws the surface first, as the oracle breaks depth ties; counting as
+            // drawn draws in the order given, front to back (see `copies_in_order`).
+            let mut ordered = draws.to_vec();
+            if !drawn {
+                ordered.sort_by_key(|(s, _)| *s != 0);
+            }
+            for (s, range) in ordered {
+                pass.draw_indexed(range, 0, s..s + 1);
             }
         }
         self.gpu.queue.submit([enc.finish()]);
