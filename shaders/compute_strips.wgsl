@@ -46,8 +46,16 @@ struct Params {
 // storage-buffer load is a loop over the SIMD lanes.
 @group(0) @binding(3) var taken: texture_storage_2d<r32uint, read_write>;
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
-// This dispatch's lines of cells in the walk, [x, y), and whether they are columns (z = 1).
-var<immediate> chunk: vec4<u32>;
+// This dispatch's lines of cells in the walk, [x, y), whether they are columns (z = 1), and
+// whether the copy drawn counts its pixels (w = 1: the surface itself); then the copy's shift
+// on the pixel grid in 1/256 pixel (x, y), whole periods (`view.wrap`) of a periodic surface.
+// A periodic surface's copies are drawn one after another, front to back
+// (src/raster/order.rs, `copies_in_order`), each walked as the surface is.
+struct Chunk {
+    lines: vec4<u32>,
+    shift: vec4<i32>,
+}
+var<immediate> chunk: Chunk;
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
 // facet drawn before took: the union of their boxes is visited once, each pixel going to the
@@ -152,7 +160,7 @@ fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>,
     let slots = SLOTS;
     var p4 = p0;
     if (slots == 4u) {
-        p4 = at(i, j, 4u);
+        p4 = at(i, j, 4u) + chunk.shift.xy;
     }
     // The size check comes first: past it, the orientations' products may wrap, and a
     // front-facing facet could pass for a culled one.
@@ -167,9 +175,17 @@ fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>,
     if (hi.x < left || lo.x >= left + 32 * 256) {
         return;
     }
+    // A copy's cells above or below the image.
+    if (hi.y < 0 || lo.y >= i32(prm.view.size.y) * 256) {
+        return;
+    }
     var won = draw_pair(0u, p0, p1, p2, p3, p4, strip);
     if (slots == 4u) {
         won = won + draw_pair(2u, p0, p1, p2, p3, p4, strip);
+    }
+    // A copy takes its pixels and counts none.
+    if (chunk.lines.w == 0u) {
+        return;
     }
     let c = j * order.grid.x + i;
     if (any(won.xy != vec2<u32>(0u))) {
@@ -191,15 +207,15 @@ var<private> codes: array<vec4<u32>, 4>;
 fn edge(o: u32, k: u32, rows: bool) -> vec4<i32> {
     let a = select(vec2<u32>(o, k), vec2<u32>(k, o), rows);
     let b = a + select(vec2<u32>(1u, 0u), vec2<u32>(0u, 1u), rows);
-    return vec4<i32>(at(a.x, a.y, 0u), at(b.x, b.y, 0u));
+    return vec4<i32>(at(a.x, a.y, 0u) + chunk.shift.xy, at(b.x, b.y, 0u) + chunk.shift.xy);
 }
 
 // Set where a loop ran short (llvmpipe's limit, above).
 var<private> short: bool = false;
 
 // Invocation s draws strip s (pixels 32s to 32s + 31 of every row) for the walk's lines of
-// cells chunk.x to chunk.y − 1: rows of cells (chunk.z = 0) or columns (1), the axis along
-// which the strip meets fewer cells a line.
+// cells chunk.lines.x to chunk.lines.y − 1 of the copy at chunk.shift: rows of cells
+// (chunk.lines.z = 0) or columns (1), the axis along which the strip meets fewer cells a line.
 @compute @workgroup_size(8, 1, 1)
 fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     let strip = gid.x;
@@ -212,12 +228,12 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     codes[1] = order.pattern[order.within.y];
     codes[2] = order.pattern[order.within.z];
     codes[3] = order.pattern[order.within.w];
-    let rows = chunk.z == 0u;
+    let rows = chunk.lines.z == 0u;
     let n_in = select(order.grid.y, order.grid.x, rows);
     let n_out = select(order.grid.x, order.grid.y, rows);
     let flip_in = (order.grid.w & select(2u, 1u, rows)) != 0u;
     let flip_out = (order.grid.w & select(1u, 2u, rows)) != 0u;
-    let k0 = prm.lines.x;
+    let k0 = prm.lines.x + f32(chunk.shift.x) / 256.0;
     let k_in = select(prm.lines.z, prm.lines.y, rows);
     let k_out = select(prm.lines.y, prm.lines.z, rows);
     // A cell's corners lie within [lo, hi] of its first corner's x.
@@ -226,8 +242,8 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x0 = f32(strip * 32u);
     let x1 = x0 + 32.0;
     let last = f32(n_in - 1u);
-    let stop = min(chunk.y, n_out);
-    var w = chunk.x;
+    let stop = min(chunk.lines.y, n_out);
+    var w = chunk.lines.x;
     loop {
         if (w >= stop) {
             break;

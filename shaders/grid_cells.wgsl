@@ -16,6 +16,9 @@ struct View {
     row_y: vec4<f32>,
     // width, height (pixels), the kernel's row stride of its image, 0
     size: vec4<u32>,
+    // A periodic grid's one period along x, then along y, on the pixel grid in 1/256 pixel
+    // (snap_corners.wgsl, `snap_wrapped`); zero otherwise.
+    wrap: vec4<i32>,
 }
 
 struct Order {

@@ -57,3 +57,18 @@ fn snap_corners(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
 fn snap_centres(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
     return vec4<i32>(snapped_at(corner(u32(p.x), u32(p.y), true)), 0, 0);
 }
+
+// A periodic grid's last column and row, drawn over them after `snap_corners`: the first
+// column's and row's vertices snapped, moved by one period on the pixel grid (`view.wrap`), so
+// that every vertex of the surface and of its copies (each moved by whole periods,
+// compute_strips.wgsl) is one point of one lattice: the copies meet the surface and each other
+// without a gap or an overlap.
+@fragment
+fn snap_wrapped(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
+    let last = textureDimensions(heights).xy - vec2<u32>(1u);
+    let v = vec2<u32>(p.xy);
+    let wrap = v == last;
+    let first = select(v, vec2<u32>(0u), wrap);
+    let moved = select(vec2<i32>(0), view.wrap.xy, wrap.x) + select(vec2<i32>(0), view.wrap.zw, wrap.y);
+    return vec4<i32>(snapped_at(corner(first.x, first.y, false)) + moved, 0, 0);
+}

@@ -32,6 +32,12 @@ fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
 /// those on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
 /// front-to-back order, among those that take it. Per facet, its pixels.
 fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
+    let snap = snapper(s, view);
+    mirror_of(s, view, omega, &[([0, 0], true)], &|v| snap(v))
+}
+
+/// A vertex's position on the pixel grid, snapped (in 1/256 pixel) as the shader does.
+fn snapper<'s>(s: &'s Surface, view: &View) -> impl Fn(u32) -> [i64; 2] + 's {
     let (w, h) = (view.grid.width, view.grid.height);
     let tile = facetvis::raster::view::Tile {
         x0: 0,
@@ -41,62 +47,158 @@ fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
     };
     let m = view.matrix(&tile);
     let c = bounds_centre(&s.positions);
+    move |v| {
+        let p = s.positions[v as usize];
+        snapped(
+            &m,
+            (w, h),
+            [
+                (p[0] - c[0]) as f32,
+                (p[1] - c[1]) as f32,
+                (p[2] - c[2]) as f32,
+            ],
+        )
+    }
+}
+
+/// The rule with copies: each copy (its shift in 1/256 pixel, and whether its pixels count)
+/// drawn whole in turn, in the order given, each in the surface's order, its corners
+/// `corner(v)` moved by its shift; a pixel belongs to the first facet that takes it.
+fn mirror_of(
+    s: &Surface,
+    view: &View,
+    omega: [f64; 3],
+    copies: &[([i64; 2], bool)],
+    corner: &dyn Fn(u32) -> [i64; 2],
+) -> Vec<u32> {
+    let (w, h) = (view.grid.width, view.grid.height);
     let order = GridOrder::of(s).unwrap().along(omega);
     let mut owner = vec![usize::MAX; w as usize * h as usize];
     let orient = |a: [i64; 2], b: [i64; 2], p: [i64; 2]| {
         (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
     };
-    for k in 0..s.triangles.len() {
-        let f = order.facet(k);
-        let q = s.triangles[f].map(|v| {
-            let p = s.positions[v as usize];
-            snapped(
-                &m,
-                (w, h),
-                [
-                    (p[0] - c[0]) as f32,
-                    (p[1] - c[1]) as f32,
-                    (p[2] - c[2]) as f32,
-                ],
-            )
-        });
-        // Front-facing: clockwise with y down; taken as counter-clockwise (inside positive).
-        if orient(q[0], q[1], q[2]) >= 0 {
-            continue;
-        }
-        let t = [q[0], q[2], q[1]];
-        // A top edge is horizontal with the inside below it (y down); a left edge has the
-        // inside to its right.
-        let owns = |a: [i64; 2], b: [i64; 2]| {
-            let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
-            nx > 0 || (nx == 0 && ny > 0)
-        };
-        // Only the facet's box of pixels can hold its pixel centres.
-        let (lo, hi) = (
-            [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
-            [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
-        );
-        let ys = (lo[1] >> 8).max(0)..=(hi[1] >> 8).min(h as i64 - 1);
-        for y in ys {
-            for x in (lo[0] >> 8).max(0)..=(hi[0] >> 8).min(w as i64 - 1) {
-                let p = [x * 256 + 128, y * 256 + 128];
-                let inside = (0..3).all(|e| {
-                    let (a, b) = (t[e], t[(e + 1) % 3]);
-                    let d = orient(a, b, p);
-                    d > 0 || (d == 0 && owns(a, b))
-                });
-                let at = (y * w as i64 + x) as usize;
-                if inside && owner[at] == usize::MAX {
-                    owner[at] = f;
+    // Pixels a copy takes and does not count: an owner past every facet.
+    let nobody = s.triangles.len();
+    for &(shift, counted) in copies {
+        for k in 0..s.triangles.len() {
+            let f = order.facet(k);
+            let q = s.triangles[f].map(|v| {
+                let p = corner(v);
+                [p[0] + shift[0], p[1] + shift[1]]
+            });
+            // Front-facing: clockwise with y down; taken as counter-clockwise (inside positive).
+            if orient(q[0], q[1], q[2]) >= 0 {
+                continue;
+            }
+            let t = [q[0], q[2], q[1]];
+            // A top edge is horizontal with the inside below it (y down); a left edge has the
+            // inside to its right.
+            let owns = |a: [i64; 2], b: [i64; 2]| {
+                let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
+                nx > 0 || (nx == 0 && ny > 0)
+            };
+            // Only the facet's box of pixels can hold its pixel centres.
+            let (lo, hi) = (
+                [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
+                [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
+            );
+            let ys = (lo[1] >> 8).max(0)..=(hi[1] >> 8).min(h as i64 - 1);
+            for y in ys {
+                for x in (lo[0] >> 8).max(0)..=(hi[0] >> 8).min(w as i64 - 1) {
+                    let p = [x * 256 + 128, y * 256 + 128];
+                    let inside = (0..3).all(|e| {
+                        let (a, b) = (t[e], t[(e + 1) % 3]);
+                        let d = orient(a, b, p);
+                        d > 0 || (d == 0 && owns(a, b))
+                    });
+                    let at = (y * w as i64 + x) as usize;
+                    if inside && owner[at] == usize::MAX {
+                        owner[at] = if counted { f } else { nobody };
+                    }
                 }
             }
         }
     }
     let mut counts = vec![0u32; s.triangles.len()];
-    for &f in owner.iter().filter(|&&f| f != usize::MAX) {
+    for &f in owner.iter().filter(|&&f| f < nobody) {
         counts[f] += 1;
     }
     counts
+}
+
+/// A periodic grid's copies drawn in strips: the copies front to back (`copies_in_order`),
+/// each the surface moved by whole periods on the pixel grid (one period there rounded to
+/// 1/256 pixel, `StripsCopies`), the surface's last column and row its first moved by one
+/// period, and only the surface's own pixels counted. The counts are the mirror of that rule,
+/// pixel for pixel, on two periodic Gaussians, from every quadrant; and the copies hide some
+/// of the surface in most of those directions, so copies left out, drawn out of order or
+/// with gaps at their seams would show.
+#[test]
+fn periodic_copies_in_strips_count_what_a_cpu_mirror_counts() {
+    use facetvis::boundary::BoundaryMode;
+    use facetvis::raster::order::copies_in_order;
+    let mut hidden = 0;
+    for spec in [
+        "gaussian:n=24,alpha=0.8,corr=0.15,seed=9",
+        "gaussian:n=32,alpha=0.6,corr=0.1,seed=5",
+    ] {
+        let s = load(Some(spec), &LoadOptions::default()).unwrap();
+        let b = BoundaryMode::Periodic.resolve(&s, spec).unwrap();
+        let Boundary::Periodic { lx, ly } = b else {
+            panic!("{spec} is periodic");
+        };
+        let nx = GridOrder::of(&s).unwrap().cells()[0] + 1;
+        let ny = s.positions.len() / nx;
+        let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+        r.set_compute_limit(f64::INFINITY);
+        for (t, p) in common::ROUGH_DIRECTIONS {
+            let omega = Direction::new(t, p).unwrap().omega();
+            let c = r.count(omega, 256).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "{spec} θ {t} φ {p}");
+            let view = &c.view;
+            assert!(view.shifts.len() > 1, "{spec} θ {t} φ {p}: no copies");
+            let snap = snapper(&s, view);
+            let on_grid = |d: [f64; 2]| {
+                let [du, dv] = view.shift_offset(d);
+                let px = view.grid.pixel;
+                [
+                    (256.0 * du / px).round() as i64,
+                    (-256.0 * dv / px).round() as i64,
+                ]
+            };
+            let (px, py) = (on_grid([lx, 0.0]), on_grid([0.0, ly]));
+            // The last column and row: the first, moved by one period.
+            let corner = |v: u32| {
+                let (i, j) = (v as usize % nx, v as usize / nx);
+                let (wi, wj) = (i == nx - 1, j == ny - 1);
+                let base = snap((if wj { 0 } else { j } * nx + if wi { 0 } else { i }) as u32);
+                let (a, b) = (wi as i64, wj as i64);
+                [
+                    base[0] + a * px[0] + b * py[0],
+                    base[1] + a * px[1] + b * py[1],
+                ]
+            };
+            let copies: Vec<([i64; 2], bool)> = copies_in_order(&view.shifts, [lx, ly], omega)
+                .into_iter()
+                .map(|k| {
+                    let [dx, dy] = view.shifts[k];
+                    let (a, b) = ((dx / lx).round() as i64, (dy / ly).round() as i64);
+                    ([a * px[0] + b * py[0], a * px[1] + b * py[1]], k == 0)
+                })
+                .collect();
+            let want = mirror_of(&s, view, omega, &copies, &corner);
+            assert_eq!(c.counts, want, "{spec} θ {t} φ {p}");
+            let alone = mirror_of(&s, view, omega, &[([0, 0], true)], &corner);
+            let sum = |c: &[u32]| c.iter().map(|&k| u64::from(k)).sum::<u64>();
+            if sum(&want) < sum(&alone) {
+                hidden += 1;
+            }
+        }
+    }
+    assert!(
+        hidden >= 6,
+        "the copies hide something in only {hidden} directions"
+    );
 }
 
 /// Cells under 2 pixels wide on the image, where a strip meets a dozen of them a line: the
@@ -243,6 +345,53 @@ fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
     }
 }
 
+/// The same bound with periodic copies in strips, against the periodic oracle: a copy (a, b)
+/// has its corners within (1 + |a| + |b|)/512 pixel of their exact places along each axis,
+/// and its last column and row within one period more (`StripsCopies`), so the pixel is
+/// widened by √2·(3 + max |a| + |b|)/512.
+#[test]
+fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
+    let s = load(
+        Some("gaussian:n=32,alpha=0.6,corr=0.1,seed=5"),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let (lo, hi) = s.bounds();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
+    for (t, p) in [(45.0, 30.0), (75.0, -100.0), (85.0, 200.0)] {
+        let dir = Direction::new(t, p).unwrap();
+        let exact = visible_areas(&s.positions, &s.triangles, dir.omega(), &b).unwrap();
+        let g_exact = exact.g1().unwrap();
+        let l: f64 = exact.visible_boundary.iter().sum();
+        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
+        let mut errors = vec![];
+        for res in [64u32, 128, 256, 512] {
+            let c = r.count(dir.omega(), res).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
+            let far = c
+                .view
+                .shifts
+                .iter()
+                .map(|d| d[0].abs().round() + d[1].abs().round());
+            let k = far.fold(0.0, f64::max);
+            let proj = c.view.projected_area;
+            let g = c.visible_area() / proj;
+            let px = c.view.grid.pixel * (1.0 + 2f64.sqrt() * (3.0 + k) / 512.0)
+                + 4.0 * extent / (1u64 << 24) as f64;
+            let bound = (px * l + 2.0 * px * px * e) / proj;
+            let err = (g - g_exact).abs();
+            assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
+            errors.push(err);
+        }
+        // Falling with R, if not at every step (a coarse image can be lucky).
+        let (coarse, fine) = (errors[0] + errors[1], errors[2] + errors[3]);
+        assert!(fine < coarse, "θ {t}: errors {errors:?}");
+    }
+}
+
 /// A facet larger than the shader draws (64 pixels on a side) sends the direction to the
 /// fixed-function pipeline, counted as drawn, with the same counts that mode gives; so does
 /// a surface whose vertices are not on its grid's axes.
@@ -302,21 +451,37 @@ fn a_kernel_whose_image_exceeds_one_binding_is_not_used() {
     assert!((g(&ranks) - g(&chosen)).abs() < 1e-3);
 }
 
-/// By default the compute shader is used only where facets are small on the image.
+/// By default the compute shader is used only where facets are small on the image, on a
+/// finite patch or a periodic grid that wraps exactly (its period its extent); with another
+/// period, copies are counted as drawn where the period covers the grid, else from the ID
+/// image.
 #[test]
 fn the_compute_shader_is_chosen_for_small_facets_only() {
     let s = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
     let omega = Direction::new(60.0, 20.0).unwrap().omega();
-    // 8192 facets: 16 pixels a facet at about 362², far more at 2048².
-    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
-    assert_eq!(r.count(omega, 2048).unwrap().mode, CountMode::Drawn);
-    // Periodic copies are not in the order: not computed.
-    let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
-    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
-    r.set_count_mode(CountMode::Compute);
-    r.set_compute_limit(f64::INFINITY);
-    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Runs);
+    for b in [Boundary::None, Boundary::Periodic { lx: 1.0, ly: 1.0 }] {
+        let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+        // 8192 facets: 16 pixels a facet at about 362², far more at 2048².
+        assert_eq!(
+            r.count(omega, 256).unwrap().mode,
+            CountMode::Compute,
+            "{b:?}"
+        );
+        assert_eq!(
+            r.count(omega, 2048).unwrap().mode,
+            CountMode::Drawn,
+            "{b:?}"
+        );
+    }
+    for (l, mode) in [(1.25, CountMode::Drawn), (0.75, CountMode::Runs)] {
+        let b = Boundary::Periodic { lx: l, ly: l };
+        let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+        r.set_count_mode(CountMode::Compute);
+        r.set_compute_limit(f64::INFINITY);
+        let c = r.count(omega, 256).unwrap();
+        assert!(c.view.shifts.len() > 1, "period {l}: no copies");
+        assert_eq!(c.mode, mode, "period {l}");
+    }
 }
 
 /// Both kernels fetch their corners from a texture of the grid's vertices: a grid with more
@@ -395,6 +560,11 @@ fn a_batch_of_directions_gives_each_direction_its_own_total() {
     r.set_compute_kernel(Some(Kernel::Ranks));
     check(&mut r, 1024, CountMode::Compute, "by rank");
     r.set_compute_kernel(None);
+    // Periodic copies drawn in strips: the image holds the copies' pixels too, so one by one.
+    let periodic = Boundary::Periodic { lx: 1.0, ly: 1.0 };
+    let mut r = Rasterizer::of_surface(gpu(), &s, periodic).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    check(&mut r, 1024, CountMode::Compute, "periodic");
     // Facets too large for the shader: counted as drawn instead.
     let big = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
     let mut r = Rasterizer::of_surface(gpu(), &big, Boundary::None).unwrap();

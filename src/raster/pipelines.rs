@@ -67,10 +67,12 @@ pub struct Pipelines {
     /// snapped to the pixel grid (bindings 0, 2, 6: view, heights, axes), drawn into a layer
     /// of the snapped corners each.
     pub snap: [wgpu::RenderPipeline; 2],
+    /// A periodic grid's last column and row, snapped from its first (same layout).
+    pub snap_wrapped: wgpu::RenderPipeline,
     pub snap_layout: wgpu::BindGroupLayout,
-    /// In strips: one invocation per strip of the image (`strips_layout`; 16 bytes of
-    /// immediates), for two facets a cell and for four; only where the device takes
-    /// immediates and clears textures.
+    /// In strips: one invocation per strip of the image (`strips_layout`; 32 bytes of
+    /// immediates: the chunk of lines and the copy), for two facets a cell and for four; only
+    /// where the device takes 32 bytes of immediates and clears textures.
     pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
     /// Bindings 0, 1, 3, 4 and 7 of the raster pass in strips: as `raster_layout`, but its
     /// image is a storage texture (bits, [`IMAGE_FORMAT`]).
@@ -203,7 +205,8 @@ impl Pipelines {
         );
         let strips_features = device
             .features()
-            .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE);
+            .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE)
+            && device.limits().max_immediate_size >= 32;
         let count_ranks_layout = layout(
             device,
             "count ranks",
@@ -230,18 +233,19 @@ impl Pipelines {
             count_ranks_layout,
             snap: ["snap_corners", "snap_centres"]
                 .map(|entry| snap_pipeline(device, &snap_module, &snap_layout, entry)),
+            snap_wrapped: snap_pipeline(device, &snap_module, &snap_layout, "snap_wrapped"),
             snap_layout,
-            // Its chunk of lines comes as immediates (push constants), which cost nothing a
-            // dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a cell
-            // are a constant of the pipeline, so that two-facet cells do not run the code of
-            // the other two (llvmpipe runs both sides of every branch, see the shader).
+            // Its chunk of lines and its copy come as immediates (push constants), which cost
+            // nothing a dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a
+            // cell are a constant of the pipeline, so that two-facet cells do not run the code
+            // of the other two (llvmpipe runs both sides of every branch, see the shader).
             raster_strips: strips_features.then(|| {
                 [2.0, 4.0].map(|slots| {
                     compute_with(
                         &strips_module,
                         "raster_strips",
                         &strips_layout,
-                        16,
+                        32,
                         &[("SLOTS", slots)],
                     )
                 })

@@ -14,7 +14,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins};
-use crate::raster::compute::{self, ComputeRaster, Kernel, StripsView};
+use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsView};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
 use crate::raster::order::{copies_in_order, DirectionOrder, GridOrder};
@@ -202,6 +202,10 @@ pub struct Rasterizer<'g> {
     /// The period, where periodic copies can be drawn in that order too: the boundary is
     /// periodic and its period covers the grid (see [`copies_in_order`]).
     copies_period: Option<[f64; 2]>,
+    /// Whether the grid wraps exactly: its period is its extent, and its last column and row
+    /// are its first moved by one period. Then the compute shader draws its copies in strips
+    /// ([`StripsCopies`]).
+    wraps: bool,
     /// The compute-shader rasterizer's positions and image, made on its first use (`Some(None)`:
     /// the surface cannot be drawn by it, see [`ComputeRaster::new`]), and the most image
     /// pixels per facet at which it is used.
@@ -228,6 +232,24 @@ fn default_count_span(gpu: &Gpu) -> u64 {
     let align = (gpu.limits.min_storage_buffer_offset_alignment as u64 / 4).max(1);
     let span = gpu.limits.max_storage_buffer_binding_size / 4;
     (span / align * align).max(align)
+}
+
+/// Whether a whole grid heightfield wraps with `period`: it spans exactly one period along x
+/// and y, and each vertex of its last column (row) is the first column's (row's) moved by
+/// exactly one period, at the same height.
+fn wraps(s: &Surface, period: [f64; 2]) -> bool {
+    let Some(g) = s.grid.as_ref() else {
+        return false;
+    };
+    let (nx, ny) = (g.grid.nx, g.grid.ny);
+    let p = &s.positions;
+    let (lo, hi) = s.bounds();
+    let moved = |a: usize, b: usize, d: [f64; 2]| p[b] == [p[a][0] + d[0], p[a][1] + d[1], p[a][2]];
+    hi[0] - lo[0] == period[0]
+        && hi[1] - lo[1] == period[1]
+        && p.len() >= nx * ny
+        && (0..ny).all(|j| moved(j * nx, j * nx + nx - 1, [period[0], 0.0]))
+        && (0..nx).all(|i| moved(i, (ny - 1) * nx + i, [0.0, period[1]]))
 }
 
 /// The positions of entries `range` of the corner layout (see [`Corners`]), relative to
@@ -313,6 +335,7 @@ impl<'g> Rasterizer<'g> {
             count_mode: CountMode::Runs,
             order: None,
             copies_period: None,
+            wraps: false,
             compute: None,
             compute_limit: compute::MAX_PIXELS_PER_FACET,
             kernel: None,
@@ -345,7 +368,12 @@ impl<'g> Rasterizer<'g> {
             let (lo, hi) = s.bounds();
             if hi[0] - lo[0] <= lx && hi[1] - lo[1] <= ly {
                 r.copies_period = Some([lx, ly]);
-                r.count_mode = CountMode::Drawn;
+                r.wraps = wraps(s, [lx, ly]);
+                r.count_mode = if r.wraps {
+                    CountMode::Compute
+                } else {
+                    CountMode::Drawn
+                };
             }
         }
         Ok(r)
@@ -376,7 +404,7 @@ impl<'g> Rasterizer<'g> {
         let pixels = tile.width as u64 * tile.height as u64;
         (self.count_mode == CountMode::Compute
             && !want_ids
-            && view.shifts.len() == 1
+            && (view.shifts.len() == 1 || self.wraps)
             && self.order.is_some()
             && [Kernel::Strips, Kernel::Ranks]
                 .into_iter()
@@ -403,11 +431,24 @@ impl<'g> Rasterizer<'g> {
         let Some(kernel) = self.compute_kernel(tile, matrix)? else {
             return Ok(None);
         };
+        // Periodic copies are drawn in strips only.
+        let copies = self.strips_copies(view, omega);
+        if view.shifts.len() > 1 && (copies.is_none() || kernel != Kernel::Strips) {
+            return Ok(None);
+        }
         let Some(Some(raster)) = self.compute.as_mut() else {
             return Ok(None);
         };
         let counts = match kernel {
-            Kernel::Strips => raster.run_strips(gpu, pipelines, (tile, matrix), &words)?,
+            Kernel::Strips => {
+                let v = StripsView {
+                    tile: *tile,
+                    matrix,
+                    order: words,
+                    copies,
+                };
+                raster.run_strips(gpu, pipelines, &v)?
+            }
             Kernel::Ranks => {
                 let mut enc = gpu.device.create_command_encoder(&Default::default());
                 enc.clear_buffer(&self.counts, 0, None);
@@ -465,7 +506,8 @@ impl<'g> Rasterizer<'g> {
     /// Where a direction is drawn in strips with every facet counted, so that its counts can
     /// be summed on the GPU ([`Rasterizer::count_totals`]): its tile and matrix, and its order.
     fn strips_of(&mut self, view: &View, omega: [f64; 3]) -> Result<Option<StripsView>> {
-        if !self.all_counted || self.pipelines.sum_taken.is_none() {
+        // The image's bits are the surface's pixels only without copies.
+        if !self.all_counted || self.pipelines.sum_taken.is_none() || view.shifts.len() > 1 {
             return Ok(None);
         }
         let Some(tile) = self.computed_tile(view, false) else {
@@ -481,7 +523,39 @@ impl<'g> Rasterizer<'g> {
             tile,
             matrix,
             order,
+            copies: None,
         }))
+    }
+
+    /// A periodic surface's copies in a view, as the strips draw them ([`StripsCopies`]): its
+    /// period on the pixel grid, and the copies front to back ([`copies_in_order`]); `None`
+    /// where the view has no copies or the grid does not wrap exactly.
+    fn strips_copies(&self, view: &View, omega: [f64; 3]) -> Option<StripsCopies> {
+        let period = self
+            .copies_period
+            .filter(|_| self.wraps && view.shifts.len() > 1)?;
+        let pixel = view.grid.pixel;
+        let on_grid = |s: [f64; 2]| {
+            let [du, dv] = view.shift_offset(s);
+            [
+                (256.0 * du / pixel).round() as i32,
+                (-256.0 * dv / pixel).round() as i32,
+            ]
+        };
+        let whole = |s: [f64; 2]| {
+            [
+                (s[0] / period[0]).round() as i32,
+                (s[1] / period[1]).round() as i32,
+            ]
+        };
+        let order = copies_in_order(&view.shifts, period, omega)
+            .into_iter()
+            .map(|c| whole(view.shifts[c]))
+            .collect();
+        Some(StripsCopies {
+            period: [on_grid([period[0], 0.0]), on_grid([0.0, period[1]])],
+            order,
+        })
     }
 
     /// Facets a window does not count drew their ids (they occlude); they own no pixels.
@@ -755,14 +829,14 @@ impl<'g> Rasterizer<'g> {
             }
         }
         if !batch.is_empty() {
-            let views: Vec<_> = batch.iter().map(|(_, v)| *v).collect();
+            let (at, views): (Vec<usize>, Vec<StripsView>) = batch.into_iter().unzip();
             let (gpu, pipelines) = (self.gpu, self.pipelines);
             // Strips were chosen for these, so the compute rasterizer exists.
             let pixels = match self.compute_raster()? {
                 Some(raster) => raster.totals_in_strips(gpu, pipelines, &views)?,
                 None => vec![None; views.len()],
             };
-            for ((i, _), p) in batch.into_iter().zip(pixels) {
+            for (i, p) in at.into_iter().zip(pixels) {
                 match p {
                     Some(p) => totals[i].pixels = p,
                     None => {

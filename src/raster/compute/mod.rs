@@ -13,7 +13,7 @@
 mod ranks;
 mod strips;
 
-pub use strips::StripsView;
+pub use strips::{StripsCopies, StripsView};
 
 use wgpu::util::DeviceExt;
 
@@ -89,6 +89,9 @@ pub struct ComputeRaster {
     counts: wgpu::Buffer,
     readback: Option<wgpu::Buffer>,
     facets: usize,
+    /// The lowest and highest height relative to the centre, as the heights' texture holds
+    /// them (for the lines of a periodic copy that can reach the image, in strips).
+    height_range: [f64; 2],
     /// Lines of cells per dispatch: halved whenever an invocation runs short.
     pub(crate) lines_per_dispatch: u32,
     /// In strips: the image, kept while large enough.
@@ -103,6 +106,23 @@ pub struct ComputeRaster {
 /// The f32 coordinate k of vertex v relative to the centre, as the vertex buffer holds it.
 fn relative(positions: &[[f64; 3]], centre: [f64; 3], v: usize, k: usize) -> f32 {
     (positions[v][k] - centre[k]) as f32
+}
+
+/// The lowest and highest f32 height relative to `centre`.
+fn height_range(positions: &[[f64; 3]], centre: [f64; 3]) -> [f64; 2] {
+    use rayon::prelude::*;
+    positions
+        .par_iter()
+        .with_min_len(1 << 14)
+        .map(|p| f64::from((p[2] - centre[2]) as f32))
+        .fold(
+            || [f64::INFINITY, f64::NEG_INFINITY],
+            |[lo, hi], z| [lo.min(z), hi.max(z)],
+        )
+        .reduce(
+            || [f64::INFINITY, f64::NEG_INFINITY],
+            |a, b| [a[0].min(b[0]), a[1].max(b[1])],
+        )
 }
 
 /// The x of each of `n` columns and the y of each row of a `n × m` block of vertices from
@@ -237,6 +257,7 @@ impl ComputeRaster {
             counts,
             readback,
             facets: cx * cy * slots,
+            height_range: height_range(positions, centre),
             lines_per_dispatch: 64,
             taken: None,
             snapped: Snapped::new(gpu, grid),
@@ -316,6 +337,9 @@ impl Snapped {
 struct Snap {
     group: wgpu::BindGroup,
     snapped: Snapped,
+    /// A periodic grid's: its last column and row snapped from its first (see
+    /// `snap_wrapped` in `shaders/snap_corners.wgsl`).
+    wrap: bool,
 }
 
 impl Snap {
@@ -344,6 +368,14 @@ impl Snap {
                 pass.set_scissor_rect(0, 0, w - 1, h - 1);
             }
             pass.draw(0..3, 0..1);
+            if layer == 0 && self.wrap {
+                // The last column, then the last row, drawn over.
+                pass.set_pipeline(&pipelines.snap_wrapped);
+                pass.set_scissor_rect(w - 1, 0, 1, h);
+                pass.draw(0..3, 0..1);
+                pass.set_scissor_rect(0, h - 1, w, 1);
+                pass.draw(0..3, 0..1);
+            }
         }
     }
 
@@ -357,8 +389,9 @@ impl Snap {
 }
 
 impl ComputeRaster {
-    /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]).
-    fn snap(&self, gpu: &Gpu, pipelines: &Pipelines, params: &wgpu::Buffer) -> Snap {
+    /// The snapping of a direction's corners: `params` begins with its view ([`ViewWords`]);
+    /// `wrap`: a periodic grid's last column and row from its first.
+    fn snap(&self, gpu: &Gpu, pipelines: &Pipelines, params: &wgpu::Buffer, wrap: bool) -> Snap {
         let snapped = &self.snapped;
         let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("snap corners"),
@@ -372,6 +405,7 @@ impl ComputeRaster {
         Snap {
             group,
             snapped: snapped.clone(),
+            wrap,
         }
     }
 }
@@ -398,13 +432,15 @@ fn image_of<'k>(
 }
 
 /// The view as both kernels' parameters begin (`shaders/grid_cells.wgsl`, `View`): the affine
-/// map to NDC x and y, and the image's width, height and row stride (in the kernel's units).
+/// map to NDC x and y, the image's width, height and row stride (in the kernel's units), and a
+/// periodic grid's period on the pixel grid (x then y, in 1/256 pixel; zero otherwise).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct ViewWords {
     row_x: [f32; 4],
     row_y: [f32; 4],
     size: [u32; 4],
+    wrap: [i32; 4],
 }
 
 impl ViewWords {
@@ -413,6 +449,7 @@ impl ViewWords {
             row_x: matrix[0],
             row_y: matrix[1],
             size: [tile.width, tile.height, stride, 0],
+            wrap: [0; 4],
         }
     }
 }

@@ -74,7 +74,7 @@ impl ComputeRaster {
             })
             .collect();
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let snap = self.snap(gpu, pipelines, &parts[0].0);
+        let snap = self.snap(gpu, pipelines, &parts[0].0, false);
         let keys = image_of(&mut self.keys, gpu, ("compute raster keys", pixels * 4))?;
         let raster = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster ranks"),

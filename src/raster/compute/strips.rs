@@ -65,10 +65,9 @@ impl ComputeRaster {
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
-        view: (&Tile, [[f32; 4]; 3]),
-        order: &OrderWords,
+        view: &StripsView,
     ) -> Result<Option<Vec<u32>>> {
-        let Some(draw) = self.prepare(gpu, pipelines, view, order)? else {
+        let Some(draw) = self.prepare(gpu, pipelines, view)? else {
             return Ok(None);
         };
         loop {
@@ -118,7 +117,7 @@ impl ComputeRaster {
         Image::of(&mut self.taken, gpu, size)?;
         let mut draws = vec![];
         for (k, v) in views.iter().enumerate() {
-            if let Some(d) = self.prepare(gpu, pipelines, (&v.tile, v.matrix), &v.order)? {
+            if let Some(d) = self.prepare(gpu, pipelines, v)? {
                 draws.push((k, d));
             }
         }
@@ -197,25 +196,42 @@ impl ComputeRaster {
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
-        (tile, matrix): (&Tile, [[f32; 4]; 3]),
-        order: &OrderWords,
+        v: &StripsView,
     ) -> Result<Option<Draw>> {
+        let (tile, matrix) = (&v.tile, v.matrix);
         let (Some(lines), Some(pipeline)) = (self.lines(tile, matrix), &pipelines.raster_strips)
         else {
             return Ok(None);
         };
         let strips = tile.width.div_ceil(32);
+        let mut view = ViewWords::new(tile, matrix, strips);
+        // The walk's lines of cells: rows where the strips meet fewer cells a row than a
+        // column, else columns.
+        let rows = lines[1].abs() >= lines[2].abs();
+        let lines_out = v.order.grid[if rows { 1 } else { 0 }];
+        let mut copies = vec![([0, 0], true, 0..lines_out)];
+        if let Some(c) = &v.copies {
+            let [px, py] = c.period;
+            view.wrap = [px[0], px[1], py[0], py[1]];
+            copies = c
+                .order
+                .iter()
+                .map(|&ab| {
+                    let shift = c.shift(ab);
+                    let reach = self.reaching(tile, matrix, (rows, &v.order), shift);
+                    (shift, ab == [0, 0], reach)
+                })
+                .filter(|(_, _, reach)| !reach.is_empty())
+                .collect();
+        }
         let params = uniform(
             gpu,
             "compute raster view",
-            bytemuck::bytes_of(&Params {
-                view: ViewWords::new(tile, matrix, strips),
-                lines,
-            }),
+            bytemuck::bytes_of(&Params { view, lines }),
         );
-        let order_words = *order;
-        let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(order));
-        let snap = self.snap(gpu, pipelines, &params);
+        let order_words = v.order;
+        let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(&v.order));
+        let snap = self.snap(gpu, pipelines, &params, v.copies.is_some());
         let taken = Image::of(&mut self.taken, gpu, [strips, tile.height])?;
         let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("raster strips"),
@@ -231,9 +247,6 @@ impl ComputeRaster {
                 snap.entry(),
             ],
         });
-        // The walk's lines of cells: rows where the strips meet fewer cells a row than a
-        // column, else columns.
-        let rows = lines[1].abs() >= lines[2].abs();
         Ok(Some(Draw {
             group,
             snap,
@@ -242,9 +255,71 @@ impl ComputeRaster {
             rows_of_image: tile.height,
             pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
             rows,
-            lines_out: order_words.grid[if rows { 1 } else { 0 }],
+            lines_out,
             strips,
+            copies,
         }))
+    }
+
+    /// The lines of the walk (rows where `rows`, else columns) whose cells, moved by `shift`
+    /// (1/256 pixel), can take a pixel centre of the image: from each line's corners at the
+    /// lowest and highest heights, the cells' box must pass the first and the last pixel
+    /// centres of a row and of a column by 1/4 pixel (more than the f32 positions, the
+    /// snapping and the period's rounding can move a corner, see [`StripsCopies`]). A line's
+    /// extremes move linearly along the walk, so those lines are one range.
+    fn reaching(
+        &self,
+        tile: &Tile,
+        matrix: [[f32; 4]; 3],
+        (rows, order): (bool, &OrderWords),
+        shift: [i32; 2],
+    ) -> std::ops::Range<u32> {
+        let (hw, hh) = (tile.width as f64 / 2.0, tile.height as f64 / 2.0);
+        // Pixel column and row (down) of grid vertex (i, j) at height z: c + ci·i + cj·j + cz·z.
+        let affine = |row: [f32; 4], scale: f64, flip: f64, moved: i32| {
+            let [rx, ry, rz, r0] = row.map(f64::from);
+            let c = scale
+                + flip * scale * (rx * self.origin[0] + ry * self.origin[1] + r0)
+                + f64::from(moved) / 256.0;
+            let k = flip * scale;
+            (
+                c,
+                k * rx * self.spacing[0],
+                k * ry * self.spacing[1],
+                k * rz,
+            )
+        };
+        let [zlo, zhi] = self.height_range;
+        let [cx, cy] = [order.grid[0], order.grid[1]].map(f64::from);
+        let n_out = order.grid[if rows { 1 } else { 0 }];
+        // The range of one axis over line o's corners.
+        let span = |(c, ci, cj, cz): (f64, f64, f64, f64), o: u32| {
+            let (along, across) = if rows { (ci * cx, cj) } else { (cj * cy, ci) };
+            let o = f64::from(o);
+            let lo = c
+                + along.min(0.0)
+                + (across * o).min(across * (o + 1.0))
+                + (cz * zlo).min(cz * zhi);
+            let hi = c
+                + along.max(0.0)
+                + (across * o).max(across * (o + 1.0))
+                + (cz * zlo).max(cz * zhi);
+            (lo, hi)
+        };
+        let x = affine(matrix[0], hw, 1.0, shift[0]);
+        let y = affine(matrix[1], hh, -1.0, shift[1]);
+        let meets = |(lo, hi): (f64, f64), size: u32| hi > 0.25 && lo < f64::from(size) - 0.25;
+        let reaches = |o: u32| meets(span(x, o), tile.width) && meets(span(y, o), tile.height);
+        let Some(first) = (0..n_out).find(|&o| reaches(o)) else {
+            return 0..0;
+        };
+        let last = (first..n_out).rev().find(|&o| reaches(o)).unwrap_or(first);
+        let flip = order.grid[3] & if rows { 2 } else { 1 } != 0;
+        if flip {
+            n_out - 1 - last..n_out - first
+        } else {
+            first..last + 1
+        }
     }
 
     /// Records a direction into `enc`: the image and counts cleared, the corners snapped,
@@ -256,21 +331,62 @@ impl ComputeRaster {
         let mut pass = enc.begin_compute_pass(&Default::default());
         pass.set_pipeline(&d.pipeline);
         pass.set_bind_group(0, &d.group, &[]);
-        for w0 in (0..d.lines_out).step_by(per as usize) {
-            let chunk = [w0, w0 + per, !d.rows as u32, 0];
-            pass.set_immediates(0, bytemuck::bytes_of(&chunk));
-            pass.dispatch_workgroups(d.strips.div_ceil(WORKGROUP), 1, 1);
+        for (shift, counted, reach) in &d.copies {
+            for w0 in reach.clone().step_by(per as usize) {
+                let chunk = Chunk {
+                    lines: [
+                        w0,
+                        (w0 + per).min(reach.end),
+                        !d.rows as u32,
+                        *counted as u32,
+                    ],
+                    shift: [shift[0], shift[1], 0, 0],
+                };
+                pass.set_immediates(0, bytemuck::bytes_of(&chunk));
+                pass.dispatch_workgroups(d.strips.div_ceil(WORKGROUP), 1, 1);
+            }
         }
     }
 }
 
-/// A direction to draw in strips: its tile (the whole image), the tile's matrix, and the
-/// direction's front-to-back order.
-#[derive(Debug, Clone, Copy)]
+/// A direction to draw in strips: its tile (the whole image), the tile's matrix, the
+/// direction's front-to-back order, and a periodic surface's copies.
+#[derive(Debug, Clone)]
 pub struct StripsView {
     pub tile: Tile,
     pub matrix: [[f32; 4]; 3],
     pub order: OrderWords,
+    pub copies: Option<StripsCopies>,
+}
+
+/// A periodic surface's copies, drawn in strips one after another: one period along x and
+/// one along y on the pixel grid (in 1/256 pixel, rounded), and the copies in whole periods
+/// (a, b), front to back, the surface (0, 0) among them (its pixels alone count). A copy's
+/// corners are the surface's snapped corners moved by a·period[0] + b·period[1], and the
+/// surface's last column and row are its first moved by one period (`snap_wrapped`), so all
+/// are points of one lattice and the copies meet without gaps. Each corner then lies within
+/// (1 + |a| + |b|)/512 pixel of its exact place along x and along y (the snapping, and each
+/// period's rounding).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StripsCopies {
+    pub period: [[i32; 2]; 2],
+    pub order: Vec<[i32; 2]>,
+}
+
+impl StripsCopies {
+    fn shift(&self, [a, b]: [i32; 2]) -> [i32; 2] {
+        let [px, py] = self.period;
+        [a * px[0] + b * py[0], a * px[1] + b * py[1]]
+    }
+}
+
+/// A dispatch's immediates (`shaders/compute_strips.wgsl`, `Chunk`): lines [w0, w1), whether
+/// they are columns, whether the copy counts; the copy's shift.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Chunk {
+    lines: [u32; 4],
+    shift: [i32; 4],
 }
 
 /// A direction ready to record in strips ([`ComputeRaster::prepare`]).
@@ -287,6 +403,9 @@ struct Draw {
     lines_out: u32,
     /// Strips (invocations) across the image.
     strips: u32,
+    /// The copies drawn, in order: each one's shift (1/256 pixel), whether it counts, and the
+    /// lines of its walk that can reach the image.
+    copies: Vec<([i32; 2], bool, std::ops::Range<u32>)>,
 }
 
 /// What one try at a direction gave, by its flags (`counts[0]`).
