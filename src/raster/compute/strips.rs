@@ -97,11 +97,11 @@ impl ComputeRaster {
 
     /// Several directions in strips in one submission, each drawn, the pixels of its image
     /// summed on the GPU (`shaders/sum_taken.wgsl`: the sum of its counts) and only its flags
-    /// and total read back: per direction
-    /// its visible pixels, or `None` where a cell was too large to draw here (then that
-    /// direction must be drawn otherwise). Directions where an invocation ran short are drawn
-    /// again, together, with half as many lines a dispatch. Only for surfaces whose facets
-    /// all count (a finite patch: the sum is over every facet).
+    /// and total read back: per direction its visible pixels, or `None` where a cell was too
+    /// large to draw here (then that direction must be drawn otherwise). Directions where an
+    /// invocation ran short are drawn again, together, with half as many lines a dispatch.
+    /// Only for surfaces whose facets all count and that have no copies (a finite patch: the
+    /// image's bits are the surface's pixels).
     pub fn totals_in_strips(
         &mut self,
         gpu: &Gpu,
