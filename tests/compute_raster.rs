@@ -180,7 +180,7 @@ fn periodic_copies_in_strips_count_what_a_cpu_mirror_counts() {
             };
             let copies: Vec<([i64; 2], bool)> = copies_in_order(&view.shifts, [lx, ly], omega)
                 .into_iter()
-                .map(|k| {
+                .map(|(k, _)| {
                     let [dx, dy] = view.shifts[k];
                     let (a, b) = ((dx / lx).round() as i64, (dy / ly).round() as i64);
                     ([a * px[0] + b * py[0], a * px[1] + b * py[1]], k == 0)

@@ -130,19 +130,24 @@ impl GridOrder {
 
 /// The order in which to draw the copies `shifts` of a periodic surface (xy shifts, whole
 /// multiples of `period`; the surface itself among them, unshifted) for a view along ω, front
-/// to back: indices into `shifts`, by decreasing key a·sign(ω_x) + b·sign(ω_y) for the shift
-/// (a·lx, b·ly), ties in the given order. Front to back only where the period covers the
-/// surface's xy extent (see the module's proof).
-pub fn copies_in_order(shifts: &[[f64; 2]], period: [f64; 2], omega: [f64; 3]) -> Vec<usize> {
+/// to back: each copy's index into `shifts` and its shift in whole periods (a, b), by
+/// decreasing key a·sign(ω_x) + b·sign(ω_y), ties in the given order. Front to back only where
+/// the period covers the surface's xy extent (see the module's proof).
+pub fn copies_in_order(
+    shifts: &[[f64; 2]],
+    period: [f64; 2],
+    omega: [f64; 3],
+) -> Vec<(usize, [i32; 2])> {
     // In whole periods, as integers (a float key would order −0 before +0).
     let sign = |w: f64| i64::from(w > 0.0) - i64::from(w < 0.0);
-    let key = |s: [f64; 2]| {
-        (0..2)
-            .map(|k| (s[k] / period[k]).round() as i64 * sign(omega[k]))
-            .sum::<i64>()
-    };
-    let mut out: Vec<usize> = (0..shifts.len()).collect();
-    out.sort_by_key(|&c| std::cmp::Reverse(key(shifts[c])));
+    let mut out: Vec<(usize, [i32; 2])> = shifts
+        .iter()
+        .enumerate()
+        .map(|(c, s)| (c, [0, 1].map(|k| (s[k] / period[k]).round() as i32)))
+        .collect();
+    out.sort_by_key(|(_, ab)| {
+        std::cmp::Reverse(i64::from(ab[0]) * sign(omega[0]) + i64::from(ab[1]) * sign(omega[1]))
+    });
     out
 }
 
@@ -238,16 +243,21 @@ mod tests {
     fn copies_come_front_to_back() {
         let shifts = [[0.0, 0.0], [-2.0, 0.0], [2.0, 3.0], [0.0, -3.0], [2.0, 0.0]];
         let period = [2.0, 3.0];
+        let order = |c: Vec<(usize, [i32; 2])>| c.into_iter().map(|(k, _)| k).collect::<Vec<_>>();
         assert_eq!(
-            copies_in_order(&shifts, period, [0.3, 0.2, 0.9]),
+            copies_in_order(&shifts, period, [0.3, 0.2, 0.9])[0],
+            (2, [1, 1])
+        );
+        assert_eq!(
+            order(copies_in_order(&shifts, period, [0.3, 0.2, 0.9])),
             vec![2, 4, 0, 1, 3]
         );
         assert_eq!(
-            copies_in_order(&shifts, period, [-0.3, 0.2, 0.9]),
+            order(copies_in_order(&shifts, period, [-0.3, 0.2, 0.9])),
             vec![1, 0, 2, 3, 4]
         );
         assert_eq!(
-            copies_in_order(&shifts, period, [0.0, -0.2, 0.9]),
+            order(copies_in_order(&shifts, period, [0.0, -0.2, 0.9])),
             vec![3, 0, 1, 4, 2]
         );
     }

@@ -542,15 +542,9 @@ impl<'g> Rasterizer<'g> {
                 (-256.0 * dv / pixel).round() as i32,
             ]
         };
-        let whole = |s: [f64; 2]| {
-            [
-                (s[0] / period[0]).round() as i32,
-                (s[1] / period[1]).round() as i32,
-            ]
-        };
         let order = copies_in_order(&view.shifts, period, omega)
             .into_iter()
-            .map(|c| whole(view.shifts[c]))
+            .map(|(_, ab)| ab)
             .collect();
         Some(StripsCopies {
             period: [on_grid([period[0], 0.0]), on_grid([0.0, period[1]])],
@@ -908,19 +902,22 @@ impl<'g> Rasterizer<'g> {
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
         let order = drawn.then(|| self.order.expect("drawn").along(omega));
         let mut bins = self.bin_and_upload(&view, &rects, order.as_ref())?;
-        if drawn {
-            // Copies front to back, the surface among them (one copy: the surface alone).
-            let mut rank = vec![0; view.shifts.len()];
-            let period = self.copies_period.unwrap_or([1.0, 1.0]);
-            for (k, c) in copies_in_order(&view.shifts, period, omega)
+        // Each tile's draws in order. The ID pass draws the surface first, as the oracle
+        // breaks depth ties; counting as drawn draws the copies front to back, the surface
+        // among them.
+        let mut rank: Vec<usize> = (0..view.shifts.len())
+            .map(|s| usize::from(s != 0))
+            .collect();
+        if let (true, Some(period), true) = (drawn, self.copies_period, view.shifts.len() > 1) {
+            for (k, (c, _)) in copies_in_order(&view.shifts, period, omega)
                 .into_iter()
                 .enumerate()
             {
                 rank[c] = k;
             }
-            for draws in &mut bins.draws {
-                draws.sort_by_key(|(s, _)| rank[*s as usize]);
-            }
+        }
+        for draws in &mut bins.draws {
+            draws.sort_by_key(|(s, _)| rank[*s as usize]);
         }
         let mut render_seconds = t_bin.elapsed().as_secs_f64();
         let mut count_seconds = 0.0;
@@ -1098,10 +1095,9 @@ impl<'g> Rasterizer<'g> {
             .expect("made when the ids are drawn")
     }
 
-    /// The ID pass of one tile: every draw of the tile, nearest fragment wins. Counting as
-    /// drawn (`drawn`): depth only, the draws in the order given (the copies and the surface
-    /// front to back), each fragment that passes adding to its facet's count (the copies'
-    /// to none: they only occlude).
+    /// The ID pass of one tile: every draw of the tile in the order given, nearest fragment
+    /// wins. Counting as drawn (`drawn`): depth only, the draws front to back, each fragment
+    /// that passes adding to its facet's count (the copies' to none: they only occlude).
     fn render_tile(
         &self,
         view: &View,
@@ -1164,14 +1160,8 @@ impl<'g> Rasterizer<'g> {
                 self.indices.as_ref().expect("uploaded").slice(..),
                 wgpu::IndexFormat::Uint32,
             );
-            // The ID pass draws the surface first, as the oracle breaks depth ties; counting as
-            // drawn draws in the order given, front to back (see `copies_in_order`).
-            let mut ordered = draws.to_vec();
-            if !drawn {
-                ordered.sort_by_key(|(s, _)| *s != 0);
-            }
-            for (s, range) in ordered {
-                pass.draw_indexed(range, 0, s..s + 1);
+            for (s, range) in draws {
+                pass.draw_indexed(range.clone(), 0, *s..*s + 1);
             }
         }
         self.gpu.queue.submit([enc.finish()]);
