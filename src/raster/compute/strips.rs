@@ -114,7 +114,7 @@ impl ComputeRaster {
         let size = views.iter().fold([0, 0], |[w, h], v| {
             [w.max(v.tile.width.div_ceil(32)), h.max(v.tile.height)]
         });
-        Image::of(&mut self.taken, gpu, size)?;
+        let image = Image::of(&mut self.taken, gpu, size)?.view.clone();
         let mut draws = vec![];
         for (k, v) in views.iter().enumerate() {
             if let Some(d) = self.prepare(gpu, pipelines, v)? {
@@ -127,42 +127,34 @@ impl ComputeRaster {
         let device = &gpu.device;
         let bytes = 8 * draws.len() as u64;
         let (totals, readback) = gpu.readable_storage("direction totals", bytes);
-        let group = |d: &Draw| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("sum taken"),
-                layout: &pipelines.sum_layout,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(&d.image_view),
-                    },
-                    entry(1, &totals),
-                    entry(2, &self.counts),
-                ],
-            })
-        };
-        let mut draws: Vec<_> = draws
-            .into_iter()
-            .map(|(k, d)| {
-                let g = group(&d);
-                (k, d, g)
-            })
-            .collect();
+        // Every direction draws into that one image.
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sum taken"),
+            layout: &pipelines.sum_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&image),
+                },
+                entry(1, &totals),
+                entry(2, &self.counts),
+            ],
+        });
         loop {
             let per = draws
                 .iter()
-                .map(|(_, d, _)| self.lines_per_dispatch.min(d.lines_out).max(1))
+                .map(|(_, d)| self.lines_per_dispatch.min(d.lines_out).max(1))
                 .collect::<Vec<_>>();
             let mut enc = device.create_command_encoder(&Default::default());
             enc.clear_buffer(&totals, 0, None);
-            for (slot, ((_, d, group), &per)) in draws.iter().zip(&per).enumerate() {
+            for (slot, ((_, d), &per)) in draws.iter().zip(&per).enumerate() {
                 self.record(d, pipelines, per, &mut enc);
                 // An invocation a row of the image.
                 let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(sum);
-                pass.set_bind_group(0, group, &[]);
-                let image = [slot as u32, d.strips, d.rows_of_image, 0];
-                pass.set_immediates(0, bytemuck::bytes_of(&image));
+                pass.set_bind_group(0, &group, &[]);
+                let size = [slot as u32, d.strips, d.rows_of_image, 0];
+                pass.set_immediates(0, bytemuck::bytes_of(&size));
                 pass.dispatch_workgroups(d.rows_of_image.div_ceil(64), 1, 1);
             }
             if let Some(copy) = &readback {
@@ -173,12 +165,12 @@ impl ComputeRaster {
                 bytemuck::cast_slice(raw).to_vec()
             })?;
             let mut again = vec![];
-            for (slot, ((k, d, g), per)) in draws.into_iter().zip(per).enumerate() {
+            for (slot, ((k, d), per)) in draws.into_iter().zip(per).enumerate() {
                 match Try::of(words[2 * slot]) {
                     Try::Drawn => out[k] = Some(u64::from(words[2 * slot + 1])),
                     Try::Short if per > 1 => {
                         self.lines_per_dispatch = self.lines_per_dispatch.min(per / 2);
-                        again.push((k, d, g));
+                        again.push((k, d));
                     }
                     _ => {}
                 }
@@ -251,7 +243,6 @@ impl ComputeRaster {
             group,
             snap,
             image: taken.texture.clone(),
-            image_view: taken.view.clone(),
             rows_of_image: tile.height,
             pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
             rows,
@@ -393,9 +384,8 @@ struct Chunk {
 struct Draw {
     group: wgpu::BindGroup,
     snap: super::Snap,
-    /// The image, its view, and the rows of it that the direction draws.
+    /// The image, and the rows of it that the direction draws.
     image: wgpu::Texture,
-    image_view: wgpu::TextureView,
     rows_of_image: u32,
     pipeline: wgpu::ComputePipeline,
     /// Whether the walk's lines of cells are rows (else columns), and how many there are.
