@@ -105,7 +105,7 @@ fn main() {
         .ok()
         .map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect())
         .unwrap_or_else(|| vec![1024, 2048, 4096]);
-    let gpu = Gpu::acquire(None).expect("a Vulkan adapter");
+    let gpu = gpu();
     println!(
         "adapter: {}, {} threads",
         gpu.adapter_name,
@@ -147,7 +147,7 @@ fn main() {
                 .collect(),
         );
         let t = Instant::now();
-        let mut r = Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
+        let mut r = Rasterizer::of_surface(gpu, &s, Boundary::None).unwrap();
         let setup = t.elapsed().as_secs_f64();
         let mut times = vec![];
         let mut g_raster = 0.0;
@@ -210,6 +210,12 @@ fn main() {
     divan::main();
 }
 
+/// The Vulkan device, acquired once for the table and the divan benches.
+fn gpu() -> &'static Gpu {
+    static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
+    G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"))
+}
+
 fn two_million() -> &'static Surface {
     static S: std::sync::OnceLock<Surface> = std::sync::OnceLock::new();
     S.get_or_init(|| gaussian(1024))
@@ -228,8 +234,7 @@ fn exact_2m<const THETA: u32>(bencher: Bencher) {
 
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn raster_2m_4096(bencher: Bencher) {
-    static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
-    let gpu = G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let gpu = gpu();
     let s = two_million();
     let mut r = Rasterizer::of_surface(gpu, s, Boundary::None).unwrap();
     let px = r.view(omega(), RES).unwrap().grid;
@@ -243,8 +248,7 @@ fn raster_2m_4096(bencher: Bencher) {
 /// 45°) in one `Rasterizer::count_totals`; the pixels counted are the 8 directions'.
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn raster_2m_4096_sweep_batch(bencher: Bencher) {
-    static G: std::sync::OnceLock<Gpu> = std::sync::OnceLock::new();
-    let gpu = G.get_or_init(|| Gpu::acquire(None).expect("a Vulkan adapter"));
+    let gpu = gpu();
     let s = two_million();
     let mut r = Rasterizer::of_surface(gpu, s, Boundary::None).unwrap();
     let omegas: Vec<[f64; 3]> = (0..8)
