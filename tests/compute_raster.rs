@@ -304,9 +304,54 @@ fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
     }
 }
 
-/// |G1 compute − G1 exact| within the raster's proven bound (see tests/raster.rs,
-/// `assert_converges`): p·Σℓ + 2p²·Σe over the projected area, with the pixel widened by the
-/// f32 positions' shift and by the 1/256-pixel snapping of each corner (√2/512 of a pixel).
+/// Asserts |G1 compute − G1 exact| within the raster's proven bound (see tests/raster.rs,
+/// `assert_converges`) from each direction at each resolution, all drawn by the compute
+/// shader: p·Σℓ + 2p²·Σe over the projected area, with the pixel p widened by `widen(view)` of
+/// itself (the corners' snapping) and by the f32 positions' shift. Per direction, its errors
+/// by resolution.
+fn errors_within_bound(
+    s: &Surface,
+    boundary: Boundary,
+    dirs: &[(f64, f64)],
+    resolutions: &[u32],
+    widen: &dyn Fn(&View) -> f64,
+) -> Vec<Vec<f64>> {
+    let mut r = Rasterizer::of_surface(gpu(), s, boundary).unwrap();
+    r.set_compute_limit(f64::INFINITY);
+    let (lo, hi) = s.bounds();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
+    let mut all = vec![];
+    for &(t, p) in dirs {
+        let dir = Direction::new(t, p).unwrap();
+        let exact = visible_areas(&s.positions, &s.triangles, dir.omega(), &boundary).unwrap();
+        let g_exact = exact.g1().unwrap();
+        let l: f64 = exact.visible_boundary.iter().sum();
+        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
+        let mut errors = vec![];
+        for &res in resolutions {
+            let c = r.count(dir.omega(), res).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
+            let proj = c.view.projected_area;
+            let g = c.visible_area() / proj;
+            let px =
+                c.view.grid.pixel * (1.0 + widen(&c.view)) + 4.0 * extent / (1u64 << 24) as f64;
+            let bound = (px * l + 2.0 * px * px * e) / proj;
+            let err = (g - g_exact).abs();
+            assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
+            errors.push(err);
+        }
+        // On thousands of facets that bound sums every facet's visible boundary and exceeds 1
+        // (errors between two visible facets cancel in G1), so the finest image must also
+        // meet the issue's |ΔG1| ≤ 1e-4, which a left-out copy or occluder would not.
+        let finest = errors[errors.len() - 1];
+        assert!(finest <= 1e-4, "θ {t}: |ΔG1| {finest:.3e} at the finest R");
+        all.push(errors);
+    }
+    all
+}
+
+/// The bound on a finite patch: each corner snapped to 1/256 pixel widens the pixel by
+/// √2/512 of itself.
 #[test]
 fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
     let s = load(
@@ -314,30 +359,11 @@ fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
         &LoadOptions::default(),
     )
     .unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
-    let (lo, hi) = s.bounds();
-    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
-    for (t, p) in [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0), (85.0, 200.0)] {
-        let dir = Direction::new(t, p).unwrap();
-        let exact =
-            visible_areas(&s.positions, &s.triangles, dir.omega(), &Boundary::None).unwrap();
-        let g_exact = exact.g1().unwrap();
-        let l: f64 = exact.visible_boundary.iter().sum();
-        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
-        let mut errors = vec![];
-        for res in [128u32, 256, 512, 1024, 2048] {
-            let c = r.count(dir.omega(), res).unwrap();
-            assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
-            let proj = c.view.projected_area;
-            let g = c.visible_area() / proj;
-            let px = c.view.grid.pixel * (1.0 + 2f64.sqrt() / 512.0)
-                + 4.0 * extent / (1u64 << 24) as f64;
-            let bound = (px * l + 2.0 * px * px * e) / proj;
-            let err = (g - g_exact).abs();
-            assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
-            errors.push(err);
-        }
+    let dirs = [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0), (85.0, 200.0)];
+    let resolutions = [128, 256, 512, 1024, 2048];
+    let snap = |_: &View| 2f64.sqrt() / 512.0;
+    let all = errors_within_bound(&s, Boundary::None, &dirs, &resolutions, &snap);
+    for ((t, _), errors) in dirs.iter().zip(all) {
         assert!(
             errors[4] < errors[0] || errors[0] < 1e-9,
             "θ {t}: errors {errors:?}"
@@ -356,36 +382,19 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
         &LoadOptions::default(),
     )
     .unwrap();
+    // A period of 1: the copies' shifts are whole periods as they stand.
     let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
-    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
-    r.set_compute_limit(f64::INFINITY);
-    let (lo, hi) = s.bounds();
-    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
-    for (t, p) in [(45.0, 30.0), (75.0, -100.0), (85.0, 200.0)] {
-        let dir = Direction::new(t, p).unwrap();
-        let exact = visible_areas(&s.positions, &s.triangles, dir.omega(), &b).unwrap();
-        let g_exact = exact.g1().unwrap();
-        let l: f64 = exact.visible_boundary.iter().sum();
-        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
-        let mut errors = vec![];
-        for res in [64u32, 128, 256, 512] {
-            let c = r.count(dir.omega(), res).unwrap();
-            assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
-            let far = c
-                .view
-                .shifts
-                .iter()
-                .map(|d| d[0].abs().round() + d[1].abs().round());
-            let k = far.fold(0.0, f64::max);
-            let proj = c.view.projected_area;
-            let g = c.visible_area() / proj;
-            let px = c.view.grid.pixel * (1.0 + 2f64.sqrt() * (3.0 + k) / 512.0)
-                + 4.0 * extent / (1u64 << 24) as f64;
-            let bound = (px * l + 2.0 * px * px * e) / proj;
-            let err = (g - g_exact).abs();
-            assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
-            errors.push(err);
-        }
+    let dirs = [(45.0, 30.0), (75.0, -100.0), (85.0, 200.0)];
+    let resolutions = [64, 128, 256, 512];
+    let copies = |view: &View| {
+        let far = view
+            .shifts
+            .iter()
+            .map(|d| d[0].abs().round() + d[1].abs().round());
+        2f64.sqrt() * (3.0 + far.fold(0.0, f64::max)) / 512.0
+    };
+    let all = errors_within_bound(&s, b, &dirs, &resolutions, &copies);
+    for ((t, _), errors) in dirs.iter().zip(all) {
         // Falling with R, if not at every step (a coarse image can be lucky).
         let (coarse, fine) = (errors[0] + errors[1], errors[2] + errors[3]);
         assert!(fine < coarse, "θ {t}: errors {errors:?}");
