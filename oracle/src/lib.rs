@@ -25,7 +25,9 @@
 //!    shifted by whole periods);
 //!    the region is kept as exact convex pieces, split by each occluder's three edge lines. Two
 //!    facets whose projections overlap have one depth order on the overlap unless they
-//!    interpenetrate, which is reported as [`OracleError::Interpenetrating`]. Coplanar duplicates
+//!    interpenetrate. A mesh is refused as [`OracleError::Interpenetrating`] only where that is
+//!    proven in exact rational arithmetic on the input (`crossing.rs`): a heightfield, whose
+//!    facets lie over disjoint cells, never is, whatever its cells' aspect. Coplanar duplicates
 //!    (the same three positions) resolve to the lower index in front, as a depth test with
 //!    `Less` does. Facets are independent: rayon runs them in parallel, and the totals are
 //!    summed in facet order, so results are bit-identical from run to run.
@@ -69,10 +71,13 @@
 //! 5. *Depth order.* Two overlapping facets are ordered by the sign of the difference of their
 //!    depth planes on the overlap. Snapping moves a plane by at most |∇w|·δ (∇w of the snapped
 //!    plane is within 1/32 of the true one unless the facet is *thin*, doubled area
-//!    ≤ 32δ·P); with the `f64` evaluation (32ε of the depths) this gives a tolerance beyond which
-//!    the sign is the true one. Within it the order is a guess unless the facets are exact
-//!    duplicates, and the whole overlap is added to the bound; so is every overlap involving a
-//!    thin facet (`ambiguous`).
+//!    ≤ 32δ·P); with the stored depths' rounding (32ε of the depths) and the plane's `f64`
+//!    evaluation at that point (12ε of the magnitudes it sums, which for a long thin facet seen
+//!    across exceed the depths by its aspect: `depth_error`) this gives a tolerance, vertex by
+//!    vertex, beyond which the sign is the true one. Within it the order is a guess unless the
+//!    facets are exact duplicates, and the whole overlap is added to the bound; so is every
+//!    overlap involving a thin facet, and every overlap whose signs disagree beyond the
+//!    tolerance without an exact proof that the two cross (`ambiguous`).
 //! 6. *Culling.* A facet whose snapped doubled area is ≤ 0 but below twice its band may face the
 //!    viewer in truth: its band enters the bound twice (its own missing area, and as much of
 //!    the others that it might hide) and the denominator's bound once (`culled_band`). A facet
@@ -109,6 +114,7 @@
 //! ```
 
 mod boundary;
+mod crossing;
 mod error;
 mod frame;
 mod horizon;

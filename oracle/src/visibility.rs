@@ -85,6 +85,10 @@ struct Front {
     perimeter: f64,
     /// Thinner than the snapping noise (nearly edge-on): no reliable depth plane.
     thin: bool,
+    /// What the gradient's products add up to in magnitude, (|Δw1·y2| + |Δw2·y1|)/|det| and
+    /// (|Δw2·x1| + |Δw1·x2|)/|det|: the scale of [`Front::depth`]'s rounding (`depth_error`).
+    /// For a needle seen across it these exceed |a| and |b| by its aspect.
+    abs_grad: [f64; 2],
 }
 
 impl Front {
@@ -94,6 +98,48 @@ impl Front {
         let y0 = (self.p[0][1] + off[1]) as f64;
         self.w0 + dw + self.a * (x - x0) + self.b * (y - y0)
     }
+
+    /// A bound on the rounding of [`Front::depth`] at (x, y), as 12ε of the magnitudes it sums
+    /// (see `depth_error`), with `slack` grid units added to the distances.
+    #[inline]
+    fn depth_scale(&self, x: f64, y: f64, off: [i64; 2], dw: f64, slack: f64) -> f64 {
+        let x0 = (self.p[0][0] + off[0]) as f64;
+        let y0 = (self.p[0][1] + off[1]) as f64;
+        (self.w0 + dw).abs()
+            + self.abs_grad[0] * ((x - x0).abs() + slack)
+            + self.abs_grad[1] * ((y - y0).abs() + slack)
+    }
+}
+
+/// The rounding of a difference of two depth-plane evaluations, from the sum `scale` of both
+/// planes' [`Front::depth_scale`]s.
+///
+/// **Derivation.** `depth` computes ((w0 + dw) + â·X) + b̂·Y with X = fl(x − x0), x0 an exact
+/// integer, and â = fl(fl(fl(Δw1·y2) − fl(Δw2·y1)) / fl(det)), Δw1 = fl(w1 − w0): the plane is
+/// the one through the snapped corners at the stored depths (their own rounding is τ's). Then
+/// |â − a| ≤ γ5·A with A = (|Δw1·y2| + |Δw2·y1|)/|det| ≥ |a|, and |fl(â·X) − a·(x − x0)| ≤
+/// (5 + 1 + 1 + O(ε))·ε·A·|x − x0|; likewise for b̂ with B. The three additions add ε each of
+/// the partial sums' magnitude, at most |w0 + dw| + A|x − x0| + B|y − y0|. So one evaluation
+/// errs by at most 10.1ε of that, and the difference of two by 11.2ε of their sum. The old
+/// tolerance, 32ε of the depths' magnitude, took A|x − x0| ≤ |depths|: true for fat facets,
+/// but a needle (cell aspect 1:1024) seen across it has A|x − x0| ≈ aspect·|depth range|, and
+/// its neighbours' rounding noise near a shared corner read as a crossing.
+#[inline]
+fn depth_error(scale: f64) -> f64 {
+    12.0 * f64::EPSILON * scale * (1.0 + 1e-9)
+}
+
+/// The magnitudes behind a snapped triangle's depth gradient ([`Front::abs_grad`]).
+fn abs_grad(p: &[P; 3], w: &[f64; 3]) -> [f64; 2] {
+    let det = orient(p[0], p[1], p[2]) as f64;
+    let (x1, y1) = ((p[1][0] - p[0][0]) as f64, (p[1][1] - p[0][1]) as f64);
+    let (x2, y2) = ((p[2][0] - p[0][0]) as f64, (p[2][1] - p[0][1]) as f64);
+    let (dw1, dw2) = ((w[1] - w[0]).abs(), (w[2] - w[0]).abs());
+    let d = det.abs();
+    [
+        (dw1 * y2.abs() + dw2 * y1.abs()) / d,
+        (dw2 * x1.abs() + dw1 * x2.abs()) / d,
+    ]
 }
 
 /// The facets on the grid, held per vertex (snapped corners, depths) and, per facet, only its
@@ -163,6 +209,7 @@ impl Facets<'_> {
             w_max: self.w_max[f],
             perimeter: l1_perimeter(&p),
             thin: self.flags[f] & THIN != 0,
+            abs_grad: abs_grad(&p, &w),
         }
     }
 }
@@ -338,8 +385,8 @@ pub(crate) fn compute_with(
             facets: &facets,
             index,
             shifts: &shifts,
-            // The f64 evaluation of depths and depth planes (centre-relative, periodic offsets
-            // included) errs by far less than 32ε of their magnitude.
+            // The f64 depths (centre-relative, periodic offsets included) err by far less than
+            // 32ε of their magnitude; evaluating a plane adds its own rounding (`depth_error`).
             tau: 32.0
                 * f64::EPSILON
                 * (screen.wlo.abs().max(screen.whi.abs())
@@ -350,6 +397,7 @@ pub(crate) fn compute_with(
             keep_regions: keep == Keep::Regions,
             keep_grid: keep == Keep::Grid,
             input: (positions, triangles),
+            omega,
         };
         work(&ctx, &counted, &mut per, keep != Keep::Nothing)?;
     }
@@ -819,8 +867,10 @@ struct Ctx<'a> {
     delta: f64,
     keep_regions: bool,
     keep_grid: bool,
-    /// The input, to tell true duplicates (identical positions) from near-coplanar facets.
+    /// The input, to tell true duplicates (identical positions) from near-coplanar facets and
+    /// to prove crossings, and the direction towards the viewer.
     input: (&'a [[f64; 3]], &'a [[u32; 3]]),
+    omega: [f64; 3],
 }
 
 struct Scratch {
@@ -868,6 +918,13 @@ impl Ctx<'_> {
             k
         };
         key(f) == key(g)
+    }
+
+    /// Whether facets f and g of the input pass through each other, proven exactly.
+    fn pass_through(&self, f: u32, g: u32) -> bool {
+        let (pos, tri) = self.input;
+        let corners = |i: u32| tri[i as usize].map(|v| pos[v as usize]);
+        crate::crossing::pass_through(corners(f), corners(g), self.omega)
     }
 
     /// Visible area of facet `f`, its error bound and its visible boundary, grid units: the
@@ -960,16 +1017,18 @@ impl Ctx<'_> {
     }
 
     /// Whether g (copy shifted by `dw` in depth, its corners `gp` on f's screen) lies behind
-    /// f's depth plane at each of its corners by more than
-    /// `T = 2τ + 2.2·(|∇w_f|₁ + |∇w_g|₁)·(delta + 16)`; neither may be thin. Then g hides
-    /// nothing of f and is left out, with no term in f's bound:
+    /// f's depth plane at each of its corners k by more than
+    /// `T_k = 2τ + 2.2·(|∇w_f|₁ + |∇w_g|₁)·(delta + 16) + 2·E_k`, E_k the rounding of the two
+    /// planes' difference there with 16 grid units of slack (`depth_error`); neither may be
+    /// thin. Then g hides nothing of f and is left out, with no term in f's bound:
     /// - *Sound.* The difference of the snapped planes, d = w_g − w_f, is affine, so on g and
     ///   within delta of it d < −T + |∇|·delta. Snapping moves each plane by at most
-    ///   1.1·|∇w|·delta near its triangle, and the `f64` evaluation by τ (see `in_front`), so
+    ///   1.1·|∇w|·delta near its triangle, the stored depths by τ and the evaluation by E, so
     ///   wherever the true f and g overlap, the true g is behind the true f.
     /// - *No area changes.* An overlap vertex lies on g within its error η (< 16 grid units
-    ///   for any crossing on the grid): `in_front` would have found every d there below
-    ///   −(τ + 1.1·|∇|·(delta + η)) and answered that g is behind.
+    ///   for any crossing on the grid), where the evaluation's rounding is at most the largest
+    ///   E_k (its magnitudes are convex in the position): `in_front` would have found every d
+    ///   there below −(τ + 1.1·|∇|·(delta + η) + E) and answered that g is behind.
     #[inline]
     fn behind_plane(&self, ff: &Front, g: u32, gp: &[P; 3], dw: f64) -> bool {
         let gi = g as usize;
@@ -980,9 +1039,29 @@ impl Ctx<'_> {
         let t = 2.0 * self.tau
             + 2.2 * (ff.a.abs() + ff.b.abs() + ag.abs() + bg.abs()) * (self.delta + 16.0);
         let w = self.facets.depths(gi);
+        let [ga, gb] = abs_grad(gp, &w);
+        // g's plane at its own corners is the stored depth; within 16 units of them its
+        // rounding grows by its magnitudes over that slack.
+        let g_slack = (w[0] + dw)
+            .abs()
+            .max((w[1] + dw).abs())
+            .max((w[2] + dw).abs())
+            + 16.0 * (ga + gb)
+            + (0..3)
+                .map(|k| {
+                    ga * (gp[k][0] - gp[0][0]).abs() as f64
+                        + gb * (gp[k][1] - gp[0][1]).abs() as f64
+                })
+                .fold(0.0, f64::max);
+        let e = (0..3)
+            .map(|k| {
+                let (x, y) = (gp[k][0] as f64, gp[k][1] as f64);
+                depth_error(ff.depth_scale(x, y, [0, 0], 0.0, 16.0) + g_slack)
+            })
+            .fold(0.0, f64::max);
         (0..3).all(|k| {
             let (x, y) = (gp[k][0] as f64, gp[k][1] as f64);
-            w[k] + dw - ff.depth(x, y, [0, 0], 0.0) < -t
+            w[k] + dw - ff.depth(x, y, [0, 0], 0.0) < -(t + 2.0 * e)
         })
     }
 
@@ -1070,21 +1149,26 @@ impl Ctx<'_> {
         acc: &mut Accrued,
     ) -> Result<bool, OracleError> {
         let sh = self.shifts[si as usize];
-        let (mut dmax, mut dmin, mut eta) = (f64::NEG_INFINITY, f64::INFINITY, 0f64);
+        // Snapping moves a facet's corners by ≤ delta on the screen, and with them its depth
+        // plane by ≤ |∇w|·delta (∇w = (a, b), within 1/32 of the true gradient unless the
+        // facet is thin); the vertex's own error adds |∇w|·eta, the stored depths τ and the
+        // evaluation its rounding (`depth_error`). Beyond that tolerance, vertex by vertex, a
+        // sign is the true one.
+        let slope = 1.1 * (ff.a.abs() + ff.b.abs() + gf.a.abs() + gf.b.abs());
+        let (mut front, mut behind) = (false, false);
+        let (mut dmax, mut dmin) = (f64::NEG_INFINITY, f64::INFINITY);
         for piece in &sc.inside {
             for v in &piece.verts {
                 let d = gf.depth(v.x, v.y, sh.off, sh.dw) - ff.depth(v.x, v.y, [0, 0], 0.0);
+                let scale = gf.depth_scale(v.x, v.y, sh.off, sh.dw, v.eta)
+                    + ff.depth_scale(v.x, v.y, [0, 0], 0.0, v.eta);
+                let tol = self.tau + slope * (self.delta + v.eta) + depth_error(scale);
+                front |= d > tol;
+                behind |= d < -tol;
                 dmax = dmax.max(d);
                 dmin = dmin.min(d);
-                eta = eta.max(v.eta);
             }
         }
-        // Snapping moves a facet's corners by ≤ delta on the screen, and with them its depth
-        // plane by ≤ |∇w|·delta (∇w = (a, b), within 1/32 of the true gradient unless the
-        // facet is thin); the vertex's own error adds |∇w|·eta. Beyond that tolerance a sign
-        // is the true one.
-        let tau = self.tau
-            + 1.1 * (ff.a.abs() + ff.b.abs() + gf.a.abs() + gf.b.abs()) * (self.delta + eta);
         let overlap = || {
             sc.inside
                 .iter()
@@ -1098,17 +1182,22 @@ impl Ctx<'_> {
         if contested {
             acc.ambiguous += overlap();
         }
-        Ok(if dmax > tau && dmin < -tau {
+        Ok(if front && behind {
+            // Both signs beyond the tolerance: refused only where the crossing is proven
+            // exactly on the input (`crossing.rs`); otherwise the overlap is contested too.
             if !contested {
-                return Err(OracleError::Interpenetrating {
-                    a: f.min(g) as usize,
-                    b: f.max(g) as usize,
-                });
+                if si == 0 && self.pass_through(f, g) {
+                    return Err(OracleError::Interpenetrating {
+                        a: f.min(g) as usize,
+                        b: f.max(g) as usize,
+                    });
+                }
+                acc.ambiguous += overlap();
             }
             dmax + dmin > 0.0
-        } else if dmax > tau {
+        } else if front {
             true
-        } else if dmin < -tau {
+        } else if behind {
             false
         } else {
             // Coplanar overlap (duplicate facets): the surface itself before its periodic
