@@ -76,6 +76,7 @@ fn child(spec: &str) -> ! {
         target_error: None,
         boundary: BoundaryMode::None,
         shard: Shard::WHOLE,
+        models: None,
     };
     let record = sweep::run(&s, "bench", &cfg, gpu.as_ref(), &Silent).unwrap();
     assert_eq!(record.rows.len(), 1);

@@ -19,12 +19,26 @@
 //! boundary = "periodic"                 # none | periodic | window
 //! window = 0.5                          # the fraction, with boundary = "window"
 //!
+//! models = "results/gauss-fit/fit.json"  # optional: draw a fit's models (a [[fit]] job's
+//!                                       # record; fits run before sweeps)
+//!
 //! [[study]]
 //! name = "gauss-accuracy"
 //! theta = "30,60"
 //! phi = "0"
 //! resolutions = [256, 512, 1024]
 //! target_error = 1e-3
+//!
+//! [[fit]]
+//! name = "gauss-fit"
+//! surface = "gaussian:n=64,seed=2"
+//! theta = "0:85:5"                      # the defaults of `facetvis fit`
+//! phi = "0:330:30"
+//! models = "beckmann,ggx"
+//! forms = "both"                        # iso | aniso | both
+//! target = "g1"                         # g1 | ndf | both
+//! method = "exact"                      # exact | raster (resolution or target_error)
+//! boundary = "periodic"
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -36,6 +50,7 @@ use crate::error::{Error, Param, Result};
 use crate::method::Methods;
 use crate::report;
 use crate::report::progress::Bar;
+use crate::study::fit::{FitConfig, FitRecord, Target};
 use crate::study::grid::{parse_angles, Shard};
 use crate::study::resolution::{StudyConfig, StudyRecord};
 use crate::study::sweep::{SweepConfig, SweepRecord};
@@ -50,6 +65,8 @@ pub struct BatchFile {
     pub sweep: Vec<SweepJob>,
     #[serde(default)]
     pub study: Vec<StudyJob>,
+    #[serde(default)]
+    pub fit: Vec<FitJob>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -73,6 +90,41 @@ pub struct SweepJob {
     #[serde(default)]
     pub boundary: Option<String>,
     pub window: Option<f64>,
+    /// A fit record whose models the sweep draws.
+    pub models: Option<PathBuf>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FitJob {
+    pub name: String,
+    pub surface: Option<String>,
+    #[serde(default)]
+    pub split: Split,
+    #[serde(default)]
+    pub fill_missing: bool,
+    #[serde(default = "fit_thetas")]
+    pub theta: String,
+    #[serde(default = "fit_phis")]
+    pub phi: String,
+    #[serde(default = "fit_models")]
+    pub models: String,
+    #[serde(default = "both")]
+    pub forms: String,
+    #[serde(default = "g1")]
+    pub target: String,
+    #[serde(default = "exact")]
+    pub method: String,
+    #[serde(default = "res")]
+    pub resolution: u32,
+    pub target_error: Option<f64>,
+    #[serde(default)]
+    pub boundary: Option<String>,
+    pub window: Option<f64>,
+    #[serde(default = "bins_theta")]
+    pub bins_theta: usize,
+    #[serde(default = "bins_phi")]
+    pub bins_phi: usize,
 }
 
 #[derive(Debug, Deserialize)]
@@ -102,6 +154,27 @@ fn exact() -> String {
 }
 fn res() -> u32 {
     4096
+}
+fn fit_thetas() -> String {
+    "0:85:5".into()
+}
+fn fit_phis() -> String {
+    "0:330:30".into()
+}
+fn fit_models() -> String {
+    "beckmann,ggx".into()
+}
+fn both() -> String {
+    "both".into()
+}
+fn g1() -> String {
+    "g1".into()
+}
+fn bins_theta() -> usize {
+    9
+}
+fn bins_phi() -> usize {
+    12
 }
 
 pub fn methods(s: &str) -> Result<Methods> {
@@ -151,6 +224,7 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
         .iter()
         .map(|j| j.name.as_str())
         .chain(batch.study.iter().map(|j| j.name.as_str()))
+        .chain(batch.fit.iter().map(|j| j.name.as_str()))
         .collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
@@ -170,6 +244,24 @@ pub fn run(file: &Path, out: Option<&Path>, limit: Option<usize>) -> Result<Vec<
     let mut ran = 0;
     // The device is acquired once, when the first job that rasterizes runs.
     let mut device = LazyGpu(None);
+    // Fits first: a sweep of the same file may draw their models.
+    for job in &batch.fit {
+        let in_job = in_job(&name, &job.name);
+        let dir = out.join(&job.name);
+        let (s, sname, surf) = job_surface(job.surface.as_deref(), job.split, job.fill_missing)?;
+        let cfg = fit_config(job).map_err(&in_job)?;
+        let done = read_record::<FitRecord>(&dir.join("fit.json"))
+            .is_some_and(|r| r.info.surface == surf && same_fit(&r, &cfg));
+        if !should_run(done, limit, ran, &job.name, &mut outcomes) {
+            continue;
+        }
+        let raster = cfg.method == crate::method::Method::Raster;
+        let rec = crate::study::fit::run(&s, sname, &cfg, device.get(raster)?, &Bar::default())
+            .map_err(&in_job)?;
+        report::write_fit(&dir, &rec)?;
+        ran += 1;
+        outcomes.push(Outcome::Done(job.name.clone()));
+    }
     for job in &batch.sweep {
         let in_job = in_job(&name, &job.name);
         let dir = out.join(&job.name);
@@ -227,7 +319,61 @@ fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
         target_error: job.target_error,
         boundary: boundary(&job.boundary, job.window)?,
         shard: Shard::WHOLE,
+        models: job.models.as_deref().map(report::read_models).transpose()?,
     })
+}
+
+fn fit_config(job: &FitJob) -> Result<FitConfig> {
+    use crate::study::model::Form;
+    let method = crate::method::Method::from_name(&job.method)
+        .ok_or_else(|| Error::param(Param::Method, &job.method, "expected exact or raster"))?;
+    Ok(FitConfig {
+        thetas: parse_angles(Param::Thetas, &job.theta)?,
+        phis: parse_angles(Param::Phis, &job.phi)?,
+        method,
+        resolution: job.resolution,
+        target_error: job.target_error,
+        boundary: boundary(&job.boundary, job.window)?,
+        target: Target::from_name(&job.target).ok_or_else(|| {
+            Error::param(Param::FitTarget, &job.target, "expected g1, ndf or both")
+        })?,
+        models: crate::study::fit::parse_models(&job.models)?,
+        forms: match job.forms.as_str() {
+            "iso" => vec![Form::Isotropic],
+            "aniso" => vec![Form::Anisotropic],
+            "both" => vec![Form::Isotropic, Form::Anisotropic],
+            other => {
+                return Err(Error::param(
+                    Param::Models,
+                    other,
+                    "forms: expected iso, aniso or both",
+                ))
+            }
+        },
+        bins: crate::study::normals::NormalBins {
+            n_theta: job.bins_theta,
+            n_phi: job.bins_phi,
+        },
+    })
+}
+
+/// Whether a fit record was made with these parameters (the models and forms it holds).
+fn same_fit(r: &FitRecord, c: &FitConfig) -> bool {
+    let mut held: Vec<_> = r.fits.iter().map(|f| (f.model, f.form)).collect();
+    let mut asked: Vec<_> = c
+        .models
+        .iter()
+        .flat_map(|m| c.forms.iter().map(move |f| (*m, *f)))
+        .collect();
+    held.sort_by_key(|x| format!("{x:?}"));
+    asked.sort_by_key(|x| format!("{x:?}"));
+    r.info.theta_deg == c.thetas
+        && r.info.phi_deg == c.phis
+        && r.info.boundary == c.boundary
+        && r.target == c.target
+        && (c.target == Target::Ndf || r.info.methods == vec![c.method])
+        && held == asked
+        && r.error_model.as_ref().map(|m| m.target_error) == c.target_error
 }
 
 fn study_config(job: &StudyJob) -> Result<StudyConfig> {
@@ -273,6 +419,8 @@ fn key(p: Param) -> &'static str {
         Param::Window => "window",
         Param::Boundary | Param::Periodic => "boundary",
         Param::Method => "method",
+        Param::Models => "models",
+        Param::FitTarget => "target",
         other => other.name(),
     }
 }

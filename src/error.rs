@@ -33,6 +33,10 @@ pub enum Param {
     Adapter,
     /// A method or set of methods.
     Method,
+    /// The analytic models of a fit, or a fit record naming them.
+    Models,
+    /// What a fit is fitted to (G1, the normal distribution, or both).
+    FitTarget,
 }
 
 impl Param {
@@ -53,6 +57,8 @@ impl Param {
             Param::Shard => "shard",
             Param::Adapter => "adapter",
             Param::Method => "method",
+            Param::Models => "models",
+            Param::FitTarget => "fit target",
         }
     }
 }

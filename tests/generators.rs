@@ -120,6 +120,8 @@ fn gaussian_is_deterministic_and_reports_realized_roughness() {
         alpha: 0.4,
         corr: 0.08,
         seed: 7,
+        corr_v: None,
+        angle_deg: 0.0,
     };
     let a = g.build("g").unwrap();
     let b = g.build("g").unwrap();

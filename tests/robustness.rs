@@ -179,6 +179,8 @@ fn raster_agrees_with_the_oracle_on_random_surfaces() {
             alpha: rng.random_range(0.2..1.0),
             corr: rng.random_range(0.1..0.3),
             seed,
+            corr_v: None,
+            angle_deg: 0.0,
         };
         let s = g.build("random").unwrap();
         let b = if rng.random_bool(0.5) {

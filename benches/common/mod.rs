@@ -12,6 +12,8 @@ pub fn gaussian(n: usize) -> Surface {
         alpha: 0.5,
         corr: 0.0625,
         seed: 1,
+        corr_v: None,
+        angle_deg: 0.0,
     }
     .build("bench")
     .unwrap()

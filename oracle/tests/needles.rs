@@ -140,4 +140,3 @@ fn needle_grids_meet_the_rational_reference_within_their_bounds() {
     println!("{cases} cases");
     assert_eq!(cases, 6 * 2 * 2 * 4);
 }
-

@@ -48,7 +48,11 @@ pub enum Command {
     /// the oracle's visible regions; raster: the ID buffer), or with --relief a shaded-relief top
     /// view of a height grid with a scale bar. The PNG is R × R pixels.
     Render(RenderArgs),
-    /// Run a batch file of sweeps and studies; finished jobs are skipped on a rerun.
+    /// Fit Beckmann and GGX (isotropic α, anisotropic α_u, α_v, ψ) to the surface's measured
+    /// G1 (or its normal distribution): parameters with standard errors, misfit against the
+    /// moment-matched models; fit.json, fit.csv, fit.png.
+    Fit(FitArgs),
+    /// Run a batch file of sweeps, studies and fits; finished jobs are skipped on a rerun.
     Batch(BatchArgs),
 }
 
@@ -107,6 +111,74 @@ pub struct SweepArgs {
     /// Run only slice I of N (0-based; directions k with k mod N = I); `merge` joins them.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
+    #[command(flatten)]
+    pub models: ModelsArgs,
+}
+
+/// Fitted models to draw instead of the moment-matched ones.
+#[derive(Args, Debug, Clone)]
+pub struct ModelsArgs {
+    /// A fit record (fit.json): its best Beckmann and GGX are drawn beside the measurement.
+    #[arg(long = "models", value_name = "FIT.json")]
+    pub file: Option<std::path::PathBuf>,
+}
+
+impl ModelsArgs {
+    /// The models, read here at the edge.
+    pub fn load(&self) -> Result<Option<crate::study::model::ModelSet>> {
+        self.file
+            .as_deref()
+            .map(crate::report::read_models)
+            .transpose()
+    }
+}
+
+/// The arguments of `facetvis fit`.
+#[derive(Args, Debug)]
+pub struct FitArgs {
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
+    /// θ values of the G1 target in degrees: START:STOP:STEP or a comma list.
+    #[arg(long, default_value = "0:85:5")]
+    pub theta: String,
+    /// φ values of the G1 target in degrees.
+    #[arg(long, default_value = "0:330:30", allow_hyphen_values = true)]
+    pub phi: String,
+    /// The models to fit, comma-separated: beckmann, ggx.
+    #[arg(long, default_value = "beckmann,ggx")]
+    pub models: String,
+    /// Only the anisotropic form (α_u, α_v, ψ) of each model.
+    #[arg(long, conflicts_with = "iso")]
+    pub aniso: bool,
+    /// Only the isotropic form (α) of each model.
+    #[arg(long)]
+    pub iso: bool,
+    /// What to fit: g1 (G1 on the direction grid), ndf (D(ωm) binned as `normals` bins it), or
+    /// both (each residual scaled by its own RMS).
+    #[arg(long, default_value = "g1")]
+    pub target: String,
+    /// How G1 is measured: exact, or raster (with --resolution or --target-error).
+    #[arg(long, value_enum, default_value_t = Method::Exact)]
+    pub method: Method,
+    /// Raster: pick the resolution whose error, by a model measured now, is at most E.
+    #[arg(long, value_name = "E", conflicts_with = "resolution")]
+    pub target_error: Option<f64>,
+    #[command(flatten)]
+    pub raster: RasterArgs,
+    #[command(flatten)]
+    pub boundary: BoundaryArgs,
+    /// Normal bins in θm over [0°, 90°] (NDF target).
+    #[arg(long, default_value_t = 9)]
+    pub bins_theta: usize,
+    /// Normal bins in φm over [−180°, 180°) (NDF target).
+    #[arg(long, default_value_t = 12)]
+    pub bins_phi: usize,
+    /// Output folder.
+    #[arg(long, default_value = "facetvis-out/fit")]
+    pub out: std::path::PathBuf,
+    /// Print the fits as JSON on stdout (fit.json's "fits") instead of the table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// The arguments of `facetvis merge`.
@@ -158,6 +230,8 @@ pub struct NormalsArgs {
     pub boundary: BoundaryArgs,
     #[arg(long, default_value = "facetvis-out/normals")]
     pub out: std::path::PathBuf,
+    #[command(flatten)]
+    pub models: ModelsArgs,
 }
 
 /// The arguments of `facetvis g2`.
@@ -197,6 +271,8 @@ pub struct G2Args {
     pub json: bool,
     #[arg(long, default_value = "facetvis-out/g2")]
     pub out: std::path::PathBuf,
+    #[command(flatten)]
+    pub models: ModelsArgs,
 }
 
 /// The arguments of `facetvis export`.

@@ -41,5 +41,7 @@ fn flag(p: Param) -> &'static str {
         Param::Shard => "--shard",
         Param::Adapter => "--adapter",
         Param::Method => "--method",
+        Param::Models => "--models",
+        Param::FitTarget => "--target",
     }
 }

@@ -27,6 +27,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::G2(a) => g2(a, out),
         Command::Export(a) => export(a, out),
         Command::Render(a) => render(a, out),
+        Command::Fit(a) => fit(a, out),
         Command::Batch(a) => batch(a, out),
     }
 }
@@ -104,7 +105,9 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         out: dir,
         shard,
         target_error,
+        models,
     } = a;
+    let models = models.load()?;
     let s = surface.load()?;
     let cfg = crate::study::sweep::SweepConfig {
         thetas: grid.thetas()?,
@@ -117,6 +120,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
             Some(s) => crate::study::grid::Shard::parse(&s)?,
             None => crate::study::grid::Shard::WHOLE,
         },
+        models,
     };
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
     crate::report::atomic::ensure_dir(&dir)?;
@@ -179,7 +183,9 @@ fn normals(a: NormalsArgs, out: &mut dyn Write) -> Result<()> {
         raster,
         boundary,
         out: dir,
+        models,
     } = a;
+    let models = models.load()?;
     let d = direction.direction()?;
     let mode = boundary.mode()?;
     let bins = crate::study::normals::NormalBins {
@@ -194,6 +200,7 @@ fn normals(a: NormalsArgs, out: &mut dyn Write) -> Result<()> {
         bins,
         boundary: mode,
         resolution: raster.resolution,
+        models,
     };
     let gpu = raster.device.acquire(cfg.methods.raster)?;
     let rec = crate::study::normals::run(&s, surface.name(), &cfg, gpu.as_ref())?;
@@ -216,7 +223,9 @@ fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
         boundary,
         json,
         out: dir,
+        models,
     } = a;
+    let models = models.load()?;
     let v = direction_arg("--view", &view)?;
     let mode = boundary.mode()?;
     let lights = match (&light, &light_theta) {
@@ -244,6 +253,7 @@ fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
         methods: method.methods(),
         boundary: mode,
         resolution,
+        models,
     };
     let gpu = device.acquire(cfg.methods.raster)?;
     let rec = crate::study::g2::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
@@ -257,6 +267,77 @@ fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
         }
     } else {
         let files = crate::report::write_g2(&dir, &rec)?;
+        writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    }
+    Ok(())
+}
+
+fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
+    use crate::study::model::Form;
+    let FitArgs {
+        surface,
+        theta,
+        phi,
+        models,
+        aniso,
+        iso,
+        target,
+        method,
+        target_error,
+        raster,
+        boundary,
+        bins_theta,
+        bins_phi,
+        out: dir,
+        json,
+    } = a;
+    let method = match method {
+        Method::Exact => crate::method::Method::Exact,
+        Method::Raster => crate::method::Method::Raster,
+        Method::Both => {
+            return Err(Error::new(
+                "--method both",
+                "a fit measures G1 one way: exact or raster",
+            ))
+        }
+    };
+    let cfg = crate::study::fit::FitConfig {
+        thetas: crate::study::grid::parse_angles(Param::Thetas, &theta)?,
+        phis: crate::study::grid::parse_angles(Param::Phis, &phi)?,
+        method,
+        resolution: raster.resolution,
+        target_error,
+        boundary: boundary.mode()?,
+        target: crate::study::fit::Target::from_name(&target)
+            .ok_or_else(|| Error::param(Param::FitTarget, &target, "expected g1, ndf or both"))?,
+        models: crate::study::fit::parse_models(&models)?,
+        forms: match (iso, aniso) {
+            (true, _) => vec![Form::Isotropic],
+            (_, true) => vec![Form::Anisotropic],
+            _ => vec![Form::Isotropic, Form::Anisotropic],
+        },
+        bins: crate::study::normals::NormalBins {
+            n_theta: bins_theta,
+            n_phi: bins_phi,
+        },
+    };
+    crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+    let s = surface.load()?;
+    crate::report::atomic::ensure_dir(&dir)?;
+    let gpu = raster.device.acquire(
+        cfg.method == crate::method::Method::Raster && cfg.target != crate::study::fit::Target::Ndf,
+    )?;
+    let rec = crate::study::fit::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
+    let files = crate::report::write_fit(&dir, &rec)?;
+    if json {
+        writeln!(
+            out,
+            "{}",
+            serde_json::to_string(&rec.fits).expect("serializable")
+        )
+        .map_err(io)?;
+    } else {
+        write!(out, "{}", crate::report::table::fit_table(&rec)).map_err(io)?;
         writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     }
     Ok(())

@@ -169,3 +169,110 @@ pub fn read_shards(dir: &Path) -> Result<Vec<SweepRecord>> {
     }
     Ok(out)
 }
+
+/// The file names a fit writes (`fit_ndf.csv` too when D is a target).
+pub const FIT_FILES: [&str; 3] = ["fit.csv", "fit.json", "fit.png"];
+
+/// `fit.csv` (per direction: measured G1 and each model's prediction; or per bin, with an NDF
+/// target, the shares), `fit_ndf.csv` (with both targets), `fit.png` and `fit.json` (last).
+pub fn write_fit(dir: &Path, rec: &crate::study::fit::FitRecord) -> Result<Vec<String>> {
+    atomic::ensure_dir(dir)?;
+    let mut files = vec![];
+    if !rec.directions.is_empty() {
+        atomic::write(&dir.join("fit.csv"), &fit_g1_csv(rec)?)?;
+        atomic::write(&dir.join("fit.png"), &plot::fit_png(rec)?)?;
+        files.extend(["fit.csv", "fit.png"]);
+    }
+    if !rec.ndf.is_empty() {
+        let name = if rec.directions.is_empty() {
+            "fit.csv"
+        } else {
+            "fit_ndf.csv"
+        };
+        atomic::write(&dir.join(name), &fit_ndf_csv(rec)?)?;
+        files.push(name);
+    }
+    atomic::write(&dir.join("fit.json"), &json_bytes(rec))?;
+    files.push("fit.json");
+    Ok(files.into_iter().map(String::from).collect())
+}
+
+/// A fit's column name: `beckmann_iso`, `ggx_aniso`.
+fn fit_column(f: &crate::study::fit::ModelFit) -> String {
+    f.label().to_ascii_lowercase().replace(' ', "_")
+}
+
+fn fit_g1_csv(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
+    let e = |e: csv::Error| Error::new("fit.csv", e.to_string());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head = vec!["theta_deg".to_string(), "phi_deg".into(), "g1".into()];
+    head.push("predicted_error".into());
+    head.extend(rec.fits.iter().map(fit_column));
+    w.write_record(&head).map_err(e)?;
+    for r in &rec.directions {
+        let d = crate::direction::Direction {
+            theta_deg: r.theta_deg,
+            phi_deg: r.phi_deg,
+        };
+        let mut row = vec![
+            r.theta_deg.to_string(),
+            r.phi_deg.to_string(),
+            r.g1.to_string(),
+        ];
+        row.push(r.predicted_error.map_or(String::new(), |p| p.to_string()));
+        row.extend(
+            rec.fits
+                .iter()
+                .map(|f| f.model.g1(&f.roughness(), d).to_string()),
+        );
+        w.write_record(&row).map_err(e)?;
+    }
+    w.into_inner()
+        .map_err(|x| Error::new("fit.csv", x.to_string()))
+}
+
+fn fit_ndf_csv(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
+    let e = |e: csv::Error| Error::new("fit_ndf.csv", e.to_string());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut head: Vec<String> = ["theta_m_lo", "theta_m_hi", "phi_m_lo", "phi_m_hi", "share"]
+        .map(String::from)
+        .to_vec();
+    head.extend(rec.fits.iter().map(fit_column));
+    w.write_record(&head).map_err(e)?;
+    for b in &rec.ndf {
+        let mut row: Vec<String> = [b.theta_m[0], b.theta_m[1], b.phi_m[0], b.phi_m[1], b.share]
+            .map(|x| x.to_string())
+            .to_vec();
+        row.extend(rec.fits.iter().map(|f| {
+            f.model
+                .bin_share(&f.roughness(), b.theta_m, b.phi_m)
+                .to_string()
+        }));
+        w.write_record(&row).map_err(e)?;
+    }
+    w.into_inner()
+        .map_err(|x| Error::new("fit_ndf.csv", x.to_string()))
+}
+
+/// The models of a fit record (`fit.json`) that other commands draw: per distribution its
+/// best fit (lowest RMSE).
+pub fn read_models(path: &Path) -> Result<crate::study::model::ModelSet> {
+    use crate::study::model::Distribution;
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => Error::new(&name, "no such file"),
+        _ => Error::new(&name, format!("cannot read ({e})")),
+    })?;
+    let rec: crate::study::fit::FitRecord = serde_json::from_slice(&bytes)
+        .map_err(|e| Error::new(&name, format!("not a fit record (fit.json) ({e})")))?;
+    let best = |d: Distribution| rec.best(d).map(|f| f.roughness());
+    let set = crate::study::model::ModelSet {
+        source: name.clone(),
+        beckmann: best(Distribution::Beckmann),
+        ggx: best(Distribution::Ggx),
+    };
+    if set.beckmann.is_none() && set.ggx.is_none() {
+        return Err(Error::new(&name, "the fit record holds no fitted model"));
+    }
+    Ok(set)
+}

@@ -9,6 +9,7 @@ use plotters::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::method::Method;
+use crate::study::model::Roughness;
 use crate::study::resolution::StudyRecord;
 use crate::study::sweep::SweepRecord;
 
@@ -69,6 +70,18 @@ const SMITH: [SmithCurve; 3] = [
     ("Smith GGX", |r| r.smith_ggx, 2, 4),
 ];
 
+/// The same with fitted Beckmann and GGX (`sweep --models FIT.json`).
+const FITTED: [SmithCurve; 3] = [
+    SMITH[0],
+    (
+        "Beckmann, fitted",
+        |r| r.fit_beckmann.unwrap_or(r.smith_beckmann),
+        6,
+        5,
+    ),
+    ("GGX, fitted", |r| r.fit_ggx.unwrap_or(r.smith_ggx), 2, 4),
+];
+
 /// The most φ the sweep's legend names, each by its colour (beyond, every k-th): with the
 /// series' five entries they fill the upper panel's height.
 pub const MAX_PHI_LABELS: usize = 14;
@@ -113,14 +126,16 @@ where
 pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
     fonts();
     let what = "sweep.png";
+    // Fitted models (`--models`) are drawn where the moment-matched ones would be.
+    let curves = if rec.models.is_some() { FITTED } else { SMITH };
     let png = canvas(what, |root| {
         let (top, bottom) = root.split_vertically(SIZE.1 * 68 / 100);
         let ys = rec.rows.iter().flat_map(|r| {
             [
                 r.g1.unwrap_or(1.0),
                 r.smith_mesh,
-                r.smith_beckmann,
-                r.smith_ggx,
+                r.fit_beckmann.unwrap_or(r.smith_beckmann),
+                r.fit_ggx.unwrap_or(r.smith_ggx),
             ]
         });
         let ylo = ys.fold(1.0f64, f64::min).max(0.0);
@@ -204,7 +219,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                     PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
                 })?;
             }
-            for (k, (name, f, dash, gap)) in SMITH.into_iter().enumerate() {
+            for (k, (name, f, dash, gap)) in curves.into_iter().enumerate() {
                 let pts = smith(f);
                 chart
                     .draw_series(DashedLineSeries::new(
@@ -240,7 +255,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 move |(x, y)| Cross::new((x + 12, y), 6, ink.stroke_width(2)),
             )?;
         }
-        for (k, (name, _, dash, gap)) in SMITH.into_iter().enumerate() {
+        for (k, (name, _, dash, gap)) in curves.into_iter().enumerate() {
             legend_entry(&mut chart, what, name, move |(x, y)| {
                 let line = DashedPathElement::new(
                     vec![(x, y), (x + 24, y)],
@@ -309,7 +324,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                         c.stroke_width(2),
                     ))
                     .map_err(err(what))?;
-                if name == SMITH[0].0 {
+                if name == curves[0].0 {
                     lower
                         .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
                         .map_err(err(what))?;
@@ -684,4 +699,176 @@ pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> 
         Ok(())
     })?;
     Ok(png)
+}
+
+/// One series of a fit's difference panel: φ index, model index, (θ, pp) points.
+type FitDifference = (usize, usize, Vec<(f64, f64)>);
+
+/// Dash patterns (dash, gap) of a fit's models, in the order of its fits.
+const FIT_DASHES: [(u32, u32); 4] = [(14, 6), (6, 5), (2, 4), (10, 3)];
+
+/// A fit: measured G1 against θ per φ (markers) with each fitted model (dashed), and under it
+/// model − measured in percentage points, in the style of `sweep.png`.
+pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
+    use crate::direction::Direction;
+    fonts();
+    let what = "fit.png";
+    let mut phis: Vec<f64> = rec.directions.iter().map(|r| r.phi_deg).collect();
+    phis.sort_by(f64::total_cmp);
+    phis.dedup();
+    let every = phis.len().div_ceil(MAX_PHI_LABELS);
+    let models: Vec<(String, Roughness, crate::study::model::Distribution)> = rec
+        .fits
+        .iter()
+        .map(|f| {
+            let r = f.roughness();
+            (
+                format!("{}: {}", f.label(), short_params(&r, f.form)),
+                r,
+                f.model,
+            )
+        })
+        .collect();
+    canvas(what, |root| {
+        let (top, bottom) = root.split_vertically(SIZE.1 * 68 / 100);
+        let ylo = rec.directions.iter().map(|r| r.g1).fold(1.0f64, f64::min);
+        let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(
+                format!("Fits to G1 of {}", rec.info.surface.surface),
+                ("sans-serif", 24),
+            )
+            .margin(15)
+            .x_label_area_size(35)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..90f64, ylo..1.005f64)
+            .map_err(err(what))?;
+        chart
+            .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
+            .label_style(("sans-serif", 16))
+            .x_labels(10)
+            .y_labels(8)
+            .y_desc("G1")
+            .draw()
+            .map_err(err(what))?;
+        // (φ index, model index, (θ, pp) points).
+        let mut diffs: Vec<FitDifference> = vec![];
+        for (i, &phi) in phis.iter().enumerate() {
+            let c = Palette99::pick(i).to_rgba();
+            let rows: Vec<_> = rec.directions.iter().filter(|r| r.phi_deg == phi).collect();
+            chart
+                .draw_series(
+                    rows.iter()
+                        .map(|r| Circle::new((r.theta_deg, r.g1), 4, c.stroke_width(2))),
+                )
+                .map_err(err(what))?;
+            if i % every == 0 {
+                legend_entry(&mut chart, what, format!("φ = {phi}°"), move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
+                })?;
+            }
+            for (k, (_, r, m)) in models.iter().enumerate() {
+                let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
+                let pts: Vec<(f64, f64)> = (0..=178)
+                    .map(|t| {
+                        let t = 0.5 * t as f64;
+                        (
+                            t,
+                            m.g1(
+                                r,
+                                Direction {
+                                    theta_deg: t,
+                                    phi_deg: phi,
+                                },
+                            ),
+                        )
+                    })
+                    .collect();
+                chart
+                    .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+                    .map_err(err(what))?;
+                let d = rows
+                    .iter()
+                    .map(|row| {
+                        let dir = Direction {
+                            theta_deg: row.theta_deg,
+                            phi_deg: phi,
+                        };
+                        (row.theta_deg, 100.0 * (m.g1(r, dir) - row.g1))
+                    })
+                    .collect();
+                diffs.push((i, k, d));
+            }
+        }
+        let ink = BLACK.to_rgba();
+        legend_entry(&mut chart, what, "measured", move |(x, y)| {
+            Circle::new((x + 12, y), 4, ink.stroke_width(2))
+        })?;
+        for (k, (label, _, _)) in models.iter().enumerate() {
+            let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
+            legend_entry(&mut chart, what, label.clone(), move |(x, y)| {
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], dash, gap, ink.stroke_width(2))
+            })?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .label_font(("sans-serif", 15))
+            .legend_area_size(36)
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.4))
+            .draw()
+            .map_err(err(what))?;
+        let span = diffs
+            .iter()
+            .flat_map(|d| d.2.iter().map(|p| p.1.abs()))
+            .fold(0.0f64, f64::max)
+            .max(1e-3)
+            * 1.1;
+        let mut lower = ChartBuilder::on(&bottom)
+            .margin(15)
+            .margin_top(0)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..90f64, -span..span)
+            .map_err(err(what))?;
+        lower
+            .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
+            .label_style(("sans-serif", 16))
+            .x_labels(10)
+            .y_labels(5)
+            .x_desc("θ (degrees)")
+            .y_desc("model − measured (pp)")
+            .draw()
+            .map_err(err(what))?;
+        lower
+            .draw_series(LineSeries::new(
+                [(0.0, 0.0), (90.0, 0.0)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(err(what))?;
+        for (i, k, pts) in diffs {
+            let c = Palette99::pick(i).to_rgba();
+            let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
+            lower
+                .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+                .map_err(err(what))?;
+        }
+        Ok(())
+    })
+}
+
+/// "α 0.231" or "αu 0.30 αv 0.12 ψ 31°", for a legend.
+fn short_params(r: &Roughness, form: crate::study::model::Form) -> String {
+    match form {
+        crate::study::model::Form::Isotropic => format!("α {:.4}", r.alpha_u),
+        crate::study::model::Form::Anisotropic => format!(
+            "αu {:.3} αv {:.3} ψ {:.0}°",
+            r.alpha_u, r.alpha_v, r.angle_deg
+        ),
+    }
 }

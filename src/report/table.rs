@@ -7,9 +7,12 @@ use crate::method::Method;
 use crate::study::sweep::SweepRecord;
 use crate::surface::stats::Info;
 
+/// With fitted models (`--models`), two more columns: the fitted Beckmann and GGX, beside the
+/// moment-matched ones.
 pub fn sweep_table(rec: &SweepRecord) -> String {
     let mut s = String::new();
-    let _ = writeln!(
+    let fitted = rec.models.is_some();
+    let _ = write!(
         s,
         "{:>7} {:>7} {:>8}  {:>10} {:>10} {:>9}  {:>9} {:>9} {:>9}",
         "θ (°)",
@@ -22,6 +25,11 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
         "Beckm. %",
         "GGX %"
     );
+    let _ = if fitted {
+        writeln!(s, "  {:>9} {:>9}", "Bk fit %", "GGX fit %")
+    } else {
+        writeln!(s)
+    };
     let mut k = 0;
     while k < rec.rows.len() {
         let d = rec.rows[k].direction;
@@ -44,7 +52,7 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             _ => "—".into(),
         };
         let g = group[0];
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{:>7.2} {:>7.2} {:>8.2}  {:>10} {:>10} {:>9}  {:>9.4} {:>9.4} {:>9.4}",
             g.theta_deg,
@@ -57,7 +65,68 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             100.0 * g.smith_beckmann,
             100.0 * g.smith_ggx
         );
+        let _ = if fitted {
+            let p = |v: Option<f64>| f(v.map(|x| 100.0 * x));
+            writeln!(s, "  {:>9} {:>9}", p(g.fit_beckmann), p(g.fit_ggx))
+        } else {
+            writeln!(s)
+        };
     }
+    s
+}
+
+/// A fit's terminal table: per model its parameters with their standard errors, misfit, and
+/// the moment-matched start's misfit.
+pub fn fit_table(rec: &crate::study::fit::FitRecord) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<14} {:>30}  {:>9} {:>9} {:>16}  {:>9}  {:>9}",
+        "model",
+        "parameters (± 1 s.e.)",
+        "RMSE pp",
+        "max pp",
+        "at (θ°, φ°)",
+        "start pp",
+        "converged"
+    );
+    let pm = |v: Option<f64>, e: Option<f64>, prec: usize| match (v, e) {
+        (Some(v), Some(e)) => format!("{v:.prec$}±{e:.prec$}"),
+        (Some(v), None) => format!("{v:.prec$}"),
+        _ => String::new(),
+    };
+    for f in &rec.fits {
+        let p = &f.params;
+        let params = match p.alpha {
+            Some(_) => format!("α {}", pm(p.alpha, f.alpha_se, 4)),
+            None => format!(
+                "αu {} αv {} ψ {}°",
+                pm(p.alpha_u, f.alpha_u_se, 4),
+                pm(p.alpha_v, f.alpha_v_se, 4),
+                pm(p.angle_deg, f.angle_deg_se, 1)
+            ),
+        };
+        let m = &f.misfit;
+        let _ = writeln!(
+            s,
+            "{:<14} {:>30}  {:>9.4} {:>9.4} {:>16}  {:>9.4}  {:>9}",
+            f.label(),
+            params,
+            100.0 * m.rmse,
+            100.0 * m.max_abs_error,
+            format!(
+                "({}, {})",
+                m.max_abs_error_at.theta_deg, m.max_abs_error_at.phi_deg
+            ),
+            100.0 * f.moment_matched.misfit.rmse,
+            if f.converged { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        s,
+        "measuring {:.2} s, fitting {:.2} s",
+        rec.measure_seconds, rec.fit_seconds
+    );
     s
 }
 

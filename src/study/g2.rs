@@ -30,6 +30,7 @@ use crate::boundary::{counted_facets, BoundaryMode};
 use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::Rasterizer;
+use crate::study::model::Distribution;
 use crate::study::smith::MeshSlopes;
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
@@ -56,6 +57,11 @@ pub struct G2Row {
     pub light_facing: f64,
     pub smith_separable: f64,
     pub smith_correlated: f64,
+    /// With fitted models: their height-correlated F/(1 + Λ(ωi) + Λ(ωo)).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_beckmann_correlated: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_ggx_correlated: Option<f64>,
     pub resolution: Option<u32>,
     pub seconds: f64,
 }
@@ -132,6 +138,8 @@ pub fn exact(
         light_facing,
         smith_separable: sep,
         smith_correlated: cor,
+        fit_beckmann_correlated: None,
+        fit_ggx_correlated: None,
         resolution: None,
         seconds,
     };
@@ -200,6 +208,8 @@ pub fn raster(
         light_facing,
         smith_separable: sep,
         smith_correlated: cor,
+        fit_beckmann_correlated: None,
+        fit_ggx_correlated: None,
         resolution: Some(resolution),
         seconds,
     })
@@ -298,6 +308,9 @@ impl Light<'_> {
 pub struct G2Record {
     pub info: crate::study::provenance::RunInfo,
     pub view: Direction,
+    /// The fitted models beside Smith's (`--models`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub models: Option<crate::study::model::ModelSet>,
     pub rows: Vec<G2Row>,
 }
 
@@ -310,6 +323,8 @@ pub struct G2Config {
     pub boundary: BoundaryMode,
     /// Raster: the side of each ID buffer.
     pub resolution: u32,
+    /// Fitted models whose height-correlated G2 goes beside Smith's.
+    pub models: Option<crate::study::model::ModelSet>,
 }
 
 /// G2 for a fixed view and each light, with the chosen methods (`gpu` for the raster).
@@ -345,11 +360,31 @@ pub fn run(
         progress.step();
     }
     progress.end();
+    if let Some(m) = &cfg.models {
+        for row in &mut rows {
+            let (v, l) = (
+                Direction::new(row.view_theta_deg, row.view_phi_deg)?,
+                Direction::new(row.light_theta_deg, row.light_phi_deg)?,
+            );
+            let correlated = |d: Distribution, r: &crate::study::model::Roughness| {
+                let lam = |x: Direction| d.lambda(r.alpha(x.phi_deg), x.theta_deg);
+                row.light_facing / (1.0 + lam(v) + lam(l))
+            };
+            row.fit_beckmann_correlated =
+                m.beckmann.map(|r| correlated(Distribution::Beckmann, &r));
+            row.fit_ggx_correlated = m.ggx.map(|r| correlated(Distribution::Ggx, &r));
+        }
+    }
     let info =
         crate::study::provenance::RunInfo::new("g2", name, s, mode, methods, &[resolution], gpu)
             .directions(
                 lights.iter().map(|d| d.theta_deg).collect(),
                 lights.iter().map(|d| d.phi_deg).collect(),
             );
-    Ok(G2Record { info, view, rows })
+    Ok(G2Record {
+        info,
+        view,
+        models: cfg.models.clone(),
+        rows,
+    })
 }

@@ -3,8 +3,10 @@
 //! carry. Reports (CSV/JSON/PNG) are written by `report`, above this; batches by `batch`.
 
 pub mod error_model;
+pub mod fit;
 pub mod g2;
 pub mod grid;
+pub mod model;
 pub mod normals;
 pub mod picture;
 pub mod progress;

@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::study::model::Distribution;
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
 
@@ -71,6 +72,11 @@ pub struct BinRow {
     /// D_ωo(ωm): visible projected area per solid angle over the total visible projected area
     /// (integrates to 1).
     pub vndf: f64,
+    /// With fitted models: their D averaged over the bin, as `ndf` is.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_beckmann_ndf: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_ggx_ndf: Option<f64>,
 }
 
 /// Per-facet inputs: visible and projected areas toward ωo (0 for culled or uncounted facets).
@@ -152,6 +158,8 @@ pub fn bin_rows(
                 } else {
                     0.0
                 },
+                fit_beckmann_ndf: None,
+                fit_ggx_ndf: None,
             });
         }
     }
@@ -199,6 +207,9 @@ mod tests {
 pub struct NormalsRecord {
     pub info: crate::study::provenance::RunInfo,
     pub bins: NormalBins,
+    /// The fitted models binned beside the measurement (`--models`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub models: Option<crate::study::model::ModelSet>,
     pub rows: Vec<BinRow>,
 }
 
@@ -227,7 +238,7 @@ impl NormalsRecord {
 }
 
 /// What a `normals` run measures.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct NormalsConfig {
     pub direction: crate::direction::Direction,
     pub methods: Methods,
@@ -235,6 +246,8 @@ pub struct NormalsConfig {
     pub boundary: crate::boundary::BoundaryMode,
     /// Raster: the ID buffer's side.
     pub resolution: u32,
+    /// Fitted models whose D is binned beside the measured one.
+    pub models: Option<crate::study::model::ModelSet>,
 }
 
 /// Bins one direction with the chosen methods (`gpu` for the raster).
@@ -250,6 +263,7 @@ pub fn run(
         bins,
         boundary: mode,
         resolution,
+        ..
     } = *cfg;
     if bins.n_theta == 0 || bins.n_phi == 0 || bins.n_theta * bins.n_phi > 1 << 20 {
         return Err(crate::error::Error::param(
@@ -291,5 +305,19 @@ pub fn run(
         gpu,
     )
     .directions(vec![dir.theta_deg], vec![dir.phi_deg]);
-    Ok(NormalsRecord { info, bins, rows })
+    if let Some(m) = &cfg.models {
+        for r in &mut rows {
+            let (t, p) = ([r.theta_m_lo, r.theta_m_hi], [r.phi_m_lo, r.phi_m_hi]);
+            r.fit_beckmann_ndf = m
+                .beckmann
+                .map(|x| Distribution::Beckmann.bin_mean(&x, t, p));
+            r.fit_ggx_ndf = m.ggx.map(|x| Distribution::Ggx.bin_mean(&x, t, p));
+        }
+    }
+    Ok(NormalsRecord {
+        info,
+        bins,
+        models: cfg.models.clone(),
+        rows,
+    })
 }

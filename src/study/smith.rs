@@ -260,6 +260,8 @@ mod tests {
             alpha: 0.6,
             corr: 0.1,
             seed: 7,
+            corr_v: None,
+            angle_deg: 0.0,
         }
         .build("g")
         .unwrap();

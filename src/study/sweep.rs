@@ -8,6 +8,7 @@ use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
 use crate::study::error_model::{fit, ErrorModel};
 use crate::study::grid::{directions, Shard};
+use crate::study::model::{Distribution, ModelSet};
 use crate::study::progress::Progress;
 use crate::study::provenance::RunInfo;
 use crate::study::smith::{MeshSlopes, SmithG1};
@@ -25,6 +26,8 @@ pub struct SweepConfig {
     pub target_error: Option<f64>,
     pub boundary: BoundaryMode,
     pub shard: Shard,
+    /// Fitted models to predict with instead of the moment-matched Beckmann and GGX.
+    pub models: Option<ModelSet>,
 }
 
 /// One direction measured by one method, with the Smith predictions for that direction.
@@ -48,6 +51,11 @@ pub struct SweepRow {
     pub smith_beckmann: f64,
     pub smith_ggx: f64,
     pub smith_alpha: f64,
+    /// With `--models FIT.json`: the fitted Beckmann's and GGX's G1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_beckmann: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_ggx: Option<f64>,
 }
 
 /// A sweep's parameters and rows (one shard's, or all of them).
@@ -59,6 +67,9 @@ pub struct SweepRecord {
     /// With a target error: the measured error model and the resolution it chose.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_model: Option<ErrorModel>,
+    /// Where the Beckmann and GGX columns' models come from when they are fitted ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub models: Option<ModelSet>,
     pub rows: Vec<SweepRow>,
 }
 
@@ -106,6 +117,12 @@ pub fn run(
         .filter(|(k, _)| cfg.shard.takes(*k))
         .collect();
     let smith = SmithG1::all(&slopes, &mine.iter().map(|m| m.1).collect::<Vec<_>>());
+    let fitted = |m: Distribution, d: Direction| {
+        cfg.models
+            .as_ref()
+            .and_then(|s| s.get(m))
+            .map(|r| m.g1(r, d))
+    };
     progress.begin("sweep", mine.len());
     let mut rows = Vec::new();
     for (batch, smith) in mine
@@ -136,6 +153,8 @@ pub fn run(
                 smith_beckmann: sm.beckmann,
                 smith_ggx: sm.ggx,
                 smith_alpha: sm.alpha,
+                fit_beckmann: fitted(Distribution::Beckmann, d),
+                fit_ggx: fitted(Distribution::Ggx, d),
             };
             if cfg.methods.exact {
                 let m = exact.measure(s, name, d, cfg.boundary)?;
@@ -179,6 +198,7 @@ pub fn run(
         info,
         shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard),
         error_model: model,
+        models: cfg.models.clone(),
         rows,
     })
 }
@@ -250,6 +270,7 @@ pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
         info: first.info,
         shard: None,
         error_model: first.error_model,
+        models: first.models,
         rows,
     })
 }

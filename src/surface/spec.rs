@@ -71,6 +71,8 @@ impl Generator {
                 alpha: kv.positive("alpha", Some(0.5))?,
                 corr: kv.positive("corr", Some(0.0625))?,
                 seed: kv.integer("seed", Some(1))?,
+                corr_v: kv.optional_positive("corr_v")?,
+                angle_deg: kv.number("angle", Some(0.0))?,
             }),
         };
         kv.finish()?;
@@ -148,6 +150,15 @@ impl<'a> Keys<'a> {
             Ok(x)
         } else {
             Err(Error::new(self.spec, format!("{key}={x} must be positive")))
+        }
+    }
+
+    /// A positive number that may be left out.
+    fn optional_positive(&mut self, key: &str) -> Result<Option<f64>> {
+        if self.map.contains_key(key) {
+            self.positive(key, None).map(Some)
+        } else {
+            Ok(None)
         }
     }
 

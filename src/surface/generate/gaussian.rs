@@ -1,10 +1,15 @@
-//! `gaussian:n=N,alpha=A,corr=C,seed=S` — a random Gaussian heightfield.
+//! `gaussian:n=N,alpha=A,corr=C,seed=S[,corr_v=CV,angle=DEG]` — a random Gaussian heightfield.
 //!
 //! Spectral synthesis on an N × N periodic grid over the unit cell: seeded white noise is
 //! filtered in Fourier space by the square root of the spectrum of the Gaussian autocorrelation
 //! σ² exp(−r²/C²), then scaled to RMS height σ = α C / 2. For that autocorrelation the slope
 //! along each axis has variance 2σ²/C² = α²/2, i.e. per-axis RMS slope α/√2: the Beckmann
-//! roughness α. A finite, sampled, triangulated surface realizes a slightly different slope
+//! roughness α.
+//!
+//! Anisotropic and rotated: with `corr_v` the autocorrelation is σ² exp(−u²/C² − v²/CV²) in
+//! axes (u, v) turned by `angle` from (x, y), so the slope variance is 2σ²/C² = α²/2 along u
+//! and 2σ²/CV² across it: Beckmann α_u = α, α_v = α·C/CV, ψ = `angle`. The filter is applied
+//! to the periodic spectrum, so the surface stays periodic over the unit cell. A finite, sampled, triangulated surface realizes a slightly different slope
 //! distribution; [`crate::surface::stats`] measures the realized one, which every comparison
 //! should use.
 
@@ -25,6 +30,10 @@ pub struct Gaussian {
     pub alpha: f64,
     pub corr: f64,
     pub seed: u64,
+    /// The correlation length across the u axis (None: `corr`, isotropic).
+    pub corr_v: Option<f64>,
+    /// The u axis's angle from +x toward +y, degrees.
+    pub angle_deg: f64,
 }
 
 impl Gaussian {
@@ -39,15 +48,18 @@ impl Gaussian {
         let fwd = planner.plan_fft_forward(n);
         let inv = planner.plan_fft_inverse(n);
         fft2(&mut field, n, &*fwd);
-        let c = self.corr;
+        let (cu, cv) = (self.corr, self.corr_v.unwrap_or(self.corr));
+        let (sn, cs) = self.angle_deg.to_radians().sin_cos();
         field.par_chunks_mut(n).enumerate().for_each(|(j, row)| {
             let ky = std::f64::consts::TAU * wrap(j, n);
             for (i, z) in row.iter_mut().enumerate() {
                 let kx = std::f64::consts::TAU * wrap(i, n);
-                // √ of the spectrum of exp(−r²/C²) ∝ exp(−k² C² / 4).
-                *z *= (-(kx * kx + ky * ky) * c * c / 8.0).exp();
+                let (ku, kv) = (kx * cs + ky * sn, -kx * sn + ky * cs);
+                // √ of the spectrum of exp(−u²/C² − v²/CV²) ∝ exp(−(ku² C² + kv² CV²) / 4).
+                *z *= (-(ku * ku * cu * cu + kv * kv * cv * cv) / 8.0).exp();
             }
         });
+        let c = cu;
         field[0] = Complex64::new(0.0, 0.0);
         fft2(&mut field, n, &*inv);
         let mut h: Vec<f64> = field.iter().map(|z| z.re).collect();
@@ -65,10 +77,12 @@ impl Gaussian {
         if !(self.alpha > 0.0 && self.alpha.is_finite()) {
             return Err(Error::new(name, "alpha must be a positive number"));
         }
-        if !(self.corr > 0.0 && self.corr.is_finite()) {
+        if !(self.corr > 0.0 && self.corr.is_finite())
+            || self.corr_v.is_some_and(|c| !(c > 0.0 && c.is_finite()))
+        {
             return Err(Error::new(
                 name,
-                "corr must be a positive length (the cell is 1 × 1)",
+                "corr and corr_v must be positive lengths (the cell is 1 × 1)",
             ));
         }
         periodic_heightfield(name, self.n, self.n, 1.0, 1.0, &self.heights())
