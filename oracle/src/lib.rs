@@ -123,6 +123,7 @@ mod piece;
 mod pool;
 mod predicates;
 mod shadowing;
+mod turn;
 mod visibility;
 
 pub use boundary::{centroid_xy, Boundary};

@@ -371,10 +371,21 @@ pub(crate) fn compute_with(
         .collect();
     // Each cell's facets nearest first, so that a query can stop at the first one wholly
     // behind the facet it asks for.
+    // Boxed in axes turned to long thin facets' direction where that makes their boxes
+    // tight (`turn.rs`); a sample of 4096 facets decides.
+    let step = (ids.len() / 4096).max(1);
+    let turn = crate::turn::choose(
+        ids.iter()
+            .step_by(step)
+            .map(|&i| facets.corners(i as usize)),
+    );
     let index = (!ids.is_empty()).then(|| {
         Index::build(
             &ids,
-            |i| facets.bbox(i as usize),
+            |i| match &turn {
+                Some(t) => t.rect(&facets.corners(i as usize)),
+                None => facets.bbox(i as usize),
+            },
             |i| facets.w_max(i as usize),
         )
     });
@@ -384,6 +395,7 @@ pub(crate) fn compute_with(
         let ctx = Ctx {
             facets: &facets,
             index,
+            turn,
             shifts: &shifts,
             // The f64 depths (centre-relative, periodic offsets included) err by far less than
             // 32ε of their magnitude; evaluating a plane adds its own rounding (`depth_error`).
@@ -860,6 +872,8 @@ struct Facet {
 struct Ctx<'a> {
     facets: &'a Facets<'a>,
     index: &'a Index,
+    /// The axes the index boxes facets in, when turned from the grid's.
+    turn: Option<crate::turn::Turn>,
     shifts: &'a [Shift],
     /// Depth tolerance of the f64 evaluation alone (length units); a pair's depth comparison
     /// adds what snapping does to their planes (see `facet`).
@@ -980,9 +994,16 @@ impl Ctx<'_> {
         let mut apart_perimeters = 0.0;
         for (si, sh) in self.shifts.iter().enumerate() {
             let q = ff.bbox.shifted([-sh.off[0], -sh.off[1]]).grown(MARGIN);
+            // In the index's axes: the grid's, or turned (one more unit for the turn's
+            // scaling, `turn.rs`).
+            let turned = self.turn.map(|t| {
+                let p = ff.p.map(|c| [c[0] - sh.off[0], c[1] - sh.off[1]]);
+                (t, t.rect(&p).grown(MARGIN + 1))
+            });
+            let qi = turned.map_or(q, |(_, r)| r);
             let (cands, apart_ones) = (&mut sc.cands, &mut sc.apart);
             // Each facet comes once per copy.
-            self.index.query(&q, |g| {
+            self.index.query(&qi, |g| {
                 if g == f && si == 0 {
                     return true;
                 }
@@ -996,7 +1017,9 @@ impl Ctx<'_> {
                 }
                 // g's corners, fetched once for its box, the apart test and its depth plane.
                 let corners = self.facets.corners(g as usize);
-                if !Rect::of(&corners).meets(&q, 0) {
+                if !Rect::of(&corners).meets(&q, 0)
+                    || turned.is_some_and(|(t, r)| !t.rect(&corners).meets(&r, 0))
+                {
                     return true;
                 }
                 let gp = corners.map(|q| add(q, sh.off));
