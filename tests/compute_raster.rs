@@ -160,7 +160,7 @@ fn periodic_copies_in_strips_count_what_a_cpu_mirror_counts() {
             let snap = snapper(&s, view);
             let on_grid = |d: [f64; 2]| {
                 let [du, dv] = view.shift_offset(d);
-                let px = view.grid.pixel;
+                let px = view.grid.pixel_side();
                 [
                     (256.0 * du / px).round() as i64,
                     (-256.0 * dv / px).round() as i64,
@@ -333,8 +333,8 @@ fn errors_within_bound(
             assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
             let proj = c.view.projected_area;
             let g = c.visible_area() / proj;
-            let px =
-                c.view.grid.pixel * (1.0 + widen(&c.view)) + 4.0 * extent / (1u64 << 24) as f64;
+            let px = c.view.grid.pixel_side() * (1.0 + widen(&c.view))
+                + 4.0 * extent / (1u64 << 24) as f64;
             let bound = (px * l + 2.0 * px * px * e) / proj;
             let err = (g - g_exact).abs();
             assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");

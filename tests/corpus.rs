@@ -55,7 +55,7 @@ fn every_corpus_case_holds_for_both_methods() {
             );
             let counts = r.count(omega, 1024).unwrap();
             let gr = counts.visible_area() / counts.view.projected_area;
-            let px = counts.view.grid.pixel * (1.0 + 1e-5);
+            let px = counts.view.grid.pixel_side() * (1.0 + 1e-5);
             let l: f64 = v.visible_boundary.iter().sum();
             let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
             let bound = (px * l + 2.0 * px * px * e) / v.projected_area;

@@ -222,7 +222,7 @@ fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f
                 "{name}: projected areas differ"
             );
             let g_raster = c.visible_area() / proj;
-            let px = c.view.grid.pixel + 4.0 * extent / (1u64 << 24) as f64;
+            let px = c.view.grid.pixel_side() + 4.0 * extent / (1u64 << 24) as f64;
             let bound = (px * l + 2.0 * px * px * e) / proj;
             let err = (g_raster - g_exact).abs();
             assert!(
@@ -247,7 +247,7 @@ fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f
     }
 }
 
-/// The largest |ΔG1| over the tested directions, measured on lavapipe on 2026-12-14 for each
+/// The largest |ΔG1| over the tested directions, measured on lavapipe for each
 /// case and resolution (they do not fall monotonically: edges alias against the pixel grid).
 fn measured(name: &str, res: u32) -> f64 {
     let table: [(&str, [f64; 5]); 6] = [

@@ -193,7 +193,7 @@ fn raster_agrees_with_the_oracle_on_random_surfaces() {
         let v = visible_areas(&s.positions, &s.triangles, d.omega(), &b).unwrap();
         let mut r = facetvis::raster::Rasterizer::new(&gpu, &s.positions, &s.triangles, b).unwrap();
         let c = r.count(d.omega(), 512).unwrap();
-        let px = c.view.grid.pixel * (1.0 + 1e-5);
+        let px = c.view.grid.pixel_side() * (1.0 + 1e-5);
         let l: f64 = v.visible_boundary.iter().sum();
         let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
         let bound = (px * l + 2.0 * px * px * e) / v.projected_area;

@@ -225,7 +225,7 @@ fn study_reports_errors_fit_and_target() {
             )
             .unwrap();
         assert_eq!(r.g1_raster, c.visible_area() / c.view.projected_area);
-        let px = c.view.grid.pixel;
+        let px = c.view.grid.pixel_side();
         let l: f64 = v.visible_boundary.iter().sum();
         let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
         assert!(r.abs_error <= (px * l + 2.0 * px * px * e) / v.projected_area);

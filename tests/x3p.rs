@@ -217,7 +217,7 @@ fn both_methods_measure_both_scans() {
                 let c = r
                     .count(Direction::new(t, p).unwrap().omega(), 1024)
                     .unwrap();
-                let px = c.view.grid.pixel;
+                let px = c.view.grid.pixel_side();
                 let l: f64 = v.visible_boundary.iter().sum();
                 let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
                 let pixel_bound = (px * l + 2.0 * px * px * e) / v.projected_area;

@@ -137,6 +137,7 @@ mod tests {
     use super::*;
     use crate::boundary::BoundaryMode;
     use crate::direction::Direction;
+    use crate::raster::view::PixelFit;
     use crate::surface::spec::{load, LoadOptions};
 
     /// A sink that checks it is told the length before any piece and given every position
@@ -195,8 +196,17 @@ mod tests {
             let counted = crate::boundary::counted_facets(&s, &b);
             let centre = facetvis_oracle::bounds_centre(&s.positions);
             let omega = Direction::new(theta, 30.0).unwrap().omega();
-            let view =
-                View::new(&s.positions, &s.triangles, &counted, centre, omega, &b, 96).unwrap();
+            let view = View::new(
+                &s.positions,
+                &s.triangles,
+                &counted,
+                centre,
+                omega,
+                &b,
+                96,
+                PixelFit::Facets,
+            )
+            .unwrap();
             let tiles = view.tiles(20);
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
@@ -266,6 +276,7 @@ mod tests {
             [0.0, 0.0, 1.0],
             &b,
             8,
+            PixelFit::Facets,
         )
         .unwrap();
         let rects = vec![[-1e9, -1e9, 1e9, 1e9]; 2];

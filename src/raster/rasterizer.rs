@@ -21,7 +21,7 @@ use crate::raster::order::{copies_in_order, DirectionOrder, GridOrder};
 use crate::raster::pipelines::{
     buffer_group, Instance, Pipelines, Vertex, DEPTH_FORMAT, DRAWN_DEPTH_FORMAT, ID_FORMAT,
 };
-use crate::raster::view::{Tile, View};
+use crate::raster::view::{PixelFit, Tile, View};
 use crate::surface::Surface;
 
 /// Tiles are at most this many pixels on a side (and at most the adapter's texture limit):
@@ -223,6 +223,8 @@ pub struct Rasterizer<'g> {
     indices: Option<wgpu::Buffer>,
     instances: Option<(wgpu::Buffer, u64)>,
     tile_side: u32,
+    /// How each direction's frame and pixels are chosen (pictures ask for square pixels).
+    pixel_fit: PixelFit,
     /// Ids per counts binding (a multiple of the storage offset alignment).
     count_span: u64,
 }
@@ -345,6 +347,7 @@ impl<'g> Rasterizer<'g> {
             indices: None,
             instances: None,
             tile_side: TILE.min(gpu.limits.max_texture_dimension_2d),
+            pixel_fit: PixelFit::Facets,
             count_span: default_count_span(gpu),
         })
     }
@@ -402,8 +405,12 @@ impl<'g> Rasterizer<'g> {
             height: view.grid.height,
         };
         let pixels = tile.width as u64 * tile.height as u64;
+        // The shader's lines assume square pixels and screen right horizontal (r has no z): a
+        // view fitted to long thin facets is drawn otherwise.
         (self.count_mode == CountMode::Compute
             && !want_ids
+            && view.grid.is_square()
+            && view.r[2] == 0.0
             && (view.shifts.len() == 1 || self.wraps)
             && self.order.is_some()
             && [Kernel::Strips, Kernel::Ranks]
@@ -534,7 +541,9 @@ impl<'g> Rasterizer<'g> {
         let period = self
             .copies_period
             .filter(|_| self.wraps && view.shifts.len() > 1)?;
-        let pixel = view.grid.pixel;
+        // The compute shader draws only square-pixel views with screen right horizontal.
+        debug_assert!(view.grid.is_square());
+        let pixel = view.grid.pixel[0];
         let on_grid = |s: [f64; 2]| {
             let [du, dv] = view.shift_offset(s);
             [
@@ -621,11 +630,19 @@ impl<'g> Rasterizer<'g> {
             omega,
             &self.boundary,
             resolution,
+            self.pixel_fit,
         )
     }
 
     fn tile_side(&self) -> u32 {
         self.tile_side
+    }
+
+    /// Square pixels and screen right horizontal in every direction, as a picture shows them
+    /// (instead of pixels fitted to long thin facets, [`PixelFit::Facets`]).
+    pub fn with_square_pixels(mut self) -> Self {
+        self.pixel_fit = PixelFit::Square;
+        self
     }
 
     /// Chooses how the pixels are counted (for measuring the choice).

@@ -11,13 +11,14 @@ use rayon::prelude::*;
 /// Largest effective resolution accepted: (2^17)² pixels, far past the 65536² that tiling must reach.
 pub const MAX_RESOLUTION: u32 = 1 << 17;
 
-/// A square-pixel grid over the measured screen rectangle: `width × height ≈ R²` pixels of side
-/// `pixel`, lower-left corner (u0, v0). Pixel row 0 is the top (largest v).
+/// A pixel grid over the measured screen rectangle: `width × height ≈ R²` pixels of sides
+/// `pixel` = (along u, along v), lower-left corner (u0, v0). Pixel row 0 is the top (largest
+/// v). Pixels are square unless the facets are long and thin ([`PixelFit::Facets`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PixelGrid {
     pub u0: f64,
     pub v0: f64,
-    pub pixel: f64,
+    pub pixel: [f64; 2],
     pub width: u32,
     pub height: u32,
 }
@@ -25,7 +26,115 @@ pub struct PixelGrid {
 impl PixelGrid {
     /// Exact area of one pixel, in projected-area units.
     pub fn pixel_area(&self) -> f64 {
-        self.pixel * self.pixel
+        self.pixel[0] * self.pixel[1]
+    }
+
+    /// The longer side of a pixel: a square pixel of this side holds it, so bounds proven for
+    /// square pixels hold with it.
+    pub fn pixel_side(&self) -> f64 {
+        self.pixel[0].max(self.pixel[1])
+    }
+
+    pub fn is_square(&self) -> bool {
+        self.pixel[0] == self.pixel[1]
+    }
+}
+
+/// How a view's frame and pixels are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PixelFit {
+    /// Square pixels, screen right horizontal: what a picture shows.
+    Square,
+    /// Following the facets ([`fit_frame`]): pixels as long and thin as the facets where
+    /// those are more than [`ANISOTROPIC`] times longer than wide, in a frame turned to the
+    /// facets' direction where that halves their boxes.
+    Facets,
+}
+
+/// The facets' mean box aspect beyond which pixels follow it ([`PixelFit::Facets`]). Square
+/// cells of a grid reach 11.5 at θ = 85°, and the strips of a V-groove surface of six periods
+/// 12–30: they keep square pixels, on which the raster's errors were measured (where its
+/// errors alias against the pixel grid, matched pixels won at some resolutions and lost at
+/// others). The needle cells of a stylus scan, 50–1000× longer than wide, get pixels of their
+/// shape: with square ones a needle is a pixel or two across.
+pub const ANISOTROPIC: f64 = 32.0;
+
+/// The frame (r, t) turned for long thin facets, and the pixels' aspect (side along u over
+/// side along v), from a sample of the counted front-facing facets.
+///
+/// A raster's error lies in pixel-wide bands along the visible boundaries. At a fixed pixel
+/// count, a facet w × h on the screen has a boundary of 2(w/p_u + h/p_v) pixels, least where
+/// p_u/p_v = w/h; square pixels leave a needle of aspect 1:400 a pixel or two across. So the
+/// pixels take the facets' mean box aspect where it exceeds [`ANISOTROPIC`], in a frame turned
+/// by the axial mean of the facets' longest edges where that halves their boxes (as the
+/// oracle's index does): needles lying diagonally on the screen become rows of long pixels.
+#[allow(clippy::too_many_arguments)]
+fn fit_frame(
+    positions: &[[f64; 3]],
+    triangles: &[[u32; 3]],
+    counted: &[bool],
+    centre: [f64; 3],
+    r: [f64; 3],
+    t: [f64; 3],
+    w: [f64; 3],
+) -> ([f64; 3], [f64; 3], f64) {
+    let step = (triangles.len() / 4096).max(1);
+    let sample: Vec<[[f64; 2]; 3]> = (0..triangles.len())
+        .step_by(step)
+        .filter(|&f| counted[f])
+        .map(|f| {
+            triangles[f].map(|k| {
+                let s = project(positions[k as usize], centre, r, t, w);
+                [s[0], s[1]]
+            })
+        })
+        .filter(|[a, b, c]| (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) > 0.0)
+        .collect();
+    if sample.is_empty() {
+        return (r, t, 1.0);
+    }
+    // Σ over the facets' longest edges of |e|²·(cos 2β, sin 2β).
+    let (mut sc, mut ss) = (0.0, 0.0);
+    for p in &sample {
+        let e = (0..3)
+            .map(|k| [p[(k + 1) % 3][0] - p[k][0], p[(k + 1) % 3][1] - p[k][1]])
+            .max_by(|a, b| (a[0].hypot(a[1])).total_cmp(&b[0].hypot(b[1])))
+            .expect("three edges");
+        sc += e[0] * e[0] - e[1] * e[1];
+        ss += 2.0 * e[0] * e[1];
+    }
+    let alpha = 0.5 * f64::atan2(ss, sc);
+    let (sn, cs) = alpha.sin_cos();
+    let turn = |q: [f64; 2]| [cs * q[0] + sn * q[1], -sn * q[0] + cs * q[1]];
+    // Mean box sides (Σ width, Σ height) of the sample, in the grid's axes or turned.
+    let sides = |f: &dyn Fn([f64; 2]) -> [f64; 2]| {
+        sample.iter().fold([0.0, 0.0, 0.0], |acc, p| {
+            let q = p.map(f);
+            let wd = q[0][0].max(q[1][0]).max(q[2][0]) - q[0][0].min(q[1][0]).min(q[2][0]);
+            let ht = q[0][1].max(q[1][1]).max(q[2][1]) - q[0][1].min(q[1][1]).min(q[2][1]);
+            [acc[0] + wd, acc[1] + ht, acc[2] + wd * ht]
+        })
+    };
+    // The pixels' aspect for mean box sides s, or None where square pixels do.
+    let aspect = |s: [f64; 3]| {
+        let a = if s[1] > 0.0 { s[0] / s[1] } else { 1.0 };
+        (!(1.0 / ANISOTROPIC..=ANISOTROPIC).contains(&a)).then(|| a.clamp(1.0 / 4096.0, 4096.0))
+    };
+    // Turned only where the pixels then follow the facets: a turn alone, with square pixels,
+    // would only move where the edges alias.
+    let (plain, turned) = (sides(&|q| q), sides(&turn));
+    match aspect(turned) {
+        Some(a) if turned[2] < 0.5 * plain[2] => {
+            let add = |a: [f64; 3], x: f64, b: [f64; 3], y: f64| {
+                [
+                    a[0] * x + b[0] * y,
+                    a[1] * x + b[1] * y,
+                    a[2] * x + b[2] * y,
+                ]
+            };
+            (add(r, cs, t, sn), add(r, -sn, t, cs), a)
+        }
+        _ => (r, t, aspect(plain).unwrap_or(1.0)),
     }
 }
 
@@ -69,7 +178,9 @@ fn project(p: [f64; 3], centre: [f64; 3], r: [f64; 3], t: [f64; 3], w: [f64; 3])
 }
 
 impl View {
-    /// `counted[f]`: facet f's ids count (the boundary's window). `resolution`: R.
+    /// `counted[f]`: facet f's ids count (the boundary's window). `resolution`: R. `fit`: how
+    /// the frame and pixels are chosen.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         positions: &[[f64; 3]],
         triangles: &[[u32; 3]],
@@ -78,6 +189,7 @@ impl View {
         omega: [f64; 3],
         boundary: &Boundary,
         resolution: u32,
+        fit: PixelFit,
     ) -> Result<View> {
         if resolution == 0 || resolution > MAX_RESOLUTION {
             return Err(Error::param(
@@ -101,6 +213,10 @@ impl View {
             [-w[1] / h, w[0] / h, 0.0]
         };
         let t = crate::vector::cross(w, r);
+        let (r, t, aspect) = match fit {
+            PixelFit::Square => (r, t, 1.0),
+            PixelFit::Facets => fit_frame(positions, triangles, counted, centre, r, t, w),
+        };
         let proj = |p: [f64; 3]| project(p, centre, r, t, w);
         // Facets in parallel, in fixed chunks reduced in order: the same sums on any number
         // of threads.
@@ -120,7 +236,7 @@ impl View {
             let grid = PixelGrid {
                 u0: 0.0,
                 v0: 0.0,
-                pixel: 1.0,
+                pixel: [1.0, 1.0],
                 width: 1,
                 height: 1,
             };
@@ -175,13 +291,18 @@ impl View {
             }
         }
         let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));
-        let pixel = if wu > 0.0 && wv > 0.0 {
+        let side = if wu > 0.0 && wv > 0.0 {
             (wu * wv).sqrt() / resolution as f64
         } else {
             wu.max(wv) / resolution as f64
         };
-        let width = ((wu / pixel).ceil() as u32).max(1);
-        let height = ((wv / pixel).ceil() as u32).max(1);
+        let pixel = if aspect == 1.0 {
+            [side, side]
+        } else {
+            [side * aspect.sqrt(), side / aspect.sqrt()]
+        };
+        let width = ((wu / pixel[0]).ceil() as u32).max(1);
+        let height = ((wv / pixel[1]).ceil() as u32).max(1);
         let grid = PixelGrid {
             u0: lo[0],
             v0: lo[1],
@@ -237,12 +358,12 @@ impl View {
     /// Screen rectangle of a tile: (u_left, v_bottom, u_right, v_top).
     pub fn tile_rect(&self, tile: &Tile) -> [f64; 4] {
         let g = &self.grid;
-        let ul = g.u0 + tile.x0 as f64 * g.pixel;
-        let vt = g.v0 + (g.height - tile.y0) as f64 * g.pixel;
+        let ul = g.u0 + tile.x0 as f64 * g.pixel[0];
+        let vt = g.v0 + (g.height - tile.y0) as f64 * g.pixel[1];
         [
             ul,
-            vt - tile.height as f64 * g.pixel,
-            ul + tile.width as f64 * g.pixel,
+            vt - tile.height as f64 * g.pixel[1],
+            ul + tile.width as f64 * g.pixel[0],
             vt,
         ]
     }
@@ -457,7 +578,17 @@ mod tests {
         let centre = [1.3, 1.7, 0.0];
         for omega in [[0.6, -0.4, 0.3], [-0.8, 0.1, 0.25]] {
             let view = |p: &[[f64; 3]], t: &[[u32; 3]]| {
-                View::new(p, t, &counted, centre, omega, &Boundary::None, 512).unwrap()
+                View::new(
+                    p,
+                    t,
+                    &counted,
+                    centre,
+                    omega,
+                    &Boundary::None,
+                    512,
+                    PixelFit::Facets,
+                )
+                .unwrap()
             };
             let (a, b) = (view(&positions, &triangles), view(&scattered, &renumbered));
             assert_eq!(a.projected_area.to_bits(), b.projected_area.to_bits());
@@ -486,15 +617,16 @@ mod tests {
             [0.0, 0.0, 1.0],
             &Boundary::None,
             100,
+            PixelFit::Square,
         )
         .unwrap();
         let g = v.grid;
         // 2 × 1 box, 100² pixels: side √2/100. From straight above, screen-right is +y and
         // screen-up is −x, so the grid is 71 × 142 pixels.
         assert_eq!((g.width, g.height), (71, 142));
-        assert!((g.pixel - 2f64.sqrt() / 100.0).abs() < 1e-15);
+        assert!(g.is_square() && (g.pixel[0] - 2f64.sqrt() / 100.0).abs() < 1e-15);
         assert!((v.projected_area - 2.0).abs() < 1e-15);
-        assert!(g.width as f64 * g.pixel >= 1.0 && g.height as f64 * g.pixel >= 2.0);
+        assert!(g.width as f64 * g.pixel[0] >= 1.0 && g.height as f64 * g.pixel[1] >= 2.0);
     }
 
     #[test]
@@ -508,6 +640,7 @@ mod tests {
             [0.3, -0.2, 0.9],
             &Boundary::None,
             64,
+            PixelFit::Square,
         )
         .unwrap();
         for tile in v.tiles(40) {
@@ -546,6 +679,7 @@ mod tests {
                 [0.0, 0.0, 1.0],
                 &Boundary::None,
                 r,
+                PixelFit::Square,
             )
             .unwrap_err();
             assert!(

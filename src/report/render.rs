@@ -114,8 +114,8 @@ pub fn view_png(
     let mut img = vec![BACKGROUND; w * h];
     let to_px = |p: [f64; 3]| {
         [
-            (p[0] - g.u0) / g.pixel,
-            (g.height as f64) - (p[1] - g.v0) / g.pixel,
+            (p[0] - g.u0) / g.pixel[0],
+            (g.height as f64) - (p[1] - g.v0) / g.pixel[1],
         ]
     };
     // Back-facing facets first: culled, they hide nothing, so whatever faces the viewer is

@@ -170,7 +170,7 @@ pub fn raster(
     let lit: u64 = (0..go.height as usize)
         .into_par_iter()
         .map(|row| {
-            let v = go.v0 + (go.height as f64 - row as f64 - 0.5) * go.pixel;
+            let v = go.v0 + (go.height as f64 - row as f64 - 0.5) * go.pixel[1];
             (0..go.width as usize)
                 .filter(|&x| {
                     let id = ids_o[row * go.width as usize + x];
@@ -178,7 +178,7 @@ pub fn raster(
                         return false;
                     }
                     let f = (id - 1) as usize;
-                    let u = go.u0 + (x as f64 + 0.5) * go.pixel;
+                    let u = go.u0 + (x as f64 + 0.5) * go.pixel[0];
                     // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
                     let q = add(scale(vo.r, u), scale(vo.t, v));
                     let nrm = normals[f];
@@ -251,8 +251,8 @@ impl Light<'_> {
         }
         let pl = sub(p, v.centre);
         let q = [dot(pl, v.r), dot(pl, v.t)];
-        let xf = (q[0] - g.u0) / g.pixel;
-        let yf = (g.v0 + g.height as f64 * g.pixel - q[1]) / g.pixel;
+        let xf = (q[0] - g.u0) / g.pixel[0];
+        let yf = (g.v0 + g.height as f64 * g.pixel[1] - q[1]) / g.pixel[1];
         let (cx, cy) = (xf.floor() as i64, yf.floor() as i64);
         match self.id(cx, cy) {
             h if h == id => true,

@@ -5,7 +5,7 @@
 use crate::boundary::{counted_facets, BoundaryMode};
 use crate::direction::Direction;
 use crate::error::{Error, Result};
-use crate::raster::view::View;
+use crate::raster::view::{PixelFit, View};
 use crate::raster::{Gpu, Rasterizer};
 use crate::surface::Surface;
 
@@ -48,13 +48,23 @@ pub fn measure(
         omega,
         &b,
         trial_r,
+        PixelFit::Square,
     )?;
     let fit =
         (area.0 as f64 / trial.grid.width as f64).min(area.1 as f64 / trial.grid.height as f64);
     let r = ((trial_r as f64 * fit).floor() as u32).max(1);
     match gpu {
         None => {
-            let view = View::new(&s.positions, &s.triangles, &counted, centre, omega, &b, r)?;
+            let view = View::new(
+                &s.positions,
+                &s.triangles,
+                &counted,
+                centre,
+                omega,
+                &b,
+                r,
+                PixelFit::Square,
+            )?;
             let (v, regions) =
                 facetvis_oracle::visible_regions(&s.positions, &s.triangles, omega, &b)
                     .map_err(|e| Error::new(name, e.to_string()))?;
@@ -67,7 +77,7 @@ pub fn measure(
             })
         }
         Some(g) => {
-            let mut ras = Rasterizer::of_surface(g, s, b)?;
+            let mut ras = Rasterizer::of_surface(g, s, b)?.with_square_pixels();
             let (c, ids) = ras.count_with_ids(omega, r)?;
             let pa = c.view.grid.pixel_area();
             let visible: Vec<f64> = c.counts.iter().map(|&k| k as f64 * pa).collect();
