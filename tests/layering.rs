@@ -162,3 +162,92 @@ fn only_the_drivers_speak_in_flags() {
         }
     }
 }
+
+/// A heading's anchor as GitHub makes it: lower case, spaces to hyphens, other punctuation
+/// dropped.
+fn anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            '-' | '_' => Some(c),
+            c if c.is_alphanumeric() => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn every_link_between_the_documents_finds_its_file_and_section() {
+    let docs = [
+        "README.md",
+        "CHANGELOG.md",
+        "docs/design.md",
+        "docs/performance.md",
+        "docs/reference.md",
+    ];
+    for doc in docs {
+        let path = root().join(doc);
+        let text = std::fs::read_to_string(&path).unwrap_or_else(|_| panic!("{doc} is missing"));
+        for (i, _) in text.match_indices("](") {
+            let rest = &text[i + 2..];
+            let target = &rest[..rest.find(')').unwrap()];
+            if target.starts_with("http") || !(target.contains(".md") || target.starts_with('#')) {
+                continue;
+            }
+            let (file, section) = target.split_once('#').unwrap_or((target, ""));
+            let linked = if file.is_empty() {
+                path.clone()
+            } else {
+                path.parent().unwrap().join(file)
+            };
+            let body = std::fs::read_to_string(&linked)
+                .unwrap_or_else(|_| panic!("{doc}: the link {target} names no file"));
+            if !section.is_empty() {
+                let found = body
+                    .lines()
+                    .filter(|l| l.starts_with('#'))
+                    .any(|l| anchor(l.trim_start_matches('#')) == section);
+                assert!(found, "{doc}: the link {target} names no section");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_documents_keep_figures_out_of_the_readme_and_diaries_out_of_all() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    assert!(
+        readme.lines().count() <= 430,
+        "README.md has {} lines",
+        readme.lines().count()
+    );
+    for doc in [
+        "README.md",
+        "CHANGELOG.md",
+        "docs/design.md",
+        "docs/performance.md",
+        "docs/reference.md",
+    ] {
+        let text = std::fs::read_to_string(root().join(doc)).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let l = line.to_lowercase();
+            // A work session's number ("stop" and a number), a time of day in UTC.
+            let session = l.match_indices("stop").any(|(i, _)| {
+                let rest = l[i + 4..].trim_start_matches([' ', '-']);
+                rest.starts_with(|c: char| c.is_ascii_digit()) && !rest.contains(" ms")
+            });
+            let diary = session || l.contains(" utc");
+            let date = line.as_bytes().windows(10).any(|w| {
+                w[..4].iter().all(u8::is_ascii_digit)
+                    && w[4] == b'-'
+                    && w[5..7].iter().all(u8::is_ascii_digit)
+                    && w[7] == b'-'
+                    && w[8..].iter().all(u8::is_ascii_digit)
+            });
+            assert!(!diary && !date, "{doc}:{}: a diary mark: {line}", n + 1);
+        }
+    }
+}
