@@ -251,3 +251,116 @@ fn the_documents_keep_figures_out_of_the_readme_and_diaries_out_of_all() {
         }
     }
 }
+
+/// The sibling modules a folder's files name (`crate::<folder>::m`, `super::m` in a file that
+/// is not the folder's `mod.rs`): the edges of the folder's import graph. `mod.rs` is left out:
+/// it declares the folder, and its items are the folder's common ground.
+fn folder_graph(dir: &Path, crate_path: &str) -> Vec<(String, Vec<String>)> {
+    let mut out = vec![];
+    let entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    let name_of = |p: &Path| {
+        p.file_stem()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .trim_end_matches(".rs")
+            .to_string()
+    };
+    let siblings: Vec<String> = entries
+        .iter()
+        .filter(|p| p.is_dir() || p.extension().is_some_and(|x| x == "rs"))
+        .map(|p| name_of(p))
+        .filter(|n| n != "mod" && n != "lib" && n != "main")
+        .collect();
+    for p in &entries {
+        let n = name_of(p);
+        if !siblings.contains(&n) {
+            continue;
+        }
+        let mut files = vec![];
+        if p.is_dir() {
+            rust_files(p, &mut files);
+        } else {
+            files.push(p.clone());
+        }
+        let mut named_here = vec![];
+        for f in files {
+            let c = code(&f);
+            let mut refs = named(&c, &format!("{crate_path}::"));
+            if !p.is_dir() {
+                refs.extend(named(&c, "super::"));
+            }
+            named_here.extend(refs.into_iter().filter(|r| r != &n && siblings.contains(r)));
+        }
+        named_here.sort();
+        named_here.dedup();
+        out.push((n, named_here));
+    }
+    out
+}
+
+/// A cycle in a graph, if there is one.
+fn cycle(graph: &[(String, Vec<String>)]) -> Option<Vec<String>> {
+    fn visit(
+        g: &[(String, Vec<String>)],
+        n: &str,
+        path: &mut Vec<String>,
+        done: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(k) = path.iter().position(|x| x == n) {
+            let mut c = path[k..].to_vec();
+            c.push(n.to_string());
+            return Some(c);
+        }
+        if done.iter().any(|x| x == n) {
+            return None;
+        }
+        path.push(n.to_string());
+        let next = g
+            .iter()
+            .find(|(m, _)| m == n)
+            .map_or(&[][..], |(_, e)| &e[..]);
+        for m in next {
+            if let Some(c) = visit(g, m, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.push(n.to_string());
+        None
+    }
+    let mut done = vec![];
+    graph
+        .iter()
+        .find_map(|(n, _)| visit(graph, n, &mut vec![], &mut done))
+}
+
+#[test]
+fn no_folder_has_an_import_circle() {
+    fn folders(dir: &Path, path: &str, out: &mut Vec<(PathBuf, String)>) {
+        out.push((dir.to_path_buf(), path.to_string()));
+        for e in std::fs::read_dir(dir).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                let n = p.file_name().unwrap().to_str().unwrap().to_string();
+                folders(&p, &format!("{path}::{n}"), out);
+            }
+        }
+    }
+    let mut all = vec![];
+    folders(&root().join("src"), "crate", &mut all);
+    folders(&root().join("oracle/src"), "crate", &mut all);
+    for (dir, path) in all {
+        let g = folder_graph(&dir, &path);
+        assert!(
+            cycle(&g).is_none(),
+            "{}: an import circle {:?}",
+            dir.display(),
+            cycle(&g)
+        );
+    }
+}

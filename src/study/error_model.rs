@@ -19,7 +19,7 @@ use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::view::MAX_RESOLUTION;
 use crate::raster::Rasterizer;
-use crate::study::resolution::{direction_rows, summarize};
+use crate::study::resolution::{check_target, direction_rows, summarize};
 use crate::surface::Surface;
 
 /// The resolutions the model is measured at (cheap next to the run it serves).
@@ -112,19 +112,6 @@ pub fn fit(
         resolution,
         predicted_error,
     })
-}
-
-/// A target error must be a positive number.
-pub fn check_target(target: f64) -> Result<()> {
-    if target > 0.0 && target.is_finite() {
-        Ok(())
-    } else {
-        Err(Error::param(
-            Param::TargetError,
-            target,
-            "must be a positive number",
-        ))
-    }
 }
 
 /// The smallest C with C·R^−p ≥ every measured error e at R.

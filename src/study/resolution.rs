@@ -72,7 +72,7 @@ impl StudyConfig {
             ));
         }
         if let Some(e) = self.target_error {
-            crate::study::error_model::check_target(e)?;
+            check_target(e)?;
         }
         Ok(())
     }
@@ -214,6 +214,19 @@ pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) ->
         median_exact_seconds: median(rows.iter().map(|r| r.exact_seconds).collect()),
         target_error: target,
         resolution_for_target,
+    }
+}
+
+/// A target error must be a positive number.
+pub fn check_target(target: f64) -> Result<()> {
+    if target > 0.0 && target.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::param(
+            Param::TargetError,
+            target,
+            "must be a positive number",
+        ))
     }
 }
 

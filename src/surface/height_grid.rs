@@ -74,7 +74,7 @@ pub struct GridOrigin {
     /// Missing points filled before meshing (`fill_missing`).
     pub filled: usize,
     /// What a scan file says about itself (X3P), for `info`.
-    pub scan: Option<crate::surface::x3p::ScanInfo>,
+    pub scan: Option<crate::surface::scan_info::ScanInfo>,
 }
 
 impl GridOrigin {
@@ -123,7 +123,7 @@ impl HeightGrid {
         name: &str,
         split: Split,
         filled: usize,
-        scan: Option<crate::surface::x3p::ScanInfo>,
+        scan: Option<crate::surface::scan_info::ScanInfo>,
     ) -> Result<Surface> {
         let (nx, ny) = (self.nx, self.ny);
         let ok = |i: usize, j: usize| self.z[j * nx + i].is_finite();

@@ -13,8 +13,7 @@ use std::io::Cursor;
 use std::path::Path;
 
 use crate::error::{Error, Result};
-use crate::surface::height_grid::HeightGrid;
-use crate::surface::spec::LoadOptions;
+use crate::surface::height_grid::{HeightGrid, Split};
 use crate::surface::Surface;
 
 /// Grid spacing and vertical scale of a heightmap.
@@ -43,13 +42,10 @@ pub fn read_heightmap(path: &Path, scale: HeightmapScale) -> Result<Surface> {
     read_heightmap_bytes(&name, &bytes, scale)
 }
 
-/// Decodes heightmap bytes (PNG or TIFF) with the default split; `name` names the input.
+/// Decodes heightmap bytes (PNG or TIFF) with the default split and the missing points left
+/// out; `name` names the input. (`spec::load` reads files with any split and filling.)
 pub fn read_heightmap_bytes(name: &str, bytes: &[u8], scale: HeightmapScale) -> Result<Surface> {
-    let opts = LoadOptions {
-        heightmap: scale,
-        ..LoadOptions::default()
-    };
-    super::spec::grid_surface(name, heightmap_grid(name, bytes, scale)?, &opts, None)
+    heightmap_grid(name, bytes, scale)?.mesh_with(name, Split::default(), 0, None)
 }
 
 /// Decodes heightmap bytes (PNG or TIFF) into a height grid (missing points kept as NaN).

@@ -10,6 +10,7 @@ pub mod generate;
 pub mod height_grid;
 pub mod heightmap;
 pub mod obj;
+pub mod scan_info;
 pub mod spec;
 pub mod stats;
 pub mod x3p;

@@ -8,7 +8,8 @@ use crate::surface::generate::{Flat, Gaussian, Sinusoid, VGroove};
 use crate::surface::height_grid::{HeightGrid, Split};
 use crate::surface::heightmap::{heightmap_grid, HeightmapScale};
 use crate::surface::obj::{read_obj_bytes, Up};
-use crate::surface::x3p::{read_x3p_bytes, ScanInfo};
+use crate::surface::scan_info::ScanInfo;
+use crate::surface::x3p::read_x3p_bytes;
 use crate::surface::Surface;
 
 /// The surface used when a command is given none: a Gaussian heightfield of 32 768 facets.

@@ -43,7 +43,7 @@ pub struct Info {
     /// The height grid of a grid surface (X3P, heightmap, grid generator).
     pub grid: Option<GridInfo>,
     /// What an X3P file says about itself.
-    pub scan: Option<crate::surface::x3p::ScanInfo>,
+    pub scan: Option<crate::surface::scan_info::ScanInfo>,
 }
 
 /// A grid surface's grid, in the file's length unit (metres for X3P).
