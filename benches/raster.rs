@@ -191,7 +191,7 @@ fn main() {
 
 /// The compute shader's two kernels on the same directions, end to end per direction at
 /// 4096² (θ = 70°, five azimuths, the two alternating, medians), on Gaussians of 2.1 M and
-/// 8.4 M facets (README, "Strips").
+/// 8.4 M facets (`docs/design.md`, "Strips").
 fn kernels() {
     use facetvis::raster::compute::Kernel;
     println!(

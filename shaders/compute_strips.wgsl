@@ -27,7 +27,7 @@
 // pixel) stay within the 1/4 pixel as well (1/25 + 3·2^-9 < 1/4), and whose division errs by
 // 2^-24 of a value under 2^15 cells: the ends are rounded inwards after widening them by
 // 2^-8 cell. A cell taken in wrongly only costs time: it is clipped to the strip. (Rounded
-// outwards instead, the ends took about two cells more a line and strip, 1.2× the visits.)
+// outwards, the ends took more cells a line and strip: `docs/design.md`, "Strips, faster".)
 //
 // llvmpipe ends all of an invocation's loops, silently, once they have run 65535 times
 // together. So the lines come in chunks, one dispatch each (`chunk`), every loop checks that

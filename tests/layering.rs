@@ -364,3 +364,69 @@ fn no_folder_has_an_import_circle() {
         );
     }
 }
+
+/// Every section of `docs/design.md` that a comment cites (`docs/design.md`, "Section", or
+/// `docs/design.md` ("Section")) is a heading there, or a paragraph's bold title, or a bullet's.
+#[test]
+fn every_cited_design_section_exists() {
+    let design = std::fs::read_to_string(root().join("docs/design.md")).unwrap();
+    let titles: Vec<String> = design
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim_start_matches("- ");
+            if l.starts_with('#') {
+                Some(l.trim_start_matches('#').trim().to_string())
+            } else if let Some(rest) = l.strip_prefix("**") {
+                rest.split("**")
+                    .next()
+                    .map(|t| t.trim_end_matches('.').to_string())
+            } else {
+                None
+            }
+        })
+        .collect();
+    let mut files = vec![];
+    for dir in ["src", "oracle/src", "benches", "tests", "shaders"] {
+        rust_files(&root().join(dir), &mut files);
+    }
+    for e in std::fs::read_dir(root().join("shaders")).unwrap().flatten() {
+        files.push(e.path());
+    }
+    let mut cited = 0;
+    // This file's own examples aside.
+    for f in files.into_iter().filter(|f| !f.ends_with("tests/layering.rs")) {
+        // The comments as one text, their markers taken out, so that a citation may wrap.
+        let text: String = std::fs::read_to_string(&f)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let t = l.trim_start();
+                t.trim_start_matches("//!")
+                    .trim_start_matches("///")
+                    .trim_start_matches("//")
+                    .trim()
+                    .to_string()
+            })
+            .collect::<Vec<_>>()
+            .join(" ");
+        for (i, _) in text.match_indices("docs/design.md`") {
+            let rest = text[i + "docs/design.md`".len()..].trim_start_matches([',', ' ', '(']);
+            let Some(rest) = rest.strip_prefix('"') else {
+                continue;
+            };
+            let title = &rest[..rest.find('"').unwrap()];
+            assert!(
+                titles
+                    .iter()
+                    .any(|t| t == title || t.starts_with(&format!("{title} ("))),
+                "{}: cites docs/design.md \"{title}\", which has no such section",
+                f.display()
+            );
+            cited += 1;
+        }
+    }
+    assert!(
+        cited >= 5,
+        "{cited} citations found: the search itself is broken"
+    );
+}

@@ -134,10 +134,9 @@ fn raster_g2_converges_to_exact() {
                 (raster(&mut r, &s, v, l, &b, res).unwrap().g2.unwrap() - e.g2.unwrap()).abs()
             })
             .collect();
-        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R. The exact
-        // occluder test on the light's neighbouring pixels keeps it small from the start: the
-        // 2 × 2 same-facet test it replaced erred by 3.8e-2 at 256² and 4.9e-3 at 2048² on the
-        // first pair (now 3.3e-3 and 2.4e-4).
+        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R, and the
+        // exact occluder test on the light's neighbouring pixels keeps it small from the start
+        // (3.3e-3 at 256² and 2.4e-4 at 2048² on the first pair).
         assert!(
             errs[3] < errs[1] / 2.0 && errs[2] < errs[0] / 2.0,
             "{v:?} {l:?}: {errs:?}"

@@ -236,7 +236,8 @@ impl Pipelines {
             snap_wrapped: snap_pipeline(device, &snap_module, &snap_layout, "snap_wrapped"),
             snap_layout,
             // Its chunk of lines and its copy come as immediates (push constants), which cost
-            // nothing a dispatch where rebinding a uniform costs 8 ms on lavapipe. The facets a
+            // nothing a dispatch where rebinding a uniform costs milliseconds on lavapipe
+            // (`docs/design.md`, "Rebinding costs 8 ms a dispatch"). The facets a
             // cell are a constant of the pipeline, so that two-facet cells do not run the code
             // of the other two (llvmpipe runs both sides of every branch, see the shader).
             raster_strips: strips_features.then(|| {

@@ -355,11 +355,10 @@ impl<'g> Rasterizer<'g> {
     /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
     /// grid heightfield. A finite patch of one is then counted by the compute shader where its
     /// facets are small on the image, else as drawn ([`CountMode::Compute`],
-    /// [`CountMode::Drawn`]): counting as drawn measured 1.1–1.4× faster end to end than the ID
-    /// image on lavapipe, the compute shader 1.3–2× faster again on small facets. A periodic
-    /// one whose period covers its grid is counted as drawn, its copies front to back too
-    /// ([`copies_in_order`]): 1.0–1.4× faster than the ID image. With a window the
-    /// measurements went both ways (README, "Raster").
+    /// [`CountMode::Drawn`]), both faster than the ID image on lavapipe. A periodic one whose
+    /// period covers its grid is counted as drawn, its copies front to back too
+    /// ([`copies_in_order`]); with a window the ID image stays, where the measurements went
+    /// both ways (`docs/design.md`, "The raster method"; `cargo bench --bench raster`).
     pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
         let finite = matches!(boundary, Boundary::None);
         let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary)?;

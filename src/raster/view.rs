@@ -451,8 +451,8 @@ impl Sums {
             .fold((u32::MAX, 0), |(l, h), &v| (l.min(v), h.max(v)));
         if (last - first) as usize <= 3 * tris.len() {
             // A chunk of a grid (or of any mesh numbered by neighbourhood) uses about half as
-            // many vertices as it has facets: each is projected once, not about six times
-            // (the view took half the time). The same values either way.
+            // many vertices as it has facets: each is projected once, not about six times.
+            // The same values either way.
             let near: Vec<[f64; 3]> = positions[first as usize..=last as usize]
                 .iter()
                 .map(|&p| proj(p))

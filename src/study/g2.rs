@@ -14,10 +14,8 @@
 //!   the light sees in the 3 × 3 pixels around its surface point, re-projected into the light's
 //!   ID buffer, covers the point's light ray nearer the light (an exact ray–triangle test, not a
 //!   comparison of ids or depths at pixel centres), so the error stays in pixel-wide bands on
-//!   shadow boundaries. It replaced a test that looked for the same facet among the 2 × 2
-//!   light pixels around the point: on the default surface (view 40°, light 60° opposite, finite
-//!   patch) 19× and 7.6× smaller errors at 1024² and 4096² (2.0e-3 and 6.2e-4 against 3.7e-2
-//!   and 4.7e-3), better at 1024² than the old one at 4096².
+//!   shadow boundaries (why not a same-facet test on the light's pixels: `docs/design.md`,
+//!   "Studies").
 //!
 //! Smith's Λ models masking only, not a facet facing away from the light, so both Smith forms
 //! are multiplied by F, the share of the viewer's projected area that faces the light:

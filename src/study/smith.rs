@@ -74,8 +74,8 @@ impl<'s> MeshSlopes<'s> {
     }
 
     /// Λ of each direction, in one pass over the facets: a pass forms each facet's area vector
-    /// again, which at 2 M facets took 16 ms where a direction's sum over stored slopes took
-    /// 2.4 ms, so the directions share it.
+    /// again, which costs several directions' sums over stored slopes, so the directions share
+    /// it (the slopes themselves are not stored: see [`MeshSlopes`]).
     pub fn lambdas(&self, dirs: &[Direction]) -> Vec<f64> {
         // (cos φ, sin φ, μ) per direction; none where θ = 0 (Λ = 0).
         let views: Vec<Option<[f64; 3]>> = dirs

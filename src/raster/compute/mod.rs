@@ -8,7 +8,7 @@
 //!
 //! On lavapipe the fixed-function pipeline pays mostly per triangle, so this wins where the
 //! facets are small on the image (a few pixels each) and loses where they are large (a
-//! facet's pixels are one invocation's loop): see [`suits`] and the README ("Raster").
+//! facet's pixels are one invocation's loop): see [`suits`] and `docs/design.md` ("The raster method").
 
 mod ranks;
 mod strips;
@@ -24,7 +24,7 @@ use crate::raster::pipelines::Pipelines;
 use crate::raster::view::Tile;
 
 /// The most image pixels per front-facing facet at which the compute shader is used by
-/// default: measured on lavapipe (README, "Raster"), it was faster than counting as drawn up
+/// default: measured on lavapipe (`docs/design.md`, "The raster method"), it was faster than counting as drawn up
 /// to about 16 pixels a facet at 4096² (and 32 at 2048²), and 1.5× slower at 128.
 pub const MAX_PIXELS_PER_FACET: f64 = 16.0;
 
@@ -44,12 +44,10 @@ pub enum Kernel {
 }
 
 /// The cells' width on the image, in pixels along a line (rows or columns, whichever is the
-/// wider), from which strips are used: measured on lavapipe (README, "Corners snapped once";
-/// `KERNELS_ONLY=1 cargo bench --bench raster`), each strip pays per cell it meets and the
-/// kernel by rank per pixel. Since both fetch snapped corners, strips were 1.2–1.4× faster
-/// with cells of 0.9–1 pixel (2 M facets at 1024², 8.4 M at 2048², 33.5 M at 4096²),
-/// 1.02–1.08× with 0.45–0.5, and as fast as by rank with 0.22–0.25 (2 M at 256², 8.4 M at
-/// 512²).
+/// wider), from which strips are used: each strip pays per cell it meets and the kernel by
+/// rank per pixel, and on lavapipe the two tie at cells of about a quarter pixel
+/// (`KERNELS_ONLY=1 cargo bench --bench raster`; the figures in `docs/design.md`, "Corners
+/// snapped once").
 pub const STRIPS_FROM_CELL_PIXELS: f64 = 0.4;
 
 impl Kernel {
@@ -73,7 +71,7 @@ impl Kernel {
 ///
 /// Heights and axes are textures too, not storage buffers: on llvmpipe a storage-buffer load
 /// is a loop over the SIMD lanes and a texel fetch one gather, and the snapping's three loads
-/// a vertex were most of its time (README, "Textures, and fewer steps in the strips").
+/// a vertex were most of its time (`docs/design.md`, "Textures, and fewer steps in the strips").
 pub struct ComputeRaster {
     /// Per vertex its height (layer 0, `nx × ny`), and per cell its centre's (layer 1, where
     /// cells have one, in its first `cx × cy` texels).

@@ -431,7 +431,7 @@ fn unpack(words: &[u32], facets: usize) -> Vec<u32> {
 /// The image: a bit a pixel, a texel (`r32uint`) per strip and row. A storage texture, not a
 /// storage buffer: on llvmpipe a texel load is one gather where a storage-buffer load is a
 /// loop over the SIMD lanes, and the rows' loads and stores were a fifth of the kernel's time
-/// (README, "Textures, and fewer steps in the strips").
+/// (`docs/design.md`, "Textures, and fewer steps in the strips").
 pub(super) struct Image {
     texture: wgpu::Texture,
     view: wgpu::TextureView,
