@@ -6,6 +6,7 @@ mod common;
 
 use common::gpu;
 use facetvis::direction::Direction;
+use facetvis::raster::compute::mirror::{mirror, mirror_of, snapper};
 use facetvis::raster::compute::Kernel;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
@@ -13,118 +14,7 @@ use facetvis::raster::{CountMode, RasterTotal, Rasterizer};
 use facetvis::surface::height_grid::Split;
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
-use facetvis_oracle::{bounds_centre, visible_areas, Boundary};
-
-/// A position on the pixel grid (x right, y down) in 1/256 pixel, in f32 as the shader takes it.
-fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
-    let row = |r: [f32; 4]| r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
-    let (hw, hh) = (w as f32 * 0.5, h as f32 * 0.5);
-    let x = row(m[0]) * hw + hw;
-    let y = hh - row(m[1]) * hh;
-    [
-        (x * 256.0).round_ties_even() as i64,
-        (y * 256.0).round_ties_even() as i64,
-    ]
-}
-
-/// The rule, written again on the CPU with no shortcut but the facet's box: every
-/// front-facing facet (clockwise with y down) takes the pixel centres strictly inside it and
-/// those on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
-/// front-to-back order, among those that take it. Per facet, its pixels.
-fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
-    let snap = snapper(s, view);
-    mirror_of(s, view, omega, &[([0, 0], true)], &|v| snap(v))
-}
-
-/// A vertex's position on the pixel grid, snapped (in 1/256 pixel) as the shader does.
-fn snapper<'s>(s: &'s Surface, view: &View) -> impl Fn(u32) -> [i64; 2] + 's {
-    let (w, h) = (view.grid.width, view.grid.height);
-    let tile = facetvis::raster::view::Tile {
-        x0: 0,
-        y0: 0,
-        width: w,
-        height: h,
-    };
-    let m = view.matrix(&tile);
-    let c = bounds_centre(&s.positions);
-    move |v| {
-        let p = s.positions[v as usize];
-        snapped(
-            &m,
-            (w, h),
-            [
-                (p[0] - c[0]) as f32,
-                (p[1] - c[1]) as f32,
-                (p[2] - c[2]) as f32,
-            ],
-        )
-    }
-}
-
-/// The rule with copies: each copy (its shift in 1/256 pixel, and whether its pixels count)
-/// drawn whole in turn, in the order given, each in the surface's order, its corners
-/// `corner(v)` moved by its shift; a pixel belongs to the first facet that takes it.
-fn mirror_of(
-    s: &Surface,
-    view: &View,
-    omega: [f64; 3],
-    copies: &[([i64; 2], bool)],
-    corner: &dyn Fn(u32) -> [i64; 2],
-) -> Vec<u32> {
-    let (w, h) = (view.grid.width, view.grid.height);
-    let order = GridOrder::of(s).unwrap().along(omega);
-    let mut owner = vec![usize::MAX; w as usize * h as usize];
-    let orient = |a: [i64; 2], b: [i64; 2], p: [i64; 2]| {
-        (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
-    };
-    // Pixels a copy takes and does not count: an owner past every facet.
-    let nobody = s.triangles.len();
-    for &(shift, counted) in copies {
-        for k in 0..s.triangles.len() {
-            let f = order.facet(k);
-            let q = s.triangles[f].map(|v| {
-                let p = corner(v);
-                [p[0] + shift[0], p[1] + shift[1]]
-            });
-            // Front-facing: clockwise with y down; taken as counter-clockwise (inside positive).
-            if orient(q[0], q[1], q[2]) >= 0 {
-                continue;
-            }
-            let t = [q[0], q[2], q[1]];
-            // A top edge is horizontal with the inside below it (y down); a left edge has the
-            // inside to its right.
-            let owns = |a: [i64; 2], b: [i64; 2]| {
-                let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
-                nx > 0 || (nx == 0 && ny > 0)
-            };
-            // Only the facet's box of pixels can hold its pixel centres.
-            let (lo, hi) = (
-                [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
-                [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
-            );
-            let ys = (lo[1] >> 8).max(0)..=(hi[1] >> 8).min(h as i64 - 1);
-            for y in ys {
-                for x in (lo[0] >> 8).max(0)..=(hi[0] >> 8).min(w as i64 - 1) {
-                    let p = [x * 256 + 128, y * 256 + 128];
-                    let inside = (0..3).all(|e| {
-                        let (a, b) = (t[e], t[(e + 1) % 3]);
-                        let d = orient(a, b, p);
-                        d > 0 || (d == 0 && owns(a, b))
-                    });
-                    let at = (y * w as i64 + x) as usize;
-                    if inside && owner[at] == usize::MAX {
-                        owner[at] = if counted { f } else { nobody };
-                    }
-                }
-            }
-        }
-    }
-    let mut counts = vec![0u32; s.triangles.len()];
-    for &f in owner.iter().filter(|&&f| f < nobody) {
-        counts[f] += 1;
-    }
-    counts
-}
+use facetvis_oracle::{visible_areas, Boundary};
 
 /// A periodic grid's copies drawn in strips: the copies front to back (`copies_in_order`),
 /// each the surface moved by whole periods on the pixel grid (one period there rounded to

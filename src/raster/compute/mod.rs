@@ -10,6 +10,7 @@
 //! facets are small on the image (a few pixels each) and loses where they are large (a
 //! facet's pixels are one invocation's loop): see [`suits`] and `docs/design.md` ("The raster method").
 
+pub mod mirror;
 mod ranks;
 mod strips;
 
