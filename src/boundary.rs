@@ -18,7 +18,23 @@ pub enum BoundaryMode {
     Periodic,
 }
 
+/// A boundary mode resolved for one surface, once a run: the mode as asked (what records and
+/// rows name) and the boundary both methods measure with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Resolved {
+    pub mode: BoundaryMode,
+    pub boundary: Boundary,
+}
+
 impl BoundaryMode {
+    /// The mode resolved for surface `s` (`surface_name` names it in errors).
+    pub fn resolved(&self, s: &Surface, surface_name: &str) -> Result<Resolved> {
+        Ok(Resolved {
+            mode: *self,
+            boundary: self.resolve(s, surface_name)?,
+        })
+    }
+
     /// The mode from its two settings: a window fraction, or periodic, or neither.
     pub fn from_settings(window: Option<f64>, periodic: bool) -> Result<BoundaryMode> {
         match (window, periodic) {

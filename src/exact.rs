@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use crate::boundary::BoundaryMode;
+use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::measurement::Measurement;
@@ -13,11 +13,11 @@ pub fn measure(
     s: &Surface,
     surface_name: &str,
     dir: Direction,
-    mode: BoundaryMode,
+    b: &Resolved,
 ) -> Result<(Measurement, facetvis_oracle::Visibility)> {
-    let boundary = mode.resolve(s, surface_name)?;
+    let (mode, boundary) = (b.mode, b.boundary);
     // Periodic copies multiply the candidates; 9 covers the usual reach.
-    let copies = if matches!(mode, BoundaryMode::Periodic) {
+    let copies = if matches!(mode, crate::boundary::BoundaryMode::Periodic) {
         9
     } else {
         1
@@ -63,12 +63,12 @@ impl Memo {
         s: &Surface,
         surface_name: &str,
         dir: Direction,
-        mode: BoundaryMode,
+        b: &Resolved,
     ) -> Result<Measurement> {
         if let Some((_, m)) = self.done.iter().find(|(d, _)| *d == dir) {
             return Ok(m.clone());
         }
-        let (m, _) = measure(s, surface_name, dir, mode)?;
+        let (m, _) = measure(s, surface_name, dir, b)?;
         self.done.push((dir, m.clone()));
         Ok(m)
     }
@@ -87,15 +87,16 @@ mod tests {
             Direction::new(60.0, 10.0).unwrap(),
             Direction::new(70.0, 10.0).unwrap(),
         );
-        let first = memo.measure(&s, "s", a, BoundaryMode::None).unwrap();
-        let other = memo.measure(&s, "s", b, BoundaryMode::None).unwrap();
-        let again = memo.measure(&s, "s", a, BoundaryMode::None).unwrap();
+        let none = crate::boundary::BoundaryMode::None.resolved(&s, "s").unwrap();
+        let first = memo.measure(&s, "s", a, &none).unwrap();
+        let other = memo.measure(&s, "s", b, &none).unwrap();
+        let again = memo.measure(&s, "s", a, &none).unwrap();
         // A second measurement would differ at least in its time.
         assert_eq!(again.seconds.to_bits(), first.seconds.to_bits());
         assert_eq!(again, first);
         assert_eq!(other.theta_deg, 70.0);
         assert_eq!(memo.done.len(), 2);
-        let fresh = measure(&s, "s", a, BoundaryMode::None).unwrap().0;
+        let fresh = measure(&s, "s", a, &none).unwrap().0;
         assert_eq!(fresh.g1, first.g1);
     }
 }

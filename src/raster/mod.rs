@@ -27,7 +27,7 @@ pub mod view;
 
 use std::time::Instant;
 
-use crate::boundary::BoundaryMode;
+use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::Result;
 use crate::measurement::Measurement;
@@ -36,18 +36,17 @@ use crate::surface::Surface;
 pub use device::Gpu;
 pub use rasterizer::{CountMode, RasterCounts, RasterTotal, Rasterizer};
 
-/// Measures G1 by rasterization at resolution R.
+/// Measures G1 by rasterization at resolution R: the raster's counterpart of
+/// [`crate::exact::measure`], on the same resolved boundary.
 pub fn measure(
     gpu: &Gpu,
     s: &Surface,
-    surface_name: &str,
     dir: Direction,
-    mode: BoundaryMode,
+    b: &Resolved,
     resolution: u32,
 ) -> Result<Measurement> {
-    let boundary = mode.resolve(s, surface_name)?;
-    let mut r = Rasterizer::of_surface(gpu, s, boundary)?;
-    measure_with(&mut r, gpu, dir, mode, resolution)
+    let mut r = Rasterizer::of_surface(gpu, s, b.boundary)?;
+    measure_with(&mut r, gpu, dir, b, resolution)
 }
 
 /// As [`measure`], with a rasterizer that already holds the surface.
@@ -55,11 +54,11 @@ pub fn measure_with(
     r: &mut Rasterizer,
     gpu: &Gpu,
     dir: Direction,
-    mode: BoundaryMode,
+    b: &Resolved,
     resolution: u32,
 ) -> Result<Measurement> {
     let t0 = Instant::now();
     let c = r.count(dir.omega(), resolution)?;
     let seconds = t0.elapsed().as_secs_f64();
-    Ok(c.measurement(gpu, dir, mode, resolution, seconds))
+    Ok(c.measurement(gpu, dir, b.mode, resolution, seconds))
 }

@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::boundary::BoundaryMode;
+use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::view::MAX_RESOLUTION;
@@ -81,7 +81,7 @@ pub fn fit(
     name: &str,
     target: f64,
     dirs: &[Direction],
-    mode: BoundaryMode,
+    b: &Resolved,
     r: &mut Rasterizer,
     exact: &mut crate::exact::Memo,
 ) -> Result<ErrorModel> {
@@ -93,7 +93,7 @@ pub fn fit(
             s,
             name,
             r,
-            mode,
+            b,
             *d,
             &CALIBRATION_RESOLUTIONS,
             exact,

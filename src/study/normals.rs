@@ -272,10 +272,11 @@ pub fn run(
             "need at least one bin each, and at most 2^20 bins",
         ));
     }
-    let b = mode.resolve(s, name)?;
+    let resolved = mode.resolved(s, name)?;
+    let b = resolved.boundary;
     let mut rows = vec![];
     if methods.exact {
-        let (_, v) = crate::exact::measure(s, name, dir, mode)?;
+        let (_, v) = crate::exact::measure(s, name, dir, &resolved)?;
         rows.extend(bin_rows(s, bins, Method::Exact, &v.visible, &v.projected));
     }
     if let Some(gpu) = crate::study::raster_gpu(methods.raster, gpu)? {

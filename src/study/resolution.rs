@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::boundary::BoundaryMode;
+use crate::boundary::{BoundaryMode, Resolved};
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
@@ -84,12 +84,12 @@ pub fn direction_rows(
     s: &Surface,
     name: &str,
     r: &mut Rasterizer,
-    mode: BoundaryMode,
+    b: &Resolved,
     d: Direction,
     resolutions: &[u32],
     exact: &mut crate::exact::Memo,
 ) -> Result<Vec<StudyRow>> {
-    let m = exact.measure(s, name, d, mode)?;
+    let m = exact.measure(s, name, d, b)?;
     let Some(ge) = m.g1 else {
         return Ok(Vec::new());
     };
@@ -124,8 +124,8 @@ pub fn run(
 ) -> Result<StudyRecord> {
     cfg.validate()?;
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
-    let boundary = cfg.boundary.resolve(s, name)?;
-    let mut r = Rasterizer::of_surface(gpu, s, boundary)?;
+    let b = cfg.boundary.resolved(s, name)?;
+    let mut r = Rasterizer::of_surface(gpu, s, b.boundary)?;
     progress.begin("study", dirs.len());
     let mut rows = Vec::new();
     let mut exact = crate::exact::Memo::default();
@@ -134,7 +134,7 @@ pub fn run(
             s,
             name,
             &mut r,
-            cfg.boundary,
+            &b,
             *d,
             &cfg.resolutions,
             &mut exact,

@@ -87,16 +87,16 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<SweepRecord> {
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
-    let boundary = cfg.boundary.resolve(s, name)?;
+    let b = cfg.boundary.resolved(s, name)?;
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
     let mut raster = match gpu {
-        Some(g) => Some(Rasterizer::of_surface(g, s, boundary)?),
+        Some(g) => Some(Rasterizer::of_surface(g, s, b.boundary)?),
         None => None,
     };
     // Exact G1 per direction, shared by the error model's calibration and the exact rows.
     let mut exact = crate::exact::Memo::default();
     let model = match (cfg.target_error, raster.as_mut()) {
-        (Some(e), Some(r)) => Some(fit(s, name, e, &dirs, cfg.boundary, r, &mut exact)?),
+        (Some(e), Some(r)) => Some(fit(s, name, e, &dirs, &b, r, &mut exact)?),
         (Some(_), None) => {
             return Err(Error::param(
                 Param::TargetError,
@@ -108,7 +108,7 @@ pub fn run(
     };
     let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
     let predicted = model.as_ref().map(|m| m.predicted_error);
-    let counted = crate::boundary::counted_facets(s, &boundary);
+    let counted = crate::boundary::counted_facets(s, &b.boundary);
     let slopes = MeshSlopes::new(s, &counted);
     let mine: Vec<(usize, Direction)> = dirs
         .iter()
@@ -157,7 +157,7 @@ pub fn run(
                 fit_ggx: fitted(Distribution::Ggx, d),
             };
             if cfg.methods.exact {
-                let m = exact.measure(s, name, d, cfg.boundary)?;
+                let m = exact.measure(s, name, d, &b)?;
                 rows.push(row(
                     Method::Exact,
                     m.g1,
