@@ -1,4 +1,4 @@
-//! `facetvis render`: PNGs of the requested size; a flat surface shows no masked pixel; a V-groove
+//! `facetvis render`: PNGs of the requested width, fitted in height; a flat surface shows no masked pixel; a V-groove
 //! seen at a grazing angle shows, in every pixel, the visible fraction of the V-cavity closed form.
 
 mod common;
@@ -33,8 +33,10 @@ fn fractions(img: &image::RgbImage) -> Vec<Option<f64>> {
         if x >= img.width() - 120 || p.0 == BACKGROUND {
             continue;
         }
+        // Neighbouring fractions may share a colour: ties go to the larger one (the last).
         let (f, d) = table
             .iter()
+            .rev()
             .map(|(f, c)| {
                 let d: i32 = (0..3).map(|k| (c[k] as i32 - p.0[k] as i32).abs()).sum();
                 (*f, d)
@@ -61,8 +63,10 @@ fn pictures_have_the_requested_size() {
         ],
         vec!["gaussian:n=32", "--relief", "--resolution", "300"],
     ] {
+        // R wide, the longer side, and no taller than the view (or the legend) needs.
         let img = render(&args);
-        assert_eq!(img.dimensions(), (300, 300), "{args:?}");
+        let (w, h) = img.dimensions();
+        assert!(w == 300 && (100..=300).contains(&h), "{args:?}: {w} × {h}");
     }
     let o = facetvis(&["render", "vgroove:slope=30,periods=2,angle=30", "--relief"]);
     assert_eq!(

@@ -102,6 +102,7 @@ pub fn write_normals(
                     &format!("D(ωm) of {}", rec.info.surface.surface),
                     rec.bins,
                     &v,
+                    plot::HeatScale::Sequential,
                 )?,
             )?;
             files.push("ndf.png".to_string());
@@ -113,7 +114,12 @@ pub fn write_normals(
         let name = format!("vndf_{m}.png");
         atomic::write(
             &dir.join(&name),
-            &plot::heatmap_png(&format!("D_ωo(ωm), {m}, {d}"), rec.bins, &v)?,
+            &plot::heatmap_png(
+                &format!("D_ωo(ωm), {m}, {d}"),
+                rec.bins,
+                &v,
+                plot::HeatScale::Sequential,
+            )?,
         )?;
         files.push(name);
         let v: Vec<Option<f64>> = rows.iter().map(|r| r.ratio).collect();
@@ -124,6 +130,7 @@ pub fn write_normals(
                 &format!("G1(ωo, ωm) / G1(ωo), {m}, {d} (Smith: 1)"),
                 rec.bins,
                 &v,
+                plot::HeatScale::Diverging { centre: 1.0 },
             )?,
         )?;
         files.push(name);

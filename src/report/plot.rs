@@ -508,11 +508,22 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
     Ok((error_png, png))
 }
 
+/// How a heat map's values map to colours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HeatScale {
+    /// Low to high on viridis, over the values' range.
+    Sequential,
+    /// Blue below `centre`, white at it, red above, over a range symmetric about it: where a
+    /// value is telling by how far and which way it leaves `centre` (Smith's ratio, 1).
+    Diverging { centre: f64 },
+}
+
 /// A heat map over the normal bins: φm across, θm up, colour by value (blank: no value).
 pub fn heatmap_png(
     title: &str,
     bins: crate::study::normals::NormalBins,
     values: &[Option<f64>],
+    scale: HeatScale,
 ) -> Result<Vec<u8>> {
     fonts();
     let what = "heat map";
@@ -533,6 +544,13 @@ pub fn heatmap_png(
         (lo, hi)
     } else {
         (lo - 0.5, hi + 0.5)
+    };
+    let (lo, hi, colour): (f64, f64, fn(f64) -> RGBColor) = match scale {
+        HeatScale::Sequential => (lo, hi, colour),
+        HeatScale::Diverging { centre } => {
+            let half = (centre - lo).abs().max((hi - centre).abs()).max(1e-12);
+            (centre - half, centre + half, diverging)
+        }
     };
     let png = canvas(what, |root| {
         let (main, bar) = root.split_horizontally(SIZE.0 - 160);
@@ -586,12 +604,37 @@ pub fn heatmap_png(
             ("sans-serif", 14),
         ))
         .map_err(err(what))?;
+        if let HeatScale::Diverging { centre } = scale {
+            bar.draw(&Text::new(
+                format!("{centre}"),
+                (36, h as i32 / 2 - 7),
+                ("sans-serif", 14),
+            ))
+            .map_err(err(what))?;
+        }
         Ok(())
     })?;
     Ok(png)
 }
 
 /// A perceptually ordered colour ramp (dark blue → teal → yellow) for t in [0, 1].
+/// Blue (0) through white (½) to red (1): a diverging map, its middle the centre value.
+fn diverging(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, [33.0, 102.0, 172.0]),
+        (0.25, [103.0, 169.0, 207.0]),
+        (0.5, [247.0, 247.0, 247.0]),
+        (0.75, [239.0, 138.0, 98.0]),
+        (1.0, [178.0, 24.0, 43.0]),
+    ];
+    let k = stops.iter().position(|s| s.0 >= t).unwrap_or(4).max(1);
+    let (a, b) = (stops[k - 1], stops[k]);
+    let u = (t - a.0) / (b.0 - a.0);
+    let c = |i: usize| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8;
+    RGBColor(c(0), c(1), c(2))
+}
+
 fn colour(t: f64) -> RGBColor {
     let t = t.clamp(0.0, 1.0);
     let stops = [

@@ -1,20 +1,32 @@
 //! `facetvis render`: pictures to look at, as PNG.
 //!
 //! - [`view_png`]: the surface seen from ω. Each front-facing facet's visible part is painted by
-//!   its visible fraction on viridis (perceptually uniform; dark = fully masked, yellow = fully
-//!   visible), with a legend bar; back-facing facets, which are culled and hide nothing, are
-//!   neutral grey underneath; facets a window leaves uncounted are light grey. The exact picture
+//!   its visible fraction on a ramp from light blue (fully visible) through yellow and orange to
+//!   dark red (almost wholly masked), so that wherever masking happens it stands out in warm
+//!   colours against the cool, light ground of what is fully seen, with a legend bar;
+//!   back-facing facets, which are culled and hide nothing, are neutral grey underneath; facets
+//!   a window leaves uncounted are light grey. The exact picture
 //!   paints the oracle's visible regions; the raster picture is the ID buffer itself, each pixel
 //!   coloured by its facet's fraction.
 //! - [`relief_png`]: a shaded-relief top view of a height grid (hillshade from the north-west
 //!   over a height tint, missing points red) with a scale bar in the surface's unit.
 //!
-//! The picture is laid out on an R × R canvas: the view fitted into its left part with square
-//! pixels, the legend on the right. Colours come from `plotters`' colour maps, text from the
-//! embedded DejaVu Sans, the encoding from `image`.
+//! The picture is R pixels wide: the view fitted into its left part with square pixels, the
+//! legend on the right, and as tall as the view (or the legend) needs, so that a grazing view
+//! is not a band across a square of white. Text is the embedded DejaVu Sans, the height tint
+//! `plotters`' viridis, the encoding `image`'s.
 
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
+
+/// The visible-fraction ramp's stops, from fully masked (0) to fully visible (1).
+const RAMP: [(f64, [f64; 3]); 5] = [
+    (0.0, [103.0, 0.0, 13.0]),
+    (0.2, [215.0, 48.0, 31.0]),
+    (0.5, [253.0, 141.0, 60.0]),
+    (0.8, [254.0, 224.0, 139.0]),
+    (1.0, [198.0, 219.0, 239.0]),
+];
 
 use crate::error::{Error, Param, Result};
 use crate::raster::view::View;
@@ -27,9 +39,18 @@ pub const BACKGROUND: [u8; 3] = [255, 255, 255];
 pub const BACK_FACING: [u8; 3] = [128, 128, 128];
 pub const UNCOUNTED: [u8; 3] = [205, 205, 205];
 
-/// The colour of a visible fraction in [0, 1].
+/// The colour of a visible fraction in [0, 1] ([`RAMP`], linear between its stops).
 pub fn fraction_colour(f: f64) -> [u8; 3] {
-    let c = ViridisRGB::get_color(f.clamp(0.0, 1.0) as f32);
+    let f = f.clamp(0.0, 1.0);
+    let k = RAMP.iter().position(|s| s.0 >= f).unwrap_or(RAMP.len() - 1).max(1);
+    let (a, b) = (RAMP[k - 1], RAMP[k]);
+    let u = (f - a.0) / (b.0 - a.0);
+    [0, 1, 2].map(|i| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8)
+}
+
+/// The relief's height tint (viridis: low dark, high yellow).
+fn height_colour(t: f64) -> [u8; 3] {
+    let c = ViridisRGB::get_color(t.clamp(0.0, 1.0) as f32);
     [c.0, c.1, c.2]
 }
 
@@ -213,7 +234,7 @@ fn fill_convex(img: &mut [[u8; 3]], w: usize, h: usize, poly: &[[f64; 2]], colou
 
 /// What the legend column shows.
 enum Legend {
-    /// Visible fraction on viridis, and the greys.
+    /// Visible fraction on its ramp, and the greys.
     Fraction,
     /// A scale bar of `len` pixels labelled `label`, and the relief's exaggeration.
     Scale { len: u32, label: String },
@@ -256,7 +277,8 @@ fn wrap(line: &str, fits: &dyn Fn(&str) -> bool) -> Vec<String> {
     out
 }
 
-/// The view image centred in the canvas's left part, the legend on the right, as PNG.
+/// The view image centred in the canvas's left part, the legend on the right, as PNG: R wide
+/// and as tall as the image or the legend needs.
 fn compose(
     img: &[[u8; 3]],
     w: usize,
@@ -268,18 +290,27 @@ fn compose(
     let what = "render";
     let bad = |e: &dyn std::fmt::Display| Error::new(what, format!("cannot draw ({e})"));
     let n = canvas as usize;
-    let mut buf = vec![255u8; n * n * 3];
+    // The legend's least height: its caption, a bar and the swatches; a scale bar under the
+    // picture.
+    let least = match legend {
+        Legend::Fraction => 18 * caption.lines().count() + 320,
+        Legend::Scale { .. } => (h + 50).max(36 * caption.lines().count() + 20),
+    };
+    let tall = h.max(least).min(n);
+    let mut buf = vec![255u8; n * tall * 3];
     let area = n - LEGEND as usize;
-    let (ox, oy) = ((area.saturating_sub(w)) / 2, (n.saturating_sub(h)) / 2);
-    for y in 0..h.min(n) {
+    let (ox, oy) = ((area.saturating_sub(w)) / 2, (tall.saturating_sub(h)) / 2);
+    let oy = if matches!(legend, Legend::Scale { .. }) { 0 } else { oy };
+    for y in 0..h.min(tall) {
         for x in 0..w.min(area) {
             let o = ((y + oy) * n + x + ox) * 3;
             buf[o..o + 3].copy_from_slice(&img[y * w + x]);
         }
     }
     super::plot::fonts();
+    let canvas_h = tall as u32;
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (canvas, canvas)).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut buf, (canvas, canvas_h)).into_drawing_area();
         let x0 = canvas as i32 - LEGEND as i32 + 12;
         let text = |s: &str, x: i32, y: i32, size: u32| {
             root.draw(&Text::new(
@@ -301,7 +332,7 @@ fn compose(
         }
         match legend {
             Legend::Fraction => {
-                let (top, bar) = (y + 30, (canvas as i32 - y - 140).clamp(40, 400));
+                let (top, bar) = (y + 30, (canvas_h as i32 - y - 140).clamp(40, 400));
                 text("visible", x0, top - 20, 14).map_err(|e| bad(&e))?;
                 for k in 0..bar {
                     let f = 1.0 - k as f64 / (bar - 1).max(1) as f64;
@@ -329,7 +360,7 @@ fn compose(
             }
             Legend::Scale { len, label } => {
                 // Just under the picture (over its bottom edge when the canvas is full).
-                let yy = ((oy + h) as i32 + 34).min(canvas as i32 - 12);
+                let yy = ((oy + h) as i32 + 34).min(canvas_h as i32 - 12);
                 let xs = ox as i32 + 12;
                 root.draw(&Rectangle::new(
                     [(xs - 6, yy - 22), (xs + len as i32 + 6, yy + 10)],
@@ -346,7 +377,7 @@ fn compose(
         }
         root.present().map_err(|e| bad(&e))?;
     }
-    let img = image::RgbImage::from_raw(canvas, canvas, buf)
+    let img = image::RgbImage::from_raw(canvas, canvas_h, buf)
         .ok_or_else(|| Error::new(what, "canvas of the wrong size"))?;
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)
@@ -434,7 +465,7 @@ pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
             } else {
                 0.5
             };
-            let c = fraction_colour(t);
+            let c = height_colour(t);
             let k = 0.3 + 0.7 * shade;
             img[row * w + col] = c.map(|v| (v as f64 * k).round() as u8);
         }
