@@ -87,7 +87,9 @@ mod tests {
             Direction::new(60.0, 10.0).unwrap(),
             Direction::new(70.0, 10.0).unwrap(),
         );
-        let none = crate::boundary::BoundaryMode::None.resolved(&s, "s").unwrap();
+        let none = crate::boundary::BoundaryMode::None
+            .resolved(&s, "s")
+            .unwrap();
         let first = memo.measure(&s, "s", a, &none).unwrap();
         let other = memo.measure(&s, "s", b, &none).unwrap();
         let again = memo.measure(&s, "s", a, &none).unwrap();

@@ -394,7 +394,10 @@ fn every_cited_design_section_exists() {
     }
     let mut cited = 0;
     // This file's own examples aside.
-    for f in files.into_iter().filter(|f| !f.ends_with("tests/layering.rs")) {
+    for f in files
+        .into_iter()
+        .filter(|f| !f.ends_with("tests/layering.rs"))
+    {
         // The comments as one text, their markers taken out, so that a citation may wrap.
         let text: String = std::fs::read_to_string(&f)
             .unwrap()

@@ -864,45 +864,55 @@ pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
             .border_style(BLACK.mix(0.4))
             .draw()
             .map_err(err(what))?;
-        let span = diffs
-            .iter()
-            .flat_map(|d| d.2.iter().map(|p| p.1.abs()))
-            .fold(0.0f64, f64::max)
-            .max(1e-3)
-            * 1.1;
-        let mut lower = ChartBuilder::on(&bottom)
-            .margin(15)
-            .margin_top(0)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..90f64, -span..span)
-            .map_err(err(what))?;
-        lower
-            .configure_mesh()
-            .light_line_style(NO_LINES)
-            .bold_line_style(GRID)
-            .label_style(("sans-serif", 16))
-            .x_labels(10)
-            .y_labels(5)
-            .x_desc("θ (degrees)")
-            .y_desc("model − measured (pp)")
-            .draw()
-            .map_err(err(what))?;
-        lower
-            .draw_series(LineSeries::new(
-                [(0.0, 0.0), (90.0, 0.0)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(err(what))?;
-        for (i, k, pts) in diffs {
-            let c = Palette99::pick(i).to_rgba();
-            let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
-            lower
-                .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
-                .map_err(err(what))?;
-        }
-        Ok(())
+        fit_differences(&bottom, what, diffs)
     })
+}
+
+/// A fit's lower panel: model − measured in percentage points against θ, per φ (colour) and
+/// model (dash pattern).
+fn fit_differences(
+    bottom: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    what: &str,
+    diffs: Vec<FitDifference>,
+) -> Result<()> {
+    let span = diffs
+        .iter()
+        .flat_map(|d| d.2.iter().map(|p| p.1.abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.1;
+    let mut lower = ChartBuilder::on(bottom)
+        .margin(15)
+        .margin_top(0)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..90f64, -span..span)
+        .map_err(err(what))?;
+    lower
+        .configure_mesh()
+        .light_line_style(NO_LINES)
+        .bold_line_style(GRID)
+        .label_style(("sans-serif", 16))
+        .x_labels(10)
+        .y_labels(5)
+        .x_desc("θ (degrees)")
+        .y_desc("model − measured (pp)")
+        .draw()
+        .map_err(err(what))?;
+    lower
+        .draw_series(LineSeries::new(
+            [(0.0, 0.0), (90.0, 0.0)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err(what))?;
+    for (i, k, pts) in diffs {
+        let c = Palette99::pick(i).to_rgba();
+        let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
+        lower
+            .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+            .map_err(err(what))?;
+    }
+    Ok(())
 }
 
 /// "α 0.231" or "αu 0.30 αv 0.12 ψ 31°", for a legend.

@@ -42,7 +42,11 @@ pub const UNCOUNTED: [u8; 3] = [205, 205, 205];
 /// The colour of a visible fraction in [0, 1] ([`RAMP`], linear between its stops).
 pub fn fraction_colour(f: f64) -> [u8; 3] {
     let f = f.clamp(0.0, 1.0);
-    let k = RAMP.iter().position(|s| s.0 >= f).unwrap_or(RAMP.len() - 1).max(1);
+    let k = RAMP
+        .iter()
+        .position(|s| s.0 >= f)
+        .unwrap_or(RAMP.len() - 1)
+        .max(1);
     let (a, b) = (RAMP[k - 1], RAMP[k]);
     let u = (f - a.0) / (b.0 - a.0);
     [0, 1, 2].map(|i| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8)
@@ -300,7 +304,11 @@ fn compose(
     let mut buf = vec![255u8; n * tall * 3];
     let area = n - LEGEND as usize;
     let (ox, oy) = ((area.saturating_sub(w)) / 2, (tall.saturating_sub(h)) / 2);
-    let oy = if matches!(legend, Legend::Scale { .. }) { 0 } else { oy };
+    let oy = if matches!(legend, Legend::Scale { .. }) {
+        0
+    } else {
+        oy
+    };
     for y in 0..h.min(tall) {
         for x in 0..w.min(area) {
             let o = ((y + oy) * n + x + ox) * 3;
