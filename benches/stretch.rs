@@ -7,7 +7,6 @@
 //! `raster::view::PixelFit`). The copies are written to a temporary folder by rewriting the
 //! increment in main.xml; the scan is read from `../shared/scans`.
 
-use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,6 +17,10 @@ use facetvis_oracle::{visible_areas, Boundary};
 
 mod common;
 use common::median;
+
+/// The tests' stretched copy of a scan, shared with them.
+#[path = "../tests/common/stretch.rs"]
+mod stretch;
 
 /// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
 #[global_allocator]
@@ -31,32 +34,7 @@ fn scan() -> PathBuf {
 
 /// The scan with the `axis` ("CX" or "CY") increment multiplied by `k`, written into `dir`.
 fn stretched(dir: &Path, axis: &str, k: f64) -> PathBuf {
-    let mut zin = zip::ZipArchive::new(std::fs::File::open(scan()).unwrap()).unwrap();
-    let out = dir.join(format!("land-{axis}{k}.x3p"));
-    let mut zout = zip::ZipWriter::new(std::fs::File::create(&out).unwrap());
-    for i in 0..zin.len() {
-        let mut e = zin.by_index(i).unwrap();
-        let name = e.name().unwrap().to_string();
-        let mut data = vec![];
-        e.read_to_end(&mut data).unwrap();
-        if name.ends_with("main.xml") {
-            let xml = String::from_utf8(data).unwrap();
-            let at = xml.find(&format!("<{axis}>")).unwrap();
-            let a = at + xml[at..].find("<Increment>").unwrap() + "<Increment>".len();
-            let b = a + xml[a..].find("</Increment>").unwrap();
-            let inc: f64 = xml[a..b].trim().parse().unwrap();
-            data = format!("{}{:e}{}", &xml[..a], inc * k, &xml[b..]).into_bytes();
-        }
-        let opts = zip::write::SimpleFileOptions::default();
-        if name.ends_with('/') {
-            zout.add_directory(name, opts).unwrap();
-        } else {
-            zout.start_file(name, opts).unwrap();
-            zout.write_all(&data).unwrap();
-        }
-    }
-    zout.finish().unwrap();
-    out
+    stretch::stretched(&scan(), dir, axis, k)
 }
 
 fn main() {

@@ -7,7 +7,6 @@
 
 mod common;
 
-use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use common::{facetvis_ok, gpu, scan};
@@ -20,34 +19,7 @@ use facetvis_oracle::{visible_areas, Boundary};
 
 /// `sample-land.x3p` with the `axis` ("CX" or "CY") increment multiplied by `k`, in `dir`.
 fn stretched(dir: &Path, axis: &str, k: f64) -> PathBuf {
-    let bytes = std::fs::read(scan("sample-land.x3p")).unwrap();
-    let mut zin = zip::ZipArchive::new(std::io::Cursor::new(bytes)).unwrap();
-    let out = dir.join(format!("land-{axis}{k}.x3p"));
-    let mut zout = zip::ZipWriter::new(std::fs::File::create(&out).unwrap());
-    for i in 0..zin.len() {
-        let mut e = zin.by_index(i).unwrap();
-        let name = e.name().unwrap().to_string();
-        let mut data = vec![];
-        e.read_to_end(&mut data).unwrap();
-        if name.ends_with("main.xml") {
-            let xml = String::from_utf8(data).unwrap();
-            let at = xml.find(&format!("<{axis}>")).unwrap();
-            let a = at + xml[at..].find("<Increment>").unwrap() + "<Increment>".len();
-            let b = a + xml[a..].find("</Increment>").unwrap();
-            let inc: f64 = xml[a..b].trim().parse().unwrap();
-            data = format!("{}{:e}{}", &xml[..a], inc * k, &xml[b..]).into_bytes();
-        }
-        if name.ends_with('/') {
-            zout.add_directory(name, zip::write::SimpleFileOptions::default())
-                .unwrap();
-        } else {
-            zout.start_file(name, zip::write::SimpleFileOptions::default())
-                .unwrap();
-            zout.write_all(&data).unwrap();
-        }
-    }
-    zout.finish().unwrap();
-    out
+    common::stretch::stretched(&scan("sample-land.x3p"), dir, axis, k)
 }
 
 const DIRECTIONS: [(f64, f64); 3] = [(30.0, 0.0), (60.0, 45.0), (80.0, 135.0)];

@@ -285,30 +285,7 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
             .fold(0.0f64, f64::max)
             .max(1e-3)
             * 1.1;
-        let mut lower = ChartBuilder::on(&bottom)
-            .margin(15)
-            .margin_top(0)
-            .x_label_area_size(45)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..90f64, -span..span)
-            .map_err(err(what))?;
-        lower
-            .configure_mesh()
-            .light_line_style(NO_LINES)
-            .bold_line_style(GRID)
-            .label_style(("sans-serif", 16))
-            .x_labels(10)
-            .y_labels(5)
-            .x_desc("θ (degrees)")
-            .y_desc("− exact (pp)")
-            .draw()
-            .map_err(err(what))?;
-        lower
-            .draw_series(LineSeries::new(
-                [(0.0, 0.0), (90.0, 0.0)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(err(what))?;
+        let mut lower = difference_panel(&bottom, what, span, "− exact (pp)")?;
         for (i, name, dash, gap, pts) in diffs {
             let c = Palette99::pick(i).to_rgba();
             if name == "raster" {
@@ -334,6 +311,41 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         Ok(())
     })?;
     Ok(png)
+}
+
+/// The lower panel of a chart against θ: differences in percentage points within ±`span`,
+/// with the zero line, labelled `y_desc`.
+fn difference_panel<'a>(
+    bottom: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
+    what: &str,
+    span: f64,
+    y_desc: &str,
+) -> Result<SweepChart<'a>> {
+    let mut lower = ChartBuilder::on(bottom)
+        .margin(15)
+        .margin_top(0)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..90f64, -span..span)
+        .map_err(err(what))?;
+    lower
+        .configure_mesh()
+        .light_line_style(NO_LINES)
+        .bold_line_style(GRID)
+        .label_style(("sans-serif", 16))
+        .x_labels(10)
+        .y_labels(5)
+        .x_desc("θ (degrees)")
+        .y_desc(y_desc)
+        .draw()
+        .map_err(err(what))?;
+    lower
+        .draw_series(LineSeries::new(
+            [(0.0, 0.0), (90.0, 0.0)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err(what))?;
+    Ok(lower)
 }
 
 /// Error against resolution (log-log), and raster time against error (the speed/accuracy curve)
@@ -881,30 +893,7 @@ fn fit_differences(
         .fold(0.0f64, f64::max)
         .max(1e-3)
         * 1.1;
-    let mut lower = ChartBuilder::on(bottom)
-        .margin(15)
-        .margin_top(0)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0f64..90f64, -span..span)
-        .map_err(err(what))?;
-    lower
-        .configure_mesh()
-        .light_line_style(NO_LINES)
-        .bold_line_style(GRID)
-        .label_style(("sans-serif", 16))
-        .x_labels(10)
-        .y_labels(5)
-        .x_desc("θ (degrees)")
-        .y_desc("model − measured (pp)")
-        .draw()
-        .map_err(err(what))?;
-    lower
-        .draw_series(LineSeries::new(
-            [(0.0, 0.0), (90.0, 0.0)],
-            BLACK.stroke_width(1),
-        ))
-        .map_err(err(what))?;
+    let mut lower = difference_panel(bottom, what, span, "model − measured (pp)")?;
     for (i, k, pts) in diffs {
         let c = Palette99::pick(i).to_rgba();
         let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];

@@ -1,6 +1,8 @@
 //! Helpers shared by the integration tests: the one GPU, the CLI runner, the real scans.
 #![allow(dead_code)]
 
+pub mod stretch;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::OnceLock;
