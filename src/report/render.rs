@@ -339,33 +339,7 @@ fn compose(
             y += 18;
         }
         match legend {
-            Legend::Fraction => {
-                let (top, bar) = (y + 30, (canvas_h as i32 - y - 140).clamp(40, 400));
-                text("visible", x0, top - 20, 14).map_err(|e| bad(&e))?;
-                for k in 0..bar {
-                    let f = 1.0 - k as f64 / (bar - 1).max(1) as f64;
-                    let c = fraction_colour(f);
-                    root.draw(&Rectangle::new(
-                        [(x0, top + k), (x0 + 24, top + k + 1)],
-                        RGBColor(c[0], c[1], c[2]).filled(),
-                    ))
-                    .map_err(|e| bad(&e))?;
-                }
-                text("1", x0 + 30, top - 6, 14).map_err(|e| bad(&e))?;
-                text("0.5", x0 + 30, top + bar / 2 - 7, 14).map_err(|e| bad(&e))?;
-                text("0", x0 + 30, top + bar - 8, 14).map_err(|e| bad(&e))?;
-                text("masked", x0, top + bar + 6, 14).map_err(|e| bad(&e))?;
-                let sw = |c: [u8; 3], label: &str, yy: i32| -> Result<()> {
-                    root.draw(&Rectangle::new(
-                        [(x0, yy), (x0 + 24, yy + 14)],
-                        RGBColor(c[0], c[1], c[2]).filled(),
-                    ))
-                    .map_err(|e| bad(&e))?;
-                    text(label, x0 + 30, yy, 12).map_err(|e| bad(&e))
-                };
-                sw(BACK_FACING, "back-facing", top + bar + 32)?;
-                sw(UNCOUNTED, "not counted", top + bar + 52)?;
-            }
+            Legend::Fraction => fraction_legend(&root, x0, y, canvas_h as i32)?,
             Legend::Scale { len, label } => {
                 // Just under the picture (over its bottom edge when the canvas is full).
                 let yy = ((oy + h) as i32 + 34).min(canvas_h as i32 - 12);
@@ -391,6 +365,52 @@ fn compose(
     img.write_to(&mut out, image::ImageFormat::Png)
         .map_err(|e| bad(&e))?;
     Ok(out.into_inner())
+}
+
+/// The visible-fraction legend under the caption (which ends at `y`): the ramp as a bar, its
+/// ends and middle labelled, and the swatches of the greys.
+fn fraction_legend(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    x0: i32,
+    y: i32,
+    height: i32,
+) -> Result<()> {
+    let bad = |e: &dyn std::fmt::Display| Error::new("render", format!("cannot draw ({e})"));
+    let text = |s: &str, x: i32, y: i32, size: u32| {
+        root.draw(&Text::new(
+            s.to_string(),
+            (x, y),
+            ("sans-serif", size).into_font(),
+        ))
+        .map_err(|e| bad(&e))
+    };
+    let (top, bar) = (y + 30, (height - y - 140).clamp(40, 400));
+    text("visible", x0, top - 20, 14)?;
+    for k in 0..bar {
+        let f = 1.0 - k as f64 / (bar - 1).max(1) as f64;
+        let c = fraction_colour(f);
+        root.draw(&Rectangle::new(
+            [(x0, top + k), (x0 + 24, top + k + 1)],
+            RGBColor(c[0], c[1], c[2]).filled(),
+        ))
+        .map_err(|e| bad(&e))?;
+    }
+    text("1", x0 + 30, top - 6, 14)?;
+    text("0.5", x0 + 30, top + bar / 2 - 7, 14)?;
+    text("0", x0 + 30, top + bar - 8, 14)?;
+    text("masked", x0, top + bar + 6, 14)?;
+    for (c, label, yy) in [
+        (BACK_FACING, "back-facing", top + bar + 32),
+        (UNCOUNTED, "not counted", top + bar + 52),
+    ] {
+        root.draw(&Rectangle::new(
+            [(x0, yy), (x0 + 24, yy + 14)],
+            RGBColor(c[0], c[1], c[2]).filled(),
+        ))
+        .map_err(|e| bad(&e))?;
+        text(label, x0 + 30, yy, 12)?;
+    }
+    Ok(())
 }
 
 /// A shaded-relief top view of the surface's height grid, +x right and +y up, with a scale bar
