@@ -435,7 +435,6 @@ pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
         ((lx * scale) as usize).max(1),
         ((ly * scale) as usize).max(1),
     );
-    let z = |i: usize, j: usize| grid.z[j * grid.nx + i];
     let (zlo, zhi) = grid
         .z
         .iter()
@@ -449,7 +448,63 @@ pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
     } else {
         1.0
     };
-    // Light from the north-west (−x, +y), 45° up.
+    let img = shaded(grid, (w, h), scale, exaggeration, (zlo, zhi));
+    // A scale bar of a round length near a fifth of the width.
+    let target = lx / 5.0;
+    let p = 10f64.powf(target.log10().floor());
+    let len = [5.0, 2.0, 1.0]
+        .iter()
+        .map(|m| m * p)
+        .find(|&v| v <= target)
+        .unwrap_or(p);
+    let label = if metres {
+        metric(len)
+    } else {
+        format!("{len} units")
+    };
+    let caption = format!(
+        "{}\nrelief{}\nz from {}\nto {}",
+        short(name),
+        if exaggeration > 1.0 {
+            format!(", slopes ×{exaggeration}")
+        } else {
+            String::new()
+        },
+        if metres {
+            metric(zlo)
+        } else {
+            format!("{zlo:.3}")
+        },
+        if metres {
+            metric(zhi)
+        } else {
+            format!("{zhi:.3}")
+        },
+    );
+    compose(
+        &img,
+        w,
+        h,
+        canvas,
+        &caption,
+        Legend::Scale {
+            len: (len * scale).round() as u32,
+            label,
+        },
+    )
+}
+
+/// The relief's pixels, `w × h` at `scale` pixels per length unit: hillshade from the
+/// north-west (−x, +y, 45° up) with slopes × `exaggeration`, over a height tint from `zlo` to
+/// `zhi`; missing points red.
+fn shaded(
+    grid: &crate::surface::height_grid::HeightGrid,
+    (w, h): (usize, usize),
+    scale: f64,
+    exaggeration: f64,
+    (zlo, zhi): (f64, f64),
+) -> Vec<[u8; 3]> {
+    let z = |i: usize, j: usize| grid.z[j * grid.nx + i];
     let l = [-0.5, 0.5, std::f64::consts::FRAC_1_SQRT_2];
     let mut img = vec![BACKGROUND; w * h];
     for row in 0..h {
@@ -498,49 +553,7 @@ pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
             img[row * w + col] = c.map(|v| (v as f64 * k).round() as u8);
         }
     }
-    // A scale bar of a round length near a fifth of the width.
-    let target = lx / 5.0;
-    let p = 10f64.powf(target.log10().floor());
-    let len = [5.0, 2.0, 1.0]
-        .iter()
-        .map(|m| m * p)
-        .find(|&v| v <= target)
-        .unwrap_or(p);
-    let label = if metres {
-        metric(len)
-    } else {
-        format!("{len} units")
-    };
-    let caption = format!(
-        "{}\nrelief{}\nz from {}\nto {}",
-        short(name),
-        if exaggeration > 1.0 {
-            format!(", slopes ×{exaggeration}")
-        } else {
-            String::new()
-        },
-        if metres {
-            metric(zlo)
-        } else {
-            format!("{zlo:.3}")
-        },
-        if metres {
-            metric(zhi)
-        } else {
-            format!("{zhi:.3}")
-        },
-    );
-    compose(
-        &img,
-        w,
-        h,
-        canvas,
-        &caption,
-        Legend::Scale {
-            len: (len * scale).round() as u32,
-            label,
-        },
-    )
+    img
 }
 
 /// A length in metres, in the unit that reads best.
