@@ -254,41 +254,17 @@ impl View {
                 counted_front,
             });
         }
-        // Whole-surface screen box, for choosing periodic copies.
         if matches!(boundary, Boundary::Periodic { .. }) {
-            let (slo, shi) = positions
-                .par_iter()
-                .with_min_len(4096)
-                .map(|&p| {
-                    let s = proj(p);
-                    ([s[0], s[1]], [s[0], s[1]])
-                })
-                .reduce(
-                    || ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
-                    |(a, b), (c, d)| {
-                        (
-                            [a[0].min(c[0]), a[1].min(c[1])],
-                            [b[0].max(d[0]), b[1].max(d[1])],
-                        )
-                    },
-                );
-            let extent = [shi[0] - slo[0], shi[1] - slo[1]];
-            let (w0lo, w0hi) = (wlo, whi);
-            for [dx, dy] in boundary.copy_offsets(extent, 1.0, w[2]) {
-                let d = [dx, dy, 0.0];
-                let o = [dot(d, r), dot(d, t), dot(d, w)];
-                // The copy's screen box must meet the measured box, and it must not lie
-                // entirely behind the surface.
-                let meets = slo[0] + o[0] <= hi[0]
-                    && shi[0] + o[0] >= lo[0]
-                    && slo[1] + o[1] <= hi[1]
-                    && shi[1] + o[1] >= lo[1];
-                if meets && w0hi + o[2] >= w0lo {
-                    shifts.push([d[0], d[1]]);
-                    wlo = wlo.min(w0lo + o[2]);
-                    whi = whi.max(w0hi + o[2]);
-                }
-            }
+            let frame = [r, t, w];
+            (wlo, whi) = periodic_shifts(
+                positions,
+                boundary,
+                frame,
+                &proj,
+                [lo, hi],
+                (wlo, whi),
+                &mut shifts,
+            );
         }
         let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));
         let side = if wu > 0.0 && wv > 0.0 {
@@ -408,6 +384,53 @@ impl View {
             s[0] * self.t[0] + s[1] * self.t[1],
         ]
     }
+}
+
+/// The periodic copies a view draws (each xy shift, pushed onto `shifts`): those whose screen
+/// box meets the measured box `[lo, hi]` and that do not lie wholly behind the surface (depths
+/// `wlo..whi`); returns the depth range with them.
+fn periodic_shifts(
+    positions: &[[f64; 3]],
+    boundary: &Boundary,
+    [r, t, w]: [[f64; 3]; 3],
+    proj: &(impl Fn([f64; 3]) -> [f64; 3] + Sync),
+    [lo, hi]: [[f64; 2]; 2],
+    (w0lo, w0hi): (f64, f64),
+    shifts: &mut Vec<[f64; 2]>,
+) -> (f64, f64) {
+    // The whole surface's screen box.
+    let (slo, shi) = positions
+        .par_iter()
+        .with_min_len(4096)
+        .map(|&p| {
+            let s = proj(p);
+            ([s[0], s[1]], [s[0], s[1]])
+        })
+        .reduce(
+            || ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            |(a, b), (c, d)| {
+                (
+                    [a[0].min(c[0]), a[1].min(c[1])],
+                    [b[0].max(d[0]), b[1].max(d[1])],
+                )
+            },
+        );
+    let extent = [shi[0] - slo[0], shi[1] - slo[1]];
+    let (mut wlo, mut whi) = (w0lo, w0hi);
+    for [dx, dy] in boundary.copy_offsets(extent, 1.0, w[2]) {
+        let d = [dx, dy, 0.0];
+        let o = [dot(d, r), dot(d, t), dot(d, w)];
+        let meets = slo[0] + o[0] <= hi[0]
+            && shi[0] + o[0] >= lo[0]
+            && slo[1] + o[1] <= hi[1]
+            && shi[1] + o[1] >= lo[1];
+        if meets && w0hi + o[2] >= w0lo {
+            shifts.push([d[0], d[1]]);
+            wlo = wlo.min(w0lo + o[2]);
+            whi = whi.max(w0hi + o[2]);
+        }
+    }
+    (wlo, whi)
 }
 
 /// Facets per parallel chunk of [`View::new`].
