@@ -137,48 +137,17 @@ pub fn run(
             None => vec![],
         };
         for (j, (&(k, d), sm)) in batch.iter().zip(smith).enumerate() {
-            let row = |method: Method, g1, vis, proj, bound, res, secs| SweepRow {
-                direction: k,
-                theta_deg: d.theta_deg,
-                phi_deg: d.phi_deg,
-                method,
-                g1,
-                visible_area: vis,
-                projected_area: proj,
-                error_bound: bound,
-                resolution: res,
-                predicted_error: res.and(predicted),
-                seconds: secs,
-                smith_mesh: sm.mesh,
-                smith_beckmann: sm.beckmann,
-                smith_ggx: sm.ggx,
-                smith_alpha: sm.alpha,
-                fit_beckmann: fitted(Distribution::Beckmann, d),
-                fit_ggx: fitted(Distribution::Ggx, d),
-            };
+            let fits = [
+                fitted(Distribution::Beckmann, d),
+                fitted(Distribution::Ggx, d),
+            ];
             if cfg.methods.exact {
                 let m = exact.measure(s, name, d, &b)?;
-                rows.push(row(
-                    Method::Exact,
-                    m.g1,
-                    m.visible_area,
-                    m.projected_area,
-                    m.error_bound,
-                    None,
-                    m.seconds,
-                ));
+                rows.push(sweep_row(k, m, sm, fits, predicted));
             }
             if let (Some(t), Some(g)) = (totals.get(j), gpu) {
                 let m = t.measurement(g, d, cfg.boundary, resolution);
-                rows.push(row(
-                    Method::Raster,
-                    m.g1,
-                    m.visible_area,
-                    m.projected_area,
-                    None,
-                    Some(resolution),
-                    m.seconds,
-                ));
+                rows.push(sweep_row(k, m, sm, fits, predicted));
             }
             progress.step();
         }
@@ -201,6 +170,36 @@ pub fn run(
         models: cfg.models.clone(),
         rows,
     })
+}
+
+/// A sweep's row: one method's measurement of direction `k`, with Smith's predictions there,
+/// the fitted Beckmann's and GGX's (`fits`), and for the raster the error its model predicts.
+fn sweep_row(
+    k: usize,
+    m: crate::measurement::Measurement,
+    sm: &SmithG1,
+    fits: [Option<f64>; 2],
+    predicted: Option<f64>,
+) -> SweepRow {
+    SweepRow {
+        direction: k,
+        theta_deg: m.theta_deg,
+        phi_deg: m.phi_deg,
+        method: m.method,
+        g1: m.g1,
+        visible_area: m.visible_area,
+        projected_area: m.projected_area,
+        error_bound: m.error_bound,
+        resolution: m.resolution,
+        predicted_error: m.resolution.and(predicted),
+        seconds: m.seconds,
+        smith_mesh: sm.mesh,
+        smith_beckmann: sm.beckmann,
+        smith_ggx: sm.ggx,
+        smith_alpha: sm.alpha,
+        fit_beckmann: fits[0],
+        fit_ggx: fits[1],
+    }
 }
 
 /// Joins shard records into the record of the whole sweep; refuses shards of different runs,
