@@ -86,183 +86,272 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
+    /// Every program of the raster, once per device, family by family.
     pub fn new(device: &wgpu::Device) -> Pipelines {
-        let early = device
-            .features()
-            .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
-        let module = |label: &str, src: &str| {
-            device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(label),
-                source: wgpu::ShaderSource::Wgsl(src.into()),
-            })
-        };
-        let ids_module = module("ids.wgsl", shaders::IDS);
-        let count_module = module("count.wgsl", shaders::COUNT);
-        let view_layout = layout(device, "view", &[uniform(0, wgpu::ShaderStages::VERTEX)]);
-        let count_layout = layout(
-            device,
-            "count",
-            &[
-                uint_texture(0),
-                storage(1, wgpu::ShaderStages::COMPUTE),
-                uniform(2, wgpu::ShaderStages::COMPUTE),
-            ],
-        );
-        let drawn_layout = layout(
-            device,
-            "counts drawn",
-            &[storage(0, wgpu::ShaderStages::FRAGMENT)],
-        );
-        let count_drawn = early.then(|| {
-            let src = shaders::after(shaders::IDS, shaders::COUNT_DRAWN);
-            let m = module("count_drawn.wgsl", &src);
-            let pl = pipeline_layout(device, "count drawn", &[&view_layout, &drawn_layout]);
-            render_pipeline(
-                device,
-                &m,
-                &pl,
-                ("vs_first", "fs_count"),
-                &[],
-                DRAWN_DEPTH_FORMAT,
-            )
-        });
-        let compute_with = |module: &wgpu::ShaderModule,
-                            entry: &str,
-                            group: &wgpu::BindGroupLayout,
-                            immediate_size: u32,
-                            constants: &[(&str, f64)]| {
-            let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(entry),
-                bind_group_layouts: &[Some(group)],
-                immediate_size,
-            });
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&pl),
-                module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants,
-                    ..Default::default()
-                },
-                cache: None,
-            })
-        };
-        let compute = |module: &wgpu::ShaderModule,
-                       entry: &str,
-                       group: &wgpu::BindGroupLayout,
-                       immediate_size: u32| {
-            compute_with(module, entry, group, immediate_size, &[])
-        };
-        let ranks_module = module(
-            "compute_ranks.wgsl",
-            &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_RANKS),
-        );
-        let strips_module = module(
-            "compute_strips.wgsl",
-            &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
-        );
-        let snap_module = module(
-            "snap_corners.wgsl",
-            &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
-        );
-        let c = wgpu::ShaderStages::COMPUTE;
-        // Snapping: view, heights, axes; it draws the snapped corners.
-        let f = wgpu::ShaderStages::FRAGMENT;
-        let snap_layout = layout(
-            device,
-            "snap corners",
-            &[uniform(0, f), float_texture(2, f), float_texture(6, f)],
-        );
-        // The raster pass by rank: view, order, keys, counts, and the snapped corners.
-        let raster_layout = layout(
-            device,
-            "raster",
-            &[
-                uniform(0, c),
-                uniform(1, c),
-                storage(3, c),
-                storage(4, c),
-                snapped_texture(7),
-            ],
-        );
-        // In strips: view, order, its image (a storage texture), counts, snapped corners.
-        let strips_layout = layout(
-            device,
-            "raster strips",
-            &[
-                uniform(0, c),
-                uniform(1, c),
-                image_texture(3),
-                storage(4, c),
-                snapped_texture(7),
-            ],
-        );
-        let sum_layout = layout(
-            device,
-            "sum taken",
-            &[image_texture(0), storage(1, c), storage_read(2)],
-        );
-        let strips_features = device
-            .features()
-            .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE)
-            && device.limits().max_immediate_size >= 32;
-        let count_ranks_layout = layout(
-            device,
-            "count ranks",
-            &[uniform(0, c), storage(4, c), storage_read(5)],
-        );
+        let f = fixed_function(device);
+        let r = by_rank(device);
+        let (snap, snap_wrapped, snap_layout) = snapping(device);
+        let st = in_strips(device);
         Pipelines {
-            ids: render_pipeline(
-                device,
-                &ids_module,
-                &pipeline_layout(device, "ids", &[&view_layout]),
-                ("vs_main", "fs_main"),
-                &[Some(wgpu::ColorTargetState {
-                    format: ID_FORMAT,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-                DEPTH_FORMAT,
-            ),
-            count_runs: compute(&count_module, "count_runs", &count_layout, 0),
-            count_pixels: compute(&count_module, "count_pixels", &count_layout, 0),
-            raster_ranks: compute(&ranks_module, "raster_ranks", &raster_layout, 0),
-            raster_cells: compute(&ranks_module, "raster_cells", &raster_layout, 0),
-            count_ranks: compute(&ranks_module, "count_ranks", &count_ranks_layout, 0),
-            count_ranks_layout,
-            snap: ["snap_corners", "snap_centres"]
-                .map(|entry| snap_pipeline(device, &snap_module, &snap_layout, entry)),
-            snap_wrapped: snap_pipeline(device, &snap_module, &snap_layout, "snap_wrapped"),
+            ids: f.ids,
+            count_runs: f.count_runs,
+            count_pixels: f.count_pixels,
+            count_drawn: f.count_drawn,
+            drawn_layout: f.drawn_layout,
+            view_layout: f.view_layout,
+            count_layout: f.count_layout,
+            raster_ranks: r.raster_ranks,
+            raster_cells: r.raster_cells,
+            count_ranks: r.count_ranks,
+            raster_layout: r.raster_layout,
+            count_ranks_layout: r.count_ranks_layout,
+            snap,
+            snap_wrapped,
             snap_layout,
-            // Its chunk of lines and its copy come as immediates (push constants), which cost
-            // nothing a dispatch where rebinding a uniform costs milliseconds on lavapipe
-            // (`docs/design.md`, "Rebinding costs 8 ms a dispatch"). The facets a
-            // cell are a constant of the pipeline, so that two-facet cells do not run the code
-            // of the other two (llvmpipe runs both sides of every branch, see the shader).
-            raster_strips: strips_features.then(|| {
-                [2.0, 4.0].map(|slots| {
-                    compute_with(
-                        &strips_module,
-                        "raster_strips",
-                        &strips_layout,
-                        32,
-                        &[("SLOTS", slots)],
-                    )
-                })
-            }),
-            sum_taken: strips_features.then(|| {
-                let m = module("sum_taken.wgsl", shaders::SUM_TAKEN);
-                compute(&m, "sum_taken", &sum_layout, 16)
-            }),
-            sum_layout,
-            raster_layout,
-            strips_layout,
-            count_drawn,
-            drawn_layout,
-            view_layout,
-            count_layout,
+            raster_strips: st.raster_strips,
+            strips_layout: st.strips_layout,
+            sum_taken: st.sum_taken,
+            sum_layout: st.sum_layout,
         }
+    }
+}
+
+fn module(device: &wgpu::Device, label: &str, src: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(src.into()),
+    })
+}
+
+/// A compute pipeline of one bind group, `immediate_size` bytes of immediates and the
+/// pipeline constants `constants`.
+fn compute_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    entry: &str,
+    group: &wgpu::BindGroupLayout,
+    immediate_size: u32,
+    constants: &[(&str, f64)],
+) -> wgpu::ComputePipeline {
+    let pl = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(entry),
+        bind_group_layouts: &[Some(group)],
+        immediate_size,
+    });
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(&pl),
+        module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            ..Default::default()
+        },
+        cache: None,
+    })
+}
+
+/// The fixed-function family: the ID pass, its counting passes, counting as drawn.
+struct FixedFunction {
+    ids: wgpu::RenderPipeline,
+    count_runs: wgpu::ComputePipeline,
+    count_pixels: wgpu::ComputePipeline,
+    count_drawn: Option<wgpu::RenderPipeline>,
+    drawn_layout: wgpu::BindGroupLayout,
+    view_layout: wgpu::BindGroupLayout,
+    count_layout: wgpu::BindGroupLayout,
+}
+
+fn fixed_function(device: &wgpu::Device) -> FixedFunction {
+    let early = device
+        .features()
+        .contains(wgpu::Features::SHADER_EARLY_DEPTH_TEST);
+    let ids_module = module(device, "ids.wgsl", shaders::IDS);
+    let count_module = module(device, "count.wgsl", shaders::COUNT);
+    let view_layout = layout(device, "view", &[uniform(0, wgpu::ShaderStages::VERTEX)]);
+    let count_layout = layout(
+        device,
+        "count",
+        &[
+            uint_texture(0),
+            storage(1, wgpu::ShaderStages::COMPUTE),
+            uniform(2, wgpu::ShaderStages::COMPUTE),
+        ],
+    );
+    let drawn_layout = layout(
+        device,
+        "counts drawn",
+        &[storage(0, wgpu::ShaderStages::FRAGMENT)],
+    );
+    let count_drawn = early.then(|| {
+        let src = shaders::after(shaders::IDS, shaders::COUNT_DRAWN);
+        let m = module(device, "count_drawn.wgsl", &src);
+        let pl = pipeline_layout(device, "count drawn", &[&view_layout, &drawn_layout]);
+        render_pipeline(
+            device,
+            &m,
+            &pl,
+            ("vs_first", "fs_count"),
+            &[],
+            DRAWN_DEPTH_FORMAT,
+        )
+    });
+    let ids = render_pipeline(
+        device,
+        &ids_module,
+        &pipeline_layout(device, "ids", &[&view_layout]),
+        ("vs_main", "fs_main"),
+        &[Some(wgpu::ColorTargetState {
+            format: ID_FORMAT,
+            blend: None,
+            write_mask: wgpu::ColorWrites::ALL,
+        })],
+        DEPTH_FORMAT,
+    );
+    let count = |entry| compute_pipeline(device, &count_module, entry, &count_layout, 0, &[]);
+    FixedFunction {
+        ids,
+        count_runs: count("count_runs"),
+        count_pixels: count("count_pixels"),
+        count_drawn,
+        drawn_layout,
+        view_layout,
+        count_layout,
+    }
+}
+
+/// The compute kernel by rank: its raster passes (per facet, per cell) and its counting pass.
+struct ByRank {
+    raster_ranks: wgpu::ComputePipeline,
+    raster_cells: wgpu::ComputePipeline,
+    count_ranks: wgpu::ComputePipeline,
+    raster_layout: wgpu::BindGroupLayout,
+    count_ranks_layout: wgpu::BindGroupLayout,
+}
+
+fn by_rank(device: &wgpu::Device) -> ByRank {
+    let c = wgpu::ShaderStages::COMPUTE;
+    let ranks_module = module(
+        device,
+        "compute_ranks.wgsl",
+        &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_RANKS),
+    );
+    // The raster pass by rank: view, order, keys, counts, and the snapped corners.
+    let raster_layout = layout(
+        device,
+        "raster",
+        &[
+            uniform(0, c),
+            uniform(1, c),
+            storage(3, c),
+            storage(4, c),
+            snapped_texture(7),
+        ],
+    );
+    let count_ranks_layout = layout(
+        device,
+        "count ranks",
+        &[uniform(0, c), storage(4, c), storage_read(5)],
+    );
+    let pass = |entry, group| compute_pipeline(device, &ranks_module, entry, group, 0, &[]);
+    ByRank {
+        raster_ranks: pass("raster_ranks", &raster_layout),
+        raster_cells: pass("raster_cells", &raster_layout),
+        count_ranks: pass("count_ranks", &count_ranks_layout),
+        raster_layout,
+        count_ranks_layout,
+    }
+}
+
+/// The snapping of a direction's corners (vertices and cell centres, and a periodic grid's
+/// wrapped column and row): view, heights, axes; it draws the snapped corners.
+fn snapping(
+    device: &wgpu::Device,
+) -> (
+    [wgpu::RenderPipeline; 2],
+    wgpu::RenderPipeline,
+    wgpu::BindGroupLayout,
+) {
+    let f = wgpu::ShaderStages::FRAGMENT;
+    let snap_module = module(
+        device,
+        "snap_corners.wgsl",
+        &shaders::after(shaders::GRID_CELLS, shaders::SNAP_CORNERS),
+    );
+    let snap_layout = layout(
+        device,
+        "snap corners",
+        &[uniform(0, f), float_texture(2, f), float_texture(6, f)],
+    );
+    let snap = ["snap_corners", "snap_centres"]
+        .map(|entry| snap_pipeline(device, &snap_module, &snap_layout, entry));
+    let wrapped = snap_pipeline(device, &snap_module, &snap_layout, "snap_wrapped");
+    (snap, wrapped, snap_layout)
+}
+
+/// The compute kernel in strips, and the sum of a batch's directions; made only where the
+/// device has immediates and texture clears.
+struct InStrips {
+    raster_strips: Option<[wgpu::ComputePipeline; 2]>,
+    strips_layout: wgpu::BindGroupLayout,
+    sum_taken: Option<wgpu::ComputePipeline>,
+    sum_layout: wgpu::BindGroupLayout,
+}
+
+fn in_strips(device: &wgpu::Device) -> InStrips {
+    let c = wgpu::ShaderStages::COMPUTE;
+    let strips_module = module(
+        device,
+        "compute_strips.wgsl",
+        &shaders::after(shaders::GRID_CELLS, shaders::COMPUTE_STRIPS),
+    );
+    // View, order, its image (a storage texture), counts, snapped corners.
+    let strips_layout = layout(
+        device,
+        "raster strips",
+        &[
+            uniform(0, c),
+            uniform(1, c),
+            image_texture(3),
+            storage(4, c),
+            snapped_texture(7),
+        ],
+    );
+    let sum_layout = layout(
+        device,
+        "sum taken",
+        &[image_texture(0), storage(1, c), storage_read(2)],
+    );
+    let features = device
+        .features()
+        .contains(wgpu::Features::IMMEDIATES | wgpu::Features::CLEAR_TEXTURE)
+        && device.limits().max_immediate_size >= 32;
+    // Its chunk of lines and its copy come as immediates (push constants), which cost nothing
+    // a dispatch where rebinding a uniform costs milliseconds on lavapipe (`docs/design.md`,
+    // "Rebinding costs 8 ms a dispatch"). The facets a cell are a constant of the pipeline, so
+    // that two-facet cells do not run the code of the other two (llvmpipe runs both sides of
+    // every branch, see the shader).
+    let raster_strips = features.then(|| {
+        [2.0, 4.0].map(|slots| {
+            compute_pipeline(
+                device,
+                &strips_module,
+                "raster_strips",
+                &strips_layout,
+                32,
+                &[("SLOTS", slots)],
+            )
+        })
+    });
+    let sum_taken = features.then(|| {
+        let m = module(device, "sum_taken.wgsl", shaders::SUM_TAKEN);
+        compute_pipeline(device, &m, "sum_taken", &sum_layout, 16, &[])
+    });
+    InStrips {
+        raster_strips,
+        strips_layout,
+        sum_taken,
+        sum_layout,
     }
 }
 
