@@ -129,29 +129,28 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
             points * width
         )));
     }
-    let checksum = match x.child(link, "MD5ChecksumPointData") {
-        Ok(n) if !x.text(n).is_empty() => {
-            let want = x.text(n).to_ascii_lowercase();
-            if verify {
-                let got = hex(&Md5::digest(&data));
-                if got != want {
-                    return Err(Error::Checksum {
-                        input: name.to_string(),
-                        entry: data_name,
-                        got,
-                        want,
-                    });
-                }
-                "verified"
-            } else {
-                "skipped"
-            }
-        }
-        _ => "absent",
-    };
+    let checksum = checked(&x, link, &data, &data_name, verify)?;
     let z = decode(&data, &ty, z_inc, z_off);
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
 
+    let info = ScanInfo {
+        main_xml: main.clone(),
+        data_type: ty,
+        offset: [ox, oy, z_off],
+        checksum: checksum.to_string(),
+        ..described(&x, root, &names, folder)
+    };
+    Ok(Scan { grid, info })
+}
+
+/// What Record2 and the archive say of the scan: date, creator, instrument, probing system,
+/// comment, and a `Mask` record with its image (the run's own fields are filled by the caller).
+fn described<'d>(
+    x: &Xml,
+    root: roxmltree::Node<'d, 'd>,
+    names: &[String],
+    folder: &str,
+) -> ScanInfo {
     let r2 = x.child(root, "Record2").ok();
     let get = |path: &[&str]| -> Option<String> {
         let mut n = r2?;
@@ -186,19 +185,46 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
                 .find(|n| n.starts_with(folder) && n.to_ascii_lowercase().ends_with("mask.png"))
                 .cloned(),
         });
-    let info = ScanInfo {
-        main_xml: main.clone(),
-        data_type: ty,
-        offset: [ox, oy, z_off],
+    ScanInfo {
         date: get(&["Date"]),
         creator: get(&["Creator"]),
         instrument: (!instrument.is_empty()).then_some(instrument),
         probing_system: get(&["ProbingSystem", "Identification"]).filter(|t| t != "not available"),
         comment: get(&["Comment"]),
-        checksum: checksum.to_string(),
         mask,
-    };
-    Ok(Scan { grid, info })
+        ..ScanInfo::default()
+    }
+}
+
+/// The point data's MD5 check: "verified", "skipped" (`verify` false) or "absent" (main.xml
+/// gives no sum); a mismatch is an error.
+fn checked(
+    x: &Xml,
+    link: roxmltree::Node,
+    data: &[u8],
+    data_name: &str,
+    verify: bool,
+) -> Result<&'static str> {
+    Ok(match x.child(link, "MD5ChecksumPointData") {
+        Ok(n) if !x.text(n).is_empty() => {
+            let want = x.text(n).to_ascii_lowercase();
+            if verify {
+                let got = hex(&Md5::digest(data));
+                if got != want {
+                    return Err(Error::Checksum {
+                        input: x.name.to_string(),
+                        entry: data_name.to_string(),
+                        got,
+                        want,
+                    });
+                }
+                "verified"
+            } else {
+                "skipped"
+            }
+        }
+        _ => "absent",
+    })
 }
 
 /// Archive entries that are not part of the file: macOS resource forks and Finder files.
