@@ -368,8 +368,20 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
         (elo / 2.0, ehi * 2.0)
     };
 
+    let error_png = study_error_png(rec, (rmin, rmax), (elo, ehi), floor)?;
+    let tradeoff_png = study_tradeoff_png(rec, (elo, ehi), floor)?;
+    Ok((error_png, tradeoff_png))
+}
+
+/// The study's error against resolution, log-log: each direction, the largest, the fit.
+fn study_error_png(
+    rec: &StudyRecord,
+    (rmin, rmax): (u32, u32),
+    (elo, ehi): (f64, f64),
+    floor: f64,
+) -> Result<Vec<u8>> {
     let what = "study_error.png";
-    let png = canvas(what, |root| {
+    canvas(what, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(
                 format!("|G1 raster − G1 exact| on {}", rec.info.surface.surface),
@@ -433,11 +445,13 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .draw()
             .map_err(err(what))?;
         Ok(())
-    })?;
-    let error_png = png;
+    })
+}
 
+/// The study's speed against accuracy: the raster by resolution, the oracle's time marked.
+fn study_tradeoff_png(rec: &StudyRecord, (elo, ehi): (f64, f64), floor: f64) -> Result<Vec<u8>> {
     let what = "study_tradeoff.png";
-    let png = canvas(what, |root| {
+    canvas(what, |root| {
         let times: Vec<f64> = rec
             .summary
             .per_resolution
@@ -516,8 +530,7 @@ pub fn study_pngs(rec: &StudyRecord) -> Result<(Vec<u8>, Vec<u8>)> {
             .draw()
             .map_err(err(what))?;
         Ok(())
-    })?;
-    Ok((error_png, png))
+    })
 }
 
 /// How a heat map's values map to colours.
