@@ -168,149 +168,184 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
         phis.sort_by(f64::total_cmp);
         phis.dedup();
         let every = phis.len().div_ceil(MAX_PHI_LABELS);
-        let exact_of = |phi: f64, theta: f64| {
-            rec.rows
-                .iter()
-                .find(|r| r.phi_deg == phi && r.theta_deg == theta && r.method == Method::Exact)
-                .and_then(|r| r.g1)
-        };
         // Differences to exact (pp), drawn below once the ranges are known.
         let mut diffs: Vec<Difference> = vec![];
         for (i, &phi) in phis.iter().enumerate() {
-            let c = Palette99::pick(i).to_rgba();
-            let at = |m: Method| -> Vec<(f64, f64)> {
-                rec.rows
-                    .iter()
-                    .filter(|r| r.phi_deg == phi && r.method == m)
-                    .filter_map(|r| r.g1.map(|g| (r.theta_deg, g)))
-                    .collect()
-            };
-            let smith = |f: fn(&crate::study::sweep::SweepRow) -> f64| -> Vec<(f64, f64)> {
-                let mut v: Vec<(f64, f64)> = rec
-                    .rows
-                    .iter()
-                    .filter(|r| r.phi_deg == phi)
-                    .map(|r| (r.theta_deg, f(r)))
-                    .collect();
-                v.dedup_by(|a, b| a.0 == b.0);
-                v
-            };
-            let minus_exact = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
-                v.iter()
-                    .filter_map(|&(t, g)| exact_of(phi, t).map(|e| (t, 100.0 * (g - e))))
-                    .collect()
-            };
-            let exact = at(Method::Exact);
-            if !exact.is_empty() {
-                chart
-                    .draw_series(LineSeries::new(exact.clone(), c.stroke_width(3)))
-                    .map_err(err(what))?;
-            }
-            let raster = at(Method::Raster);
-            if !raster.is_empty() {
-                chart
-                    .draw_series(raster.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
-                    .map_err(err(what))?;
-                diffs.push((i, "raster", 0, 0, minus_exact(&raster)));
-            }
-            // The φ's entry: its colour.
-            if i % every == 0 {
-                legend_entry(&mut chart, what, format!("φ = {phi}°"), move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
-                })?;
-            }
-            for (k, (name, f, dash, gap)) in curves.into_iter().enumerate() {
-                let pts = smith(f);
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        pts.clone(),
-                        dash,
-                        gap,
-                        c.stroke_width(2),
-                    ))
-                    .map_err(err(what))?;
-                if k == 0 {
-                    chart
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
-                        .map_err(err(what))?;
-                }
-                diffs.push((i, name, dash, gap, minus_exact(&pts)));
-            }
-        }
-        // The series' entries: their styles, in black.
-        let ink = BLACK.to_rgba();
-        let methods =
-            [Method::Exact, Method::Raster].map(|m| rec.rows.iter().any(|r| r.method == m));
-        if methods[0] {
-            legend_entry(&mut chart, what, "exact", move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], ink.stroke_width(3))
-            })?;
-        }
-        if methods[1] {
-            let r = rec.info.resolutions.first().copied().unwrap_or(0);
-            legend_entry(
+            diffs.extend(sweep_phi(
                 &mut chart,
-                what,
-                format!("raster R = {r}"),
-                move |(x, y)| Cross::new((x + 12, y), 6, ink.stroke_width(2)),
-            )?;
+                rec,
+                curves,
+                (i, phi),
+                i % every == 0,
+            )?);
         }
-        for (k, (name, _, dash, gap)) in curves.into_iter().enumerate() {
-            legend_entry(&mut chart, what, name, move |(x, y)| {
-                let line = DashedPathElement::new(
-                    vec![(x, y), (x + 24, y)],
-                    dash,
-                    gap,
-                    ink.stroke_width(2),
-                );
-                let mark =
-                    Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, ink.stroke_width(2));
-                EmptyElement::at((0, 0)) + line + mark
-            })?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .label_font(("sans-serif", 15))
-            .legend_area_size(36)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.4))
-            .draw()
-            .map_err(err(what))?;
+        sweep_legend(&mut chart, rec, curves)?;
 
-        // The difference panel.
-        let span = diffs
-            .iter()
-            .flat_map(|d| d.4.iter().map(|p| p.1.abs()))
-            .fold(0.0f64, f64::max)
-            .max(1e-3)
-            * 1.1;
-        let mut lower = difference_panel(&bottom, what, span, "− exact (pp)")?;
-        for (i, name, dash, gap, pts) in diffs {
-            let c = Palette99::pick(i).to_rgba();
-            if name == "raster" {
-                lower
-                    .draw_series(pts.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
-                    .map_err(err(what))?;
-            } else {
-                lower
-                    .draw_series(DashedLineSeries::new(
-                        pts.clone(),
-                        dash,
-                        gap,
-                        c.stroke_width(2),
-                    ))
-                    .map_err(err(what))?;
-                if name == curves[0].0 {
-                    lower
-                        .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
-                        .map_err(err(what))?;
-                }
-            }
-        }
-        Ok(())
+        sweep_differences(&bottom, curves, diffs)
     })?;
     Ok(png)
+}
+
+/// One φ's series on the sweep's chart: exact (a line), raster (crosses), and the Smith
+/// curves (dashed), in the φ's colour, with its legend entry where `named`; returns their
+/// differences to exact for the lower panel.
+fn sweep_phi(
+    chart: &mut SweepChart<'_>,
+    rec: &SweepRecord,
+    curves: [SmithCurve; 3],
+    (i, phi): (usize, f64),
+    named: bool,
+) -> Result<Vec<Difference>> {
+    let what = "sweep.png";
+    let exact_of = |phi: f64, theta: f64| {
+        rec.rows
+            .iter()
+            .find(|r| r.phi_deg == phi && r.theta_deg == theta && r.method == Method::Exact)
+            .and_then(|r| r.g1)
+    };
+    let mut diffs: Vec<Difference> = vec![];
+    let c = Palette99::pick(i).to_rgba();
+    let at = |m: Method| -> Vec<(f64, f64)> {
+        rec.rows
+            .iter()
+            .filter(|r| r.phi_deg == phi && r.method == m)
+            .filter_map(|r| r.g1.map(|g| (r.theta_deg, g)))
+            .collect()
+    };
+    let smith = |f: fn(&crate::study::sweep::SweepRow) -> f64| -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = rec
+            .rows
+            .iter()
+            .filter(|r| r.phi_deg == phi)
+            .map(|r| (r.theta_deg, f(r)))
+            .collect();
+        v.dedup_by(|a, b| a.0 == b.0);
+        v
+    };
+    let minus_exact = |v: &[(f64, f64)]| -> Vec<(f64, f64)> {
+        v.iter()
+            .filter_map(|&(t, g)| exact_of(phi, t).map(|e| (t, 100.0 * (g - e))))
+            .collect()
+    };
+    let exact = at(Method::Exact);
+    if !exact.is_empty() {
+        chart
+            .draw_series(LineSeries::new(exact.clone(), c.stroke_width(3)))
+            .map_err(err(what))?;
+    }
+    let raster = at(Method::Raster);
+    if !raster.is_empty() {
+        chart
+            .draw_series(raster.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
+            .map_err(err(what))?;
+        diffs.push((i, "raster", 0, 0, minus_exact(&raster)));
+    }
+    // The φ's entry: its colour.
+    if named {
+        legend_entry(chart, what, format!("φ = {phi}°"), move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
+        })?;
+    }
+    for (k, (name, f, dash, gap)) in curves.into_iter().enumerate() {
+        let pts = smith(f);
+        chart
+            .draw_series(DashedLineSeries::new(
+                pts.clone(),
+                dash,
+                gap,
+                c.stroke_width(2),
+            ))
+            .map_err(err(what))?;
+        if k == 0 {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
+                .map_err(err(what))?;
+        }
+        diffs.push((i, name, dash, gap, minus_exact(&pts)));
+    }
+    Ok(diffs)
+}
+
+/// The sweep's style entries (exact, raster, each Smith curve) in black, and the legend box.
+fn sweep_legend(
+    chart: &mut SweepChart<'_>,
+    rec: &SweepRecord,
+    curves: [SmithCurve; 3],
+) -> Result<()> {
+    let what = "sweep.png";
+    // The series' entries: their styles, in black.
+    let ink = BLACK.to_rgba();
+    let methods = [Method::Exact, Method::Raster].map(|m| rec.rows.iter().any(|r| r.method == m));
+    if methods[0] {
+        legend_entry(chart, what, "exact", move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 24, y)], ink.stroke_width(3))
+        })?;
+    }
+    if methods[1] {
+        let r = rec.info.resolutions.first().copied().unwrap_or(0);
+        legend_entry(chart, what, format!("raster R = {r}"), move |(x, y)| {
+            Cross::new((x + 12, y), 6, ink.stroke_width(2))
+        })?;
+    }
+    for (k, (name, _, dash, gap)) in curves.into_iter().enumerate() {
+        legend_entry(chart, what, name, move |(x, y)| {
+            let line =
+                DashedPathElement::new(vec![(x, y), (x + 24, y)], dash, gap, ink.stroke_width(2));
+            let mark = Circle::new((x + 12, y), if k == 0 { 5 } else { 0 }, ink.stroke_width(2));
+            EmptyElement::at((0, 0)) + line + mark
+        })?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font(("sans-serif", 15))
+        .legend_area_size(36)
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err(what))?;
+
+    Ok(())
+}
+
+/// The sweep's lower panel: each series' difference to exact, in percentage points.
+fn sweep_differences(
+    bottom: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    curves: [SmithCurve; 3],
+    diffs: Vec<Difference>,
+) -> Result<()> {
+    let what = "sweep.png";
+    // The difference panel.
+    let span = diffs
+        .iter()
+        .flat_map(|d| d.4.iter().map(|p| p.1.abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-3)
+        * 1.1;
+    let mut lower = difference_panel(bottom, what, span, "− exact (pp)")?;
+    for (i, name, dash, gap, pts) in diffs {
+        let c = Palette99::pick(i).to_rgba();
+        if name == "raster" {
+            lower
+                .draw_series(pts.iter().map(|&p| Cross::new(p, 6, c.stroke_width(2))))
+                .map_err(err(what))?;
+        } else {
+            lower
+                .draw_series(DashedLineSeries::new(
+                    pts.clone(),
+                    dash,
+                    gap,
+                    c.stroke_width(2),
+                ))
+                .map_err(err(what))?;
+            if name == curves[0].0 {
+                lower
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 5, c.stroke_width(2))))
+                    .map_err(err(what))?;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The lower panel of a chart against θ: differences in percentage points within ±`span`,
