@@ -38,6 +38,28 @@ impl PixelGrid {
     pub fn is_square(&self) -> bool {
         self.pixel[0] == self.pixel[1]
     }
+
+    /// R² pixels over the screen box `[lo, hi]`, their sides in the ratio `aspect` (u over v).
+    fn over([lo, hi]: [[f64; 2]; 2], resolution: u32, aspect: f64) -> PixelGrid {
+        let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));
+        let side = if wu > 0.0 && wv > 0.0 {
+            (wu * wv).sqrt() / resolution as f64
+        } else {
+            wu.max(wv) / resolution as f64
+        };
+        let pixel = if aspect == 1.0 {
+            [side, side]
+        } else {
+            [side * aspect.sqrt(), side / aspect.sqrt()]
+        };
+        PixelGrid {
+            u0: lo[0],
+            v0: lo[1],
+            pixel,
+            width: ((wu / pixel[0]).ceil() as u32).max(1),
+            height: ((wv / pixel[1]).ceil() as u32).max(1),
+        }
+    }
 }
 
 /// How a view's frame and pixels are chosen.
@@ -233,19 +255,12 @@ impl View {
         let mut shifts = vec![[0.0, 0.0]];
         if projected_area == 0.0 {
             // Nothing counted faces the viewer: a 1 × 1 grid, nothing to draw.
-            let grid = PixelGrid {
-                u0: 0.0,
-                v0: 0.0,
-                pixel: [1.0, 1.0],
-                width: 1,
-                height: 1,
-            };
             return Ok(View {
                 r,
                 t,
                 w,
                 centre,
-                grid,
+                grid: PixelGrid::over([[0.0; 2], [1.0; 2]], 1, 1.0),
                 w_near: 1.0,
                 w_far: -1.0,
                 shifts,
@@ -266,26 +281,7 @@ impl View {
                 &mut shifts,
             );
         }
-        let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));
-        let side = if wu > 0.0 && wv > 0.0 {
-            (wu * wv).sqrt() / resolution as f64
-        } else {
-            wu.max(wv) / resolution as f64
-        };
-        let pixel = if aspect == 1.0 {
-            [side, side]
-        } else {
-            [side * aspect.sqrt(), side / aspect.sqrt()]
-        };
-        let width = ((wu / pixel[0]).ceil() as u32).max(1);
-        let height = ((wv / pixel[1]).ceil() as u32).max(1);
-        let grid = PixelGrid {
-            u0: lo[0],
-            v0: lo[1],
-            pixel,
-            width,
-            height,
-        };
+        let grid = PixelGrid::over([lo, hi], resolution, aspect);
         let margin = 1e-3 * (whi - wlo).max(1e-30) + 1e-30;
         Ok(View {
             r,

@@ -813,7 +813,6 @@ const FIT_DASHES: [(u32, u32); 4] = [(14, 6), (6, 5), (2, 4), (10, 3)];
 /// A fit: measured G1 against θ per φ (markers) with each fitted model (dashed), and under it
 /// model − measured in percentage points, in the style of `sweep.png`.
 pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
-    use crate::direction::Direction;
     fonts();
     let what = "fit.png";
     let mut phis: Vec<f64> = rec.directions.iter().map(|r| r.phi_deg).collect();
@@ -859,51 +858,7 @@ pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
         // (φ index, model index, (θ, pp) points).
         let mut diffs: Vec<FitDifference> = vec![];
         for (i, &phi) in phis.iter().enumerate() {
-            let c = Palette99::pick(i).to_rgba();
-            let rows: Vec<_> = rec.directions.iter().filter(|r| r.phi_deg == phi).collect();
-            chart
-                .draw_series(
-                    rows.iter()
-                        .map(|r| Circle::new((r.theta_deg, r.g1), 4, c.stroke_width(2))),
-                )
-                .map_err(err(what))?;
-            if i % every == 0 {
-                legend_entry(&mut chart, what, format!("φ = {phi}°"), move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
-                })?;
-            }
-            for (k, (_, r, m)) in models.iter().enumerate() {
-                let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
-                let pts: Vec<(f64, f64)> = (0..=178)
-                    .map(|t| {
-                        let t = 0.5 * t as f64;
-                        (
-                            t,
-                            m.g1(
-                                r,
-                                Direction {
-                                    theta_deg: t,
-                                    phi_deg: phi,
-                                },
-                            ),
-                        )
-                    })
-                    .collect();
-                chart
-                    .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
-                    .map_err(err(what))?;
-                let d = rows
-                    .iter()
-                    .map(|row| {
-                        let dir = Direction {
-                            theta_deg: row.theta_deg,
-                            phi_deg: phi,
-                        };
-                        (row.theta_deg, 100.0 * (m.g1(r, dir) - row.g1))
-                    })
-                    .collect();
-                diffs.push((i, k, d));
-            }
+            diffs.extend(fit_phi(&mut chart, rec, &models, (i, phi), i % every == 0)?);
         }
         let ink = BLACK.to_rgba();
         legend_entry(&mut chart, what, "measured", move |(x, y)| {
@@ -926,6 +881,66 @@ pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
             .map_err(err(what))?;
         fit_differences(&bottom, what, diffs)
     })
+}
+
+/// One φ's series on a fit's chart: the measured G1 (markers) and each model's curve, in the
+/// φ's colour, with its legend entry where `named`; returns the models' differences.
+fn fit_phi(
+    chart: &mut SweepChart<'_>,
+    rec: &crate::study::fit::FitRecord,
+    models: &[(String, Roughness, crate::study::model::Distribution)],
+    (i, phi): (usize, f64),
+    named: bool,
+) -> Result<Vec<FitDifference>> {
+    use crate::direction::Direction;
+    let what = "fit.png";
+    let mut diffs = vec![];
+    let c = Palette99::pick(i).to_rgba();
+    let rows: Vec<_> = rec.directions.iter().filter(|r| r.phi_deg == phi).collect();
+    chart
+        .draw_series(
+            rows.iter()
+                .map(|r| Circle::new((r.theta_deg, r.g1), 4, c.stroke_width(2))),
+        )
+        .map_err(err(what))?;
+    if named {
+        legend_entry(chart, what, format!("φ = {phi}°"), move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
+        })?;
+    }
+    for (k, (_, r, m)) in models.iter().enumerate() {
+        let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
+        let pts: Vec<(f64, f64)> = (0..=178)
+            .map(|t| {
+                let t = 0.5 * t as f64;
+                (
+                    t,
+                    m.g1(
+                        r,
+                        Direction {
+                            theta_deg: t,
+                            phi_deg: phi,
+                        },
+                    ),
+                )
+            })
+            .collect();
+        chart
+            .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+            .map_err(err(what))?;
+        let d = rows
+            .iter()
+            .map(|row| {
+                let dir = Direction {
+                    theta_deg: row.theta_deg,
+                    phi_deg: phi,
+                };
+                (row.theta_deg, 100.0 * (m.g1(r, dir) - row.g1))
+            })
+            .collect();
+        diffs.push((i, k, d));
+    }
+    Ok(diffs)
 }
 
 /// A fit's lower panel: model − measured in percentage points against θ, per φ (colour) and
