@@ -109,26 +109,7 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
     // Refuse what cannot fit before reading: the data, the grid and the mesh (about 80 bytes a
     // point for two triangles a point, vertices and the scratch of meshing).
     crate::memory::ensure_fits(name, points as u64 * (width as u64 + 80))?;
-    let size = zip.by_name(&data_name).map(|f| f.size()).map_err(|e| {
-        err(format!(
-            "the point data {data_name} that main.xml links to is missing ({e})"
-        ))
-    })?;
-    if size != (points * width) as u64 {
-        return Err(err(format!(
-            "{data_name} holds {size} bytes, but {nx} × {ny} points of type {ty} need {}",
-            points * width
-        )));
-    }
-    let data = entry(&mut zip, &data_name, (points * width) as u64)
-        .map_err(|e| err(format!("{data_name}: {e}")))?;
-    if data.len() != points * width {
-        return Err(err(format!(
-            "{data_name} holds {} bytes, but {nx} × {ny} points of type {ty} need {}",
-            data.len(),
-            points * width
-        )));
-    }
+    let data = point_data(&mut zip, name, &data_name, (nx, ny, &ty), points * width)?;
     let checksum = checked(&x, link, &data, &data_name, verify)?;
     let z = decode(&data, &ty, z_inc, z_off);
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
@@ -194,6 +175,38 @@ fn described<'d>(
         mask,
         ..ScanInfo::default()
     }
+}
+
+/// The point data `data_name` of `bytes` bytes (`nx × ny` points of type `ty`), its size
+/// checked against main.xml before and after reading.
+fn point_data(
+    zip: &mut zip::ZipArchive<Cursor<&[u8]>>,
+    name: &str,
+    data_name: &str,
+    (nx, ny, ty): (usize, usize, &str),
+    bytes: usize,
+) -> Result<Vec<u8>> {
+    let err = |p: String| Error::new(name, p);
+    let size = zip.by_name(data_name).map(|f| f.size()).map_err(|e| {
+        err(format!(
+            "the point data {data_name} that main.xml links to is missing ({e})"
+        ))
+    })?;
+    if size != bytes as u64 {
+        return Err(err(format!(
+            "{data_name} holds {size} bytes, but {nx} × {ny} points of type {ty} need {}",
+            bytes
+        )));
+    }
+    let data = entry(zip, data_name, bytes as u64).map_err(|e| err(format!("{data_name}: {e}")))?;
+    if data.len() != bytes {
+        return Err(err(format!(
+            "{data_name} holds {} bytes, but {nx} × {ny} points of type {ty} need {}",
+            data.len(),
+            bytes
+        )));
+    }
+    Ok(data)
 }
 
 /// The point data's MD5 check: "verified", "skipped" (`verify` false) or "absent" (main.xml
