@@ -410,6 +410,74 @@ fn facing(positions: &[[f64; 3]], t: &[u32; 3], omega: [f64; 3]) -> f64 {
     n[0] * omega[0] + n[1] * omega[1] + n[2] * omega[2]
 }
 
+/// The surface's border edges, per bin of u: each edge's highest h and v, the v's as running
+/// maxima by decreasing h within a bin.
+fn border_of(border_edges: Vec<[u32; 2]>, sl: &Slices, bins: &Bins, pad: f64) -> Border {
+    let mut entries: Vec<(u32, f64, f64)> = Vec::new();
+    for ed in border_edges {
+        let (ulo, uhi) = sl.range(&ed, 0);
+        let (_, vhi) = sl.range(&ed, 1);
+        let (_, hhi) = sl.range(&ed, 2);
+        for k in bins.meeting(ulo - pad, uhi + pad) {
+            entries.push((k as u32, hhi, vhi));
+        }
+    }
+    entries.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    let start = starts(bins.n, entries.iter().map(|en| en.0));
+    let h = entries.iter().map(|en| en.1).collect();
+    let mut v: Vec<f64> = entries.iter().map(|en| en.2).collect();
+    for k in 0..bins.n {
+        let run = &mut v[start[k] as usize..start[k + 1] as usize];
+        for j in 1..run.len() {
+            run[j] = run[j].max(run[j - 1]);
+        }
+    }
+    Border { start, h, v }
+}
+
+/// The adjacent pairs as covers, part by part (each part dropped once it is read): their hulls'
+/// u ends rounded inwards, as bins wholly inside, their lowest v and h.
+fn covers_of(pairs: Vec<Vec<[u32; 2]>>, reach: &[Reach], bins: &Bins, pad: f64) -> Vec<Cover> {
+    let mut covers: Vec<Cover> = Vec::with_capacity(pairs.iter().map(Vec::len).sum());
+    for part in pairs {
+        covers.par_extend(part.par_iter().with_min_len(4096).map(|&[a, b]| {
+            let (ra, rb) = (&reach[a as usize], &reach[b as usize]);
+            // The hull's ends rounded inwards: an f32 rounded down from x lies below x by less
+            // than one step, and one rounded up lies above it by less.
+            let lo = after(ra.u[0].min(rb.u[0])) as f64;
+            let hi = before(ra.u[1].max(rb.u[1])) as f64;
+            let inside = bins.inside(lo + pad, hi - pad);
+            Cover {
+                v_min: ra.v[0].min(rb.v[0]),
+                h_min: down(ra.h[0].min(rb.h[0]) as f64 - pad),
+                inside: [inside.start as u32, inside.end as u32],
+            }
+        }));
+    }
+    covers
+}
+
+/// The sweep, downwards in h, in parallel over stripes of bins: a facet is proven hidden when
+/// it is in every stripe that it meets. The proven facets.
+fn swept(
+    bins: &Bins,
+    steps: &Bins,
+    (at, asked): (&[u32], &[Asked]),
+    (join_at, covers): (&[u32], &[Cover]),
+    border: &Border,
+) -> Vec<u32> {
+    let parts = rayon::current_num_threads().max(1);
+    let stripes: Vec<std::ops::Range<usize>> = (0..parts)
+        .map(|k| bins.n * k / parts..bins.n * (k + 1) / parts)
+        .collect();
+    let passed: Vec<Vec<bool>> = stripes
+        .par_iter()
+        .map(|s| sweep(s.clone(), steps.n, (at, asked), (join_at, covers), border))
+        .collect();
+    let proven = (0..asked.len()).filter(|&i| passed.iter().all(|p| p[i]));
+    proven.map(|i| asked[i].f).collect()
+}
+
 /// Per facet, whether it is proven wholly hidden from ω (see the module's docs); only facets
 /// for which `ask` holds and that face ω are tried. `None` when the proof is not tried: ω has no
 /// horizontal part, or fewer than [`WORTH_TRYING`] of the facets face away (in `f64`: a guide,
@@ -461,28 +529,7 @@ pub(crate) fn hidden(
         Bins::over(lo - 2.0 * pad, hi + 2.0 * pad, w)
     };
     let (border_edges, pairs) = adjacency(triangles, &up, positions.len());
-    let border = {
-        let mut entries: Vec<(u32, f64, f64)> = Vec::new();
-        for ed in border_edges {
-            let (ulo, uhi) = sl.range(&ed, 0);
-            let (_, vhi) = sl.range(&ed, 1);
-            let (_, hhi) = sl.range(&ed, 2);
-            for k in bins.meeting(ulo - pad, uhi + pad) {
-                entries.push((k as u32, hhi, vhi));
-            }
-        }
-        entries.par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
-        let start = starts(bins.n, entries.iter().map(|en| en.0));
-        let h = entries.iter().map(|en| en.1).collect();
-        let mut v: Vec<f64> = entries.iter().map(|en| en.2).collect();
-        for k in 0..bins.n {
-            let run = &mut v[start[k] as usize..start[k + 1] as usize];
-            for j in 1..run.len() {
-                run[j] = run[j].max(run[j - 1]);
-            }
-        }
-        Border { start, h, v }
-    };
+    let border = border_of(border_edges, &sl, &bins, pad);
     // The h axis in bins too (`steps`): the sweep goes through them downwards. A facet asked
     // about at a step lies below the step's end; a facet joins at a step that ends below its
     // h_min, so that `top` only holds facets wholly in front of those asked about.
@@ -508,23 +555,7 @@ pub(crate) fn hidden(
         })
         .collect();
     drop(sl);
-    // The pairs as covers, part by part (each part dropped once it is read).
-    let mut covers: Vec<Cover> = Vec::with_capacity(pairs.iter().map(Vec::len).sum());
-    for part in pairs {
-        covers.par_extend(part.par_iter().with_min_len(4096).map(|&[a, b]| {
-            let (ra, rb) = (&reach[a as usize], &reach[b as usize]);
-            // The hull's ends rounded inwards: an f32 rounded down from x lies below x by less
-            // than one step, and one rounded up lies above it by less.
-            let lo = after(ra.u[0].min(rb.u[0])) as f64;
-            let hi = before(ra.u[1].max(rb.u[1])) as f64;
-            let inside = bins.inside(lo + pad, hi - pad);
-            Cover {
-                v_min: ra.v[0].min(rb.v[0]),
-                h_min: down(ra.h[0].min(rb.h[0]) as f64 - pad),
-                inside: [inside.start as u32, inside.end as u32],
-            }
-        }));
-    }
+    let mut covers = covers_of(pairs, &reach, &bins, pad);
     // A cover joins at a step that ends below its nearest h (less the margin); none when no
     // step is that low.
     let join = |c: &Cover| steps.below(c.h_min as f64).map_or(u32::MAX, |k| k as u32);
@@ -560,26 +591,7 @@ pub(crate) fn hidden(
     asked.par_sort_unstable_by_key(|x| x.step);
     let at = starts(steps.n, asked.iter().map(|x| x.step));
     let join_at = starts(steps.n, covers.iter().map(join));
-    // The sweep, downwards in h, in parallel over stripes of bins: a facet is proven hidden
-    // when it is in every stripe that it meets.
-    let parts = rayon::current_num_threads().max(1);
-    let stripes: Vec<std::ops::Range<usize>> = (0..parts)
-        .map(|k| bins.n * k / parts..bins.n * (k + 1) / parts)
-        .collect();
-    let passed: Vec<Vec<bool>> = stripes
-        .par_iter()
-        .map(|s| {
-            sweep(
-                s.clone(),
-                steps.n,
-                (&at, &asked),
-                (&join_at, &covers),
-                &border,
-            )
-        })
-        .collect();
-    let proven = (0..asked.len()).filter(|&i| passed.iter().all(|p| p[i]));
-    let proven: Vec<u32> = proven.map(|i| asked[i].f).collect();
+    let proven = swept(&bins, &steps, (&at, &asked), (&join_at, &covers), &border);
     drop((asked, covers));
     let mut out = vec![false; n];
     for f in proven {

@@ -364,32 +364,7 @@ pub(crate) fn compute_with(
         // Grid lengths to length units: the screen axes are scaled by |r| and |t| ≥ |r|·|ω|.
         length: 1.0 / (s * frame.r[0].hypot(frame.r[1]) * norm(omega).min(1.0)) * (1.0 + 1e-12),
     };
-    let ids: Vec<u32> = (0..triangles.len() as u32)
-        .into_par_iter()
-        .with_min_len(4096)
-        .filter(|&i| facets.is_front(i as usize))
-        .collect();
-    // Each cell's facets nearest first, so that a query can stop at the first one wholly
-    // behind the facet it asks for.
-    // Boxed in axes turned to long thin facets' direction where that makes their boxes
-    // tight (`turn.rs`); a sample of 4096 facets decides.
-    let step = (ids.len() / 4096).max(1);
-    let turn = crate::turn::choose(
-        ids.iter()
-            .step_by(step)
-            .map(|&i| facets.corners(i as usize)),
-    );
-    let index = (!ids.is_empty()).then(|| {
-        Index::build(
-            &ids,
-            |i| match &turn {
-                Some(t) => t.rect(&facets.corners(i as usize)),
-                None => facets.bbox(i as usize),
-            },
-            |i| facets.w_max(i as usize),
-        )
-    });
-    drop(ids);
+    let (index, turn) = occluder_index(&facets);
     let mut per = PerFacet::new(triangles.len());
     if let Some(index) = &index {
         let ctx = Ctx {
@@ -1268,6 +1243,35 @@ impl Ctx<'_> {
             grid,
         }
     }
+}
+
+/// The index of the front-facing facets' boxes, each cell's facets nearest first so that a
+/// query can stop at the first one wholly behind the facet it asks for; boxed in axes turned to
+/// long thin facets' direction where that makes their boxes tight (`turn.rs`: a sample of 4096
+/// facets decides). `None` where nothing faces the viewer.
+fn occluder_index(facets: &Facets) -> (Option<Index>, Option<crate::turn::Turn>) {
+    let ids: Vec<u32> = (0..facets.triangles.len() as u32)
+        .into_par_iter()
+        .with_min_len(4096)
+        .filter(|&i| facets.is_front(i as usize))
+        .collect();
+    let step = (ids.len() / 4096).max(1);
+    let turn = crate::turn::choose(
+        ids.iter()
+            .step_by(step)
+            .map(|&i| facets.corners(i as usize)),
+    );
+    let index = (!ids.is_empty()).then(|| {
+        Index::build(
+            &ids,
+            |i| match &turn {
+                Some(t) => t.rect(&facets.corners(i as usize)),
+                None => facets.bbox(i as usize),
+            },
+            |i| facets.w_max(i as usize),
+        )
+    });
+    (index, turn)
 }
 
 /// What one facet's work accrues for its bound: the perimeters and number of the triangles
