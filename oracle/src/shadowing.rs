@@ -139,32 +139,9 @@ fn facet(go: &GridRun, gi: &GridRun, f: usize, both_counted: bool) -> (f64, f64,
     }
     let (lines_o, vis) = &go.pieces[f];
     let lit = &gi.pieces[f].1;
-    // M(x) = po0 + L (x − pi0), L = [e1o e2o]·[e1i e2i]^{-1}.
-    let e = |p: &[P; 3], k: usize| [(p[k][0] - p[0][0]) as f64, (p[k][1] - p[0][1]) as f64];
-    let (e1i, e2i, e1o, e2o) = (e(&pi, 1), e(&pi, 2), e(&po, 1), e(&po, 2));
-    let det = e1i[0] * e2i[1] - e1i[1] * e2i[0];
-    let inv = [[e2i[1] / det, -e2i[0] / det], [-e1i[1] / det, e1i[0] / det]];
-    let l = [
-        [
-            e1o[0] * inv[0][0] + e2o[0] * inv[1][0],
-            e1o[0] * inv[0][1] + e2o[0] * inv[1][1],
-        ],
-        [
-            e1o[1] * inv[0][0] + e2o[1] * inv[1][0],
-            e1o[1] * inv[0][1] + e2o[1] * inv[1][1],
-        ],
-    ];
-    let norm = (l[0][0].powi(2) + l[0][1].powi(2) + l[1][0].powi(2) + l[1][1].powi(2)).sqrt();
-    let norm = 1.1 * norm;
-    let o0 = [po[0][0] as f64, po[0][1] as f64];
-    let i0 = [pi[0][0] as f64, pi[0][1] as f64];
-    let map = |x: f64, y: f64| {
-        let d = [x - i0[0], y - i0[1]];
-        [
-            o0[0] + l[0][0] * d[0] + l[0][1] * d[1],
-            o0[1] + l[1][0] * d[0] + l[1][1] * d[1],
-        ]
-    };
+    let m = Affine::between(&pi, &po);
+    let (norm, i0) = (m.norm, m.i0);
+    let map = |x: f64, y: f64| m.at(x, y);
     let mut lines: Vec<Line> = lines_o.clone();
     let base = lines.len() as u32;
     let (mut cut, mut parts, mut out) = (CutScratch::default(), Vec::new(), Vec::new());
@@ -227,6 +204,50 @@ fn facet(go: &GridRun, gi: &GridRun, f: usize, both_counted: bool) -> (f64, f64,
         }
     }
     (acc, bound, ratio.abs())
+}
+
+/// The affine map M(x) = po0 + L (x − pi0), L = [e1o e2o]·[e1i e2i]^{-1}, that carries a
+/// facet's snapped triangle on the light's grid (`pi`) onto the view's (`po`), with 1.1 × the
+/// Frobenius norm of L (a bound on how it stretches a length, with room for its rounding).
+struct Affine {
+    l: [[f64; 2]; 2],
+    norm: f64,
+    o0: [f64; 2],
+    i0: [f64; 2],
+}
+
+impl Affine {
+    fn between(pi: &[P; 3], po: &[P; 3]) -> Affine {
+        let e = |p: &[P; 3], k: usize| [(p[k][0] - p[0][0]) as f64, (p[k][1] - p[0][1]) as f64];
+        let (e1i, e2i, e1o, e2o) = (e(pi, 1), e(pi, 2), e(po, 1), e(po, 2));
+        let det = e1i[0] * e2i[1] - e1i[1] * e2i[0];
+        let inv = [[e2i[1] / det, -e2i[0] / det], [-e1i[1] / det, e1i[0] / det]];
+        let l = [
+            [
+                e1o[0] * inv[0][0] + e2o[0] * inv[1][0],
+                e1o[0] * inv[0][1] + e2o[0] * inv[1][1],
+            ],
+            [
+                e1o[1] * inv[0][0] + e2o[1] * inv[1][0],
+                e1o[1] * inv[0][1] + e2o[1] * inv[1][1],
+            ],
+        ];
+        let norm = (l[0][0].powi(2) + l[0][1].powi(2) + l[1][0].powi(2) + l[1][1].powi(2)).sqrt();
+        Affine {
+            l,
+            norm: 1.1 * norm,
+            o0: [po[0][0] as f64, po[0][1] as f64],
+            i0: [pi[0][0] as f64, pi[0][1] as f64],
+        }
+    }
+
+    fn at(&self, x: f64, y: f64) -> [f64; 2] {
+        let d = [x - self.i0[0], y - self.i0[1]];
+        [
+            self.o0[0] + self.l[0][0] * d[0] + self.l[0][1] * d[1],
+            self.o0[1] + self.l[1][0] * d[0] + self.l[1][1] * d[1],
+        ]
+    }
 }
 
 fn perimeter(p: &[P; 3]) -> f64 {
