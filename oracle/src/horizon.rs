@@ -410,6 +410,37 @@ fn facing(positions: &[[f64; 3]], t: &[u32; 3], omega: [f64; 3]) -> f64 {
     n[0] * omega[0] + n[1] * omega[1] + n[2] * omega[2]
 }
 
+/// The facets asked about (those in `ask` that face the viewer: asking fewer is safe), each with
+/// the step at which it is asked, its v range and the bins it meets.
+fn asked_of(
+    ask: &[bool],
+    toward: &[bool],
+    reach: &[Reach],
+    (bins, steps): (&Bins, &Bins),
+    pad: f64,
+) -> Vec<Asked> {
+    let ids: Vec<u32> = (0..ask.len() as u32)
+        .into_par_iter()
+        .with_min_len(4096)
+        // Facets facing away are not worked on: not worth asking about (asking fewer is safe).
+        .filter(|&f| ask[f as usize] && toward[f as usize])
+        .collect();
+    ids.par_iter()
+        .with_min_len(4096)
+        .map(|&f| {
+            let r = &reach[f as usize];
+            let meet = bins.meeting(r.u[0] as f64 - pad, r.u[1] as f64 + pad);
+            Asked {
+                step: steps.up_to(r.h[1] as f64 + pad) as u32,
+                f,
+                v_max: up32(r.v[1] as f64 + pad),
+                v_min: down(r.v[0] as f64 - pad),
+                meet: [*meet.start() as u32, *meet.end() as u32],
+            }
+        })
+        .collect()
+}
+
 /// The surface's border edges, per bin of u: each edge's highest h and v, the v's as running
 /// maxima by decreasing h within a bin.
 fn border_of(border_edges: Vec<[u32; 2]>, sl: &Slices, bins: &Bins, pad: f64) -> Border {
@@ -566,28 +597,8 @@ pub(crate) fn hidden(
     covers.par_sort_unstable_by(|a, b| a.h_min.total_cmp(&b.h_min));
     let none = covers.partition_point(|c| join(c) == u32::MAX);
     covers.rotate_left(none);
-    let ids: Vec<u32> = (0..n as u32)
-        .into_par_iter()
-        .with_min_len(4096)
-        // Facets facing away are not worked on: not worth asking about (asking fewer is safe).
-        .filter(|&f| ask[f as usize] && toward[f as usize])
-        .collect();
-    let mut asked: Vec<Asked> = ids
-        .par_iter()
-        .with_min_len(4096)
-        .map(|&f| {
-            let r = &reach[f as usize];
-            let meet = bins.meeting(r.u[0] as f64 - pad, r.u[1] as f64 + pad);
-            Asked {
-                step: steps.up_to(r.h[1] as f64 + pad) as u32,
-                f,
-                v_max: up32(r.v[1] as f64 + pad),
-                v_min: down(r.v[0] as f64 - pad),
-                meet: [*meet.start() as u32, *meet.end() as u32],
-            }
-        })
-        .collect();
-    drop((reach, ids, toward));
+    let mut asked = asked_of(ask, &toward, &reach, (&bins, &steps), pad);
+    drop((reach, toward));
     asked.par_sort_unstable_by_key(|x| x.step);
     let at = starts(steps.n, asked.iter().map(|x| x.step));
     let join_at = starts(steps.n, covers.iter().map(join));
