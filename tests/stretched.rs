@@ -112,3 +112,53 @@ fn the_target_error_holds_on_the_stretched_scan() {
         );
     }
 }
+
+/// The reported case read as users bring it, an OBJ: a grid heightfield of 1025 × 5 points with
+/// dx = 1/1024 and dy = 1 (cells of aspect 1:1024), heights 0.004·N(0, 1) from a fixed seed,
+/// split along the main diagonal. `info` calls it a heightfield, and the exact method measures
+/// it at every direction the report listed, where it used to refuse it as interpenetrating.
+#[test]
+fn a_needle_grid_read_from_obj_is_measured_not_refused() {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let (nx, ny) = (1025, 5);
+    let mut obj = String::new();
+    for j in 0..ny {
+        for i in 0..nx {
+            // Box–Muller: a standard normal height.
+            let u: f64 = rng.random_range(f64::EPSILON..1.0);
+            let v: f64 = rng.random_range(0.0..1.0);
+            let z = 0.004 * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+            obj += &format!("v {} {} {z}\n", i as f64 / 1024.0, j as f64);
+        }
+    }
+    let id = |i: usize, j: usize| j * nx + i + 1;
+    for j in 0..ny - 1 {
+        for i in 0..nx - 1 {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            obj += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+        }
+    }
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("needles.obj");
+    std::fs::write(&p, obj).unwrap();
+    let path = p.to_str().unwrap();
+    let info = facetvis_ok(&["info", path, "--json"]);
+    let info: serde_json::Value = serde_json::from_slice(&info.stdout).unwrap();
+    assert_eq!(info["heightfield"], true, "{info}");
+    for (t, ph) in [(30.0, 45.0), (50.0, 137.0), (85.0, 95.0)] {
+        let o = facetvis_ok(&[
+            "masking",
+            path,
+            "--theta",
+            &t.to_string(),
+            "--phi",
+            &ph.to_string(),
+            "--json",
+        ]);
+        let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let g1 = m["g1"].as_f64().unwrap();
+        assert!(g1 > 0.0 && g1 <= 1.0, "({t}°, {ph}°): {m}");
+        assert!(m["g1_bound"].as_f64().unwrap() < 1e-6, "({t}°, {ph}°): {m}");
+    }
+}
