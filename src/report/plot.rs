@@ -138,32 +138,12 @@ pub fn sweep_png(rec: &SweepRecord) -> Result<Vec<u8>> {
                 r.fit_ggx.unwrap_or(r.smith_ggx),
             ]
         });
-        let ylo = ys.fold(1.0f64, f64::min).max(0.0);
-        let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
-        let mut chart = ChartBuilder::on(&top)
-            .caption(
-                format!(
-                    "G1 of {} ({})",
-                    rec.info.surface.surface,
-                    rec.info.boundary.description()
-                ),
-                ("sans-serif", 24),
-            )
-            .margin(15)
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..90f64, ylo..1.005f64)
-            .map_err(err(what))?;
-        chart
-            .configure_mesh()
-            .light_line_style(NO_LINES)
-            .bold_line_style(GRID)
-            .label_style(("sans-serif", 16))
-            .x_labels(10)
-            .y_labels(8)
-            .y_desc("G1")
-            .draw()
-            .map_err(err(what))?;
+        let caption = format!(
+            "G1 of {} ({})",
+            rec.info.surface.surface,
+            rec.info.boundary.description()
+        );
+        let mut chart = g1_panel(&top, what, &caption, ys.fold(1.0f64, f64::min))?;
         let mut phis: Vec<f64> = rec.rows.iter().map(|r| r.phi_deg).collect();
         phis.sort_by(f64::total_cmp);
         phis.dedup();
@@ -346,6 +326,35 @@ fn sweep_differences(
         }
     }
     Ok(())
+}
+
+/// The upper panel of a chart against θ: G1 from a little below `lowest` to 1, captioned.
+fn g1_panel<'a>(
+    top: &DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>,
+    what: &str,
+    caption: &str,
+    lowest: f64,
+) -> Result<SweepChart<'a>> {
+    let ylo = lowest.max(0.0);
+    let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
+    let mut chart = ChartBuilder::on(top)
+        .caption(caption, ("sans-serif", 24))
+        .margin(15)
+        .x_label_area_size(35)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..90f64, ylo..1.005f64)
+        .map_err(err(what))?;
+    chart
+        .configure_mesh()
+        .light_line_style(NO_LINES)
+        .bold_line_style(GRID)
+        .label_style(("sans-serif", 16))
+        .x_labels(10)
+        .y_labels(8)
+        .y_desc("G1")
+        .draw()
+        .map_err(err(what))?;
+    Ok(chart)
 }
 
 /// The lower panel of a chart against θ: differences in percentage points within ±`span`,
@@ -833,28 +842,9 @@ pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
         .collect();
     canvas(what, |root| {
         let (top, bottom) = root.split_vertically(SIZE.1 * 68 / 100);
-        let ylo = rec.directions.iter().map(|r| r.g1).fold(1.0f64, f64::min);
-        let ylo = (ylo - 0.05 * (1.0 - ylo)).max(0.0);
-        let mut chart = ChartBuilder::on(&top)
-            .caption(
-                format!("Fits to G1 of {}", rec.info.surface.surface),
-                ("sans-serif", 24),
-            )
-            .margin(15)
-            .x_label_area_size(35)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0f64..90f64, ylo..1.005f64)
-            .map_err(err(what))?;
-        chart
-            .configure_mesh()
-            .light_line_style(NO_LINES)
-            .bold_line_style(GRID)
-            .label_style(("sans-serif", 16))
-            .x_labels(10)
-            .y_labels(8)
-            .y_desc("G1")
-            .draw()
-            .map_err(err(what))?;
+        let caption = format!("Fits to G1 of {}", rec.info.surface.surface);
+        let lowest = rec.directions.iter().map(|r| r.g1).fold(1.0f64, f64::min);
+        let mut chart = g1_panel(&top, what, &caption, lowest)?;
         // (φ index, model index, (θ, pp) points).
         let mut diffs: Vec<FitDifference> = vec![];
         for (i, &phi) in phis.iter().enumerate() {
