@@ -259,13 +259,11 @@ fn the_command_writes_its_files_and_other_commands_draw_its_models() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("GGX fit %"));
     let rec: facetvis::study::sweep::SweepRecord =
         serde_json::from_slice(&std::fs::read(sw.join("sweep.json")).unwrap()).unwrap();
-    let best = |m: Distribution| {
-        let fits: FitRecord = serde_json::from_slice(&std::fs::read(&fit_json).unwrap()).unwrap();
-        fits.best(m).unwrap().roughness()
-    };
+    let fits: FitRecord = serde_json::from_slice(&std::fs::read(&fit_json).unwrap()).unwrap();
+    let ggx = fits.best(Distribution::Ggx).unwrap().roughness();
     for r in &rec.rows {
         let dir = facetvis::direction::Direction::new(r.theta_deg, r.phi_deg).unwrap();
-        let g = Distribution::Ggx.g1(&best(Distribution::Ggx), dir);
+        let g = Distribution::Ggx.g1(&ggx, dir);
         assert_eq!(r.fit_ggx, Some(g));
         assert!(r.fit_beckmann.is_some());
     }

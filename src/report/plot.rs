@@ -686,37 +686,45 @@ pub fn heatmap_png(
     Ok(png)
 }
 
-/// A perceptually ordered colour ramp (dark blue → teal → yellow) for t in [0, 1].
+/// The colour at t of a ramp linear between its stops (t from 0 to 1, the stops' t rising
+/// from 0 to 1): the one interpolation behind every colour map of the reports.
+pub(crate) fn ramp(stops: &[(f64, [f64; 3])], t: f64) -> [u8; 3] {
+    let t = t.clamp(0.0, 1.0);
+    let k = stops
+        .iter()
+        .position(|s| s.0 >= t)
+        .unwrap_or(stops.len() - 1)
+        .max(1);
+    let (a, b) = (stops[k - 1], stops[k]);
+    let u = (t - a.0) / (b.0 - a.0);
+    [0, 1, 2].map(|i| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8)
+}
+
+fn rgb(c: [u8; 3]) -> RGBColor {
+    RGBColor(c[0], c[1], c[2])
+}
+
 /// Blue (0) through white (½) to red (1): a diverging map, its middle the centre value.
 fn diverging(t: f64) -> RGBColor {
-    let t = t.clamp(0.0, 1.0);
-    let stops = [
+    const STOPS: [(f64, [f64; 3]); 5] = [
         (0.0, [33.0, 102.0, 172.0]),
         (0.25, [103.0, 169.0, 207.0]),
         (0.5, [247.0, 247.0, 247.0]),
         (0.75, [239.0, 138.0, 98.0]),
         (1.0, [178.0, 24.0, 43.0]),
     ];
-    let k = stops.iter().position(|s| s.0 >= t).unwrap_or(4).max(1);
-    let (a, b) = (stops[k - 1], stops[k]);
-    let u = (t - a.0) / (b.0 - a.0);
-    let c = |i: usize| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8;
-    RGBColor(c(0), c(1), c(2))
+    rgb(ramp(&STOPS, t))
 }
 
+/// A perceptually ordered colour ramp (dark blue → teal → yellow) for t in [0, 1].
 fn colour(t: f64) -> RGBColor {
-    let t = t.clamp(0.0, 1.0);
-    let stops = [
+    const STOPS: [(f64, [f64; 3]); 4] = [
         (0.0, [68.0, 1.0, 84.0]),
         (0.33, [59.0, 82.0, 139.0]),
         (0.66, [33.0, 145.0, 140.0]),
         (1.0, [253.0, 231.0, 37.0]),
     ];
-    let k = stops.iter().position(|s| s.0 >= t).unwrap_or(3).max(1);
-    let (a, b) = (stops[k - 1], stops[k]);
-    let f = (t - a.0) / (b.0 - a.0);
-    let c = |i: usize| (a.1[i] + f * (b.1[i] - a.1[i])) as u8;
-    RGBColor(c(0), c(1), c(2))
+    rgb(ramp(&STOPS, t))
 }
 
 /// G2 against the light's θ for each light φ and method, with both Smith forms.

@@ -41,15 +41,7 @@ pub const UNCOUNTED: [u8; 3] = [205, 205, 205];
 
 /// The colour of a visible fraction in [0, 1] ([`RAMP`], linear between its stops).
 pub fn fraction_colour(f: f64) -> [u8; 3] {
-    let f = f.clamp(0.0, 1.0);
-    let k = RAMP
-        .iter()
-        .position(|s| s.0 >= f)
-        .unwrap_or(RAMP.len() - 1)
-        .max(1);
-    let (a, b) = (RAMP[k - 1], RAMP[k]);
-    let u = (f - a.0) / (b.0 - a.0);
-    [0, 1, 2].map(|i| (a.1[i] + u * (b.1[i] - a.1[i])).round() as u8)
+    super::plot::ramp(&RAMP, f)
 }
 
 /// The relief's height tint (viridis: low dark, high yellow).

@@ -40,31 +40,25 @@ pub fn measure(
     let omega = dir.omega();
     // The grid of a trial resolution, scaled so that it fits the area.
     let trial_r = area.0.max(area.1);
-    let trial = View::new(
-        &s.positions,
-        &s.triangles,
-        &counted,
-        centre,
-        omega,
-        &b,
-        trial_r,
-        PixelFit::Square,
-    )?;
+    let view_at = |r: u32| {
+        View::new(
+            &s.positions,
+            &s.triangles,
+            &counted,
+            centre,
+            omega,
+            &b,
+            r,
+            PixelFit::Square,
+        )
+    };
+    let trial = view_at(trial_r)?;
     let fit =
         (area.0 as f64 / trial.grid.width as f64).min(area.1 as f64 / trial.grid.height as f64);
     let r = ((trial_r as f64 * fit).floor() as u32).max(1);
     match gpu {
         None => {
-            let view = View::new(
-                &s.positions,
-                &s.triangles,
-                &counted,
-                centre,
-                omega,
-                &b,
-                r,
-                PixelFit::Square,
-            )?;
+            let view = view_at(r)?;
             let (v, regions) =
                 facetvis_oracle::visible_regions(&s.positions, &s.triangles, omega, &b)
                     .map_err(|e| Error::new(name, e.to_string()))?;
