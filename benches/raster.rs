@@ -11,7 +11,15 @@ use divan::counter::ItemsCount;
 use divan::Bencher;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
-use facetvis::raster::{CountMode, Gpu, Rasterizer};
+use facetvis::raster::{CountMode, Gpu, RasterOptions, Rasterizer};
+
+/// Options that count first by `mode`.
+fn first(mode: CountMode) -> RasterOptions {
+    RasterOptions {
+        count_mode: Some(mode),
+        ..Default::default()
+    }
+}
 use facetvis::surface::Surface;
 use facetvis_oracle::Boundary;
 use std::sync::OnceLock;
@@ -55,7 +63,14 @@ fn main() {
         .filter(|_| std::env::var("SKIP").is_err())
     {
         let s = surface(n);
-        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+        let mut r = Rasterizer::new(
+            gpu(),
+            &s.positions,
+            &s.triangles,
+            Boundary::None,
+            Default::default(),
+        )
+        .unwrap();
         for res in [1024u32, 4096, 16384] {
             let runs: Vec<_> = (0..3).map(|_| r.count(omega, res).unwrap()).collect();
             let px = (runs[0].view.grid.width as f64) * (runs[0].view.grid.height as f64);
@@ -89,11 +104,13 @@ fn main() {
         .filter(|_| std::env::var("SKIP").is_err())
     {
         let s = surface(n);
-        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+        let mut by_mode = [CountMode::Runs, CountMode::Pixels].map(|mode| {
+            let o = first(mode);
+            Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None, o).unwrap()
+        });
         for res in [4096u32, 16384] {
             let mut t = vec![];
-            for mode in [CountMode::Runs, CountMode::Pixels] {
-                r.set_count_mode(mode);
+            for r in &mut by_mode {
                 t.push(median(
                     (0..3)
                         .map(|_| r.count(omega, res).unwrap().count_seconds)
@@ -125,13 +142,16 @@ fn main() {
             ("window", BoundaryMode::Window { fraction: 0.5 }),
         ] {
             let b = mode.resolve(s, "bench").unwrap();
-            let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
+            let mut by_ids = Rasterizer::with_options(gpu(), s, b, first(CountMode::Runs)).unwrap();
+            let mut as_drawn =
+                Rasterizer::with_options(gpu(), s, b, first(CountMode::Drawn)).unwrap();
             for res in [4096u32, 16384] {
                 let (mut ids, mut drawn) = (vec![], vec![]);
                 for _ in 0..5 {
-                    for (mode, out) in [(CountMode::Runs, &mut ids), (CountMode::Drawn, &mut drawn)]
-                    {
-                        r.set_count_mode(mode);
+                    for (r, mode, out) in [
+                        (&mut by_ids, CountMode::Runs, &mut ids),
+                        (&mut as_drawn, CountMode::Drawn, &mut drawn),
+                    ] {
                         let t = std::time::Instant::now();
                         let c = r.count(omega, res).unwrap();
                         assert_eq!(c.mode, mode);
@@ -158,16 +178,22 @@ fn main() {
     );
     for n in [256, 1024] {
         let s = surface(n);
-        let mut r = Rasterizer::of_surface(gpu(), s, Boundary::None).unwrap();
-        r.set_compute_limit(f64::INFINITY);
+        let any_size = |mode| RasterOptions {
+            compute_limit: f64::INFINITY,
+            ..first(mode)
+        };
+        let b = Boundary::None;
+        let mut as_drawn =
+            Rasterizer::with_options(gpu(), s, b, any_size(CountMode::Drawn)).unwrap();
+        let mut computing =
+            Rasterizer::with_options(gpu(), s, b, any_size(CountMode::Compute)).unwrap();
         for res in [1024u32, 2048, 4096] {
             let (mut drawn, mut computed, mut per) = (vec![], vec![], 0.0);
             for _ in 0..5 {
-                for (mode, out) in [
-                    (CountMode::Drawn, &mut drawn),
-                    (CountMode::Compute, &mut computed),
+                for (r, mode, out) in [
+                    (&mut as_drawn, CountMode::Drawn, &mut drawn),
+                    (&mut computing, CountMode::Compute, &mut computed),
                 ] {
-                    r.set_count_mode(mode);
                     let t = std::time::Instant::now();
                     let c = r.count(omega, res).unwrap();
                     assert_eq!(c.mode, mode);
@@ -205,13 +231,18 @@ fn kernels() {
         (2048, &[4096][..]),
     ] {
         let s = common::gaussian(n);
-        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+        let with = |kernel| RasterOptions {
+            kernel: Some(kernel),
+            ..Default::default()
+        };
+        let b = Boundary::None;
+        let mut by_rank = Rasterizer::with_options(gpu(), &s, b, with(Kernel::Ranks)).unwrap();
+        let mut in_strips = Rasterizer::with_options(gpu(), &s, b, with(Kernel::Strips)).unwrap();
         for &res in resolutions {
             let (mut ranks, mut strips) = (vec![], vec![]);
             for phi in [30.0, 0.0, 45.0, 120.0, 250.0] {
                 let omega = Direction::new(70.0, phi).unwrap().omega();
-                for (kernel, out) in [(Kernel::Ranks, &mut ranks), (Kernel::Strips, &mut strips)] {
-                    r.set_compute_kernel(Some(kernel));
+                for (r, out) in [(&mut by_rank, &mut ranks), (&mut in_strips, &mut strips)] {
                     r.count(omega, res).unwrap();
                     let t = std::time::Instant::now();
                     let c = r.count(omega, res).unwrap();
@@ -234,7 +265,14 @@ fn kernels() {
 fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
     let s = surface(N);
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let mut r = Rasterizer::new(
+        gpu(),
+        &s.positions,
+        &s.triangles,
+        Boundary::None,
+        Default::default(),
+    )
+    .unwrap();
     let px = r.view(omega, res).unwrap().grid;
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))

@@ -24,7 +24,7 @@ use divan::Bencher;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
 use facetvis::method::Methods;
-use facetvis::raster::{CountMode, Gpu, Rasterizer};
+use facetvis::raster::{CountMode, Gpu, RasterOptions, Rasterizer};
 use facetvis::study::grid::Shard;
 use facetvis::study::progress::Silent;
 use facetvis::study::sweep::{self, SweepConfig};
@@ -179,7 +179,12 @@ fn main() {
         );
         // The same direction counted from the ID image instead (the count for other meshes and
         // boundaries), for the ratio: medians of 3.
-        r.set_count_mode(CountMode::Runs);
+        drop(r);
+        let by_ids = RasterOptions {
+            count_mode: Some(CountMode::Runs),
+            ..Default::default()
+        };
+        let mut r = Rasterizer::with_options(gpu, &s, Boundary::None, by_ids).unwrap();
         let ids = median(
             (0..3)
                 .map(|_| {

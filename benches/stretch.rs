@@ -55,7 +55,14 @@ fn main() {
             stretched(dir.path(), axis, k)
         };
         let s = load(Some(p.to_str().unwrap()), &LoadOptions::default()).unwrap();
-        let mut r = Rasterizer::new(&gpu, &s.positions, &s.triangles, Boundary::None).unwrap();
+        let mut r = Rasterizer::new(
+            &gpu,
+            &s.positions,
+            &s.triangles,
+            Boundary::None,
+            Default::default(),
+        )
+        .unwrap();
         for (i, &(t, ph)) in DIRECTIONS.iter().enumerate() {
             let omega = Direction::new(t, ph).unwrap().omega();
             let mut times = vec![];

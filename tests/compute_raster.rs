@@ -10,11 +10,27 @@ use facetvis::raster::compute::mirror::{mirror, mirror_of, snapper};
 use facetvis::raster::compute::Kernel;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
-use facetvis::raster::{CountMode, RasterTotal, Rasterizer};
+use facetvis::raster::{CountMode, RasterOptions, RasterTotal, Rasterizer};
 use facetvis::surface::height_grid::Split;
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
+
+/// Options with the compute shader used at any facet size, by `kernel` where set, counting
+/// first by `mode`.
+fn at_any_size(mode: Option<CountMode>, kernel: Option<Kernel>) -> RasterOptions {
+    RasterOptions {
+        count_mode: mode,
+        kernel,
+        compute_limit: f64::INFINITY,
+        ..Default::default()
+    }
+}
+
+/// A rasterizer of `s` with the compute shader used at any facet size (`at_any_size`).
+fn computing<'g>(s: &'g Surface, b: Boundary, kernel: Option<Kernel>) -> Rasterizer<'g> {
+    Rasterizer::with_options(gpu(), s, b, at_any_size(None, kernel)).unwrap()
+}
 
 /// A periodic grid's copies drawn in strips: the copies front to back (`copies_in_order`),
 /// each the surface moved by whole periods on the pixel grid (one period there rounded to
@@ -39,8 +55,7 @@ fn periodic_copies_in_strips_count_what_a_cpu_mirror_counts() {
         };
         let nx = GridOrder::of(&s).unwrap().cells()[0] + 1;
         let ny = s.positions.len() / nx;
-        let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
-        r.set_compute_limit(f64::INFINITY);
+        let mut r = computing(&s, b, None);
         for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
             let c = r.count(omega, 256).unwrap();
@@ -104,9 +119,7 @@ fn the_strips_find_every_cell_that_reaches_into_them_where_cells_are_small() {
         .unwrap()
         .mesh("fine", Split::Anti)
         .unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
-    r.set_compute_kernel(Some(Kernel::Strips));
+    let mut r = computing(&s, Boundary::None, Some(Kernel::Strips));
     for (t, p) in common::ROUGH_DIRECTIONS {
         let omega = Direction::new(t, p).unwrap().omega();
         let c = r.count(omega, 256).unwrap();
@@ -123,28 +136,27 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     let mut hidden = 0;
     for split in [Split::Anti, Split::Main, Split::Centre] {
         let s = common::rough_grid(split);
-        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-        r.set_compute_limit(f64::INFINITY);
+        let mut by_rank = computing(&s, Boundary::None, Some(Kernel::Ranks));
+        let mut r = computing(&s, Boundary::None, Some(Kernel::Strips));
+        // By rank, the counts bound in parts of 64 ids, as a mesh beyond one binding has them.
+        let o = RasterOptions {
+            count_span: Some(64),
+            ..at_any_size(None, Some(Kernel::Ranks))
+        };
+        let mut in_parts = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
+        assert!(in_parts.count_parts() > 10);
         for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
-            r.set_compute_kernel(Some(Kernel::Ranks));
-            let ranks = r.count(omega, 160).unwrap();
-            r.set_compute_kernel(Some(Kernel::Strips));
+            let ranks = by_rank.count(omega, 160).unwrap();
             let c = r.count(omega, 160).unwrap();
             assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
             assert_eq!(ranks.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
             let want = mirror(&s, &c.view, omega);
             assert_eq!(c.counts, want, "{split:?} θ {t} φ {p}, in strips");
             assert_eq!(ranks.counts, want, "{split:?} θ {t} φ {p}, by rank");
-            // By rank, the counts bound in parts of 64 ids, as a mesh beyond one binding has
-            // them.
-            r.set_compute_kernel(Some(Kernel::Ranks));
-            r.set_count_span(64);
-            assert!(r.count_parts() > 10);
-            let parts = r.count(omega, 160).unwrap();
+            let parts = in_parts.count(omega, 160).unwrap();
             assert_eq!(parts.mode, CountMode::Compute);
             assert_eq!(parts.counts, want, "{split:?} θ {t} φ {p}, in parts");
-            r.set_count_span(u64::MAX);
             let g1 = c.visible_area() / c.view.projected_area;
             if g1 < 0.995 {
                 hidden += 1;
@@ -157,8 +169,7 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     // diagonals through pixel centres: the top-left rule decides those, and every pixel
     // belongs to exactly one facet.
     let flat = load(Some("flat:n=4"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &flat, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(&flat, Boundary::None, None);
     for phi in [0.0, 90.0, 180.0, 270.0] {
         let omega = Direction::new(0.0, phi).unwrap().omega();
         let c = r.count(omega, 20).unwrap();
@@ -176,18 +187,26 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
 #[test]
 fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
     let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
-    r.set_compute_kernel(Some(Kernel::Strips));
+    let lines = |n| RasterOptions {
+        compute_lines: Some(n),
+        ..at_any_size(None, Some(Kernel::Strips))
+    };
     for (t, p) in [(70.0, 30.0), (60.0, 0.0)] {
         let omega = Direction::new(t, p).unwrap().omega();
+        let mut one = Rasterizer::with_options(gpu(), &s, Boundary::None, lines(1)).unwrap();
+        let mut r = Rasterizer::with_options(gpu(), &s, Boundary::None, lines(512)).unwrap();
+        assert_eq!(r.compute_lines(), None, "made on first use");
         assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
-        r.set_compute_lines(1);
-        let parts = r.count(omega, 2048).unwrap();
-        r.set_compute_lines(512);
+        let parts = one.count(omega, 2048).unwrap();
+        assert_eq!(parts.mode, CountMode::Compute);
+        assert_eq!(
+            one.compute_lines(),
+            Some(1),
+            "θ {t} φ {p}: the lines asked for"
+        );
         let whole = r.count(omega, 2048).unwrap();
         assert_eq!(whole.mode, CountMode::Compute);
-        let came_to = r.set_compute_lines(512).unwrap();
+        let came_to = r.compute_lines().unwrap();
         assert!(came_to < 512, "θ {t} φ {p}: never ran short");
         assert_eq!(whole.counts, parts.counts, "θ {t} φ {p}");
         assert!(whole.counts.iter().any(|&c| c > 0));
@@ -206,8 +225,7 @@ fn errors_within_bound(
     resolutions: &[u32],
     widen: &dyn Fn(&View) -> f64,
 ) -> Vec<Vec<f64>> {
-    let mut r = Rasterizer::of_surface(gpu(), s, boundary).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(s, boundary, None);
     let (lo, hi) = s.bounds();
     let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
     let mut all = vec![];
@@ -297,22 +315,20 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
 #[test]
 fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let s = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    let mut r = computing(&s, Boundary::None, None);
+    let drawn_first = at_any_size(Some(CountMode::Drawn), None);
+    let mut as_drawn = Rasterizer::with_options(gpu(), &s, Boundary::None, drawn_first).unwrap();
     let omega = Direction::new(40.0, 20.0).unwrap().omega();
-    r.set_compute_limit(f64::INFINITY);
     let computed = r.count(omega, 2048).unwrap();
     assert_eq!(computed.mode, CountMode::Drawn);
-    r.set_count_mode(CountMode::Drawn);
-    let drawn = r.count(omega, 2048).unwrap();
+    let drawn = as_drawn.count(omega, 2048).unwrap();
     assert_eq!(computed.counts, drawn.counts);
     // At a resolution where every facet is small enough, the shader draws it.
-    r.set_count_mode(CountMode::Compute);
     assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
     // Facets so large that their orientation's products pass i32 (a cell of 200 pixels, its
     // doubled area 2^31.3 subpixels²): still sent away, never culled by a wrapped sign.
     let flat = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &flat, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(&flat, Boundary::None, None);
     let c = r
         .count(Direction::new(0.0, 0.0).unwrap().omega(), 400)
         .unwrap();
@@ -322,12 +338,12 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     // column's x for all its vertices, would draw another surface, so it is not used.
     let mut moved = s.clone();
     moved.positions[10][0] += 1e-3;
-    let mut r = Rasterizer::of_surface(gpu(), &moved, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(&moved, Boundary::None, None);
     let c = r.count(omega, 256).unwrap();
     assert_eq!(c.mode, CountMode::Drawn);
-    r.set_count_mode(CountMode::Drawn);
-    assert_eq!(c.counts, r.count(omega, 256).unwrap().counts);
+    let mut as_drawn =
+        Rasterizer::with_options(gpu(), &moved, Boundary::None, drawn_first).unwrap();
+    assert_eq!(c.counts, as_drawn.count(omega, 256).unwrap().counts);
 }
 
 /// At 8192² (cells of 16 pixels) the keys by rank (4 bytes a pixel, 256 MB) exceed one storage binding and the
@@ -336,15 +352,15 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
 #[test]
 fn a_kernel_whose_image_exceeds_one_binding_is_not_used() {
     let s = load(Some("gaussian:n=512,seed=3"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(&s, Boundary::None, None);
     let omega = Direction::new(30.0, 10.0).unwrap().omega();
     let chosen = r.count(omega, 8192).unwrap();
     assert_eq!(chosen.mode, CountMode::Compute);
-    r.set_compute_kernel(Some(Kernel::Strips));
-    assert_eq!(r.count(omega, 8192).unwrap().counts, chosen.counts);
-    r.set_compute_kernel(Some(Kernel::Ranks));
-    let ranks = r.count(omega, 8192).unwrap();
+    let mut strips = computing(&s, Boundary::None, Some(Kernel::Strips));
+    assert_eq!(strips.count(omega, 8192).unwrap().counts, chosen.counts);
+    let ranks = computing(&s, Boundary::None, Some(Kernel::Ranks))
+        .count(omega, 8192)
+        .unwrap();
     assert_eq!(ranks.mode, CountMode::Drawn);
     let g = |c: &facetvis::raster::RasterCounts| c.visible_area() / c.view.projected_area;
     assert!((g(&ranks) - g(&chosen)).abs() < 1e-3);
@@ -374,9 +390,8 @@ fn the_compute_shader_is_chosen_for_small_facets_only() {
     }
     for (l, mode) in [(1.25, CountMode::Drawn), (0.75, CountMode::Runs)] {
         let b = Boundary::Periodic { lx: l, ly: l };
-        let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
-        r.set_count_mode(CountMode::Compute);
-        r.set_compute_limit(f64::INFINITY);
+        let o = at_any_size(Some(CountMode::Compute), None);
+        let mut r = Rasterizer::with_options(gpu(), &s, b, o).unwrap();
         let c = r.count(omega, 256).unwrap();
         assert!(c.view.shifts.len() > 1, "period {l}: no copies");
         assert_eq!(c.mode, mode, "period {l}");
@@ -397,11 +412,10 @@ fn a_grid_wider_than_a_texture_is_drawn_otherwise() {
             .unwrap()
             .mesh("wide", Split::Anti)
             .unwrap();
-        let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-        r.set_compute_limit(f64::INFINITY);
         for kernel in [None, Some(Kernel::Strips), Some(Kernel::Ranks)] {
-            r.set_compute_kernel(kernel);
-            let c = r.count(omega, 2048).unwrap();
+            let c = computing(&s, Boundary::None, kernel)
+                .count(omega, 2048)
+                .unwrap();
             let want = if computed {
                 CountMode::Compute
             } else {
@@ -409,9 +423,9 @@ fn a_grid_wider_than_a_texture_is_drawn_otherwise() {
             };
             assert_eq!(c.mode, want, "{nx} vertices a row, {kernel:?}");
             if !computed {
-                r.set_count_mode(CountMode::Drawn);
+                let o = at_any_size(Some(CountMode::Drawn), kernel);
+                let mut r = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
                 let drawn = r.count(omega, 2048).unwrap();
-                r.set_count_mode(CountMode::Compute);
                 assert_eq!(c.counts, drawn.counts, "{nx} vertices a row, {kernel:?}");
             }
         }
@@ -442,33 +456,30 @@ fn a_batch_of_directions_gives_each_direction_its_own_total() {
         compare(r, &batch, res, mode, what);
     };
     let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let o = RasterOptions {
+        compute_lines: Some(512),
+        ..at_any_size(None, None)
+    };
+    let mut r = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
     // Whole lines of cells a dispatch run short at 2048² (see above): drawn again, in the
     // batch, in smaller parts.
-    assert_eq!(r.count(omegas[0], 256).unwrap().mode, CountMode::Compute);
-    assert!(r.set_compute_lines(512).is_some());
     let batch = r.count_totals(&omegas, 2048).unwrap();
     assert!(
-        r.set_compute_lines(512).unwrap() < 512,
+        r.compute_lines().unwrap() < 512,
         "the batch never ran short"
     );
     compare(&mut r, &batch, 2048, CountMode::Compute, "strips run short");
     check(&mut r, 1024, CountMode::Compute, "strips");
     // Cells of a quarter pixel: by rank, one by one.
-    r.set_compute_kernel(Some(Kernel::Ranks));
-    check(&mut r, 1024, CountMode::Compute, "by rank");
-    r.set_compute_kernel(None);
+    let mut by_rank = computing(&s, Boundary::None, Some(Kernel::Ranks));
+    check(&mut by_rank, 1024, CountMode::Compute, "by rank");
     // Periodic copies drawn in strips: the image holds the copies' pixels too, so one by one.
     let periodic = Boundary::Periodic { lx: 1.0, ly: 1.0 };
-    let mut r = Rasterizer::of_surface(gpu(), &s, periodic).unwrap();
-    r.set_compute_limit(f64::INFINITY);
+    let mut r = computing(&s, periodic, None);
     check(&mut r, 1024, CountMode::Compute, "periodic");
     // Facets too large for the shader: counted as drawn instead.
     let big = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::of_surface(gpu(), &big, Boundary::None).unwrap();
-    r.set_compute_limit(f64::INFINITY);
-    r.set_compute_kernel(Some(Kernel::Strips));
+    let mut r = computing(&big, Boundary::None, Some(Kernel::Strips));
     check(&mut r, 2048, CountMode::Drawn, "too large");
     // A window: not every facet counts, so not summed on the GPU.
     let small = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();

@@ -6,7 +6,7 @@ mod common;
 use common::gpu;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
-use facetvis::raster::Rasterizer;
+use facetvis::raster::{CountMode, RasterOptions, Rasterizer};
 use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
@@ -62,7 +62,14 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
             Direction::new(30.0, 100.0).unwrap(),
         ),
     ] {
-        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary).unwrap();
+        let mut r = Rasterizer::new(
+            gpu(),
+            &s.positions,
+            &s.triangles,
+            boundary,
+            Default::default(),
+        )
+        .unwrap();
         let (c, ids) = r.count_with_ids(dir.omega(), 700).unwrap();
         let g = c.view.grid;
         assert_eq!(ids.len(), (g.width * g.height) as usize);
@@ -80,7 +87,13 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
         let again = r.count(dir.omega(), 700).unwrap();
         assert_eq!(again.counts, c.counts, "{boundary:?}: two runs differ");
         // The per-pixel-atomic counter agrees with the run-length one.
-        r.set_count_mode(facetvis::raster::CountMode::Pixels);
+        let with = |count_mode, count_span| RasterOptions {
+            count_mode: Some(count_mode),
+            count_span,
+            ..Default::default()
+        };
+        let pixels = with(CountMode::Pixels, None);
+        let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary, pixels).unwrap();
         assert_eq!(
             r.count(dir.omega(), 700).unwrap().counts,
             c.counts,
@@ -88,16 +101,14 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
         );
         // Counts bound in many parts (as a mesh beyond one storage binding is) agree too, in
         // both modes: 2 048 facets in parts of 64 ids.
-        r.set_count_span(64);
-        assert!(r.count_parts() >= 32, "{} parts", r.count_parts());
-        for mode in [
-            facetvis::raster::CountMode::Pixels,
-            facetvis::raster::CountMode::Runs,
-        ] {
-            r.set_count_mode(mode);
+        for mode in [CountMode::Pixels, CountMode::Runs] {
+            let o = with(mode, Some(64));
+            let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary, o).unwrap();
+            assert!(r.count_parts() >= 32, "{} parts", r.count_parts());
+            let c2 = r.count(dir.omega(), 700).unwrap();
+            assert_eq!(c2.mode, mode);
             assert_eq!(
-                r.count(dir.omega(), 700).unwrap().counts,
-                c.counts,
+                c2.counts, c.counts,
                 "{boundary:?} {mode:?}: counts split over bindings differ"
             );
         }
@@ -123,7 +134,14 @@ fn a_mesh_beyond_one_counts_binding_is_rasterized() {
     ];
     let mut triangles = vec![[3u32, 4, 5]; n];
     triangles[0] = [0, 1, 2];
-    let mut r = Rasterizer::new(g, &positions, &triangles, Boundary::None).unwrap();
+    let mut r = Rasterizer::new(
+        g,
+        &positions,
+        &triangles,
+        Boundary::None,
+        Default::default(),
+    )
+    .unwrap();
     assert!(r.count_parts() >= 2, "{} parts", r.count_parts());
     let c = r
         .count(Direction::new(30.0, 20.0).unwrap().omega(), 64)
@@ -143,7 +161,6 @@ fn a_mesh_beyond_one_counts_binding_is_rasterized() {
 /// other along a ray could legitimately differ; these surfaces have none.)
 #[test]
 fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
-    use facetvis::raster::CountMode;
     use facetvis::surface::height_grid::Split;
     let rough = common::rough_grid;
     let cases = [
@@ -161,12 +178,15 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     ];
     for (s, mode) in &cases {
         let b = mode.resolve(s, "grid").unwrap();
-        let mut r = Rasterizer::of_surface(gpu(), s, b).unwrap();
+        let first = |m| RasterOptions {
+            count_mode: Some(m),
+            ..Default::default()
+        };
+        let mut by_ids = Rasterizer::with_options(gpu(), s, b, first(CountMode::Runs)).unwrap();
+        let mut r = Rasterizer::with_options(gpu(), s, b, first(CountMode::Drawn)).unwrap();
         for (t, p) in common::ROUGH_DIRECTIONS {
             let omega = Direction::new(t, p).unwrap().omega();
-            r.set_count_mode(CountMode::Runs);
-            let ids = r.count(omega, 600).unwrap();
-            r.set_count_mode(CountMode::Drawn);
+            let ids = by_ids.count(omega, 600).unwrap();
             let drawn = r.count(omega, 600).unwrap();
             assert_eq!(drawn.mode, CountMode::Drawn, "{mode:?} θ {t} φ {p}");
             if *mode == BoundaryMode::Periodic {
@@ -191,8 +211,11 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     }
     // A mesh with no known order is counted from the ID image whatever is asked.
     let o = overhang();
-    let mut r = Rasterizer::of_surface(gpu(), &o, Boundary::None).unwrap();
-    r.set_count_mode(CountMode::Drawn);
+    let drawn = RasterOptions {
+        count_mode: Some(CountMode::Drawn),
+        ..Default::default()
+    };
+    let mut r = Rasterizer::with_options(gpu(), &o, Boundary::None, drawn).unwrap();
     let c = r
         .count(Direction::new(40.0, 10.0).unwrap().omega(), 200)
         .unwrap();
@@ -204,7 +227,14 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
 /// of side p, so |Δ visible| ≤ p·Σℓ + 2p²·Σe, with p = √(wu·wv)/R. f32 vertex positions add a
 /// shift of at most 4·2⁻²⁴ of the extent, counted as extra pixel width.
 fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f64)]) {
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, boundary).unwrap();
+    let mut r = Rasterizer::new(
+        gpu(),
+        &s.positions,
+        &s.triangles,
+        boundary,
+        Default::default(),
+    )
+    .unwrap();
     let (lo, hi) = s.bounds();
     let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
     for &(t, p) in dirs {
@@ -318,11 +348,15 @@ fn tiles_partition_the_image() {
     let s = surface("gaussian:n=16,alpha=0.5,corr=0.15,seed=4");
     let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
     let dir = Direction::new(55.0, 35.0).unwrap().omega();
-    let mut one = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
+    let mut one =
+        Rasterizer::new(gpu(), &s.positions, &s.triangles, b, Default::default()).unwrap();
     let whole = one.count(dir, 1000).unwrap();
     assert_eq!(whole.tiles, 1);
-    let mut tiled = Rasterizer::new(gpu(), &s.positions, &s.triangles, b).unwrap();
-    tiled.set_tile_side(256);
+    let small = RasterOptions {
+        tile_side: Some(256),
+        ..Default::default()
+    };
+    let mut tiled = Rasterizer::new(gpu(), &s.positions, &s.triangles, b, small).unwrap();
     let parts = tiled.count(dir, 1000).unwrap();
     assert!(parts.tiles >= 16, "{} tiles", parts.tiles);
     assert_eq!(parts.view.grid, whole.view.grid);
@@ -344,7 +378,14 @@ fn tiles_partition_the_image() {
 #[test]
 fn resolutions_above_the_texture_limit_are_tiled() {
     let s = surface("flat:n=1");
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let mut r = Rasterizer::new(
+        gpu(),
+        &s.positions,
+        &s.triangles,
+        Boundary::None,
+        Default::default(),
+    )
+    .unwrap();
     let limit = gpu().limits.max_texture_dimension_2d;
     let res = limit + 500;
     let c = r.count([0.0, 0.0, 1.0], res).unwrap();
@@ -360,7 +401,14 @@ fn resolutions_above_the_texture_limit_are_tiled() {
 #[test]
 fn bad_resolutions_are_refused_before_any_work() {
     let s = surface("flat:n=2");
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, Boundary::None).unwrap();
+    let mut r = Rasterizer::new(
+        gpu(),
+        &s.positions,
+        &s.triangles,
+        Boundary::None,
+        Default::default(),
+    )
+    .unwrap();
     for bad in [0, u32::MAX] {
         let e = r.count([0.0, 0.0, 1.0], bad).unwrap_err();
         assert_eq!(

@@ -34,7 +34,7 @@ use crate::measurement::Measurement;
 use crate::surface::Surface;
 
 pub use device::Gpu;
-pub use rasterizer::{CountMode, RasterCounts, RasterTotal, Rasterizer};
+pub use rasterizer::{CountMode, RasterCounts, RasterOptions, RasterTotal, Rasterizer};
 
 /// Measures G1 by rasterization at resolution R: the raster's counterpart of
 /// [`crate::exact::measure`], on the same resolved boundary.

@@ -6,7 +6,7 @@ use crate::boundary::{counted_facets, BoundaryMode};
 use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::view::{PixelFit, View};
-use crate::raster::{Gpu, Rasterizer};
+use crate::raster::{Gpu, RasterOptions, Rasterizer};
 use crate::surface::Surface;
 
 /// The measured content of a picture.
@@ -71,7 +71,7 @@ pub fn measure(
             })
         }
         Some(g) => {
-            let mut ras = Rasterizer::of_surface(g, s, b)?.with_square_pixels();
+            let mut ras = Rasterizer::with_options(g, s, b, RasterOptions::square_pixels())?;
             let (c, ids) = ras.count_with_ids(omega, r)?;
             let pa = c.view.grid.pixel_area();
             let visible: Vec<f64> = c.counts.iter().map(|&k| k as f64 * pa).collect();

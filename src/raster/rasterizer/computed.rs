@@ -1,0 +1,248 @@
+//! Counting by the compute shader ([`CountMode::Compute`]): a grid heightfield's small facets
+//! rasterized and counted by rank in its front-to-back order, in strips or by rank
+//! ([`crate::raster::compute`]). Decided per direction: only square-pixel, untilted views whose
+//! facets are small on the image, and whose image fits the kernel's binding.
+
+use std::time::Instant;
+
+use crate::error::Result;
+use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsView};
+use crate::raster::order::copies_in_order;
+use crate::raster::view::{Tile, View};
+
+use super::counts::CountMode;
+use super::fixed::Fixed;
+use super::options::RasterOptions;
+use super::resident::Resident;
+use super::{Counted, Job, Strategy};
+
+/// The compute-shader rasterizer of the surface, made on its first use, and its knobs.
+pub struct Computed {
+    /// `Some(None)`: the surface cannot be drawn by it (see [`ComputeRaster::new`]).
+    raster: Option<Option<ComputeRaster>>,
+    /// The most image pixels per facet at which it is used.
+    limit: f64,
+    /// The kernel where set, else chosen per direction.
+    kernel: Option<Kernel>,
+    /// Lines of cells per dispatch the strips start at, where set.
+    lines: Option<u32>,
+}
+
+impl Strategy for Computed {
+    fn mode(&self) -> CountMode {
+        CountMode::Compute
+    }
+
+    fn takes(&self, mesh: &Resident, job: &Job) -> bool {
+        !job.want_ids && self.tile(mesh, job.view).is_some()
+    }
+
+    fn count(&mut self, mesh: &Resident, _: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
+        let Some(tile) = self.tile(mesh, job.view) else {
+            return Ok(None);
+        };
+        let t0 = Instant::now();
+        let Some(counts) = self.counts(mesh, job.view, &tile, job.omega)? else {
+            return Ok(None);
+        };
+        Ok(Some(Counted {
+            counts,
+            ids: None,
+            tiles: 1,
+            // Counting and reading back are within the render's seconds here.
+            seconds: [t0.elapsed().as_secs_f64(), 0.0, 0.0],
+        }))
+    }
+}
+
+impl Computed {
+    pub fn new(options: &RasterOptions) -> Computed {
+        Computed {
+            raster: None,
+            limit: options.compute_limit,
+            kernel: options.kernel,
+            lines: options.compute_lines,
+        }
+    }
+
+    /// Lines of cells per dispatch the strips have come to (halved whenever an invocation ran
+    /// short); `None` before the compute rasterizer is made, or where it cannot be.
+    pub fn lines(&self) -> Option<u32> {
+        match &self.raster {
+            Some(Some(r)) => Some(r.lines_per_dispatch),
+            _ => None,
+        }
+    }
+
+    /// The tile a direction is drawn in by the compute shader, where it is; `None` where it
+    /// is not.
+    fn tile(&self, mesh: &Resident, view: &View) -> Option<Tile> {
+        // The image is a buffer here, not a texture: one tile as large as one binding holds.
+        let tile = Tile {
+            x0: 0,
+            y0: 0,
+            width: view.grid.width,
+            height: view.grid.height,
+        };
+        let pixels = tile.width as u64 * tile.height as u64;
+        // The shader's lines assume square pixels and screen right horizontal (r has no z): a
+        // view fitted to long thin facets is drawn otherwise.
+        (view.grid.is_square()
+            && view.r[2] == 0.0
+            && (view.shifts.len() == 1 || mesh.wraps)
+            && mesh.order.is_some()
+            && [Kernel::Strips, Kernel::Ranks]
+                .into_iter()
+                .any(|k| ComputeRaster::fits(mesh.gpu, &tile, k))
+            && compute::suits(pixels, view.counted_front, self.limit))
+        .then_some(tile)
+    }
+
+    /// One direction's counts per facet; `None` when the surface or one of its facets turned
+    /// out unfit for the shader (see [`ComputeRaster`]).
+    fn counts(
+        &mut self,
+        mesh: &Resident,
+        view: &View,
+        tile: &Tile,
+        omega: [f64; 3],
+    ) -> Result<Option<Vec<u32>>> {
+        let grid = mesh.order.expect("computed with an order");
+        let order = grid.along(omega);
+        let (matrix, words) = (view.matrix(tile), grid.words(&order));
+        let Some(kernel) = self.kernel_for(mesh, tile, matrix)? else {
+            return Ok(None);
+        };
+        // Periodic copies are drawn in strips only.
+        let copies = strips_copies(mesh, view, omega);
+        if view.shifts.len() > 1 && (copies.is_none() || kernel != Kernel::Strips) {
+            return Ok(None);
+        }
+        let Some(Some(raster)) = self.raster.as_mut() else {
+            return Ok(None);
+        };
+        let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
+        let counts = match kernel {
+            Kernel::Strips => {
+                let v = StripsView {
+                    tile: *tile,
+                    matrix,
+                    order: words,
+                    copies,
+                };
+                raster.run_strips(gpu, pipelines, &v)?
+            }
+            Kernel::Ranks => {
+                mesh.clear_counts();
+                let n = mesh.triangles.len();
+                let parts = (&mesh.counts, n as u64 + 1, mesh.count_span);
+                if raster.run_ranks(gpu, pipelines, (tile, matrix), &words, parts)? {
+                    let by_rank = mesh.read_all_counts()?;
+                    use rayon::prelude::*;
+                    (by_rank[0] == 0).then(|| {
+                        (0..n)
+                            .into_par_iter()
+                            .with_min_len(4096)
+                            .map(|f| by_rank[order.rank(f) + 1])
+                            .collect()
+                    })
+                } else {
+                    None
+                }
+            }
+        };
+        Ok(counts.map(|mut c| {
+            mesh.clear_uncounted(&mut c);
+            c
+        }))
+    }
+
+    /// The compute-shader rasterizer of this surface, made on its first use; `None` where the
+    /// surface cannot be drawn by it (see [`ComputeRaster::new`]).
+    pub fn raster(&mut self, mesh: &Resident) -> Result<Option<&mut ComputeRaster>> {
+        if self.raster.is_none() {
+            let grid = mesh.order.expect("computed with an order");
+            let mut raster = ComputeRaster::new(mesh.gpu, mesh.positions, mesh.centre, &grid)?;
+            if let (Some(r), Some(lines)) = (raster.as_mut(), self.lines) {
+                r.lines_per_dispatch = lines.max(1);
+            }
+            self.raster = Some(raster);
+        }
+        Ok(self.raster.as_mut().and_then(Option::as_mut))
+    }
+
+    /// The kernel for a direction drawn in `tile` by `matrix`: the one set where it can draw
+    /// the tile, else the one chosen for it ([`ComputeRaster::kernel`]); `None` where the
+    /// surface or the tile cannot be drawn by either.
+    fn kernel_for(
+        &mut self,
+        mesh: &Resident,
+        tile: &Tile,
+        matrix: [[f32; 4]; 3],
+    ) -> Result<Option<Kernel>> {
+        let set = self.kernel;
+        let Some(raster) = self.raster(mesh)? else {
+            return Ok(None);
+        };
+        Ok(match set {
+            Some(k) => ComputeRaster::fits(mesh.gpu, tile, k).then_some(k),
+            None => raster.kernel(mesh.gpu, tile, matrix),
+        })
+    }
+
+    /// Where a direction is drawn in strips with every facet counted, so that its counts can
+    /// be summed on the GPU (a sweep's batch): its tile and matrix, and its order.
+    pub fn strips_of(
+        &mut self,
+        mesh: &Resident,
+        view: &View,
+        omega: [f64; 3],
+    ) -> Result<Option<StripsView>> {
+        // The image's bits are the surface's pixels only without copies.
+        if !mesh.all_counted || mesh.pipelines.sum_taken.is_none() || view.shifts.len() > 1 {
+            return Ok(None);
+        }
+        let Some(tile) = self.tile(mesh, view) else {
+            return Ok(None);
+        };
+        let matrix = view.matrix(&tile);
+        if self.kernel_for(mesh, &tile, matrix)? != Some(Kernel::Strips) {
+            return Ok(None);
+        }
+        let grid = mesh.order.expect("computed with an order");
+        let order = grid.words(&grid.along(omega));
+        Ok(Some(StripsView {
+            tile,
+            matrix,
+            order,
+            copies: None,
+        }))
+    }
+}
+
+/// A periodic surface's copies in a view, as the strips draw them ([`StripsCopies`]): its
+/// period on the pixel grid, and the copies front to back ([`copies_in_order`]); `None`
+/// where the view has no copies or the grid does not wrap exactly.
+fn strips_copies(mesh: &Resident, view: &View, omega: [f64; 3]) -> Option<StripsCopies> {
+    let period = mesh
+        .copies_period
+        .filter(|_| mesh.wraps && view.shifts.len() > 1)?;
+    // The compute shader draws only square-pixel views with screen right horizontal.
+    debug_assert!(view.grid.is_square());
+    let pixel = view.grid.pixel[0];
+    let on_grid = |s: [f64; 2]| {
+        let [du, dv] = view.shift_offset(s);
+        [
+            (256.0 * du / pixel).round() as i32,
+            (-256.0 * dv / pixel).round() as i32,
+        ]
+    };
+    let order = copies_in_order(&view.shifts, period, omega)
+        .into_iter()
+        .map(|(_, ab)| ab)
+        .collect();
+    Some(StripsCopies {
+        period: [on_grid([period[0], 0.0]), on_grid([0.0, period[1]])],
+        order,
+    })
+}

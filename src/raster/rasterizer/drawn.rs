@@ -1,0 +1,88 @@
+//! Counting as drawn ([`CountMode::Drawn`]): a grid heightfield drawn front to back with depth
+//! only, each pixel counted once, for the first facet drawn over it, by one atomic in the
+//! fragment shader. No ID image and no pass over it.
+
+use std::time::Instant;
+
+use crate::error::Result;
+use crate::raster::device::Gpu;
+use crate::raster::order::copies_in_order;
+use crate::raster::pipelines::buffer_group;
+
+use super::counts::CountMode;
+use super::fixed::{Fixed, Pass};
+use super::resident::Resident;
+use super::{Counted, Job, Strategy};
+
+/// The counts, bound for fragments; `None` when they exceed one storage binding (they are
+/// then bound in parts, and counted from the ID image).
+pub struct Drawn {
+    group: Option<wgpu::BindGroup>,
+}
+
+impl Drawn {
+    pub fn new(gpu: &Gpu, counts: &wgpu::Buffer, counts_bytes: u64) -> Drawn {
+        let layout = &gpu.pipelines().drawn_layout;
+        let group = (counts_bytes <= gpu.limits.max_storage_buffer_binding_size)
+            .then(|| buffer_group(&gpu.device, "counts drawn", layout, counts));
+        Drawn { group }
+    }
+}
+
+impl Strategy for Drawn {
+    fn mode(&self) -> CountMode {
+        CountMode::Drawn
+    }
+
+    /// With periodic copies, only where they too can be drawn front to back.
+    fn takes(&self, mesh: &Resident, job: &Job) -> bool {
+        !job.want_ids
+            && (job.view.shifts.len() == 1 || mesh.copies_period.is_some())
+            && mesh.order.is_some()
+            && mesh.pipelines.count_drawn.is_some()
+            && self.group.is_some()
+            && mesh.count_parts() == 1
+    }
+
+    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
+        let (view, omega) = (job.view, job.omega);
+        let tiles = fixed.tiles_of(mesh, view, job.resolution, (false, false))?;
+        fixed.upload_vertices(mesh)?;
+        let t_bin = Instant::now();
+        let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
+        let order = mesh.order.expect("drawn").along(omega);
+        let mut bins = fixed.bin_and_upload(mesh, view, &rects, Some(&order))?;
+        // The copies front to back, the surface among them.
+        let mut rank: Vec<usize> = (0..view.shifts.len())
+            .map(|s| usize::from(s != 0))
+            .collect();
+        if let (Some(period), true) = (mesh.copies_period, view.shifts.len() > 1) {
+            for (k, (c, _)) in copies_in_order(&view.shifts, period, omega)
+                .into_iter()
+                .enumerate()
+            {
+                rank[c] = k;
+            }
+        }
+        for draws in &mut bins.draws {
+            draws.sort_by_key(|(s, _)| rank[*s as usize]);
+        }
+        mesh.clear_counts();
+        let group = self
+            .group
+            .as_ref()
+            .expect("taken with the counts in one binding");
+        for (tile, draws) in tiles.iter().zip(&bins.draws) {
+            fixed.render_tile(mesh, view, tile, draws, Pass::Drawn(group))?;
+        }
+        let render_seconds = t_bin.elapsed().as_secs_f64();
+        let t2 = Instant::now();
+        let counts = mesh.read_counts()?;
+        Ok(Some(Counted {
+            counts,
+            ids: None,
+            tiles: tiles.len(),
+            seconds: [render_seconds, 0.0, t2.elapsed().as_secs_f64()],
+        }))
+    }
+}
