@@ -183,16 +183,25 @@ fn info_lines(i: &Info, s: &mut String) -> std::fmt::Result {
         )?;
     }
     if let Some(sc) = &i.scan {
-        writeln!(
-            s,
-            "x3p          {} (CZ type {}, checksum {}), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
-            sc.main_xml, sc.data_type, sc.checksum, sc.offset[0], sc.offset[1], sc.offset[2]
-        )?;
+        if sc.format == "X3P" {
+            writeln!(
+                s,
+                "x3p          {} (CZ type {}, checksum {}), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
+                sc.main_xml, sc.data_type, sc.checksum, sc.offset[0], sc.offset[1], sc.offset[2]
+            )?;
+        } else {
+            writeln!(
+                s,
+                "format       {} ({} heights), offsets x {:e} y {:e} z {:e} m (reported, not applied)",
+                sc.format, sc.data_type, sc.offset[0], sc.offset[1], sc.offset[2]
+            )?;
+        }
         for (k, v) in [
             ("instrument", &sc.instrument),
             ("probe", &sc.probing_system),
             ("date", &sc.date),
             ("creator", &sc.creator),
+            ("comment", &sc.comment),
         ] {
             if let Some(v) = v {
                 writeln!(s, "{k:<12} {v}")?;

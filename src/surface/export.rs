@@ -16,12 +16,21 @@ pub fn to_x3p(name: &str, s: &Surface) -> Result<Vec<u8>> {
             "X3P holds height grids, and this mesh was not built from one: export it as OBJ",
         )
     })?;
-    let offset = g.scan.as_ref().map_or([0.0; 3], |i| i.offset);
     let comment = format!(
-        "exported by facetvis from {name}; meshed with split '{}'",
+        "exported by facetvis {} from {name}; meshed with split '{}'",
+        env!("CARGO_PKG_VERSION"),
         g.split.name()
     );
-    crate::surface::x3p::write_x3p(&g.grid, offset, &comment)
+    match &g.scan {
+        Some(info) => crate::surface::x3p::write_x3p_of(&g.grid, info, &comment),
+        None => {
+            let info = crate::surface::scan_info::ScanInfo {
+                instrument: Some("facetvis export".into()),
+                ..Default::default()
+            };
+            crate::surface::x3p::write_x3p_of(&g.grid, &info, &comment)
+        }
+    }
 }
 
 /// The mesh as Wavefront OBJ text (z up, 1-based indices, counter-clockwise faces).

@@ -4,15 +4,23 @@
 //! optional periodic extent. Normals and areas are derived on demand, never stored.
 //! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ or heightmap).
 
+pub mod al3d;
+pub mod binary;
 pub mod export;
 pub mod file;
+pub mod format;
 pub mod generate;
 pub mod height_grid;
 pub mod heightmap;
+pub mod metropro;
 pub mod obj;
+pub mod opd;
+pub mod plu;
+pub mod scan;
 pub mod scan_info;
 pub mod spec;
 pub mod stats;
+pub mod sur;
 pub mod x3p;
 
 use std::sync::Arc;

@@ -1,27 +1,36 @@
-//! What a scan file says about itself (instrument, date, offsets, checksum, mask), carried by
-//! a height grid for `info` and the provenance records; filled by the readers.
+//! What a scan file says about itself (format, instrument, date, operator, objective, offsets,
+//! checksum, mask), carried by a height grid for `info`, the provenance records and `export`;
+//! filled by the readers (X3P and the instruments' own formats).
 
 use serde::Serialize;
 
-/// What an X3P file says about itself, reported by `info`.
+/// What a scan file says about itself, reported by `info` and kept by `export`.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct ScanInfo {
-    /// The archive entry of `main.xml`.
+    /// The file's format, e.g. `X3P`, `Digital Surf SUR`.
+    pub format: String,
+    /// X3P: the archive entry of `main.xml` (empty for other formats).
     pub main_xml: String,
-    /// CZ's data type: D, F, L or I.
+    /// How the file stores the heights: X3P's CZ type (D, F, L or I); for other formats the
+    /// stored number type, e.g. `i32`, `f32`.
     pub data_type: String,
-    /// The axes' offsets (x, y, z), in the file's unit (metres): reported, not applied.
+    /// The axes' offsets (x, y, z) in metres: reported, not applied.
     pub offset: [f64; 3],
     pub date: Option<String>,
+    /// Who measured (X3P's Creator, an operator field).
     pub creator: Option<String>,
-    /// Manufacturer, model and version, as given.
+    /// Manufacturer, model and version or serial number, as given.
     pub instrument: Option<String>,
+    /// The probing system: X3P's ProbingSystem, an objective.
     pub probing_system: Option<String>,
     pub comment: Option<String>,
-    /// Whether the point data's MD5 sum was checked: "verified", "absent" or "skipped".
+    /// Whether the point data's checksum was checked: "verified", "absent", "skipped", or
+    /// "none in the format".
     pub checksum: String,
     /// An annotation mask, reported and otherwise ignored.
     pub mask: Option<MaskInfo>,
+    /// What the file holds besides what was read (more objects or layers), one warning each.
+    pub notes: Vec<String>,
 }
 
 /// A `Mask` record: its background colour, annotations, and the mask image in the archive.
@@ -30,4 +39,26 @@ pub struct MaskInfo {
     pub background: Option<String>,
     pub annotations: Vec<String>,
     pub image: Option<String>,
+}
+
+/// A date and time as ISO 8601 (what X3P's `Date` holds), from its fields.
+pub fn iso_date([y, mo, d, h, mi, s]: [u32; 6]) -> String {
+    format!("{y:04}-{mo:02}-{d:02}T{h:02}:{mi:02}:{s:02}")
+}
+
+/// A C `ctime` date (`Fri Mar 10 16:35:59 2023`) as ISO 8601; `None` where it is not one.
+pub fn iso_from_ctime(text: &str) -> Option<String> {
+    const MONTHS: [&str; 12] = [
+        "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
+    ];
+    let w: Vec<&str> = text.split_whitespace().collect();
+    let [_, mon, day, hms, year] = w[..] else {
+        return None;
+    };
+    let mo = MONTHS.iter().position(|m| *m == mon)? as u32 + 1;
+    let t: Vec<u32> = hms.split(':').map(|v| v.parse().ok()).collect::<Option<_>>()?;
+    let [h, mi, s] = t[..] else {
+        return None;
+    };
+    Some(iso_date([year.parse().ok()?, mo, day.parse().ok()?, h, mi, s]))
 }

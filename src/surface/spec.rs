@@ -9,6 +9,12 @@ use crate::surface::height_grid::{HeightGrid, Split};
 use crate::surface::heightmap::{heightmap_grid, HeightmapScale};
 use crate::surface::obj::{read_obj_bytes, Up};
 use crate::surface::scan_info::ScanInfo;
+use crate::surface::al3d::read_al3d;
+use crate::surface::format::{detect, Format};
+use crate::surface::metropro::read_metropro;
+use crate::surface::opd::read_opd;
+use crate::surface::plu::read_plu;
+use crate::surface::sur::read_sur;
 use crate::surface::x3p::read_x3p_bytes;
 use crate::surface::Surface;
 
@@ -220,29 +226,23 @@ pub fn load(arg: Option<&str>, opts: &LoadOptions) -> Result<Surface> {
     Ok(s)
 }
 
-/// The kinds of surface file, told by their first bytes.
-fn is_image(b: &[u8]) -> bool {
-    b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*")
-}
-
-/// Parses a surface file's bytes (read once): X3P (a zip archive), heightmap image or OBJ.
+/// Parses a surface file's bytes (read once) by the reader of its format ([`detect`]): X3P,
+/// an instrument's own format, a heightmap image or OBJ.
 pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surface> {
-    // The extension decides when it names a kind; otherwise the first bytes do.
-    let lower = name.to_ascii_lowercase();
-    let ext = lower.rsplit_once('.').map(|(_, e)| e).unwrap_or("");
-    if ext == "x3p" || (ext != "obj" && bytes.starts_with(b"PK\x03\x04")) {
-        let scan = read_x3p_bytes(name, bytes, !opts.skip_checksum)?;
-        return grid_surface(name, scan.grid, opts, Some(scan.info));
-    }
-    if matches!(ext, "png" | "tif" | "tiff") || (ext != "obj" && is_image(bytes)) {
-        return grid_surface(
-            name,
-            heightmap_grid(name, bytes, opts.heightmap)?,
-            opts,
-            None,
-        );
-    }
-    read_obj_bytes(name, bytes, opts.up)
+    let scan = match detect(name, bytes)? {
+        Format::X3p => read_x3p_bytes(name, bytes, !opts.skip_checksum)?,
+        Format::Sur => read_sur(name, bytes)?,
+        Format::Plu => read_plu(name, bytes)?,
+        Format::Opd => read_opd(name, bytes)?,
+        Format::MetroPro => read_metropro(name, bytes)?,
+        Format::Al3d => read_al3d(name, bytes)?,
+        Format::Image => {
+            let grid = heightmap_grid(name, bytes, opts.heightmap)?;
+            return grid_surface(name, grid, opts, None);
+        }
+        Format::Obj => return read_obj_bytes(name, bytes, opts.up),
+    };
+    grid_surface(name, scan.grid, opts, Some(scan.info))
 }
 
 /// Meshes a grid file's heights as the options say (fill or leave out missing points, split).

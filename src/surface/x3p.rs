@@ -23,14 +23,8 @@ use md5::{Digest, Md5};
 
 use crate::error::{Error, Result};
 use crate::surface::height_grid::HeightGrid;
+pub use crate::surface::scan::Scan;
 pub use crate::surface::scan_info::{MaskInfo, ScanInfo};
-
-/// A scan as read: its heights and what the file says about itself.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scan {
-    pub grid: HeightGrid,
-    pub info: ScanInfo,
-}
 
 /// Reads an X3P archive's bytes; `name` names the file in errors. `verify` checks the point
 /// data's MD5 sum when the file gives one.
@@ -117,6 +111,7 @@ pub fn read_x3p_bytes(name: &str, bytes: &[u8], verify: bool) -> Result<Scan> {
     let info = ScanInfo {
         main_xml: main.clone(),
         data_type: ty,
+        format: "X3P".into(),
         offset: [ox, oy, z_off],
         checksum: checksum.to_string(),
         ..described(&x, root, &names, folder)
@@ -368,6 +363,19 @@ impl Xml<'_> {
 /// grid's unit, missing points as NaN, MD5 sums of the point data and of `main.xml`).
 /// `offset` are the axes' offsets to record.
 pub fn write_x3p(grid: &HeightGrid, offset: [f64; 3], comment: &str) -> Result<Vec<u8>> {
+    let info = ScanInfo {
+        offset,
+        instrument: Some("facetvis export".into()),
+        ..Default::default()
+    };
+    write_x3p_of(grid, &info, comment)
+}
+
+/// As [`write_x3p`], with Record2 saying what `info` says of the scan (date, creator,
+/// instrument, probing system), its offsets, and `comment` after the scan's own comment: what
+/// `export` keeps of a file in another format. Read back, each field is the same text.
+pub fn write_x3p_of(grid: &HeightGrid, info: &ScanInfo, comment: &str) -> Result<Vec<u8>> {
+    let offset = info.offset;
     let mut data = Vec::with_capacity(grid.z.len() * 8);
     for v in &grid.z {
         data.extend_from_slice(&v.to_le_bytes());
@@ -386,8 +394,9 @@ pub fn write_x3p(grid: &HeightGrid, offset: [f64; 3], comment: &str) -> Result<V
       <CZ><AxisType>A</AxisType><DataType>D</DataType><Increment>1</Increment><Offset>{:e}</Offset></CZ>
     </Axes>
   </Record1>
-  <Record2>
-    <Instrument><Manufacturer>facetvis</Manufacturer><Model>export</Model><Version>{}</Version></Instrument>
+  <Record2>{}
+    <Instrument><Manufacturer>{}</Manufacturer><Model>not available</Model><Version>not available</Version></Instrument>
+    <ProbingSystem><Type>NonContacting</Type><Identification>{}</Identification></ProbingSystem>
     <Comment>{}</Comment>
   </Record2>
   <Record3>
@@ -402,8 +411,13 @@ pub fn write_x3p(grid: &HeightGrid, offset: [f64; 3], comment: &str) -> Result<V
         grid.dy,
         offset[1],
         offset[2],
-        env!("CARGO_PKG_VERSION"),
-        escape(comment),
+        record2_head(info),
+        escape(info.instrument.as_deref().unwrap_or("not available")),
+        escape(info.probing_system.as_deref().unwrap_or("not available")),
+        escape(&match &info.comment {
+            Some(c) => format!("{c}; {comment}"),
+            None => comment.to_string(),
+        }),
         grid.nx,
         grid.ny,
     );
@@ -423,6 +437,18 @@ pub fn write_x3p(grid: &HeightGrid, offset: [f64; 3], comment: &str) -> Result<V
     }
     zip.finish().map_err(|e| bad(e.to_string()))?;
     Ok(out.into_inner())
+}
+
+/// Record2's date and creator elements, where `info` gives them.
+fn record2_head(info: &ScanInfo) -> String {
+    let mut s = String::new();
+    if let Some(d) = &info.date {
+        s += &format!("\n    <Date>{}</Date>", escape(d));
+    }
+    if let Some(c) = &info.creator {
+        s += &format!("\n    <Creator>{}</Creator>", escape(c));
+    }
+    s
 }
 
 fn escape(s: &str) -> String {
