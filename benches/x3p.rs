@@ -44,3 +44,47 @@ fn read_and_mesh(bencher: Bencher, n: usize) {
         .counter(ItemsCount::new(n * n))
         .bench(|| load(Some(&path), &LoadOptions::default()).unwrap());
 }
+
+/// The instruments' formats: each real file of `../shared/scans/formats/` loaded from disk as
+/// `read_and_mesh` loads an X3P (read, detect, decode, mesh, hash), in points a second.
+#[divan::bench(
+    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d"],
+    sample_count = 5,
+    sample_size = 1
+)]
+fn load_instrument_file(bencher: Bencher, file: &str) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scans/formats")
+        .join(file);
+    let path = path.to_str().unwrap().to_string();
+    let s = load(Some(&path), &LoadOptions::default()).unwrap();
+    let points = s.grid.as_ref().map_or(0, |g| g.grid.nx * g.grid.ny);
+    bencher
+        .counter(ItemsCount::new(points))
+        .bench(|| load(Some(&path), &LoadOptions::default()).unwrap());
+}
+
+/// The instruments' readers alone, from bytes in memory (no meshing), in points a second.
+#[divan::bench(
+    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d"],
+    sample_count = 5,
+    sample_size = 1
+)]
+fn decode_instrument_file(bencher: Bencher, file: &str) {
+    use facetvis::surface::{al3d, metropro, opd, plu, sur};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scans/formats")
+        .join(file);
+    let bytes = std::fs::read(path).unwrap();
+    let read = match file.rsplit('.').next().unwrap() {
+        "sur" => sur::read_sur,
+        "plu" => plu::read_plu,
+        "opd" => opd::read_opd,
+        "dat" => metropro::read_metropro,
+        _ => al3d::read_al3d,
+    };
+    let g = read(file, &bytes).unwrap().grid;
+    bencher
+        .counter(ItemsCount::new(g.nx * g.ny))
+        .bench(|| read(file, &bytes).unwrap());
+}

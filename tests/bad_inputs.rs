@@ -527,3 +527,155 @@ fn corrupted_or_unsupported_x3p_files() {
         assert_bad(&["masking", &p, "--theta", "30"], &p, problem);
     }
 }
+
+/// A real file of `../shared/scans/formats/`, with `edit` applied, written as `name`.
+fn edited(dir: &Path, file: &str, name: &str, edit: impl FnOnce(&mut Vec<u8>)) -> String {
+    let real = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scans/formats")
+        .join(file);
+    let mut b = std::fs::read(&real).unwrap();
+    edit(&mut b);
+    self::file(dir, name, &b)
+}
+
+fn put(b: &mut [u8], at: usize, v: &[u8]) {
+    b[at..at + v.len()].copy_from_slice(v);
+}
+
+/// The instruments' formats: truncated, without their magic, with sizes beyond the file, and
+/// a variant that is not read, each refused in one line naming the file.
+#[test]
+fn corrupted_or_unsupported_instrument_files() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let cases: Vec<(String, &str)> = vec![
+        // SUR.
+        (
+            edited(p, "sur-2.sur", "short.sur", |b| b.truncate(300)),
+            "truncated: an object's header would end at byte 512, past the file's 300 bytes",
+        ),
+        (
+            edited(p, "sur-2.sur", "magic.sur", |b| put(b, 0, b"DIGITAL SURX")),
+            "the extension says Digital Surf SUR, but the content does not start with its magic",
+        ),
+        (
+            edited(p, "sur-2.sur", "big.sur", |b| {
+                put(b, 108, &100_000i32.to_le_bytes());
+                put(b, 116, &(100_000u32 * 484).to_le_bytes());
+            }),
+            "truncated: the points (100000 × 484 points of 4 bytes) would end at byte",
+        ),
+        (
+            edited(p, "sur-2.sur", "lie.sur", |b| {
+                put(b, 116, &7u32.to_le_bytes())
+            }),
+            "the header says 7 points for a 563 × 484 grid",
+        ),
+        (
+            edited(p, "sur-2.sur", "profile.sur", |b| {
+                put(b, 18, &1u16.to_le_bytes())
+            }),
+            "object type 1 (a profile): only surfaces (type 2) are read",
+        ),
+        (
+            edited(p, "sur-2.sur", "bits.sur", |b| {
+                put(b, 98, &8u16.to_le_bytes())
+            }),
+            "8-bit points: only 16- and 32-bit integer points are read",
+        ),
+        // PLU.
+        (
+            edited(p, "plu-1.plu", "short.plu", |b| b.truncate(490)),
+            "truncated: the layer would end at byte 504, past the file's 490 bytes",
+        ),
+        (
+            edited(p, "plu-1.plu", "date.plu", |b| put(b, 0, &[0xff, 0x01])),
+            "no readable date at byte 0: not a Sensofar PLU file",
+        ),
+        (
+            edited(p, "plu-1.plu", "big.plu", |b| {
+                put(b, 504, &60_000u32.to_le_bytes())
+            }),
+            "truncated: the heights (60000 × 576 points of 4 bytes) would end at byte",
+        ),
+        (
+            edited(p, "plu-1.plu", "profile.plu", |b| {
+                put(b, 428, &1u32.to_le_bytes())
+            }),
+            "measurement type 1 (a profile): only topographies (type 3) are read",
+        ),
+        // OPD.
+        (
+            edited(p, "opd-1.opd", "short.opd", |b| b.truncate(1000)),
+            "truncated: the directory would end at byte 24002",
+        ),
+        (
+            edited(p, "opd-1.opd", "magic.opd", |b| put(b, 2, b"Direktory")),
+            "the extension says Wyko OPD, but the content does not start with its magic",
+        ),
+        (
+            edited(p, "opd-1.opd", "big.opd", |b| {
+                put(b, 24020, &65_000u16.to_le_bytes())
+            }),
+            "truncated: array 'Raw' (65000 × 480 points of 4 bytes) would end at byte",
+        ),
+        (
+            edited(p, "opd-1.opd", "image.opd", |b| {
+                put(b, 24024, &1u16.to_le_bytes())
+            }),
+            "array 'Raw' holds 8-bit points: an image, not heights",
+        ),
+        // MetroPro.
+        (
+            edited(p, "metropro-1.dat", "short.dat", |b| b.truncate(500)),
+            "truncated: the header would end at byte 834",
+        ),
+        (
+            edited(p, "metropro-1.dat", "magic.dat", |b| put(b, 3, &[0x00])),
+            "the extension says Zygo MetroPro DAT, but the content does not start with its magic",
+        ),
+        (
+            edited(p, "metropro-1.dat", "big.dat", |b| {
+                put(b, 70, &4800u16.to_be_bytes());
+                put(b, 72, &(4 * 640 * 4800u32).to_be_bytes());
+            }),
+            "truncated: the phase (640 × 4800 points of 4 bytes) would end at byte",
+        ),
+        (
+            edited(p, "metropro-1.dat", "size.dat", |b| {
+                put(b, 6, &4096u32.to_be_bytes())
+            }),
+            "header size 4096 for header format 1: expected 834",
+        ),
+        (
+            edited(p, "metropro-1.dat", "intensity.dat", |b| {
+                put(b, 68, &[0, 0])
+            }),
+            "no phase data: the file holds an intensity image only",
+        ),
+        // AL3D.
+        (
+            edited(p, "al3d-1.al3d", "short.al3d", |b| b.truncate(400)),
+            "truncated: the tags would end at byte 1005, past the file's 400 bytes",
+        ),
+        (
+            edited(p, "al3d-1.al3d", "magic.al3d", |b| put(b, 0, b"Olicona")),
+            "the extension says Alicona AL3D, but the content does not start with its magic",
+        ),
+        (
+            edited(p, "al3d-1.al3d", "big.al3d", |b| {
+                put(b, 17 + 52 * 13 + 20, b"29600")
+            }),
+            "truncated: the depth image (200 × 29600 points) would end at byte",
+        ),
+        (
+            edited(p, "al3d-1.al3d", "depth.al3d", |b| {
+                put(b, 17 + 52 * 6 + 20, b"0\0\0\0")
+            }),
+            "DepthImageOffset is 0: the file holds no depth image",
+        ),
+    ];
+    for (path, problem) in &cases {
+        assert_bad(&["info", path], path, problem);
+    }
+}

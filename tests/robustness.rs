@@ -65,6 +65,70 @@ fn readers_never_panic_on_mutated_files() {
     }
 }
 
+/// The instruments' formats: each real file of `../shared/scans/formats/` with its header
+/// mutated (bytes overwritten with random ones or with extreme sizes, the file cut short or
+/// grown), read by its reader: a scan or a one-line error, never a panic; a scan read has as
+/// many heights as its grid, and finite positive spacing.
+#[test]
+fn the_instrument_readers_never_panic_on_mutated_files() {
+    use facetvis::surface::{al3d, metropro, opd, plu, sur};
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats");
+    type Reader = fn(&str, &[u8]) -> facetvis::error::Result<facetvis::surface::scan::Scan>;
+    let readers: [(&str, Reader); 5] = [
+        ("sur-2.sur", sur::read_sur),
+        ("plu-1.plu", plu::read_plu),
+        ("opd-1.opd", opd::read_opd),
+        ("metropro-1.dat", metropro::read_metropro),
+        ("al3d-1.al3d", al3d::read_al3d),
+    ];
+    for (file, read) in readers {
+        let real = std::fs::read(dir.join(file)).unwrap();
+        // The header and the first blocks: where sizes and offsets live.
+        let head = real.len().min(1536);
+        let (mut read_ok, mut refused) = (0, 0);
+        for seed in seeds(0..60) {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let mut b = real.clone();
+            for _ in 0..rng.random_range(1..6) {
+                let at = rng.random_range(0..head - 4);
+                match rng.random_range(0..4) {
+                    0 => b[at] = rng.random(),
+                    1 => b[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes()),
+                    2 => b[at..at + 4].copy_from_slice(&rng.random::<u32>().to_be_bytes()),
+                    _ => b[at..at + 2].copy_from_slice(&[0, 0]),
+                }
+            }
+            match rng.random_range(0..3) {
+                0 => b.truncate(rng.random_range(0..b.len())),
+                1 => b.extend((0..rng.random_range(1..64)).map(|_| rng.random::<u8>())),
+                _ => {}
+            }
+            let r = catch_unwind(AssertUnwindSafe(|| match read(file, &b) {
+                Ok(s) => {
+                    let g = &s.grid;
+                    assert_eq!(g.z.len(), g.nx * g.ny);
+                    assert!(g.dx > 0.0 && g.dx.is_finite() && g.dy > 0.0 && g.dy.is_finite());
+                    true
+                }
+                Err(e) => {
+                    assert!(!e.to_string().contains('\n'), "{file}: {e}");
+                    false
+                }
+            }));
+            match r {
+                Ok(true) => read_ok += 1,
+                Ok(false) => refused += 1,
+                Err(_) => panic!("{file}, seed {seed}: the reader panicked"),
+            }
+        }
+        // Both outcomes occur, so the mutations reach the checks.
+        assert!(
+            read_ok > 0 && refused > 0,
+            "{file}: {read_ok} read, {refused} refused"
+        );
+    }
+}
+
 /// X3P: mutated archive bytes, and archives whose main.xml and point data are mutated inside an
 /// intact container (what reaches the X3P semantics rather than the zip checks).
 #[test]

@@ -544,7 +544,12 @@ impl SurfaceArgs {
         if dup > 0 {
             eprintln!("facetvis: warning: {}: {dup} duplicate facets (coplanar overlaps: the lower index is in front)", self.name());
         }
-        for note in s.grid.iter().filter_map(|g| g.scan.as_ref()).flat_map(|i| &i.notes) {
+        for note in s
+            .grid
+            .iter()
+            .filter_map(|g| g.scan.as_ref())
+            .flat_map(|i| &i.notes)
+        {
             eprintln!("facetvis: warning: {}: {note}", self.name());
         }
         let (left, share) = s.left_out();

@@ -27,10 +27,8 @@ pub fn read_al3d(name: &str, bytes: &[u8]) -> Result<Scan> {
         return Err(f.error("no 'AliconaImaging' magic at byte 0: not an Alicona AL3D file"));
     }
     let tags = tags(&f)?;
-    let tag = |k: &str| -> Result<&String> {
-        tags.get(k)
-            .ok_or_else(|| f.error(format!("no {k} tag")))
-    };
+    let tag =
+        |k: &str| -> Result<&String> { tags.get(k).ok_or_else(|| f.error(format!("no {k} tag"))) };
     let number = |k: &str| -> Result<f64> {
         let v = tag(k)?;
         v.parse::<f64>()

@@ -41,7 +41,7 @@ impl<'a> Fields<'a> {
         match end.and_then(|e| self.bytes.get(at..e)) {
             Some(s) => Ok(s),
             None => Err(self.error(format!(
-                "truncated: {what} needs bytes {at}..{} but the file has {} bytes",
+                "truncated: {what} would end at byte {}, past the file's {} bytes",
                 end.map_or_else(|| "∞".to_string(), |e| e.to_string()),
                 self.bytes.len()
             ))),
@@ -143,7 +143,11 @@ pub fn grid_points(
         .checked_mul(ny)
         .filter(|p| p.checked_mul(width).is_some())
         .ok_or_else(|| f.error(format!("{nx} × {ny} points is too many")))?;
-    f.slice(at, points * width, &format!("{what} ({nx} × {ny} points of {width} bytes)"))?;
+    f.slice(
+        at,
+        points * width,
+        &format!("{what} ({nx} × {ny} points of {width} bytes)"),
+    )?;
     crate::memory::ensure_fits(f.name, points as u64 * (width as u64 + 80))?;
     Ok(points)
 }

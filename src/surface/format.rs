@@ -34,7 +34,8 @@ impl Format {
         }
     }
 
-    /// The magic a file of this format starts with, described; `None` for formats without.
+    /// The magic a file of this format must start with, described; `None` for formats without
+    /// one, and for images, whose decoders judge them.
     fn magic(self) -> Option<&'static str> {
         Some(match self {
             Format::X3p => "a zip archive's PK",
@@ -42,8 +43,8 @@ impl Format {
             Format::Opd => "Directory at byte 2",
             Format::MetroPro => "0x881B036F at byte 0",
             Format::Al3d => "AliconaImaging at byte 0",
-            Format::Image => "a PNG or TIFF signature",
-            Format::Plu | Format::Obj => return None,
+            // The image decoders judge their own files (and name the problem better).
+            Format::Image | Format::Plu | Format::Obj => return None,
         })
     }
 
@@ -76,8 +77,7 @@ impl Format {
             Format::MetroPro
         } else if b.starts_with(al3d::MAGIC) {
             Format::Al3d
-        } else if b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*")
-        {
+        } else if b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*") {
             Format::Image
         } else {
             return None;

@@ -78,8 +78,7 @@ pub fn read_metropro(name: &str, bytes: &[u8]) -> Result<Scan> {
     };
     let sign = if f.i16(232, what)? != 0 { -1.0 } else { 1.0 };
     let scale = sign
-        * (f.f32(164, what)? as f64 * f.f32(176, what)? as f64 * f.f32(168, what)? as f64
-            / waves);
+        * (f.f32(164, what)? as f64 * f.f32(176, what)? as f64 * f.f32(168, what)? as f64 / waves);
     let lateral = f.f32(184, what)? as f64;
     if !(lateral > 0.0 && lateral.is_finite()) {
         return Err(f.error(format!(

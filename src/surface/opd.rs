@@ -92,7 +92,12 @@ pub fn read_opd(name: &str, bytes: &[u8]) -> Result<Scan> {
     }
     let info = ScanInfo {
         format: "Wyko OPD".into(),
-        data_type: if z_is_float(&f, heights)? { "f32" } else { "i16" }.into(),
+        data_type: if z_is_float(&f, heights)? {
+            "f32"
+        } else {
+            "i16"
+        }
+        .into(),
         date,
         instrument: Some(match text("MeasMode") {
             Some(m) => format!("Wyko/Veeco interferometer ({m} mode)"),

@@ -49,9 +49,7 @@ pub fn read_plu(name: &str, bytes: &[u8]) -> Result<Scan> {
     let what = "the header";
     let date = f.text(0, 128, what)?;
     if !date.bytes().all(|c| c.is_ascii_graphic() || c == b' ') {
-        return Err(f.error(
-            "no readable date at byte 0: not a Sensofar PLU file",
-        ));
+        return Err(f.error("no readable date at byte 0: not a Sensofar PLU file"));
     }
     let kind = f.u32(428, what)?;
     if kind != 3 {
@@ -108,9 +106,7 @@ pub fn read_plu(name: &str, bytes: &[u8]) -> Result<Scan> {
         comment: some(f.text(132, 256, what)?).filter(|c| c != "(None)"),
         checksum: "none in the format".into(),
         notes: if layers > 1 {
-            vec![format!(
-                "the file holds {layers} layers; the first is read"
-            )]
+            vec![format!("the file holds {layers} layers; the first is read")]
         } else {
             vec![]
         },

@@ -56,9 +56,19 @@ pub fn iso_from_ctime(text: &str) -> Option<String> {
         return None;
     };
     let mo = MONTHS.iter().position(|m| *m == mon)? as u32 + 1;
-    let t: Vec<u32> = hms.split(':').map(|v| v.parse().ok()).collect::<Option<_>>()?;
+    let t: Vec<u32> = hms
+        .split(':')
+        .map(|v| v.parse().ok())
+        .collect::<Option<_>>()?;
     let [h, mi, s] = t[..] else {
         return None;
     };
-    Some(iso_date([year.parse().ok()?, mo, day.parse().ok()?, h, mi, s]))
+    Some(iso_date([
+        year.parse().ok()?,
+        mo,
+        day.parse().ok()?,
+        h,
+        mi,
+        s,
+    ]))
 }

@@ -51,9 +51,7 @@ struct Object {
 pub fn read_sur(name: &str, bytes: &[u8]) -> Result<Scan> {
     let f = Fields::le(name, bytes);
     if !bytes.starts_with(MAGIC) {
-        return Err(f.error(
-            "no 'DIGITAL SURF' magic at byte 0: not a Digital Surf SUR file",
-        ));
+        return Err(f.error("no 'DIGITAL SURF' magic at byte 0: not a Digital Surf SUR file"));
     }
     let format = f.u16(12, "the header")?;
     if format != 0 {

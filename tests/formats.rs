@@ -1,0 +1,566 @@
+//! The instruments' own formats (Digital Surf SUR, Sensofar PLU, Wyko OPD, Zygo MetroPro,
+//! Alicona AL3D), read from `../shared/scans/formats/`: each reader against a decoding by hand
+//! of the same file from its documented layout (a few header fields and heights, without the
+//! reader) and against values checked once against SurfaceTopography; both methods on every
+//! file; the export round trip; format detection.
+
+mod common;
+
+use common::{gpu, scan};
+use facetvis::direction::Direction;
+use facetvis::raster::Rasterizer;
+use facetvis::surface::height_grid::HeightGrid;
+use facetvis::surface::spec::{load, parse_file, LoadOptions};
+use facetvis::surface::Surface;
+use facetvis_oracle::{visible_areas, Boundary};
+
+/// What a file holds, as its header and points say: grid, spacing (m), missing points, and
+/// the heights (m) at (0, 0) and (nx − 1, ny − 1) and the extremes of the measured ones.
+/// Checked once against SurfaceTopography 1.25 (same grid, spacing and missing points;
+/// heights within 2e-16 relative, the rounding of its unit conversion).
+struct Expected {
+    file: &'static str,
+    nx: usize,
+    ny: usize,
+    dx: f64,
+    dy: f64,
+    missing: usize,
+    first: f64,
+    last: f64,
+    min: f64,
+    max: f64,
+}
+
+const FILES: [Expected; 5] = [
+    Expected {
+        file: "sur-2.sur",
+        nx: 563,
+        ny: 484,
+        dx: 3.4840002190321683e-06,
+        dy: 3.4840002190321683e-06,
+        missing: 117,
+        first: 1.014770011858701e-05,
+        last: f64::NAN,
+        min: 8.9120001041465e-06,
+        max: 1.038800012139518e-05,
+    },
+    Expected {
+        file: "plu-1.plu",
+        nx: 768,
+        ny: 576,
+        dx: 1.6600000858306884e-06,
+        dy: 1.6600000858306884e-06,
+        missing: 0,
+        first: -0.0001112265625,
+        last: -0.00010121484375,
+        min: -0.00011123046875,
+        max: -0.00010121484375,
+    },
+    Expected {
+        file: "opd-1.opd",
+        nx: 640,
+        ny: 480,
+        dx: 1.9673303177114576e-07,
+        dy: 1.9673303177114576e-07,
+        missing: 116,
+        first: -2.6550621614908414e-07,
+        last: -2.73773812086265e-07,
+        min: -3.525569773640418e-07,
+        max: -2.2340281517711265e-07,
+    },
+    Expected {
+        file: "metropro-1.dat",
+        nx: 640,
+        ny: 480,
+        dx: 1.0982520279867458e-06,
+        dy: 1.0982520279867458e-06,
+        missing: 0,
+        first: 5.05753145602552e-05,
+        last: 5.085188667204241e-05,
+        min: 5.010827568297134e-05,
+        max: 5.147133201226055e-05,
+    },
+    Expected {
+        file: "al3d-1.al3d",
+        nx: 200,
+        ny: 296,
+        dx: 4.38027e-07,
+        dy: 4.38027e-07,
+        missing: 0,
+        first: 0.07635815441608429,
+        last: 0.07632320374250412,
+        min: 0.07632320374250412,
+        max: 0.07635815441608429,
+    },
+];
+
+fn path(file: &str) -> String {
+    scan(&format!("formats/{file}"))
+        .to_str()
+        .unwrap()
+        .to_string()
+}
+
+fn bytes(file: &str) -> Vec<u8> {
+    std::fs::read(path(file)).unwrap()
+}
+
+fn read(file: &str) -> Surface {
+    load(Some(&path(file)), &LoadOptions::default()).unwrap()
+}
+
+fn grid(s: &Surface) -> &HeightGrid {
+    &s.grid.as_ref().expect("a grid file").grid
+}
+
+/// The same f64, NaN equal to NaN.
+fn same(a: f64, b: f64) -> bool {
+    a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+}
+
+fn le_u16(b: &[u8], at: usize) -> u16 {
+    u16::from_le_bytes([b[at], b[at + 1]])
+}
+
+fn le_u32(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(b[at..at + 4].try_into().unwrap())
+}
+
+fn le_f32(b: &[u8], at: usize) -> f32 {
+    f32::from_le_bytes(b[at..at + 4].try_into().unwrap())
+}
+
+fn be_u32(b: &[u8], at: usize) -> u32 {
+    u32::from_be_bytes(b[at..at + 4].try_into().unwrap())
+}
+
+fn be_f32(b: &[u8], at: usize) -> f32 {
+    f32::from_be_bytes(b[at..at + 4].try_into().unwrap())
+}
+
+/// The file decoded by hand from its documented layout, without the reader: (nx, ny), dx,
+/// and the heights at (0, 0) and (nx − 1, ny − 1).
+fn by_hand(file: &str) -> ((usize, usize), f64, f64, f64) {
+    let b = bytes(file);
+    match file {
+        // SUR: the 512-byte header, then comment and private zones, then i32 counts, x
+        // fastest; mm units; a count of zmin − 2 is not measured.
+        "sur-2.sur" => {
+            assert_eq!(&b[..12], b"DIGITAL SURF");
+            assert_eq!(le_u16(&b, 98), 32, "32-bit points");
+            assert_eq!(&b[212..214], b"mm");
+            let (nx, ny) = (le_u32(&b, 108) as usize, le_u32(&b, 112) as usize);
+            let at = 512 + le_u16(&b, 334) as usize + le_u16(&b, 336) as usize;
+            let zmin = le_u32(&b, 100) as i32;
+            let scale = le_f32(&b, 128) as f64 * 1e-3;
+            let h = |k: usize| {
+                let v = le_u32(&b, at + 4 * k) as i32;
+                if v == zmin - 2 {
+                    f64::NAN
+                } else {
+                    v as f64 * scale
+                }
+            };
+            let dx = le_f32(&b, 120) as f64 * 1e-3;
+            ((nx, ny), dx, h(0), h(nx * ny - 1))
+        }
+        // PLU: the first layer's rows and columns at 500, then f32 µm, x fastest.
+        "plu-1.plu" => {
+            let (ny, nx) = (le_u32(&b, 500) as usize, le_u32(&b, 504) as usize);
+            let h = |k: usize| le_f32(&b, 508 + 4 * k) as f64 * 1e-6;
+            (
+                (nx, ny),
+                le_f32(&b, 404) as f64 * 1e-6,
+                h(0),
+                h(nx * ny - 1),
+            )
+        }
+        // OPD: the directory's blocks in order after it; the 'Raw' array is y fastest from
+        // the top row, in waves of 'Wavelength' nm; 'Pixel_size' in mm.
+        "opd-1.opd" => {
+            let mut at = 2 + le_u32(&b, 20) as usize;
+            let (mut wavelength, mut pixel, mut raw) = (0.0, 0.0, 0);
+            for k in 1..le_u32(&b, 20) as usize / 24 {
+                let e = 2 + 24 * k;
+                let name = String::from_utf8_lossy(&b[e..e + 16]);
+                let name = name.trim_end_matches('\0');
+                let len = le_u32(&b, e + 18) as usize;
+                match name {
+                    "Wavelength" => wavelength = le_f32(&b, at) as f64,
+                    "Pixel_size" => pixel = le_f32(&b, at) as f64,
+                    "Raw" => raw = at,
+                    _ => {}
+                }
+                at += len;
+            }
+            let (nx, ny) = (le_u16(&b, raw) as usize, le_u16(&b, raw + 2) as usize);
+            assert_eq!(le_u16(&b, raw + 4), 4, "f32 points");
+            let h = |i: usize, j: usize| {
+                let v = le_f32(&b, raw + 6 + 4 * (i * ny + (ny - 1 - j)));
+                v as f64 * (wavelength * 1e-9 / 1.0)
+            };
+            ((nx, ny), pixel * 1e-3, h(0, 0), h(nx - 1, ny - 1))
+        }
+        // MetroPro: big-endian; the phase after the 834-byte header and the intensity.
+        "metropro-1.dat" => {
+            let (w, h) = (
+                u16::from_be_bytes([b[68], b[69]]) as usize,
+                u16::from_be_bytes([b[70], b[71]]) as usize,
+            );
+            let at = be_u32(&b, 6) as usize + be_u32(&b, 60) as usize;
+            assert_eq!(
+                u16::from_be_bytes([b[218], b[219]]),
+                1,
+                "32768 counts a wave"
+            );
+            let f = |k| be_f32(&b, k) as f64;
+            let scale = 1.0 * (f(164) * f(176) * f(168) / 32768.0);
+            let z = |k: usize| be_u32(&b, at + 4 * k) as i32 as f64 * scale;
+            ((w, h), f(184), z(0), z(w * h - 1))
+        }
+        // AL3D: 52-byte tags after the 17-byte magic; rows padded to 8 bytes.
+        "al3d-1.al3d" => {
+            let tag = |key: &str| -> String {
+                (0..19)
+                    .map(|k| 17 + 52 * k)
+                    .find(|&o| b[o..o + 20].split(|&c| c == 0).next() == Some(key.as_bytes()))
+                    .map(|o| {
+                        let v = b[o + 20..o + 50].split(|&c| c == 0).next().unwrap();
+                        String::from_utf8(v.to_vec()).unwrap()
+                    })
+                    .unwrap()
+            };
+            let (nx, ny): (usize, usize) =
+                (tag("Cols").parse().unwrap(), tag("Rows").parse().unwrap());
+            let at: usize = tag("DepthImageOffset").parse().unwrap();
+            let row = (nx * 4).div_ceil(8) * 8;
+            let h = |i: usize, j: usize| le_f32(&b, at + j * row + 4 * i) as f64;
+            let dx: f64 = tag("PixelSizeXMeter").parse().unwrap();
+            ((nx, ny), dx, h(0, 0), h(nx - 1, ny - 1))
+        }
+        _ => unreachable!(),
+    }
+}
+
+#[test]
+fn every_reader_gives_what_the_file_says() {
+    for e in &FILES {
+        let s = read(e.file);
+        let g = grid(&s);
+        assert_eq!((g.nx, g.ny), (e.nx, e.ny), "{}", e.file);
+        assert!(
+            same(g.dx, e.dx) && same(g.dy, e.dy),
+            "{}: {} {}",
+            e.file,
+            g.dx,
+            g.dy
+        );
+        assert_eq!(g.missing(), e.missing, "{}", e.file);
+        let z = |i: usize, j: usize| g.z[j * g.nx + i];
+        assert!(same(z(0, 0), e.first), "{}: first {}", e.file, z(0, 0));
+        let last = z(e.nx - 1, e.ny - 1);
+        assert!(same(last, e.last), "{}: last {last}", e.file);
+        let measured = g.z.iter().filter(|v| v.is_finite());
+        let (lo, hi) = measured.fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(same(lo, e.min) && same(hi, e.max), "{}: {lo} {hi}", e.file);
+        // The route by hand agrees, bit for bit (a missing last point is NaN there only in
+        // SUR, whose marker it decodes).
+        let ((nx, ny), dx, first, last_by_hand) = by_hand(e.file);
+        assert_eq!((nx, ny), (e.nx, e.ny), "{} by hand", e.file);
+        assert!(same(dx, e.dx), "{} by hand: dx {dx}", e.file);
+        assert!(same(first, e.first), "{} by hand: {first}", e.file);
+        assert!(
+            same(last_by_hand, e.last),
+            "{} by hand: {last_by_hand}",
+            e.file
+        );
+        // Heights in metres: every scan here spans less than a millimetre of relief.
+        assert!(
+            hi - lo > 0.0 && hi - lo < 1e-3,
+            "{}: relief {}",
+            e.file,
+            hi - lo
+        );
+    }
+}
+
+#[test]
+fn info_reports_the_headers_metadata() {
+    let expect = [
+        ("sur-2.sur", "Digital Surf SUR", vec!["i32"]),
+        (
+            "plu-1.plu",
+            "Sensofar PLU",
+            vec![
+                "Sensofar PLu neox",
+                "2023-03-10T16:35:59",
+                "objective code 14",
+            ],
+        ),
+        (
+            "opd-1.opd",
+            "Wyko OPD",
+            vec![
+                "2015-07-07T16:19:48",
+                "50.322× objective",
+                "UNCD PSI 50x 1x collected 070815.OPD",
+            ],
+        ),
+        (
+            "metropro-1.dat",
+            "Zygo MetroPro DAT",
+            vec!["Zygo, serial 59407", "2011-07-23T16:49:36Z", "20X  Mirau"],
+        ),
+        (
+            "al3d-1.al3d",
+            "Alicona AL3D",
+            vec!["Alicona Imaging (MeasureSuite 5.3.6)"],
+        ),
+    ];
+    for (file, format, fields) in expect {
+        let o = common::facetvis_ok(&["info", &path(file), "--json"]);
+        let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let sc = &j["scan"];
+        assert_eq!(sc["format"], format, "{file}");
+        let text = sc.to_string();
+        for f in fields {
+            assert!(text.contains(f), "{file}: no '{f}' in {text}");
+        }
+    }
+}
+
+/// G1 from four directions on every file: exact within its certified bound, and the raster at
+/// 1024² within its proven pixel bound (tests/raster.rs) and within 3× the largest error
+/// measured on these files.
+#[test]
+fn both_methods_measure_every_format() {
+    // The largest |ΔG1| measured at 1024² over these files and directions: 9.9e-4, on
+    // al3d-1.al3d at (80°, −120°) (its 200 × 296 grid is the coarsest); the others stay below
+    // 7.2e-4, most below 3e-5. Asserted with a factor 3 of room.
+    const MEASURED: f64 = 9.9e-4;
+    for e in &FILES {
+        let s = read(e.file);
+        let mut r = Rasterizer::new(
+            gpu(),
+            &s.positions,
+            &s.triangles,
+            Boundary::None,
+            Default::default(),
+        )
+        .unwrap();
+        for (t, p) in [(0.0, 0.0), (45.0, 30.0), (75.0, 45.0), (80.0, -120.0)] {
+            let dir = Direction::new(t, p).unwrap();
+            let v =
+                visible_areas(&s.positions, &s.triangles, dir.omega(), &Boundary::None).unwrap();
+            let g = v.g1().unwrap();
+            let bound = v.error_bound / v.projected_area;
+            assert!(bound < 1e-9, "{}: bound {bound:e}", e.file);
+            if t == 0.0 {
+                assert!((g - 1.0).abs() <= bound, "{}: G1(0) = {g}", e.file);
+            }
+            let c = r.count(dir.omega(), 1024).unwrap();
+            let px = c.view.grid.pixel_side();
+            let l: f64 = v.visible_boundary.iter().sum();
+            let k: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
+            let pixel_bound = (px * l + 2.0 * px * px * k) / v.projected_area;
+            let gr = c.visible_area() / c.view.projected_area;
+            let err = (gr - g).abs();
+            assert!(
+                err <= pixel_bound,
+                "{} θ={t} φ={p}: raster {gr} exact {g}, bound {pixel_bound:e}",
+                e.file
+            );
+            assert!(
+                err <= 3.0 * MEASURED,
+                "{} θ={t} φ={p}: |ΔG1| = {err:e}",
+                e.file
+            );
+        }
+    }
+}
+
+/// Each file → export → X3P → read: the same heights bit for bit, the same missing points,
+/// and the header's metadata kept.
+#[test]
+fn export_to_x3p_keeps_heights_missing_points_and_metadata() {
+    let d = tempfile::tempdir().unwrap();
+    for e in &FILES {
+        let out = d.path().join(format!("{}.x3p", e.file));
+        let out = out.to_str().unwrap();
+        common::facetvis_ok(&["export", &path(e.file), "--out", out]);
+        let (a, b) = (
+            read(e.file),
+            load(Some(out), &LoadOptions::default()).unwrap(),
+        );
+        let (ga, gb) = (grid(&a), grid(&b));
+        assert_eq!((ga.nx, ga.ny), (gb.nx, gb.ny), "{}", e.file);
+        assert!(same(ga.dx, gb.dx) && same(ga.dy, gb.dy), "{}", e.file);
+        assert!(
+            ga.z.iter().zip(&gb.z).all(|(x, y)| same(*x, *y)),
+            "{}: heights differ after the round trip",
+            e.file
+        );
+        assert_eq!(gb.missing(), e.missing, "{}", e.file);
+        assert_eq!(a.positions, b.positions, "{}", e.file);
+        let (ia, ib) = (
+            a.grid.as_ref().unwrap().scan.clone().unwrap(),
+            b.grid.as_ref().unwrap().scan.clone().unwrap(),
+        );
+        assert_eq!(ib.format, "X3P");
+        assert_eq!(ia.date, ib.date, "{}", e.file);
+        assert_eq!(ia.instrument, ib.instrument, "{}", e.file);
+        assert_eq!(ia.probing_system, ib.probing_system, "{}", e.file);
+        assert_eq!(ia.offset, ib.offset, "{}", e.file);
+        let comment = ib.comment.unwrap();
+        assert!(
+            comment.contains("exported by facetvis"),
+            "{}: {comment}",
+            e.file
+        );
+        if let Some(c) = ia.comment {
+            assert!(comment.starts_with(&c), "{}: {comment}", e.file);
+        }
+    }
+}
+
+/// By content, whatever the name says where it names nothing; refused with both named where
+/// extension and content disagree, or where a format with a magic lacks it.
+#[test]
+fn formats_are_told_by_magic_and_a_disagreeing_extension_is_refused() {
+    let opts = LoadOptions::default();
+    for e in &FILES {
+        let b = bytes(e.file);
+        if e.file.ends_with(".plu") {
+            // PLU has no magic: its extension decides.
+            let err = parse_file("scan.bin", &b, &opts).unwrap_err().to_string();
+            assert!(err.contains("OBJ"), "{err}");
+            assert!(parse_file("SCAN.APX", &b, &opts).is_ok());
+            continue;
+        }
+        let s = parse_file("no-extension", &b, &opts).unwrap();
+        assert_eq!(grid(&s).nx, e.nx, "{}", e.file);
+        let err = parse_file("scan.x3p", &b, &opts).unwrap_err().to_string();
+        assert!(
+            err.contains("the extension says X3P, but the content is a"),
+            "{}: {err}",
+            e.file
+        );
+    }
+    let sur = bytes("sur-2.sur");
+    let err = parse_file("scan.al3d", &sur, &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("the extension says Alicona AL3D, but the content is a Digital Surf SUR file"),
+        "{err}"
+    );
+    let err = parse_file("scan.sur", b"v 0 0 0\n", &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("does not start with its magic (DIGITAL SURF"),
+        "{err}"
+    );
+    let err = parse_file("scan.plu", &sur, &opts).unwrap_err().to_string();
+    assert!(
+        err.contains("Sensofar PLU, but the content is a Digital Surf SUR"),
+        "{err}"
+    );
+}
+
+/// A SUR object of `nx` × `ny` 16-bit counts built on the real file's header: its units
+/// (mm), scale and flags, with `name` and `inversion` set.
+fn sur_object(real: &[u8], name: &str, (nx, ny): (usize, usize), inversion: u16) -> Vec<u8> {
+    let mut h = real[..512].to_vec();
+    let put = |h: &mut Vec<u8>, at: usize, v: &[u8]| h[at..at + v.len()].copy_from_slice(v);
+    put(&mut h, 20, &[0; 30]);
+    put(&mut h, 20, name.as_bytes());
+    put(&mut h, 98, &16u16.to_le_bytes());
+    put(&mut h, 108, &(nx as i32).to_le_bytes());
+    put(&mut h, 112, &(ny as i32).to_le_bytes());
+    put(&mut h, 116, &((nx * ny) as u32).to_le_bytes());
+    put(&mut h, 290, &inversion.to_le_bytes());
+    put(&mut h, 334, &0u16.to_le_bytes());
+    put(&mut h, 336, &0u16.to_le_bytes());
+    for k in 0..nx * ny {
+        h.extend_from_slice(&(100 * k as i16 + 7).to_le_bytes());
+    }
+    h
+}
+
+/// SUR's variants: 16-bit counts; an inverted file turned back (heights negated, x mirrored
+/// for flag 2); several objects, the first read and the others named in a warning;
+/// Macintosh byte order refused.
+#[test]
+fn sur_variants_are_read_or_refused_by_name() {
+    let real = bytes("sur-2.sur");
+    let scale = le_f32(&real, 128) as f64 * 1e-3;
+    let mut two = sur_object(&real, "Topography", (3, 2), 0);
+    two[14..16].copy_from_slice(&2u16.to_le_bytes());
+    two.extend(sur_object(&real, "Intensity", (3, 2), 0));
+    let s = facetvis::surface::sur::read_sur("two.sur", &two).unwrap();
+    let want: Vec<f64> = (0..6).map(|k| (100 * k + 7) as f64 * scale).collect();
+    assert!(
+        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+        "{:?}",
+        s.grid.z
+    );
+    assert_eq!(s.info.data_type, "i16");
+    assert_eq!(
+        s.info.notes,
+        ["the file holds 2 objects; the first ('Topography') is read, not 'Intensity'"]
+    );
+    // Through the CLI the note is a one-line warning, and the run carries on.
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("two.sur");
+    std::fs::write(&f, &two).unwrap();
+    let o = common::facetvis_ok(&["info", f.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning") && err.contains("not 'Intensity'"),
+        "{err}"
+    );
+    // Inverted, flag 2: z negated and x mirrored.
+    let flip = sur_object(&real, "flip", (3, 2), 2);
+    let s = facetvis::surface::sur::read_sur("flip.sur", &flip).unwrap();
+    let want: Vec<f64> = [2, 1, 0, 5, 4, 3]
+        .iter()
+        .map(|&k| -((100 * k + 7) as f64 * scale))
+        .collect();
+    assert!(
+        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+        "{:?}",
+        s.grid.z
+    );
+    // Flag 3: z negated and y mirrored.
+    let flop = sur_object(&real, "flop", (3, 2), 3);
+    let s = facetvis::surface::sur::read_sur("flop.sur", &flop).unwrap();
+    let want: Vec<f64> = [3, 4, 5, 0, 1, 2]
+        .iter()
+        .map(|&k| -((100 * k + 7) as f64 * scale))
+        .collect();
+    assert!(
+        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+        "{:?}",
+        s.grid.z
+    );
+    let mut mac = real.clone();
+    mac[12..14].copy_from_slice(&257u16.to_le_bytes());
+    let err = facetvis::surface::sur::read_sur("mac.sur", &mac)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("format 257 (Macintosh byte order) is not read"),
+        "{err}"
+    );
+}
+
+/// PLU with several layers: the first read, the others named in a warning.
+#[test]
+fn a_plu_file_of_several_layers_reads_the_first() {
+    let mut b = bytes("plu-1.plu");
+    b[489] = 2;
+    let s = facetvis::surface::plu::read_plu("two.plu", &b).unwrap();
+    assert_eq!(s.info.notes, ["the file holds 2 layers; the first is read"]);
+    assert_eq!((s.grid.nx, s.grid.ny), (768, 576));
+}
