@@ -77,6 +77,13 @@ pub enum Error {
         value: String,
         problem: String,
     },
+    /// A file or folder that cannot be read or written: missing, a directory, unreadable,
+    /// not writable (drivers may say it as their I/O error).
+    #[error("{input}: {}", one_line(.problem))]
+    File { input: String, problem: String },
+    /// The GPU device or its driver failed, or there is none.
+    #[error("{input}: {}", one_line(.problem))]
+    Device { input: String, problem: String },
     /// An X3P file whose point data does not match the MD5 sum in its main.xml.
     #[error(
         "{input}: checksum mismatch: {entry} has MD5 {got}, main.xml says {want} (a damaged file)"
@@ -98,6 +105,22 @@ impl Error {
         }
     }
 
+    /// A file that cannot be read or written, and why.
+    pub fn file(input: impl Into<String>, problem: impl Into<String>) -> Error {
+        Error::File {
+            input: input.into(),
+            problem: problem.into(),
+        }
+    }
+
+    /// A device failure, and what failed.
+    pub fn device(input: impl Into<String>, problem: impl Into<String>) -> Error {
+        Error::Device {
+            input: input.into(),
+            problem: problem.into(),
+        }
+    }
+
     /// A parameter value that cannot be used, and why.
     pub fn param(param: Param, value: impl ToString, problem: impl Into<String>) -> Error {
         Error::Param {
@@ -110,7 +133,10 @@ impl Error {
     /// What is wrong, without the input's name.
     pub fn problem(&self) -> String {
         match self {
-            Error::Input { problem, .. } | Error::Param { problem, .. } => one_line(problem),
+            Error::Input { problem, .. }
+            | Error::File { problem, .. }
+            | Error::Device { problem, .. }
+            | Error::Param { problem, .. } => one_line(problem),
             Error::Checksum { .. } => {
                 let s = self.to_string();
                 let (_, p) = s.split_once(": checksum").expect("the checksum message");

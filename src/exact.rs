@@ -72,6 +72,13 @@ impl Memo {
         self.done.push((dir, m.clone()));
         Ok(m)
     }
+
+    /// Keeps a measurement of `dir` made elsewhere (with its per-facet result).
+    pub fn insert(&mut self, dir: Direction, m: Measurement) {
+        if !self.done.iter().any(|(d, _)| *d == dir) {
+            self.done.push((dir, m));
+        }
+    }
 }
 
 #[cfg(test)]

@@ -128,6 +128,44 @@ fn the_oracle_knows_nothing_of_wgpu_or_the_main_crate() {
     assert!(!manifest.contains("wgpu") && !manifest.contains("facetvis ="));
 }
 
+/// The Python package is a driver on top, as the CLI is: it reaches the library only, never the
+/// oracle or the device API directly, and its dependencies are the library's and the binding's
+/// own (pyo3, numpy, serialization, decoding the rendered PNG): no second implementation.
+#[test]
+fn the_python_package_only_drives_the_library() {
+    let manifest = std::fs::read_to_string(root().join("python/Cargo.toml")).unwrap();
+    let deps = manifest.split("[dependencies]").nth(1).unwrap();
+    let deps = deps.split("\n[").next().unwrap();
+    let allowed = [
+        "facetvis",
+        "pyo3",
+        "numpy",
+        "serde",
+        "serde_json",
+        "image",
+        "csv",
+    ];
+    for line in deps
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
+    {
+        let name = line.split(['=', '.']).next().unwrap().trim();
+        assert!(
+            allowed.contains(&name),
+            "python/Cargo.toml depends on {name}"
+        );
+    }
+    let mut files = vec![];
+    rust_files(&root().join("python/src"), &mut files);
+    for f in files {
+        let c = code(&f);
+        assert!(
+            !c.contains("facetvis_oracle") && !c.contains("wgpu"),
+            "{f:?} reaches past the library"
+        );
+    }
+}
+
 #[test]
 fn shaders_holds_wgsl_only() {
     for e in std::fs::read_dir(root().join("shaders")).unwrap().flatten() {

@@ -139,10 +139,10 @@ pub struct FitArgs {
     #[command(flatten)]
     pub surface: SurfaceArgs,
     /// θ values of the G1 target in degrees: START:STOP:STEP or a comma list.
-    #[arg(long, default_value = "0:85:5")]
+    #[arg(long, default_value = crate::study::fit::DEFAULT_THETAS)]
     pub theta: String,
     /// φ values of the G1 target in degrees.
-    #[arg(long, default_value = "0:330:30", allow_hyphen_values = true)]
+    #[arg(long, default_value = crate::study::fit::DEFAULT_PHIS, allow_hyphen_values = true)]
     pub phi: String,
     /// The models to fit, comma-separated: beckmann, ggx.
     #[arg(long, default_value = "beckmann,ggx")]

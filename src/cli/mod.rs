@@ -58,39 +58,18 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         json,
         target_error,
     } = a;
-    let dir = direction.direction()?;
-    let mode = boundary.mode()?;
+    let cfg = crate::study::masking::MaskingConfig {
+        direction: direction.direction()?,
+        methods: method.methods(),
+        boundary: boundary.mode()?,
+        resolution: raster.resolution,
+        target_error,
+    };
     let s = surface.load()?;
-    let b = mode.resolved(&s, surface.name())?;
-    let mut rows = vec![];
-    // One exact measurement of the direction, for its row and the error model's calibration.
-    let mut exact = crate::exact::Memo::default();
-    if matches!(method, Method::Exact | Method::Both) {
-        rows.push(exact.measure(&s, surface.name(), dir, &b)?);
-    }
-    if matches!(method, Method::Raster | Method::Both) {
-        let gpu = raster.device.acquire(true)?.expect("acquired");
-        // One rasterizer (one upload of the mesh) for the calibration and the measurement.
-        let mut r = crate::raster::Rasterizer::of_surface(&gpu, &s, b.boundary)?;
-        let model = match target_error {
-            Some(e) => Some(crate::study::error_model::fit(
-                &s,
-                surface.name(),
-                e,
-                &[dir],
-                &b,
-                &mut r,
-                &mut exact,
-            )?),
-            None => None,
-        };
-        let res = model.as_ref().map_or(raster.resolution, |m| m.resolution);
-        let mut m = crate::raster::measure_with(&mut r, &gpu, dir, &b, res)?;
-        m.predicted_error = model.map(|m| m.predicted_error);
-        rows.push(m);
-    }
+    let gpu = raster.device.acquire(cfg.methods.raster)?;
+    let rows = crate::study::masking::run(&s, surface.name(), &cfg, gpu.as_ref())?;
     for m in &rows {
-        print_measurement(out, m, json).map_err(io)?;
+        print_measurement(out, &m.measurement, json).map_err(io)?;
     }
     Ok(())
 }

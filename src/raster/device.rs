@@ -29,7 +29,7 @@ impl Gpu {
         let instance = wgpu::Instance::new(desc);
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::VULKAN));
         if adapters.is_empty() {
-            return Err(Error::new(
+            return Err(Error::device(
                 "Vulkan",
                 "no Vulkan adapter found; the Debian package mesa-vulkan-drivers provides a software one (lavapipe)",
             ));
@@ -77,7 +77,7 @@ impl Gpu {
             memory_hints: wgpu::MemoryHints::Performance,
             trace: wgpu::Trace::Off,
         }))
-        .map_err(|e| Error::new(&info.name, format!("cannot open the device ({e})")))?;
+        .map_err(|e| Error::device(&info.name, format!("cannot open the device ({e})")))?;
         let errors = Arc::new(Mutex::new(Vec::new()));
         let sink = errors.clone();
         device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
@@ -137,15 +137,15 @@ impl Gpu {
         });
         self.wait()?;
         rx.recv()
-            .map_err(|_| Error::new(&self.adapter_name, "buffer mapping never completed"))?
+            .map_err(|_| Error::device(&self.adapter_name, "buffer mapping never completed"))?
             .map_err(|e| {
-                Error::new(
+                Error::device(
                     &self.adapter_name,
                     format!("cannot map a readback buffer ({e})"),
                 )
             })?;
         let data = read(&slice.get_mapped_range().map_err(|e| {
-            Error::new(
+            Error::device(
                 &self.adapter_name,
                 format!("cannot read a mapped buffer ({e})"),
             )
@@ -176,7 +176,7 @@ impl Gpu {
         self.device
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| {
-                Error::new(
+                Error::device(
                     &self.adapter_name,
                     format!("device lost while waiting ({e})"),
                 )
@@ -200,7 +200,7 @@ impl Gpu {
             .join(": ");
         let n = errs.len();
         errs.clear();
-        Err(Error::new(
+        Err(Error::device(
             &self.adapter_name,
             format!(
                 "GPU error: {first}{}",

@@ -9,14 +9,14 @@ use crate::error::{Error, Result};
 /// Creates the folder (and parents) or says why it cannot.
 pub fn ensure_dir(dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| {
-        Error::new(
+        Error::file(
             dir.display().to_string(),
             format!("cannot create the output folder ({e})"),
         )
     })?;
     let probe = tempfile::NamedTempFile::new_in(dir);
     probe.map(|_| ()).map_err(|e| {
-        Error::new(
+        Error::file(
             dir.display().to_string(),
             format!("the output folder is not writable ({e})"),
         )
@@ -31,10 +31,10 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
     let mut tmp = tempfile::NamedTempFile::new_in(dir)
-        .map_err(|e| Error::new(&name, format!("cannot write ({e})")))?;
+        .map_err(|e| Error::file(&name, format!("cannot write ({e})")))?;
     tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
-        .map_err(|e| Error::new(&name, format!("cannot write ({e})")))?;
+        .map_err(|e| Error::file(&name, format!("cannot write ({e})")))?;
     // Temporary files are private (0600); outputs get the usual 0644.
     #[cfg(unix)]
     {
@@ -44,6 +44,6 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
             .set_permissions(std::fs::Permissions::from_mode(0o644));
     }
     tmp.persist(path)
-        .map_err(|e| Error::new(&name, format!("cannot write ({})", e.error)))?;
+        .map_err(|e| Error::file(&name, format!("cannot write ({})", e.error)))?;
     Ok(())
 }

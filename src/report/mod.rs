@@ -25,7 +25,8 @@ pub const STUDY_FILES: [&str; 4] = [
     "study_tradeoff.png",
 ];
 
-fn csv_bytes<T: Serialize>(rows: &[T], what: &str) -> Result<Vec<u8>> {
+/// Rows as CSV text, as every `.csv` output writes them (a header of the rows' fields).
+pub fn csv_bytes<T: Serialize>(rows: &[T], what: &str) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)

@@ -66,6 +66,10 @@ impl Target {
     }
 }
 
+/// A fit's default direction grid: θ 0:85:5 and φ 0:330:30 (216 directions).
+pub const DEFAULT_THETAS: &str = "0:85:5";
+pub const DEFAULT_PHIS: &str = "0:330:30";
+
 /// What a fit is asked to do.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FitConfig {

@@ -6,6 +6,7 @@ pub mod error_model;
 pub mod fit;
 pub mod g2;
 pub mod grid;
+pub mod masking;
 pub mod model;
 pub mod normals;
 pub mod picture;

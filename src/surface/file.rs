@@ -10,12 +10,12 @@ pub fn read(path: &Path) -> Result<Vec<u8>> {
     let name = path.display().to_string();
     match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(Error::new(name, "no such file"));
+            return Err(Error::file(name, "no such file"));
         }
-        Err(e) => return Err(Error::new(name, format!("cannot access ({e})"))),
-        Ok(m) if m.is_dir() => return Err(Error::new(name, "is a directory, not a surface file")),
+        Err(e) => return Err(Error::file(name, format!("cannot access ({e})"))),
+        Ok(m) if m.is_dir() => return Err(Error::file(name, "is a directory, not a surface file")),
         Ok(m) if m.len() == 0 => return Err(Error::new(name, "the file is empty")),
         Ok(_) => {}
     }
-    std::fs::read(path).map_err(|e| Error::new(name, format!("cannot read ({e})")))
+    std::fs::read(path).map_err(|e| Error::file(name, format!("cannot read ({e})")))
 }

@@ -125,7 +125,7 @@ impl Fixed {
         });
         {
             let mut mapped = vertices.slice(..).get_mapped_range_mut().map_err(|e| {
-                Error::new(
+                Error::device(
                     &gpu.adapter_name,
                     format!("cannot map the vertex buffer ({e})"),
                 )
@@ -408,7 +408,7 @@ impl IndexSink for MappedIndices<'_> {
         match buf.slice(..).get_mapped_range_mut() {
             Ok(m) => self.mapped = Some(m),
             Err(e) => {
-                self.error = Some(Error::new(
+                self.error = Some(Error::device(
                     &self.gpu.adapter_name,
                     format!("cannot map the index buffer ({e})"),
                 ))

@@ -149,8 +149,7 @@ pub fn check_sizes(
     let max = gpu.limits.max_buffer_size;
     for (what, bytes) in [("counts", counts_bytes), ("vertex", vbytes)] {
         if bytes > max {
-            return Err(Error::new(
-                &gpu.adapter_name,
+            return Err(Error::device(&gpu.adapter_name,
                 format!(
                     "{n} facets need a {bytes}-byte {what} buffer, above the adapter's largest buffer ({max} bytes)"
                 ),
