@@ -77,6 +77,7 @@ fn child(spec: &str) -> ! {
         boundary: BoundaryMode::None,
         shard: Shard::WHOLE,
         models: None,
+        auto: false,
     };
     let record = sweep::run(&s, "bench", &cfg, gpu.as_ref(), &Silent).unwrap();
     assert_eq!(record.rows.len(), 1);

@@ -314,12 +314,16 @@ fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
     Ok(SweepConfig {
         thetas: parse_angles(Param::Thetas, &job.theta)?,
         phis: parse_angles(Param::Phis, &job.phi)?,
-        methods: methods(&job.method)?,
+        methods: match job.method.as_str() {
+            "auto" => Methods::RASTER,
+            m => methods(m)?,
+        },
         resolution: job.resolution,
         target_error: job.target_error,
         boundary: boundary(&job.boundary, job.window)?,
         shard: Shard::WHOLE,
         models: job.models.as_deref().map(report::read_models).transpose()?,
+        auto: job.method == "auto",
     })
 }
 

@@ -148,3 +148,89 @@ fn files_are_recognised_by_content_without_extension() {
         2
     );
 }
+
+/// An OBJ that is a grid heightfield, written with its vertices in reverse order, its faces
+/// reversed and each face's corners rotated, is laid out as the grid it is (`info` says so),
+/// with the same coordinates: it is the grid's own mesh, measures exactly as that mesh, and
+/// the raster draws it as a grid, front to back, not from the ID image. A mesh one vertex off
+/// the lattice, or with one cell cut along the other diagonal, is kept as read.
+#[test]
+fn an_obj_that_is_a_grid_heightfield_is_measured_as_one() {
+    use facetvis::raster::{CountMode, Rasterizer};
+    use facetvis::surface::height_grid::{HeightGrid, Split};
+    let (nx, ny) = (9, 7);
+    let z: Vec<f64> = (0..nx * ny)
+        .map(|k| 0.4 * ((k as f64 * 0.71).sin() + (k as f64 * 0.23).cos()))
+        .collect();
+    let grid = HeightGrid::new("g", nx, ny, 0.3, 0.2, z).unwrap();
+    let mesh = grid.mesh("g", Split::Main).unwrap();
+    let obj = |positions: &[[f64; 3]], triangles: &[[u32; 3]]| {
+        let n = positions.len();
+        let mut s = String::new();
+        for p in positions.iter().rev() {
+            s += &format!("v {:?} {:?} {:?}\n", p[0], p[1], p[2]);
+        }
+        // Vertex v is written at line n − v; faces in reverse order, corners rotated.
+        for (k, t) in triangles.iter().enumerate().rev() {
+            let r = k % 3;
+            let c = [t[r], t[(r + 1) % 3], t[(r + 2) % 3]].map(|v| n - v as usize);
+            s += &format!("f {} {} {}\n", c[0], c[1], c[2]);
+        }
+        s
+    };
+    let d = tempfile::tempdir().unwrap();
+    let path = write(
+        d.path(),
+        "grid.obj",
+        obj(&mesh.positions, &mesh.triangles).as_bytes(),
+    );
+    let s = load(Some(path.to_str().unwrap()), &LoadOptions::default()).unwrap();
+    let g = s.grid.as_ref().expect("detected as a grid");
+    assert!(g.from_mesh && g.split == Split::Main);
+    assert_eq!((g.grid.nx, g.grid.ny), (nx, ny));
+    assert_eq!(s.positions, mesh.positions);
+    assert_eq!(s.triangles, mesh.triangles);
+    let info = facetvis::surface::stats::info("grid.obj", &s);
+    assert!(info.grid.unwrap().from_mesh);
+    let omega = facetvis::direction::Direction::new(70.0, 30.0)
+        .unwrap()
+        .omega();
+    let b = facetvis_oracle::Boundary::None;
+    let g1 = |m: &facetvis::surface::Surface| {
+        facetvis_oracle::visible_areas(&m.positions, &m.triangles, omega, &b)
+            .unwrap()
+            .g1()
+    };
+    assert_eq!(g1(&s), g1(&mesh));
+    let mut r = Rasterizer::of_surface(common_gpu(), &s, b).unwrap();
+    assert_ne!(r.count(omega, 256).unwrap().mode, CountMode::Runs);
+    // One vertex off the lattice: kept as read (in the order tobj gives), not laid out.
+    let mut off = mesh.positions.clone();
+    off[10][0] += 1e-3;
+    let path = write(d.path(), "off.obj", obj(&off, &mesh.triangles).as_bytes());
+    let s = load(Some(path.to_str().unwrap()), &LoadOptions::default()).unwrap();
+    assert!(s.grid.is_none());
+    let sorted = |mut v: Vec<[f64; 3]>| {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        v
+    };
+    assert_eq!(sorted(s.positions.clone()), sorted(off.clone()));
+    assert_eq!(s.triangles.len(), mesh.triangles.len());
+    // One cell cut along the other diagonal.
+    let mut mixed = mesh.triangles.clone();
+    let c = [0u32, 1, nx as u32 + 1, nx as u32];
+    mixed[0] = [c[0], c[1], c[3]];
+    mixed[1] = [c[1], c[2], c[3]];
+    let path = write(
+        d.path(),
+        "mixed.obj",
+        obj(&mesh.positions, &mixed).as_bytes(),
+    );
+    let s = load(Some(path.to_str().unwrap()), &LoadOptions::default()).unwrap();
+    assert!(s.grid.is_none());
+}
+
+fn common_gpu() -> &'static facetvis::raster::Gpu {
+    static GPU: std::sync::OnceLock<facetvis::raster::Gpu> = std::sync::OnceLock::new();
+    GPU.get_or_init(|| facetvis::raster::Gpu::acquire(None).expect("a Vulkan adapter"))
+}

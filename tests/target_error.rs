@@ -33,37 +33,48 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
         let rec = sweep(&d.path().join(format!("{target}")), &format!("{target}"));
         let m = rec.error_model.as_ref().expect("the model is recorded");
         assert_eq!(m.target_error, target);
-        assert!(
-            m.predicted_error <= target && m.predicted_error > 0.0,
-            "{m:?}"
-        );
-        assert_eq!(m.calibration.len(), 3, "0°, 40°, 80°");
+        assert!(m.predicted_error <= target * (1.0 + 1e-12), "{m:?}");
+        // A run of five directions calibrates on all five.
+        assert_eq!(m.calibration.len(), 5, "{m:?}");
         assert_eq!(rec.info.resolutions, vec![m.resolution]);
-        let (c, p) = (m.c.unwrap(), m.p.unwrap());
-        assert!((m.predicted_error - c * (m.resolution as f64).powf(-p)).abs() < 1e-15);
-        // The envelope lies on or above what was measured.
-        for &(r, e) in &m.measured {
-            assert!(
-                c * (r as f64).powf(-p) >= e * (1.0 - 1e-12),
-                "{r}: {e} {m:?}"
-            );
+        if let (Some(c), Some(p)) = (m.c, m.p) {
+            // Extrapolated: the envelope's prediction, at most one octave past the last
+            // calibrated resolution, on or above the last three measured errors.
+            let last = m.measured.last().unwrap().0;
+            assert!(m.resolution <= 2 * last, "{m:?}");
+            assert!((m.predicted_error - c * (m.resolution as f64).powf(-p)).abs() < 1e-15);
+            for &(r, e) in &m.measured[m.measured.len() - 3..] {
+                assert!(
+                    c * (r as f64).powf(-p) >= e * (1.0 - 1e-12),
+                    "{r}: {e} {m:?}"
+                );
+            }
+        } else {
+            // Measured: every calibrated resolution from the chosen one on met the target.
+            assert!(m.measured.iter().any(|x| x.0 == m.resolution), "{m:?}");
+            assert!(m
+                .measured
+                .iter()
+                .filter(|x| x.0 >= m.resolution)
+                .all(|x| x.1 <= target));
         }
         for r in rec.rows.iter().filter(|r| r.method == Method::Raster) {
-            assert_eq!(r.resolution, Some(m.resolution));
-            assert_eq!(r.predicted_error, Some(m.predicted_error));
             let e = rec
                 .rows
                 .iter()
                 .find(|x| x.direction == r.direction && x.method == Method::Exact)
                 .unwrap();
             let err = (r.g1.unwrap() - e.g1.unwrap()).abs();
-            // A model, not a bound: on the calibrated directions the error stays within twice
-            // the target (errors oscillate about the power law by less than that here).
-            if m.calibration
-                .iter()
-                .any(|c| c.theta_deg == r.theta_deg && c.phi_deg == r.phi_deg)
-            {
-                assert!(err <= 2.0 * target, "θ {}: {err} > 2·{target}", r.theta_deg);
+            // Each row's own error, known from the exact row beside it, meets the target:
+            // rows that missed it at the model's resolution were measured again finer.
+            assert_eq!(r.measured_error, Some(err));
+            assert!(err <= target, "θ {}: {err} > {target}", r.theta_deg);
+            let res = r.resolution.unwrap();
+            assert!(res >= m.resolution);
+            if res == m.resolution {
+                assert_eq!(r.predicted_error, Some(m.predicted_error));
+            } else {
+                assert_eq!(r.predicted_error, None);
             }
         }
         chosen.push(m.resolution);
@@ -72,6 +83,51 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
         chosen[1] > chosen[0],
         "a tighter target needs more pixels: {chosen:?}"
     );
+}
+
+/// The case: `sample-land.x3p` (holes, a finite patch), θ 0:85:5 × φ 0:315:45, both
+/// methods, target 1e-4. Calibrated on 12 directions spread over the run (both ends of every
+/// azimuth axis among them), and every raster row within 1e-4 of the exact one. At the model's
+/// resolution alone 14 rows, all at φ = 180°, erred up to 3.1e-4 (the raster's error there
+/// oscillates with R about a floor of 3e-5): measured again finer, they meet it.
+#[test]
+fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
+    let d = tempfile::tempdir().unwrap();
+    let scan = common::scan("sample-land.x3p");
+    facetvis_ok(&[
+        "sweep",
+        scan.to_str().unwrap(),
+        "--theta",
+        "0:85:5",
+        "--phi",
+        "0:315:45",
+        "--method",
+        "both",
+        "--target-error",
+        "1e-4",
+        "--out",
+        d.path().to_str().unwrap(),
+    ]);
+    let rec: SweepRecord =
+        serde_json::from_slice(&std::fs::read(d.path().join("sweep.json")).unwrap()).unwrap();
+    let m = rec.error_model.as_ref().unwrap();
+    assert_eq!(m.calibration.len(), 12);
+    for phi in [0.0, 180.0] {
+        assert!(m
+            .calibration
+            .iter()
+            .any(|c| c.phi_deg == phi && c.theta_deg == 85.0));
+    }
+    let raster: Vec<_> = rec
+        .rows
+        .iter()
+        .filter(|r| r.method == Method::Raster)
+        .collect();
+    assert_eq!(raster.len(), 18 * 8);
+    for r in raster {
+        let err = r.measured_error.unwrap();
+        assert!(err <= 1e-4, "({}, {}): {err}", r.theta_deg, r.phi_deg);
+    }
 }
 
 #[test]
@@ -137,7 +193,7 @@ fn a_target_without_the_raster_or_out_of_range_is_refused_on_one_line() {
                 "--target-error",
                 "1e-12",
             ],
-            "beyond 131072",
+            "does not fall to it by R = 4096",
         ),
     ] {
         let o = facetvis(&args);
@@ -148,4 +204,80 @@ fn a_target_without_the_raster_or_out_of_range_is_refused_on_one_line() {
             "{args:?}: {err}"
         );
     }
+}
+
+/// `--method auto` measures a sweep by whichever method the target's calibration predicts
+/// faster, and says which and why: the raster on a 524 k-facet Gaussian (exact about 0.15 s a
+/// direction, the raster at the target's small resolution a few ms), the exact method on a
+/// 512-facet one (under a millisecond either way, exact first on a tie). Without a target it
+/// is refused, and commands that do not choose refuse it.
+#[test]
+fn method_auto_picks_the_faster_method_for_the_target() {
+    let d = tempfile::tempdir().unwrap();
+    for (spec, want) in [
+        ("gaussian:n=512,seed=3", Method::Raster),
+        ("gaussian:n=16,seed=3", Method::Exact),
+    ] {
+        let out = d.path().join(spec.replace([':', '=', ','], "_"));
+        let o = facetvis_ok(&[
+            "sweep",
+            spec,
+            "--theta",
+            "0:80:20",
+            "--phi",
+            "0,90",
+            "--method",
+            "auto",
+            "--target-error",
+            "1e-3",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let table = String::from_utf8_lossy(&o.stdout);
+        let rec: SweepRecord =
+            serde_json::from_slice(&std::fs::read(out.join("sweep.json")).unwrap()).unwrap();
+        let c = rec.method_choice.expect("the choice is recorded");
+        assert_eq!(c.chosen, want, "{spec}: {c:?}");
+        assert!(
+            table.contains(&format!("method auto: {}", want.name())),
+            "{table}"
+        );
+        let faster = match want {
+            Method::Raster => c.raster_seconds < c.exact_seconds,
+            Method::Exact => c.exact_seconds <= c.raster_seconds,
+        };
+        assert!(faster, "{spec}: {c:?}");
+        assert_eq!(rec.rows.len(), 10, "one row a direction");
+        assert!(rec.rows.iter().all(|r| r.method == want));
+    }
+    for (args, want) in [
+        (
+            vec!["masking", "--theta", "30", "--method", "auto"],
+            "--method auto: chooses the faster method for a target error: give one",
+        ),
+        (
+            vec!["normals", "--theta", "30", "--method", "auto"],
+            "only masking and sweep choose a method",
+        ),
+    ] {
+        let o = facetvis(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want) && err.lines().count() == 1, "{err}");
+    }
+    // masking reports the chosen method's row.
+    let rows = json_lines(&facetvis_ok(&[
+        "masking",
+        "gaussian:n=512,seed=3",
+        "--theta",
+        "60",
+        "--method",
+        "auto",
+        "--target-error",
+        "1e-3",
+        "--json",
+    ]));
+    assert_eq!(rows.len(), 1);
+    assert_eq!(rows[0]["method"], "raster");
+    assert!(rows[0]["predicted_error"].as_f64().unwrap() <= 1e-3);
 }

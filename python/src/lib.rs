@@ -419,12 +419,18 @@ impl Surface {
         resolution: u32,
         target_error: Option<f64>,
     ) -> PyResult<G1Result> {
+        let auto = method == "auto";
         let cfg = facetvis::study::masking::MaskingConfig {
             direction: direction(theta, phi)?,
-            methods: methods(method, false)?,
+            methods: if auto {
+                Methods::RASTER
+            } else {
+                methods(method, false)?
+            },
             boundary: self::boundary(boundary, window)?,
             resolution,
             target_error,
+            auto,
         };
         let gpu = gpu_if(cfg.methods.raster)?;
         let t0 = std::time::Instant::now();
@@ -469,10 +475,16 @@ impl Surface {
         resolution: u32,
         target_error: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        let auto = method == "auto";
         let cfg = facetvis::study::sweep::SweepConfig {
             thetas: theta,
             phis: phi,
-            methods: methods(method, true)?,
+            methods: if auto {
+                Methods::RASTER
+            } else {
+                methods(method, true)?
+            },
+            auto,
             resolution,
             target_error,
             boundary: self::boundary(boundary, window)?,

@@ -398,15 +398,31 @@ pub enum Method {
     Exact,
     Raster,
     Both,
+    /// `masking` and `sweep` with `--target-error`: whichever method the target's calibration
+    /// predicts faster (the exact one counting as error 0).
+    Auto,
 }
 
 impl Method {
+    /// The methods to run; `auto` needs the raster for its calibration.
     pub fn methods(self) -> crate::method::Methods {
         match self {
             Method::Exact => crate::method::Methods::EXACT,
-            Method::Raster => crate::method::Methods::RASTER,
+            Method::Raster | Method::Auto => crate::method::Methods::RASTER,
             Method::Both => crate::method::Methods::BOTH,
         }
+    }
+
+    /// As [`Method::methods`], for a command that does not choose (`auto` refused).
+    pub fn fixed(self, command: &str) -> crate::error::Result<crate::method::Methods> {
+        if self == Method::Auto {
+            return Err(crate::error::Error::param(
+                crate::error::Param::Method,
+                "auto",
+                format!("only masking and sweep choose a method; {command} measures by exact, raster or both"),
+            ));
+        }
+        Ok(self.methods())
     }
 }
 

@@ -64,6 +64,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         boundary: boundary.mode()?,
         resolution: raster.resolution,
         target_error,
+        auto: method == Method::Auto,
     };
     let s = surface.load()?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
@@ -100,6 +101,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
             None => crate::study::grid::Shard::WHOLE,
         },
         models,
+        auto: method == Method::Auto,
     };
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
     crate::report::atomic::ensure_dir(&dir)?;
@@ -175,7 +177,7 @@ fn normals(a: NormalsArgs, out: &mut dyn Write) -> Result<()> {
     crate::report::atomic::ensure_dir(&dir)?;
     let cfg = crate::study::normals::NormalsConfig {
         direction: d,
-        methods: method.methods(),
+        methods: method.fixed("normals")?,
         bins,
         boundary: mode,
         resolution: raster.resolution,
@@ -229,7 +231,7 @@ fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
     let cfg = crate::study::g2::G2Config {
         view: v,
         lights: lights.clone(),
-        methods: method.methods(),
+        methods: method.fixed("g2")?,
         boundary: mode,
         resolution,
         models,
@@ -273,9 +275,16 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
     let method = match method {
         Method::Exact => crate::method::Method::Exact,
         Method::Raster => crate::method::Method::Raster,
-        Method::Both => {
+        Method::Both | Method::Auto => {
             return Err(Error::new(
-                "--method both",
+                format!(
+                    "--method {}",
+                    if method == Method::Both {
+                        "both"
+                    } else {
+                        "auto"
+                    }
+                ),
                 "a fit measures G1 one way: exact or raster",
             ))
         }
@@ -362,9 +371,16 @@ fn render(a: RenderArgs, out: &mut dyn Write) -> Result<()> {
         Some(t) => Some(Direction::new(t, phi)?),
         None => None,
     };
-    if method == Method::Both {
+    if matches!(method, Method::Both | Method::Auto) {
         return Err(Error::new(
-            "--method both",
+            format!(
+                "--method {}",
+                if method == Method::Both {
+                    "both"
+                } else {
+                    "auto"
+                }
+            ),
             "a picture shows one method: exact or raster",
         ));
     }

@@ -72,6 +72,40 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             writeln!(s)
         };
     }
+    if let Some(c) = &rec.method_choice {
+        let _ = writeln!(
+            s,
+            "method auto: {} (predicted {:.3} s a direction exact, {:.3} s raster)",
+            c.chosen, c.exact_seconds, c.raster_seconds
+        );
+    }
+    if let Some(m) = &rec.error_model {
+        let _ = write!(
+            s,
+            "target |ΔG1| ≤ {:.1e}: R = {}, predicted {:.1e} on {} calibration directions",
+            m.target_error,
+            m.resolution,
+            m.predicted_error,
+            m.calibration.len()
+        );
+        let measured: Vec<f64> = rec.rows.iter().filter_map(|r| r.measured_error).collect();
+        let over = measured.iter().filter(|&&e| e > m.target_error).count();
+        let refined = rec
+            .rows
+            .iter()
+            .filter(|r| r.resolution.is_some_and(|x| x != m.resolution))
+            .count();
+        let _ = if measured.is_empty() {
+            writeln!(s)
+        } else {
+            writeln!(
+                s,
+                "; measured on {} rows: largest {:.1e}, {over} above the target ({refined} measured again finer)",
+                measured.len(),
+                measured.iter().fold(0.0f64, |a, &b| a.max(b))
+            )
+        };
+    }
     s
 }
 
@@ -160,7 +194,7 @@ fn info_lines(i: &Info, s: &mut String) -> std::fmt::Result {
     if let Some(g) = &i.grid {
         writeln!(
             s,
-            "grid         {} × {} points, dx {} dy {} ({}), split {}",
+            "grid         {} × {} points, dx {} dy {} ({}), split {}{}",
             g.nx,
             g.ny,
             g.dx,
@@ -170,7 +204,12 @@ fn info_lines(i: &Info, s: &mut String) -> std::fmt::Result {
             } else {
                 "file units"
             },
-            g.split.name()
+            g.split.name(),
+            if g.from_mesh {
+                " (a grid heightfield detected in the mesh: measured as a grid)"
+            } else {
+                ""
+            }
         )?;
         writeln!(
             s,

@@ -1,50 +1,97 @@
 //! The raster's error model for one surface, measured on the fly: `--target-error E` picks the
-//! resolution from it. Nothing is assumed: on a few calibration directions of the run the
-//! raster is measured at a few small resolutions against the exact method, the largest error
-//! per resolution is fitted by the resolution study's power law |ΔG1| ≈ C·R^−p
-//! ([`summarize`]'s log-log least squares gives p), C is raised until C·R^−p lies on or above
-//! every measured largest error (an envelope, not a mean: raster errors oscillate about the
-//! fit), and the smallest R ≥ 256 (the smallest calibrated resolution: the model is not
-//! extrapolated below it) with C·R^−p ≤ E is chosen. The chosen R and the predicted error
-//! C·R^−p go into every row.
+//! resolution from it. Nothing is assumed: on calibration directions spread over the run's
+//! elevations and azimuths, the raster is measured at small resolutions against the exact
+//! method, and the largest error per resolution decides:
 //!
-//! The prediction is of the largest error over the calibration directions (the smallest θ,
-//! the median and the largest θ of the run, where grazing views err most); a direction of the
-//! run outside them is predicted, not measured, and its error can exceed E.
+//! - where every calibrated resolution from some R on met E, the smallest such R is chosen
+//!   (measured, not predicted);
+//! - else, where the errors of the last three calibrated resolutions still fall steadily
+//!   (a log-log slope p > 0.25), the envelope C·R^−p of those three (C raised until it lies on
+//!   or above each: raster errors oscillate about a fit) is extrapolated, but by one octave at
+//!   most: the smallest R with C·R^−p ≤ E, if R is at most twice the largest calibrated one;
+//! - otherwise (the errors stopped falling, or the target lies further out) the raster is
+//!   calibrated at the next half-octave resolution, up to [`MOST_CALIBRATED`], and decided
+//!   again. A power law is never extrapolated past the resolutions where the errors stopped
+//!   falling.
+//!
+//! The chosen R and its predicted (or measured) error go into every row. The prediction is of
+//! the largest error over the calibration directions; a direction of the run outside them is
+//! predicted, not measured: a sweep that also measures exactly reports each raster row's own
+//! error beside it (`measured_error`).
 
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
-use crate::raster::view::MAX_RESOLUTION;
 use crate::raster::Rasterizer;
-use crate::study::resolution::{check_target, direction_rows, summarize};
+use crate::study::resolution::{check_target, direction_rows, summarize, StudyRow};
 use crate::surface::Surface;
 
-/// The resolutions the model is measured at (cheap next to the run it serves).
+/// The resolutions the model is first measured at (cheap next to the run it serves).
 /// Half-octave steps, so that the largest error per resolution is fitted through five points.
 pub const CALIBRATION_RESOLUTIONS: [u32; 5] = [256, 362, 512, 724, 1024];
+
+/// The largest resolution calibrated at, when the errors at smaller ones do not decide.
+pub const MOST_CALIBRATED: u32 = 4096;
+
+/// The most calibration directions taken from a run.
+pub const CALIBRATION_DIRECTIONS: usize = 12;
 
 /// A measured error model and the resolution it picks for a target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ErrorModel {
     pub target_error: f64,
-    /// The envelope |ΔG1| ≤ c·R^−p of the measured errors (absent when every calibration error
-    /// was 0).
+    /// The envelope |ΔG1| ≤ c·R^−p of the last three calibrated errors (absent when every
+    /// calibration error was 0 or they do not fall).
     pub c: Option<f64>,
     pub p: Option<f64>,
     pub calibration: Vec<Direction>,
     /// Per calibration resolution, the largest |ΔG1| over the calibration directions.
     pub measured: Vec<(u32, f64)>,
-    /// The resolution chosen, and the error the model predicts there.
+    /// The resolution chosen, and the error the model predicts there (measured, where the
+    /// resolution was calibrated).
     pub resolution: u32,
     pub predicted_error: f64,
+    /// The calibration's costs: the median exact seconds a direction, and per calibrated
+    /// resolution the median raster seconds a direction (what `--method auto` predicts from).
+    #[serde(default)]
+    pub exact_seconds: f64,
+    #[serde(default)]
+    pub raster_seconds: Vec<(u32, f64)>,
 }
 
-/// Up to three directions of a run to calibrate on: the smallest θ, the median θ and the
-/// largest θ (first occurrence of each), in that order. A run of one direction calibrates on
-/// it and on its neighbours 5° either side in θ (within [0°, 89°]).
+impl ErrorModel {
+    /// The raster's predicted seconds a direction at `r`: t = a + b·R² fitted by least
+    /// squares to the calibration's medians (a, b ≥ 0: a direction's fixed cost and its
+    /// per-pixel cost).
+    pub fn raster_seconds_at(&self, r: u32) -> f64 {
+        let pts: Vec<(f64, f64)> = self
+            .raster_seconds
+            .iter()
+            .map(|&(r, t)| ((r as f64).powi(2), t))
+            .collect();
+        let n = pts.len() as f64;
+        if pts.is_empty() {
+            return f64::INFINITY;
+        }
+        let (mx, my) = (
+            pts.iter().map(|p| p.0).sum::<f64>() / n,
+            pts.iter().map(|p| p.1).sum::<f64>() / n,
+        );
+        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+        let b = if sxx > 0.0 { (sxy / sxx).max(0.0) } else { 0.0 };
+        let a = (my - b * mx).max(0.0);
+        a + b * (r as f64).powi(2)
+    }
+}
+
+/// Up to [`CALIBRATION_DIRECTIONS`] directions of a run, spread over it: the largest θ first
+/// (grazing views err most), then again and again the direction farthest (in angle between
+/// the view vectors) from those taken, so that every azimuth and elevation band of the run
+/// has a calibration direction near it. A run of one direction calibrates on it and on its
+/// neighbours 5° either side in θ (within [0°, 89°]).
 pub fn calibration_directions(dirs: &[Direction]) -> Vec<Direction> {
     if let [d] = dirs {
         let mut out = vec![*d];
@@ -55,22 +102,45 @@ pub fn calibration_directions(dirs: &[Direction]) -> Vec<Direction> {
         }
         return out;
     }
-    let mut by_theta = dirs.to_vec();
-    by_theta.sort_by(|a, b| a.theta_deg.total_cmp(&b.theta_deg));
-    let mut out: Vec<Direction> = Vec::new();
-    if by_theta.is_empty() {
-        return out;
-    }
-    for d in [
-        by_theta[0],
-        by_theta[by_theta.len() / 2],
-        by_theta[by_theta.len() - 1],
-    ] {
-        if !out.contains(&d) {
-            out.push(d);
+    let mut distinct: Vec<Direction> = Vec::new();
+    for d in dirs {
+        if !distinct.contains(d) {
+            distinct.push(*d);
         }
     }
+    let Some(first) =
+        distinct
+            .iter()
+            .copied()
+            .reduce(|a, b| if b.theta_deg > a.theta_deg { b } else { a })
+    else {
+        return vec![];
+    };
+    let cos = |a: &Direction, b: &Direction| {
+        let (u, v) = (a.omega(), b.omega());
+        u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+    };
+    let mut out = vec![first];
+    while out.len() < CALIBRATION_DIRECTIONS.min(distinct.len()) {
+        // The farthest: the least largest cosine to the taken ones (the first on ties).
+        let next = distinct
+            .iter()
+            .filter(|d| !out.contains(d))
+            .map(|d| (d, out.iter().map(|o| cos(d, o)).fold(f64::MIN, f64::max)))
+            .reduce(|a, b| if b.1 < a.1 { b } else { a })
+            .expect("a direction left");
+        out.push(*next.0);
+    }
     out
+}
+
+/// What the calibration so far decides.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Decision {
+    /// This resolution, with its predicted (or measured) error, and the envelope used.
+    Chosen(u32, f64, Option<(f64, f64)>),
+    /// Calibrate at this resolution too, then decide again.
+    MeasureAt(u32),
 }
 
 /// Measures the model on `dirs`' calibration directions and picks the resolution for
@@ -87,31 +157,60 @@ pub fn fit(
 ) -> Result<ErrorModel> {
     check_target(target)?;
     let calibration = calibration_directions(dirs);
-    let mut rows = Vec::new();
+    // Every exact measurement first, before the device has work: its seconds are then what an
+    // exact run costs (`--method auto` compares them), not slowed by the driver's threads.
     for d in &calibration {
-        rows.extend(direction_rows(
-            s,
-            name,
-            r,
-            b,
-            *d,
-            &CALIBRATION_RESOLUTIONS,
-            exact,
-        )?);
+        exact.measure(s, name, *d, b)?;
     }
-    let sm = summarize(&rows, &CALIBRATION_RESOLUTIONS, Some(target));
-    let measured: Vec<(u32, f64)> = sm.per_resolution.iter().map(|x| (x.0, x.1)).collect();
-    let c = sm.p.map(|p| envelope(p, &measured));
-    let (resolution, predicted_error) = choose(name, target, c, sm.p, &measured)?;
-    Ok(ErrorModel {
-        target_error: target,
-        c,
-        p: sm.p,
-        calibration,
-        measured,
-        resolution,
-        predicted_error,
-    })
+    let mut resolutions = CALIBRATION_RESOLUTIONS.to_vec();
+    let mut rows: Vec<StudyRow> = Vec::new();
+    let mut done = 0;
+    loop {
+        for d in &calibration {
+            rows.extend(direction_rows(
+                s,
+                name,
+                r,
+                b,
+                *d,
+                &resolutions[done..],
+                exact,
+            )?);
+        }
+        done = resolutions.len();
+        let sm = summarize(&rows, &resolutions, Some(target));
+        let measured: Vec<(u32, f64)> = sm.per_resolution.iter().map(|x| (x.0, x.1)).collect();
+        match decide(target, &measured) {
+            Decision::Chosen(resolution, predicted_error, fit) => {
+                return Ok(ErrorModel {
+                    target_error: target,
+                    c: fit.map(|f| f.0),
+                    p: fit.map(|f| f.1),
+                    calibration,
+                    measured,
+                    resolution,
+                    predicted_error,
+                    exact_seconds: sm.median_exact_seconds,
+                    raster_seconds: sm.per_resolution.iter().map(|x| (x.0, x.2)).collect(),
+                })
+            }
+            Decision::MeasureAt(next) if next <= MOST_CALIBRATED => resolutions.push(next),
+            Decision::MeasureAt(_) => {
+                let listing = measured
+                    .iter()
+                    .map(|(r, e)| format!("R {r}: {e:.2e}"))
+                    .collect::<Vec<_>>()
+                    .join(", ");
+                return Err(Error::param(
+                    Param::TargetError,
+                    target,
+                    format!(
+                        "the raster's error on {name} does not fall to it by R = {MOST_CALIBRATED} ({listing}); give a resolution instead, or a larger target"
+                    ),
+                ));
+            }
+        }
+    }
 }
 
 /// The smallest C with C·R^−p ≥ every measured error e at R.
@@ -122,60 +221,47 @@ fn envelope(p: f64, measured: &[(u32, f64)]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The smallest resolution the model predicts to meet the target.
-fn choose(
-    name: &str,
-    target: f64,
-    c: Option<f64>,
-    p: Option<f64>,
-    measured: &[(u32, f64)],
-) -> Result<(u32, f64)> {
+/// The log-log slope −p of the errors (all positive), by least squares.
+fn slope(measured: &[(u32, f64)]) -> Option<f64> {
+    if measured.len() < 2 || measured.iter().any(|m| m.1 <= 0.0) {
+        return None;
+    }
+    let pts: Vec<(f64, f64)> = measured
+        .iter()
+        .map(|&(r, e)| ((r as f64).ln(), e.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|q| q.0).sum::<f64>() / n,
+        pts.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    Some(-sxy / sxx)
+}
+
+/// What the calibrated errors (ascending resolutions) decide for `target` (see the module
+/// docs).
+fn decide(target: f64, measured: &[(u32, f64)]) -> Decision {
     if measured.iter().all(|m| m.1 == 0.0) {
         // No error at any calibration resolution (e.g. a flat patch): the smallest one.
-        return Ok((CALIBRATION_RESOLUTIONS[0], 0.0));
+        return Decision::Chosen(measured[0].0, 0.0, None);
     }
-    let listing = || {
-        measured
-            .iter()
-            .map(|(r, e)| format!("R {r}: {e:.2e}"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let (c, p) = match (c, p) {
-        (Some(c), Some(p)) if p > 0.25 => (c, p),
-        _ => {
-            // No steady fall to extrapolate: what was measured decides, if it can. The
-            // smallest R from which every calibrated resolution met the target.
-            let from = (0..measured.len()).find(|&k| measured[k..].iter().all(|m| m.1 <= target));
-            return match from {
-                Some(k) => Ok((
-                    measured[k].0,
-                    measured[k..].iter().map(|m| m.1).fold(0.0, f64::max),
-                )),
-                None => Err(Error::param(
-                    Param::TargetError,
-                    target,
-                    format!(
-                        "the raster's error on {name} does not fall with resolution steadily enough to predict ({}); give a resolution instead",
-                        listing()
-                    ),
-                )),
-            };
+    if let Some(k) = (0..measured.len()).find(|&k| measured[k..].iter().all(|m| m.1 <= target)) {
+        let worst = measured[k..].iter().map(|m| m.1).fold(0.0, f64::max);
+        return Decision::Chosen(measured[k].0, worst, None);
+    }
+    let last = measured[measured.len() - 1].0;
+    let tail = &measured[measured.len().saturating_sub(3)..];
+    if let Some(p) = slope(tail).filter(|&p| p > 0.25) {
+        let c = envelope(p, tail);
+        let r = (c / target).powf(1.0 / p).ceil();
+        if r <= 2.0 * last as f64 {
+            let r = (r as u32).max(last);
+            return Decision::Chosen(r, c * (r as f64).powf(-p), Some((c, p)));
         }
-    };
-    let r = (c / target).powf(1.0 / p).ceil();
-    if r.is_nan() || r > MAX_RESOLUTION as f64 {
-        return Err(Error::param(
-            Param::TargetError,
-            target,
-            format!(
-                "needs R ≈ {r:.0} by the measured model |ΔG1| ≈ {c:.2e}·R^-{p:.2} ({}), beyond {MAX_RESOLUTION}",
-                listing()
-            ),
-        ));
     }
-    let r = (r as u32).max(CALIBRATION_RESOLUTIONS[0]);
-    Ok((r, c * (r as f64).powf(-p)))
+    Decision::MeasureAt((last as f64 * std::f64::consts::SQRT_2).round() as u32)
 }
 
 #[cfg(test)]
@@ -183,45 +269,87 @@ mod tests {
     use super::*;
 
     #[test]
-    fn calibration_takes_the_extremes_and_the_median_of_theta() {
-        let d = |t| Direction::new(t, 0.0).unwrap();
-        let dirs: Vec<Direction> = [40.0, 0.0, 80.0, 20.0, 60.0].map(d).to_vec();
+    fn calibration_spreads_over_elevations_and_azimuths() {
+        let d = |t, p| Direction::new(t, p).unwrap();
+        let mut run = vec![];
+        for p in [0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0] {
+            for t in [0.0, 20.0, 40.0, 60.0, 80.0] {
+                run.push(d(t, p));
+            }
+        }
+        let c = calibration_directions(&run);
+        assert_eq!(c.len(), CALIBRATION_DIRECTIONS);
+        assert_eq!(c[0], d(80.0, 0.0));
+        // Every run direction has a calibration direction within 45° of it.
+        for r in &run {
+            let near = c.iter().any(|k| {
+                let (u, v) = (r.omega(), k.omega());
+                u[0] * v[0] + u[1] * v[1] + u[2] * v[2] >= std::f64::consts::FRAC_1_SQRT_2
+            });
+            assert!(near, "{r:?} far from {c:?}");
+        }
+        // Opposite azimuths at the largest θ are both taken.
+        assert!(c.contains(&d(80.0, 180.0)));
         assert_eq!(
-            calibration_directions(&dirs),
-            vec![d(0.0), d(40.0), d(80.0)]
+            calibration_directions(&[d(30.0, 0.0)]),
+            vec![d(30.0, 0.0), d(25.0, 0.0), d(35.0, 0.0)]
         );
         assert_eq!(
-            calibration_directions(&[d(30.0)]),
-            vec![d(30.0), d(25.0), d(35.0)]
+            calibration_directions(&[d(87.0, 0.0)]),
+            vec![d(87.0, 0.0), d(82.0, 0.0)]
         );
-        assert_eq!(calibration_directions(&[d(87.0)]), vec![d(87.0), d(82.0)]);
+        let three = [d(10.0, 0.0), d(20.0, 0.0), d(10.0, 0.0)];
+        assert_eq!(calibration_directions(&three).len(), 2);
     }
 
     #[test]
-    fn the_chosen_resolution_is_the_smallest_the_fit_says_meets_the_target() {
-        // |ΔG1| = 2·R^-1: 2/1e-3 = 2000.
-        let m = [(256, 2.0 / 256.0), (512, 2.0 / 512.0), (1024, 2.0 / 1024.0)];
-        let (r, e) = choose("s", 1e-3, Some(2.0), Some(1.0), &m).unwrap();
-        assert_eq!(r, 2000);
-        assert!(e <= 1e-3 && 2.0 / 1999.0 > 1e-3);
-        assert_eq!(choose("s", 1.0, Some(2.0), Some(1.0), &m).unwrap().0, 256);
+    fn a_measured_resolution_meeting_the_target_is_chosen_first() {
+        let m = [
+            (256, 3e-3),
+            (362, 9e-4),
+            (512, 8e-4),
+            (724, 9e-4),
+            (1024, 5e-4),
+        ];
+        assert_eq!(decide(1e-3, &m), Decision::Chosen(362, 9e-4, None));
+        assert_eq!(
+            decide(1e-3, &[(256, 0.0), (362, 0.0)]),
+            Decision::Chosen(256, 0.0, None)
+        );
+    }
+
+    #[test]
+    fn a_steady_fall_is_extrapolated_by_one_octave_at_most() {
+        // |ΔG1| = 2·R^-1 on the tail: 2/1e-3 = 2000 ≤ 2·1024.
+        let m: Vec<(u32, f64)> = CALIBRATION_RESOLUTIONS
+            .iter()
+            .map(|&r| (r, 2.0 / r as f64))
+            .collect();
+        let Decision::Chosen(r, e, Some((c, p))) = decide(1e-3, &m) else {
+            panic!("{:?}", decide(1e-3, &m));
+        };
+        assert!((p - 1.0).abs() < 1e-9 && (c - 2.0).abs() < 1e-9);
+        assert!((1999..=2001).contains(&r) && e <= 1e-3 * (1.0 + 1e-9));
+        // Further out than one octave: calibrate at the next half octave instead.
+        assert_eq!(decide(1e-4, &m), Decision::MeasureAt(1448));
         // The envelope lies on or above every measured point, touching the worst.
         let noisy = [(256, 1e-2), (512, 6e-3), (1024, 2e-3)];
         let c = envelope(1.0, &noisy);
         assert_eq!(c, 512.0 * 6e-3);
         assert!(noisy.iter().all(|&(r, e)| c / r as f64 >= e));
-        assert!(choose("s", 1e-9, Some(2.0), Some(1.0), &m).is_err());
-        assert!(choose("s", 1e-3, Some(2.0), Some(0.1), &m).is_err());
-        // No steady fall, but measured to meet the target from 512 on.
-        let flat = [(256, 3e-3), (512, 8e-4), (1024, 9e-4)];
-        assert_eq!(
-            choose("s", 1e-3, Some(1.0), Some(0.1), &flat).unwrap(),
-            (512, 9e-4)
-        );
-        assert_eq!(
-            choose("s", 1e-3, None, None, &[(256, 0.0)]).unwrap(),
-            (256, 0.0)
-        );
+    }
+
+    #[test]
+    fn errors_that_stopped_falling_are_never_extrapolated() {
+        // The sample-land calibration: falling to 512, then flat.
+        let m = [
+            (256, 2.0e-3),
+            (362, 7.9e-4),
+            (512, 3.8e-4),
+            (724, 4.0e-4),
+            (1024, 3.1e-4),
+        ];
+        assert_eq!(decide(1e-4, &m), Decision::MeasureAt(1448));
         assert!(check_target(0.0).is_err() && check_target(f64::NAN).is_err());
     }
 }

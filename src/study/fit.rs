@@ -269,6 +269,7 @@ pub fn run(
                 boundary: cfg.boundary,
                 shard: crate::study::grid::Shard::WHOLE,
                 models: None,
+                auto: false,
             },
             gpu,
             progress,

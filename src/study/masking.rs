@@ -8,6 +8,7 @@ use crate::direction::Direction;
 use crate::error::Result;
 use crate::measurement::Measurement;
 use crate::raster::Gpu;
+use crate::study::sweep::MethodChoice;
 use crate::study::Methods;
 use crate::surface::Surface;
 
@@ -20,6 +21,9 @@ pub struct MaskingConfig {
     /// The raster's resolution, unless `target_error` picks one.
     pub resolution: u32,
     pub target_error: Option<f64>,
+    /// `--method auto`: measure by whichever method the target error's calibration predicts
+    /// faster (`methods` is then ignored).
+    pub auto: bool,
 }
 
 /// One method's measurement, with each facet's visible area (0 for facets not counted).
@@ -33,6 +37,9 @@ pub struct Masked {
 pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> Result<Vec<Masked>> {
     let dir = cfg.direction;
     let b = cfg.boundary.resolved(s, name)?;
+    if cfg.auto {
+        return auto(s, name, cfg, gpu);
+    }
     let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
     let mut out = vec![];
     // One exact measurement of the direction, for its row and the error model's calibration.
@@ -73,4 +80,31 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
         });
     }
     Ok(out)
+}
+
+/// `--method auto`: the target error's calibration on the direction, then the direction
+/// measured by whichever method it predicts faster ([`MethodChoice`]), as that method alone.
+fn auto(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> Result<Vec<Masked>> {
+    let Some(target) = cfg.target_error else {
+        return Err(crate::error::Error::param(
+            crate::error::Param::Method,
+            "auto",
+            "chooses the faster method for a target error: give one",
+        ));
+    };
+    let b = cfg.boundary.resolved(s, name)?;
+    let g = crate::study::raster_gpu(true, gpu)?.expect("asked for");
+    let model = {
+        let mut r = crate::raster::Rasterizer::of_surface(g, s, b.boundary)?;
+        let mut memo = crate::exact::Memo::default();
+        let dirs = [cfg.direction];
+        crate::study::error_model::fit(s, name, target, &dirs, &b, &mut r, &mut memo)?
+    };
+    let choice = MethodChoice::of(&model);
+    let one = MaskingConfig {
+        methods: Methods::only(choice.chosen),
+        auto: false,
+        ..*cfg
+    };
+    run(s, name, &one, Some(g))
 }

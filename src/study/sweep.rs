@@ -28,6 +28,34 @@ pub struct SweepConfig {
     pub shard: Shard,
     /// Fitted models to predict with instead of the moment-matched Beckmann and GGX.
     pub models: Option<ModelSet>,
+    /// `--method auto`: measure each direction by whichever method the target error's
+    /// calibration predicts faster ([`MethodChoice`]); `methods` is then ignored.
+    pub auto: bool,
+}
+
+/// What `--method auto` chose, and the seconds a direction it predicted for each method (the
+/// exact method counting as error 0, the raster at the target's resolution).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MethodChoice {
+    pub chosen: Method,
+    pub exact_seconds: f64,
+    pub raster_seconds: f64,
+}
+
+impl MethodChoice {
+    /// The faster method by the error model's calibration costs (exact on a tie).
+    pub fn of(m: &ErrorModel) -> MethodChoice {
+        let (exact_seconds, raster_seconds) = (m.exact_seconds, m.raster_seconds_at(m.resolution));
+        MethodChoice {
+            chosen: if raster_seconds < exact_seconds {
+                Method::Raster
+            } else {
+                Method::Exact
+            },
+            exact_seconds,
+            raster_seconds,
+        }
+    }
 }
 
 /// One direction measured by one method, with the Smith predictions for that direction.
@@ -46,6 +74,10 @@ pub struct SweepRow {
     /// Raster with a target error: the error the measured model predicts at this resolution.
     #[serde(default)]
     pub predicted_error: Option<f64>,
+    /// Raster, where the run measures the direction exactly too: |G1 raster − G1 exact|, the
+    /// row's own error (a posteriori), beside the predicted one.
+    #[serde(default)]
+    pub measured_error: Option<f64>,
     pub seconds: f64,
     pub smith_mesh: f64,
     pub smith_beckmann: f64,
@@ -70,6 +102,9 @@ pub struct SweepRecord {
     /// Where the Beckmann and GGX columns' models come from when they are fitted ones.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub models: Option<ModelSet>,
+    /// With `--method auto`: the method chosen and why.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method_choice: Option<MethodChoice>,
     pub rows: Vec<SweepRow>,
 }
 
@@ -88,7 +123,14 @@ pub fn run(
 ) -> Result<SweepRecord> {
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let b = cfg.boundary.resolved(s, name)?;
-    let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
+    if cfg.auto && cfg.target_error.is_none() {
+        return Err(Error::param(
+            Param::Method,
+            "auto",
+            "chooses the faster method for a target error: give one",
+        ));
+    }
+    let gpu = crate::study::raster_gpu(cfg.methods.raster || cfg.auto, gpu)?;
     let mut raster = match gpu {
         Some(g) => Some(Rasterizer::of_surface(g, s, b.boundary)?),
         None => None,
@@ -106,6 +148,15 @@ pub fn run(
         }
         _ => None,
     };
+    let method_choice = model.as_ref().filter(|_| cfg.auto).map(MethodChoice::of);
+    let methods = match method_choice {
+        Some(c) => Methods::only(c.chosen),
+        None => cfg.methods,
+    };
+    if !methods.raster {
+        raster = None;
+    }
+    let gpu = gpu.filter(|_| methods.raster);
     let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
     let predicted = model.as_ref().map(|m| m.predicted_error);
     let counted = crate::boundary::counted_facets(s, &b.boundary);
@@ -141,35 +192,70 @@ pub fn run(
                 fitted(Distribution::Beckmann, d),
                 fitted(Distribution::Ggx, d),
             ];
-            if cfg.methods.exact {
+            let mut exact_g1 = None;
+            if methods.exact {
                 let m = exact.measure(s, name, d, &b)?;
+                exact_g1 = m.g1;
                 rows.push(sweep_row(k, m, sm, fits, predicted));
             }
             if let (Some(t), Some(g)) = (totals.get(j), gpu) {
                 let m = t.measurement(g, d, cfg.boundary, resolution);
-                rows.push(sweep_row(k, m, sm, fits, predicted));
+                let mut row = sweep_row(k, m, sm, fits, predicted);
+                row.measured_error = row.g1.zip(exact_g1).map(|(r, e)| (r - e).abs());
+                if let (Some(target), Some(r)) = (cfg.target_error, raster.as_mut()) {
+                    refine(&mut row, exact_g1, target, r, g, cfg.boundary)?;
+                }
+                rows.push(row);
             }
             progress.step();
         }
     }
     progress.end();
-    let info = RunInfo::new(
-        "sweep",
-        name,
-        s,
-        cfg.boundary,
-        cfg.methods,
-        &[resolution],
-        gpu,
-    )
-    .directions(cfg.thetas.clone(), cfg.phis.clone());
+    let info = RunInfo::new("sweep", name, s, cfg.boundary, methods, &[resolution], gpu)
+        .directions(cfg.thetas.clone(), cfg.phis.clone());
     Ok(SweepRecord {
         info,
         shard: (cfg.shard != Shard::WHOLE).then_some(cfg.shard),
         error_model: model,
         models: cfg.models.clone(),
+        method_choice,
         rows,
     })
+}
+
+/// The finest resolution a raster row is measured again at to meet a target error.
+pub const MOST_REFINED: u32 = 16384;
+
+/// A raster row whose own error, known because the run measures its direction exactly too,
+/// exceeds the target: measured again at half-octave steps of resolution until its error meets
+/// the target (or at [`MOST_REFINED`]), so that the target the run promises is kept row by row
+/// rather than predicted. The row then reports the resolution it was measured at, its own
+/// error, no predicted one, and the seconds of every measurement it took.
+fn refine(
+    row: &mut SweepRow,
+    exact_g1: Option<f64>,
+    target: f64,
+    r: &mut Rasterizer,
+    gpu: &Gpu,
+    mode: BoundaryMode,
+) -> Result<()> {
+    let (Some(e), Some(mut res)) = (exact_g1, row.resolution) else {
+        return Ok(());
+    };
+    let d = Direction::new(row.theta_deg, row.phi_deg)?;
+    while row.measured_error.is_some_and(|m| m > target) && res < MOST_REFINED {
+        res = ((res as f64 * std::f64::consts::SQRT_2).round() as u32).min(MOST_REFINED);
+        let t0 = std::time::Instant::now();
+        let c = r.count(d.omega(), res)?;
+        let m = c.measurement(gpu, d, mode, res, t0.elapsed().as_secs_f64());
+        row.g1 = m.g1;
+        row.visible_area = m.visible_area;
+        row.resolution = Some(res);
+        row.predicted_error = None;
+        row.measured_error = m.g1.map(|g| (g - e).abs());
+        row.seconds += m.seconds;
+    }
+    Ok(())
 }
 
 /// A sweep's row: one method's measurement of direction `k`, with Smith's predictions there,
@@ -192,6 +278,7 @@ fn sweep_row(
         error_bound: m.error_bound,
         resolution: m.resolution,
         predicted_error: m.resolution.and(predicted),
+        measured_error: None,
         seconds: m.seconds,
         smith_mesh: sm.mesh,
         smith_beckmann: sm.beckmann,
@@ -270,6 +357,7 @@ pub fn merge(mut shards: Vec<SweepRecord>) -> Result<SweepRecord> {
         shard: None,
         error_model: first.error_model,
         models: first.models,
+        method_choice: first.method_choice,
         rows,
     })
 }

@@ -75,6 +75,9 @@ pub struct GridOrigin {
     pub filled: usize,
     /// What a scan file says about itself (X3P), for `info`.
     pub scan: Option<crate::surface::scan_info::ScanInfo>,
+    /// Whether the grid was found in a mesh read as triangles (an OBJ file) rather than read
+    /// as a grid ([`crate::surface::lattice`]).
+    pub from_mesh: bool,
 }
 
 impl GridOrigin {
@@ -210,6 +213,7 @@ impl HeightGrid {
             left_out,
             filled,
             scan,
+            from_mesh: false,
         }));
         Ok(s)
     }

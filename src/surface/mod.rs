@@ -12,6 +12,7 @@ pub mod format;
 pub mod generate;
 pub mod height_grid;
 pub mod heightmap;
+pub mod lattice;
 pub mod metropro;
 pub mod obj;
 pub mod opd;

@@ -9,6 +9,7 @@ use crate::surface::format::{detect, Format};
 use crate::surface::generate::{Flat, Gaussian, Sinusoid, VGroove};
 use crate::surface::height_grid::{HeightGrid, Split};
 use crate::surface::heightmap::{heightmap_grid, HeightmapScale};
+use crate::surface::lattice::as_grid;
 use crate::surface::metropro::read_metropro;
 use crate::surface::obj::{read_obj_bytes, Up};
 use crate::surface::opd::read_opd;
@@ -240,7 +241,7 @@ pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surfac
             let grid = heightmap_grid(name, bytes, opts.heightmap)?;
             return grid_surface(name, grid, opts, None);
         }
-        Format::Obj => return read_obj_bytes(name, bytes, opts.up),
+        Format::Obj => return Ok(as_grid(name, read_obj_bytes(name, bytes, opts.up)?)),
     };
     grid_surface(name, scan.grid, opts, Some(scan.info))
 }

@@ -58,6 +58,8 @@ pub struct GridInfo {
     pub filled_points: usize,
     pub left_out_facets: usize,
     pub left_out_share: f64,
+    /// Found in a mesh read as triangles (an OBJ file): measured as a grid is.
+    pub from_mesh: bool,
 }
 
 pub fn info(name: &str, s: &Surface) -> Info {
@@ -82,6 +84,7 @@ pub fn info(name: &str, s: &Surface) -> Info {
             filled_points: g.filled,
             left_out_facets: g.left_out,
             left_out_share: s.left_out().1,
+            from_mesh: g.from_mesh,
         }),
         scan: s.grid.as_ref().and_then(|g| g.scan.clone()),
     }

@@ -52,6 +52,7 @@ pub fn periodic_heightfield(
         left_out: 0,
         filled: 0,
         scan: None,
+        from_mesh: false,
     }));
     Ok(s)
 }
