@@ -63,14 +63,7 @@ fn main() {
         .filter(|_| std::env::var("SKIP").is_err())
     {
         let s = surface(n);
-        let mut r = Rasterizer::new(
-            gpu(),
-            &s.positions,
-            &s.triangles,
-            Boundary::None,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = Rasterizer::of_mesh(gpu(), s, Boundary::None).unwrap();
         for res in [1024u32, 4096, 16384] {
             let runs: Vec<_> = (0..3).map(|_| r.count(omega, res).unwrap()).collect();
             let px = (runs[0].view.grid.width as f64) * (runs[0].view.grid.height as f64);
@@ -265,14 +258,7 @@ fn kernels() {
 fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
     let s = surface(N);
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
-    let mut r = Rasterizer::new(
-        gpu(),
-        &s.positions,
-        &s.triangles,
-        Boundary::None,
-        Default::default(),
-    )
-    .unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), s, Boundary::None).unwrap();
     let px = r.view(omega, res).unwrap().grid;
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))

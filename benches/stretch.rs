@@ -55,14 +55,7 @@ fn main() {
             stretched(dir.path(), axis, k)
         };
         let s = load(Some(p.to_str().unwrap()), &LoadOptions::default()).unwrap();
-        let mut r = Rasterizer::new(
-            &gpu,
-            &s.positions,
-            &s.triangles,
-            Boundary::None,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = Rasterizer::of_mesh(&gpu, &s, Boundary::None).unwrap();
         for (i, &(t, ph)) in DIRECTIONS.iter().enumerate() {
             let omega = Direction::new(t, ph).unwrap().omega();
             let mut times = vec![];

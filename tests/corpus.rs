@@ -41,14 +41,7 @@ fn every_corpus_case_holds_for_both_methods() {
     );
     for c in &corpus.case {
         let s = read_obj(&root.join(format!("{}.obj", c.name)), Up::Z).unwrap();
-        let mut r = facetvis::raster::Rasterizer::new(
-            &gpu,
-            &s.positions,
-            &s.triangles,
-            Boundary::None,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = facetvis::raster::Rasterizer::of_mesh(&gpu, &s, Boundary::None).unwrap();
         for &[t, p, want] in &c.g1 {
             let omega = facetvis::direction::Direction::new(t, p).unwrap().omega();
             let v = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();

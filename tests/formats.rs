@@ -340,14 +340,7 @@ fn both_methods_measure_every_format() {
     const MEASURED: f64 = 9.9e-4;
     for e in &FILES {
         let s = read(e.file);
-        let mut r = Rasterizer::new(
-            gpu(),
-            &s.positions,
-            &s.triangles,
-            Boundary::None,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = Rasterizer::of_mesh(gpu(), &s, Boundary::None).unwrap();
         for (t, p) in [(0.0, 0.0), (45.0, 30.0), (75.0, 45.0), (80.0, -120.0)] {
             let dir = Direction::new(t, p).unwrap();
             let v =

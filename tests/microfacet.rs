@@ -122,7 +122,7 @@ fn raster_g2_converges_to_exact() {
     let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
     let mode = BoundaryMode::Periodic;
     let b = mode.resolve(&s, GAUSS).unwrap();
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, b, Default::default()).unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), &s, b).unwrap();
     for (v, l) in [
         (d(40.0, 0.0), d(60.0, 150.0)),
         (d(65.0, 30.0), d(20.0, 0.0)),
@@ -195,7 +195,7 @@ fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
         .sum();
     assert!((vndf - 1.0).abs() < 1e-12);
     // Raster bins from per-facet pixel counts converge to the exact ones.
-    let mut r = Rasterizer::new(gpu(), &s.positions, &s.triangles, b, Default::default()).unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), &s, b).unwrap();
     let counted = counted_facets(&s, &b);
     let proj = projected_areas(&s, w.omega(), &counted);
     let mut worst = vec![];

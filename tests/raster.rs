@@ -62,14 +62,7 @@ fn gpu_counts_equal_a_cpu_recount_of_the_id_image_and_repeat_exactly() {
             Direction::new(30.0, 100.0).unwrap(),
         ),
     ] {
-        let mut r = Rasterizer::new(
-            gpu(),
-            &s.positions,
-            &s.triangles,
-            boundary,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = Rasterizer::of_mesh(gpu(), &s, boundary).unwrap();
         let (c, ids) = r.count_with_ids(dir.omega(), 700).unwrap();
         let g = c.view.grid;
         assert_eq!(ids.len(), (g.width * g.height) as usize);
@@ -227,14 +220,7 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
 /// of side p, so |Δ visible| ≤ p·Σℓ + 2p²·Σe, with p = √(wu·wv)/R. f32 vertex positions add a
 /// shift of at most 4·2⁻²⁴ of the extent, counted as extra pixel width.
 fn assert_converges(name: &str, s: &Surface, boundary: Boundary, dirs: &[(f64, f64)]) {
-    let mut r = Rasterizer::new(
-        gpu(),
-        &s.positions,
-        &s.triangles,
-        boundary,
-        Default::default(),
-    )
-    .unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), s, boundary).unwrap();
     let (lo, hi) = s.bounds();
     let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
     for &(t, p) in dirs {
@@ -348,8 +334,7 @@ fn tiles_partition_the_image() {
     let s = surface("gaussian:n=16,alpha=0.5,corr=0.15,seed=4");
     let b = Boundary::Periodic { lx: 1.0, ly: 1.0 };
     let dir = Direction::new(55.0, 35.0).unwrap().omega();
-    let mut one =
-        Rasterizer::new(gpu(), &s.positions, &s.triangles, b, Default::default()).unwrap();
+    let mut one = Rasterizer::of_mesh(gpu(), &s, b).unwrap();
     let whole = one.count(dir, 1000).unwrap();
     assert_eq!(whole.tiles, 1);
     let small = RasterOptions {
@@ -378,14 +363,7 @@ fn tiles_partition_the_image() {
 #[test]
 fn resolutions_above_the_texture_limit_are_tiled() {
     let s = surface("flat:n=1");
-    let mut r = Rasterizer::new(
-        gpu(),
-        &s.positions,
-        &s.triangles,
-        Boundary::None,
-        Default::default(),
-    )
-    .unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), &s, Boundary::None).unwrap();
     let limit = gpu().limits.max_texture_dimension_2d;
     let res = limit + 500;
     let c = r.count([0.0, 0.0, 1.0], res).unwrap();
@@ -401,14 +379,7 @@ fn resolutions_above_the_texture_limit_are_tiled() {
 #[test]
 fn bad_resolutions_are_refused_before_any_work() {
     let s = surface("flat:n=2");
-    let mut r = Rasterizer::new(
-        gpu(),
-        &s.positions,
-        &s.triangles,
-        Boundary::None,
-        Default::default(),
-    )
-    .unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), &s, Boundary::None).unwrap();
     for bad in [0, u32::MAX] {
         let e = r.count([0.0, 0.0, 1.0], bad).unwrap_err();
         assert_eq!(

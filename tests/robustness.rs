@@ -255,14 +255,7 @@ fn raster_agrees_with_the_oracle_on_random_surfaces() {
         let d =
             Direction::new(rng.random_range(0.0..85.0), rng.random_range(-180.0..180.0)).unwrap();
         let v = visible_areas(&s.positions, &s.triangles, d.omega(), &b).unwrap();
-        let mut r = facetvis::raster::Rasterizer::new(
-            &gpu,
-            &s.positions,
-            &s.triangles,
-            b,
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = facetvis::raster::Rasterizer::of_mesh(&gpu, &s, b).unwrap();
         let c = r.count(d.omega(), 512).unwrap();
         let px = c.view.grid.pixel_side() * (1.0 + 1e-5);
         let l: f64 = v.visible_boundary.iter().sum();

@@ -28,14 +28,7 @@ const DIRECTIONS: [(f64, f64); 3] = [(30.0, 0.0), (60.0, 45.0), (80.0, 135.0)];
 /// bound (a pixel is misassigned only where it meets a visible boundary).
 fn measure(path: &Path, res: u32) -> Vec<(f64, f64, f64)> {
     let s = load(Some(path.to_str().unwrap()), &LoadOptions::default()).unwrap();
-    let mut r = Rasterizer::new(
-        gpu(),
-        &s.positions,
-        &s.triangles,
-        Boundary::None,
-        Default::default(),
-    )
-    .unwrap();
+    let mut r = Rasterizer::of_mesh(gpu(), &s, Boundary::None).unwrap();
     DIRECTIONS
         .iter()
         .map(|&(t, p)| {

@@ -201,14 +201,7 @@ fn both_methods_measure_both_scans() {
             .resolve(&s, name)
             .unwrap();
         for boundary in [Boundary::None, window] {
-            let mut r = Rasterizer::new(
-                gpu(),
-                &s.positions,
-                &s.triangles,
-                boundary,
-                Default::default(),
-            )
-            .unwrap();
+            let mut r = Rasterizer::of_mesh(gpu(), &s, boundary).unwrap();
             for (t, p) in [(0.0, 0.0), (45.0, 30.0), (75.0, 45.0), (80.0, -120.0)] {
                 let v = exact(&s, t, p, &boundary);
                 let g = v.g1().unwrap();

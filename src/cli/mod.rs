@@ -32,6 +32,19 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
     }
 }
 
+/// The refusal of `--method both` or `auto` where `what` takes one method.
+fn one_way(method: Method, what: &str) -> Error {
+    let m = if method == Method::Both {
+        "both"
+    } else {
+        "auto"
+    };
+    Error::new(
+        format!("--method {m}"),
+        format!("{what}: exact or raster"),
+    )
+}
+
 fn io(e: std::io::Error) -> Error {
     Error::new("stdout", e.to_string())
 }
@@ -275,19 +288,7 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
     let method = match method {
         Method::Exact => crate::method::Method::Exact,
         Method::Raster => crate::method::Method::Raster,
-        Method::Both | Method::Auto => {
-            return Err(Error::new(
-                format!(
-                    "--method {}",
-                    if method == Method::Both {
-                        "both"
-                    } else {
-                        "auto"
-                    }
-                ),
-                "a fit measures G1 one way: exact or raster",
-            ))
-        }
+        Method::Both | Method::Auto => return Err(one_way(method, "a fit measures G1 one way")),
     };
     let cfg = crate::study::fit::FitConfig {
         thetas: crate::study::grid::parse_angles(Param::Thetas, &theta)?,
@@ -372,17 +373,7 @@ fn render(a: RenderArgs, out: &mut dyn Write) -> Result<()> {
         None => None,
     };
     if matches!(method, Method::Both | Method::Auto) {
-        return Err(Error::new(
-            format!(
-                "--method {}",
-                if method == Method::Both {
-                    "both"
-                } else {
-                    "auto"
-                }
-            ),
-            "a picture shows one method: exact or raster",
-        ));
+        return Err(one_way(method, "a picture shows one method"));
     }
     let s = surface.load()?;
     let png = match (relief, dir) {

@@ -25,7 +25,7 @@ use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::Rasterizer;
-use crate::study::resolution::{check_target, direction_rows, summarize, StudyRow};
+use crate::study::resolution::{check_target, direction_rows, power_law, summarize, StudyRow};
 use crate::surface::Surface;
 
 /// The resolutions the model is first measured at (cheap next to the run it serves).
@@ -223,21 +223,14 @@ fn envelope(p: f64, measured: &[(u32, f64)]) -> f64 {
 
 /// The log-log slope −p of the errors (all positive), by least squares.
 fn slope(measured: &[(u32, f64)]) -> Option<f64> {
-    if measured.len() < 2 || measured.iter().any(|m| m.1 <= 0.0) {
+    if measured.iter().any(|m| m.1 <= 0.0) {
         return None;
     }
     let pts: Vec<(f64, f64)> = measured
         .iter()
         .map(|&(r, e)| ((r as f64).ln(), e.ln()))
         .collect();
-    let n = pts.len() as f64;
-    let (mx, my) = (
-        pts.iter().map(|q| q.0).sum::<f64>() / n,
-        pts.iter().map(|q| q.1).sum::<f64>() / n,
-    );
-    let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-    let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
-    Some(-sxy / sxx)
+    power_law(&pts).map(|(p, _)| p)
 }
 
 /// What the calibrated errors (ascending resolutions) decide for `target` (see the module

@@ -174,19 +174,7 @@ pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) ->
         .filter(|r| r.abs_error > 0.0)
         .map(|r| ((r.resolution as f64).ln(), r.abs_error.ln()))
         .collect();
-    let (p, c) = if pts.len() >= 2 && pts.iter().any(|q| q.0 != pts[0].0) {
-        let n = pts.len() as f64;
-        let (mx, my) = (
-            pts.iter().map(|q| q.0).sum::<f64>() / n,
-            pts.iter().map(|q| q.1).sum::<f64>() / n,
-        );
-        let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
-        let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
-        let slope = sxy / sxx;
-        (Some(-slope), Some((my - slope * mx).exp()))
-    } else {
-        (None, None)
-    };
+    let (p, c) = power_law(&pts).unzip();
     let mut res: Vec<u32> = resolutions.to_vec();
     res.sort_unstable();
     res.dedup();
@@ -215,6 +203,23 @@ pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) ->
         target_error: target,
         resolution_for_target,
     }
+}
+
+/// The power law e ≈ c·R^−p through points (ln R, ln e), by least squares in log-log: (p, c);
+/// `None` for fewer than two distinct resolutions.
+pub fn power_law(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+    if pts.len() < 2 || pts.iter().all(|q| q.0 == pts[0].0) {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (mx, my) = (
+        pts.iter().map(|q| q.0).sum::<f64>() / n,
+        pts.iter().map(|q| q.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    Some((-slope, (my - slope * mx).exp()))
 }
 
 /// A target error must be a positive number.

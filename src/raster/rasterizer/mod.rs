@@ -154,6 +154,18 @@ impl<'g> Rasterizer<'g> {
         })
     }
 
+    /// As [`Rasterizer::new`] for a surface's mesh as any mesh is counted: from the ID image,
+    /// whatever the surface's layout (to check the grid strategies against, and to measure them).
+    pub fn of_mesh(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
+        Rasterizer::new(
+            gpu,
+            &s.positions,
+            &s.triangles,
+            boundary,
+            RasterOptions::default(),
+        )
+    }
+
     /// As [`Rasterizer::new`] for a surface, with the default options.
     pub fn of_surface(gpu: &'g Gpu, s: &'g Surface, boundary: Boundary) -> Result<Rasterizer<'g>> {
         Rasterizer::with_options(gpu, s, boundary, RasterOptions::default())
