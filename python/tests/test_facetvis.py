@@ -254,19 +254,21 @@ def test_instrument_formats_open_and_measure():
         assert 0.5 < s.g1(theta=60, phi=30).g1 <= 1.0
 
 
-def count_for(seconds):
-    n, end = 0, time.perf_counter() + seconds
-    while time.perf_counter() < end:
+def count_until(event):
+    """The pure-Python loop both counts use: iterations until `event` is set."""
+    n = 0
+    while not event.is_set():
         n += 1
     return n
 
 
 def test_the_gil_is_released_while_facetvis_computes():
-    s = fv.Surface.generate("gaussian:n=768,seed=5")
+    # About a second of exact measurement: 2.1 M facets at 70°.
+    s = fv.Surface.generate("gaussian:n=1024,seed=5")
     t0 = time.perf_counter()
     s.g1(theta=70, phi=30)
     alone_measure = time.perf_counter() - t0
-    assert alone_measure > 0.3, alone_measure
+    assert alone_measure > 0.5, alone_measure
     done = threading.Event()
 
     def work():
@@ -274,11 +276,14 @@ def test_the_gil_is_released_while_facetvis_computes():
         done.set()
 
     th = threading.Thread(target=work)
-    n, t0 = 0, time.perf_counter()
+    t0 = time.perf_counter()
     th.start()
-    while not done.is_set():
-        n += 1
+    n = count_until(done)
     busy = time.perf_counter() - t0
     th.join()
-    alone = count_for(busy)
+    # The same loop alone, for as long, stopped by a timer thread.
+    stop = threading.Event()
+    threading.Timer(busy, stop.set).start()
+    alone = count_until(stop)
+    print(f"GIL: {n} iterations beside the measurement, {alone} alone in {busy:.2f} s")
     assert n >= alone / 5, (n, alone, busy)

@@ -39,10 +39,7 @@ fn one_way(method: Method, what: &str) -> Error {
     } else {
         "auto"
     };
-    Error::new(
-        format!("--method {m}"),
-        format!("{what}: exact or raster"),
-    )
+    Error::new(format!("--method {m}"), format!("{what}: exact or raster"))
 }
 
 fn io(e: std::io::Error) -> Error {
