@@ -156,10 +156,10 @@ fn res() -> u32 {
     4096
 }
 fn fit_thetas() -> String {
-    "0:85:5".into()
+    crate::study::fit::DEFAULT_THETAS.into()
 }
 fn fit_phis() -> String {
-    "0:330:30".into()
+    crate::study::fit::DEFAULT_PHIS.into()
 }
 fn fit_models() -> String {
     "beckmann,ggx".into()

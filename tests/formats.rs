@@ -355,6 +355,9 @@ fn both_methods_measure_every_format() {
             let px = c.view.grid.pixel_side();
             let l: f64 = v.visible_boundary.iter().sum();
             let k: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
+            // The proven bound (tests/raster.rs). On these hundreds of thousands of facets it
+            // exceeds 1 (it sums every facet's visible boundary), so the binding check is the
+            // measured one after it.
             let pixel_bound = (px * l + 2.0 * px * px * k) / v.projected_area;
             let gr = c.visible_area() / c.view.projected_area;
             let err = (gr - g).abs();
@@ -513,30 +516,20 @@ fn sur_variants_are_read_or_refused_by_name() {
         err.contains("warning") && err.contains("not 'Intensity'"),
         "{err}"
     );
-    // Inverted, flag 2: z negated and x mirrored.
-    let flip = sur_object(&real, "flip", (3, 2), 2);
-    let s = facetvis::surface::sur::read_sur("flip.sur", &flip).unwrap();
-    let want: Vec<f64> = [2, 1, 0, 5, 4, 3]
-        .iter()
-        .map(|&k| -((100 * k + 7) as f64 * scale))
-        .collect();
-    assert!(
-        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
-        "{:?}",
-        s.grid.z
-    );
-    // Flag 3: z negated and y mirrored.
-    let flop = sur_object(&real, "flop", (3, 2), 3);
-    let s = facetvis::surface::sur::read_sur("flop.sur", &flop).unwrap();
-    let want: Vec<f64> = [3, 4, 5, 0, 1, 2]
-        .iter()
-        .map(|&k| -((100 * k + 7) as f64 * scale))
-        .collect();
-    assert!(
-        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
-        "{:?}",
-        s.grid.z
-    );
+    // Inverted: z negated, and x mirrored (flag 2) or y mirrored (flag 3).
+    for (flag, order) in [(2, [2, 1, 0, 5, 4, 3]), (3, [3, 4, 5, 0, 1, 2])] {
+        let file = sur_object(&real, "inverted", (3, 2), flag);
+        let s = facetvis::surface::sur::read_sur("inverted.sur", &file).unwrap();
+        let want: Vec<f64> = order
+            .iter()
+            .map(|&k| -((100 * k + 7) as f64 * scale))
+            .collect();
+        assert!(
+            s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+            "flag {flag}: {:?}",
+            s.grid.z
+        );
+    }
     let mut mac = real.clone();
     mac[12..14].copy_from_slice(&257u16.to_le_bytes());
     let err = facetvis::surface::sur::read_sur("mac.sur", &mac)

@@ -12,6 +12,8 @@ __version__: str
 
 Method = Literal["exact", "raster"]
 Methods = Literal["exact", "raster", "both"]
+MethodOrAuto = Literal["exact", "raster", "auto"]
+MethodsOrAuto = Literal["exact", "raster", "both", "auto"]
 BoundaryName = Literal["none", "periodic"]
 Columns = Dict[str, Union[npt.NDArray[np.float64], List[str]]]
 
@@ -85,19 +87,20 @@ class Surface:
         self,
         theta: float,
         phi: float = 0.0,
-        method: Method = "exact",
+        method: MethodOrAuto = "exact",
         boundary: BoundaryName = "none",
         window: Optional[float] = None,
         resolution: int = 4096,
         target_error: Optional[float] = None,
     ) -> G1Result:
         """G1 of direction (theta, phi) in degrees. `window` in (0, 1] measures the central
-        fraction; the raster at resolution² pixels, or at the resolution target_error picks."""
+        fraction; the raster at resolution² pixels, or at the resolution target_error picks;
+        'auto' (with target_error) measures by whichever method its calibration predicts faster."""
     def sweep(
         self,
         theta: Sequence[float],
         phi: Sequence[float] = (0.0,),
-        method: Methods = "both",
+        method: MethodsOrAuto = "both",
         boundary: BoundaryName = "none",
         window: Optional[float] = None,
         resolution: int = 4096,

@@ -107,6 +107,15 @@ fn methods(method: &str, both: bool) -> PyResult<Methods> {
     }
 }
 
+/// As [`methods`], with 'auto' too (for `g1` and `sweep`): the methods to run and whether
+/// the library chooses between them (its calibration needs the raster).
+fn methods_or_auto(method: &str, both: bool) -> PyResult<(Methods, bool)> {
+    match method {
+        "auto" => Ok((Methods::RASTER, true)),
+        m => Ok((methods(m, both)?, false)),
+    }
+}
+
 fn boundary(boundary: &str, window: Option<f64>) -> PyResult<BoundaryMode> {
     let periodic = match boundary {
         "none" => false,
@@ -419,14 +428,10 @@ impl Surface {
         resolution: u32,
         target_error: Option<f64>,
     ) -> PyResult<G1Result> {
-        let auto = method == "auto";
+        let (methods, auto) = methods_or_auto(method, false)?;
         let cfg = facetvis::study::masking::MaskingConfig {
             direction: direction(theta, phi)?,
-            methods: if auto {
-                Methods::RASTER
-            } else {
-                methods(method, false)?
-            },
+            methods,
             boundary: self::boundary(boundary, window)?,
             resolution,
             target_error,
@@ -475,15 +480,11 @@ impl Surface {
         resolution: u32,
         target_error: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let auto = method == "auto";
+        let (methods, auto) = methods_or_auto(method, true)?;
         let cfg = facetvis::study::sweep::SweepConfig {
             thetas: theta,
             phis: phi,
-            methods: if auto {
-                Methods::RASTER
-            } else {
-                methods(method, true)?
-            },
+            methods,
             auto,
             resolution,
             target_error,

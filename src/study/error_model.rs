@@ -87,6 +87,40 @@ impl ErrorModel {
     }
 }
 
+/// What `--method auto` chose, and the seconds a direction it predicted for each method (the
+/// exact method counting as error 0, the raster at the target's resolution).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MethodChoice {
+    pub chosen: crate::method::Method,
+    pub exact_seconds: f64,
+    pub raster_seconds: f64,
+}
+
+impl MethodChoice {
+    /// The faster method by the error model's calibration costs (exact on a tie).
+    pub fn of(m: &ErrorModel) -> MethodChoice {
+        let (exact_seconds, raster_seconds) = (m.exact_seconds, m.raster_seconds_at(m.resolution));
+        MethodChoice {
+            chosen: if raster_seconds < exact_seconds {
+                crate::method::Method::Raster
+            } else {
+                crate::method::Method::Exact
+            },
+            exact_seconds,
+            raster_seconds,
+        }
+    }
+}
+
+/// The refusal of `--method auto` without a target error to choose by.
+pub fn auto_needs_target() -> Error {
+    Error::param(
+        Param::Method,
+        "auto",
+        "chooses the faster method for a target error: give one",
+    )
+}
+
 /// Up to [`CALIBRATION_DIRECTIONS`] directions of a run, spread over it: the largest θ first
 /// (grazing views err most), then again and again the direction farthest (in angle between
 /// the view vectors) from those taken, so that every azimuth and elevation band of the run

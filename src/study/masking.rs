@@ -8,7 +8,7 @@ use crate::direction::Direction;
 use crate::error::Result;
 use crate::measurement::Measurement;
 use crate::raster::Gpu;
-use crate::study::sweep::MethodChoice;
+use crate::study::error_model::{auto_needs_target, MethodChoice};
 use crate::study::Methods;
 use crate::surface::Surface;
 
@@ -33,45 +33,55 @@ pub struct Masked {
     pub per_facet_visible: Vec<f64>,
 }
 
-/// Measures the direction by each method asked for: exact first, then the raster (`gpu`).
+/// Measures the direction by each method asked for (with `auto`, by the one the target
+/// error's calibration predicts faster): exact first, then the raster (`gpu`). The exact
+/// measurement and the rasterizer (one upload of the mesh) serve the calibration too.
 pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> Result<Vec<Masked>> {
     let dir = cfg.direction;
-    let b = cfg.boundary.resolved(s, name)?;
-    if cfg.auto {
-        return auto(s, name, cfg, gpu);
+    if cfg.auto && cfg.target_error.is_none() {
+        return Err(auto_needs_target());
     }
-    let gpu = crate::study::raster_gpu(cfg.methods.raster, gpu)?;
-    let mut out = vec![];
-    // One exact measurement of the direction, for its row and the error model's calibration.
+    let b = cfg.boundary.resolved(s, name)?;
+    let gpu = crate::study::raster_gpu(cfg.methods.raster || cfg.auto, gpu)?;
     let mut memo = crate::exact::Memo::default();
-    if cfg.methods.exact {
+    // Measured where it is asked for, and under `auto` anyway: the calibration measures it.
+    let exact = if cfg.methods.exact || cfg.auto {
         let (m, v) = crate::exact::measure(s, name, dir, &b)?;
         memo.insert(dir, m.clone());
-        out.push(Masked {
+        Some(Masked {
             measurement: m,
             per_facet_visible: v.visible,
-        });
-    }
-    if let Some(gpu) = gpu {
-        // One rasterizer (one upload of the mesh) for the calibration and the measurement.
-        let mut r = crate::raster::Rasterizer::of_surface(gpu, s, b.boundary)?;
-        let model = match cfg.target_error {
-            Some(e) => Some(crate::study::error_model::fit(
-                s,
-                name,
-                e,
-                &[dir],
-                &b,
-                &mut r,
-                &mut memo,
-            )?),
-            None => None,
-        };
+        })
+    } else {
+        None
+    };
+    let mut raster = match gpu {
+        Some(g) => Some((g, crate::raster::Rasterizer::of_surface(g, s, b.boundary)?)),
+        None => None,
+    };
+    let model = match (cfg.target_error, raster.as_mut()) {
+        (Some(e), Some((_, r))) => Some(crate::study::error_model::fit(
+            s,
+            name,
+            e,
+            &[dir],
+            &b,
+            r,
+            &mut memo,
+        )?),
+        _ => None,
+    };
+    let methods = match model.as_ref().filter(|_| cfg.auto) {
+        Some(m) => Methods::only(MethodChoice::of(m).chosen),
+        None => cfg.methods,
+    };
+    let mut out: Vec<Masked> = exact.filter(|_| methods.exact).into_iter().collect();
+    if let (true, Some((g, r))) = (methods.raster, raster.as_mut()) {
         let res = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
         let t0 = std::time::Instant::now();
         let c = r.count(dir.omega(), res)?;
         let seconds = t0.elapsed().as_secs_f64();
-        let mut m = c.measurement(gpu, dir, b.mode, res, seconds);
+        let mut m = c.measurement(g, dir, b.mode, res, seconds);
         m.predicted_error = model.map(|m| m.predicted_error);
         let pixel = c.view.grid.pixel_area();
         out.push(Masked {
@@ -80,31 +90,4 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
         });
     }
     Ok(out)
-}
-
-/// `--method auto`: the target error's calibration on the direction, then the direction
-/// measured by whichever method it predicts faster ([`MethodChoice`]), as that method alone.
-fn auto(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> Result<Vec<Masked>> {
-    let Some(target) = cfg.target_error else {
-        return Err(crate::error::Error::param(
-            crate::error::Param::Method,
-            "auto",
-            "chooses the faster method for a target error: give one",
-        ));
-    };
-    let b = cfg.boundary.resolved(s, name)?;
-    let g = crate::study::raster_gpu(true, gpu)?.expect("asked for");
-    let model = {
-        let mut r = crate::raster::Rasterizer::of_surface(g, s, b.boundary)?;
-        let mut memo = crate::exact::Memo::default();
-        let dirs = [cfg.direction];
-        crate::study::error_model::fit(s, name, target, &dirs, &b, &mut r, &mut memo)?
-    };
-    let choice = MethodChoice::of(&model);
-    let one = MaskingConfig {
-        methods: Methods::only(choice.chosen),
-        auto: false,
-        ..*cfg
-    };
-    run(s, name, &one, Some(g))
 }

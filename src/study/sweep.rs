@@ -6,7 +6,7 @@ use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::{Gpu, Rasterizer};
-use crate::study::error_model::{fit, ErrorModel};
+use crate::study::error_model::{auto_needs_target, fit, ErrorModel, MethodChoice};
 use crate::study::grid::{directions, Shard};
 use crate::study::model::{Distribution, ModelSet};
 use crate::study::progress::Progress;
@@ -31,31 +31,6 @@ pub struct SweepConfig {
     /// `--method auto`: measure each direction by whichever method the target error's
     /// calibration predicts faster ([`MethodChoice`]); `methods` is then ignored.
     pub auto: bool,
-}
-
-/// What `--method auto` chose, and the seconds a direction it predicted for each method (the
-/// exact method counting as error 0, the raster at the target's resolution).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct MethodChoice {
-    pub chosen: Method,
-    pub exact_seconds: f64,
-    pub raster_seconds: f64,
-}
-
-impl MethodChoice {
-    /// The faster method by the error model's calibration costs (exact on a tie).
-    pub fn of(m: &ErrorModel) -> MethodChoice {
-        let (exact_seconds, raster_seconds) = (m.exact_seconds, m.raster_seconds_at(m.resolution));
-        MethodChoice {
-            chosen: if raster_seconds < exact_seconds {
-                Method::Raster
-            } else {
-                Method::Exact
-            },
-            exact_seconds,
-            raster_seconds,
-        }
-    }
 }
 
 /// One direction measured by one method, with the Smith predictions for that direction.
@@ -124,11 +99,7 @@ pub fn run(
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let b = cfg.boundary.resolved(s, name)?;
     if cfg.auto && cfg.target_error.is_none() {
-        return Err(Error::param(
-            Param::Method,
-            "auto",
-            "chooses the faster method for a target error: give one",
-        ));
+        return Err(auto_needs_target());
     }
     let gpu = crate::study::raster_gpu(cfg.methods.raster || cfg.auto, gpu)?;
     let mut raster = match gpu {

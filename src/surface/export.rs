@@ -23,13 +23,7 @@ pub fn to_x3p(name: &str, s: &Surface) -> Result<Vec<u8>> {
     );
     match &g.scan {
         Some(info) => crate::surface::x3p::write_x3p_of(&g.grid, info, &comment),
-        None => {
-            let info = crate::surface::scan_info::ScanInfo {
-                instrument: Some("facetvis export".into()),
-                ..Default::default()
-            };
-            crate::surface::x3p::write_x3p_of(&g.grid, &info, &comment)
-        }
+        None => crate::surface::x3p::write_x3p(&g.grid, [0.0; 3], &comment),
     }
 }
 

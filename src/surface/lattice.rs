@@ -65,7 +65,16 @@ fn layout(name: &str, s: &Surface) -> Option<Surface> {
         }
         *slot = k as u32;
     }
-    let split = split_of(s, &xs, &ys)?;
+    // Each vertex's grid index (the inverse of `at`).
+    let mut grid_index = vec![0u32; nx * ny];
+    for (g, &k) in at.iter().enumerate() {
+        grid_index[k as usize] = g as u32;
+    }
+    let first = s
+        .triangles
+        .first()?
+        .map(|v| grid_index[v as usize] as usize);
+    let split = split_of(first, nx)?;
     let z: Vec<f64> = at.iter().map(|&k| s.positions[k as usize][2]).collect();
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z).ok()?;
     // The mesh as the grid numbers it: the same facets, if every cell holds the split's two.
@@ -89,13 +98,6 @@ fn layout(name: &str, s: &Surface) -> Option<Surface> {
     let canonical = |t: [u32; 3]| {
         let r = (0..3).min_by_key(|&k| t[k]).expect("three corners");
         [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]
-    };
-    let grid_index: Vec<u32> = {
-        let mut inv = vec![0u32; nx * ny];
-        for (g, &k) in at.iter().enumerate() {
-            inv[k as usize] = g as u32;
-        }
-        inv
     };
     let mut read: Vec<[u32; 3]> = s
         .triangles
@@ -121,17 +123,10 @@ fn layout(name: &str, s: &Surface) -> Option<Surface> {
     Some(out)
 }
 
-/// The diagonal the first facet's cell is cut along: `main` where the facet holds the cell's
-/// corners (i, j) and (i+1, j+1), `anti` where it holds the other two.
-fn split_of(s: &Surface, xs: &[f64], ys: &[f64]) -> Option<Split> {
-    let t = s.triangles.first()?;
-    let ij = |v: u32| {
-        let p = s.positions[v as usize];
-        let i = xs.binary_search_by(|a| a.total_cmp(&p[0])).ok()?;
-        let j = ys.binary_search_by(|a| a.total_cmp(&p[1])).ok()?;
-        Some((i, j))
-    };
-    let c: Vec<(usize, usize)> = t.iter().map(|&v| ij(v)).collect::<Option<_>>()?;
+/// The diagonal a facet's cell is cut along, from its corners' grid indices: `main` where it
+/// holds the cell's corners (i, j) and (i+1, j+1), `anti` where it holds the other two.
+fn split_of(corners: [usize; 3], nx: usize) -> Option<Split> {
+    let c = corners.map(|g| (g % nx, g / nx));
     let (i0, j0) = (c.iter().map(|p| p.0).min()?, c.iter().map(|p| p.1).min()?);
     let has = |p: (usize, usize)| c.contains(&p);
     if has((i0, j0)) && has((i0 + 1, j0 + 1)) {

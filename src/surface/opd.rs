@@ -74,7 +74,7 @@ pub fn read_opd(name: &str, bytes: &[u8]) -> Result<Scan> {
         .filter(|p| *p > 0.0 && p.is_finite())
         .ok_or_else(|| f.error("no positive Pixel_size block: the spacing is unknown"))?;
     let aspect = number("Aspect").filter(|a| *a > 0.0).unwrap_or(1.0);
-    let (nx, ny, z) = array(&f, heights, wavelength * 1e-9 / mult)?;
+    let (nx, ny, width, z) = array(&f, heights, wavelength * 1e-9 / mult)?;
     let grid = HeightGrid::new(name, nx, ny, pixel * 1e-3, pixel * 1e-3 * aspect, z)?;
     let date = match (text("Date"), text("Time")) {
         (Some(d), Some(t)) => Some(us_date(&d, &t).unwrap_or(format!("{d} {t}"))),
@@ -92,12 +92,7 @@ pub fn read_opd(name: &str, bytes: &[u8]) -> Result<Scan> {
     }
     let info = ScanInfo {
         format: "Wyko OPD".into(),
-        data_type: if z_is_float(&f, heights)? {
-            "f32"
-        } else {
-            "i16"
-        }
-        .into(),
+        data_type: if width == 4 { "f32" } else { "i16" }.into(),
         date,
         instrument: Some(match text("MeasMode") {
             Some(m) => format!("Wyko/Veeco interferometer ({m} mode)"),
@@ -174,14 +169,9 @@ fn metadata(f: &Fields, blocks: &[Block]) -> Result<HashMap<String, Value>> {
     Ok(out)
 }
 
-/// Whether an array's points are floats (4 bytes) rather than 16-bit integers.
-fn z_is_float(f: &Fields, b: &Block) -> Result<bool> {
-    Ok(f.u16(b.at + 4, "an array's header")? == 4)
-}
-
-/// An array's grid and heights (`scale` metres a unit), bad pixels as NaN, laid out x fastest
-/// from y = 0.
-fn array(f: &Fields, b: &Block, scale: f64) -> Result<(usize, usize, Vec<f64>)> {
+/// An array's grid, its bytes a point (4: f32, 2: i16), and its heights (`scale` metres a
+/// unit), bad pixels as NaN, laid out x fastest from y = 0.
+fn array(f: &Fields, b: &Block, scale: f64) -> Result<(usize, usize, usize, Vec<f64>)> {
     let what = "an array's header";
     let nx = f.u16(b.at, what)? as usize;
     let ny = f.u16(b.at + 2, what)? as usize;
@@ -231,7 +221,7 @@ fn array(f: &Fields, b: &Block, scale: f64) -> Result<(usize, usize, Vec<f64>)> 
             *h = value(i * ny + (ny - 1 - j));
         }
     }
-    Ok((nx, ny, z))
+    Ok((nx, ny, width, z))
 }
 
 /// Vision's `M/D/YYYY` date and `HH:MM:SS` time as ISO 8601; `None` where they are not.

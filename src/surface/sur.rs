@@ -42,6 +42,8 @@ struct Object {
     zmin: i32,
     nx: usize,
     ny: usize,
+    /// Its comment zone's bytes (right after its header).
+    comment_size: usize,
     /// Where its points start, and its bytes in all (header to the end of its points).
     data: usize,
     len: usize,
@@ -130,7 +132,8 @@ fn object(f: &Fields, at: usize) -> Result<Object> {
         )));
     }
     let bits = f.u16(h(98), what)?;
-    let sizes = f.u16(h(334), what)? as usize + f.u16(h(336), what)? as usize;
+    let comment_size = f.u16(h(334), what)? as usize;
+    let sizes = comment_size + f.u16(h(336), what)? as usize;
     let data = at + HEADER + sizes;
     Ok(Object {
         name: f.text(h(20), 30, what)?,
@@ -141,6 +144,7 @@ fn object(f: &Fields, at: usize) -> Result<Object> {
         zmin: f.i32(h(100), what)?,
         nx,
         ny,
+        comment_size,
         data,
         len: HEADER + sizes + nx.saturating_mul(ny).saturating_mul(bits as usize / 8),
     })
@@ -204,8 +208,7 @@ fn date(f: &Fields) -> Result<Option<String>> {
 
 /// The object's name and its comment zone, where either is given.
 fn comment(f: &Fields, o: &Object) -> Result<Option<String>> {
-    let size = f.u16(334, "the header")? as usize;
-    let text = latin1(f.slice(HEADER, size, "the comment")?);
+    let text = latin1(f.slice(HEADER, o.comment_size, "the comment")?);
     Ok(match (some(o.name.clone()), some(text)) {
         (Some(n), Some(t)) => Some(format!("{n}: {t}")),
         (n, t) => n.or(t),
