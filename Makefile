@@ -35,7 +35,7 @@ gallery: vulkan
 
 # A real single-node Slurm cluster (needs root: installs slurm-wlm and munge when absent).
 slurm-test:
-	cargo test --test slurm -- --ignored --nocapture
+	cargo test --workspace --test slurm -- --ignored --nocapture
 
 lint:
 	cargo fmt --all -- --check
