@@ -50,6 +50,10 @@ fn surface(n: usize) -> &'static Surface {
 fn main() {
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
     println!("adapter: {}", gpu().adapter_name);
+    gaps();
+    if std::env::var("GAPS_ONLY").is_ok() {
+        return;
+    }
     kernels();
     if std::env::var("KERNELS_ONLY").is_ok() {
         return;
@@ -206,6 +210,63 @@ fn main() {
         }
     }
     divan::main();
+}
+
+/// A scan with holes (`sample-land.x3p`, 13 % of its facets left out): the ID image, counting
+/// as drawn (front to back over the whole grid's walk, the left-out facets skipped:
+/// `facetvis::raster::gaps`) and the default choice (in strips, snapped more coarsely where
+/// facets are large, else as drawn: `compute::subpixel_bits`), end to end per direction,
+/// the three alternating, medians of 5 over three directions; with the pixels per
+/// front-facing facet and how many of the directions the default drew in strips
+/// (`GAPS_ONLY=1` stops after this table; skipped where the scan is absent).
+fn gaps() {
+    let path = std::path::Path::new("../shared/scans/sample-land.x3p");
+    if !path.exists() {
+        println!("no {}: the scan with holes is skipped", path.display());
+        return;
+    }
+    let load = facetvis::surface::spec::LoadOptions::default();
+    let s = facetvis::surface::spec::load(path.to_str(), &load).expect("the scan");
+    let b = Boundary::None;
+    let mut ids = Rasterizer::with_options(gpu(), &s, b, first(CountMode::Runs)).unwrap();
+    let mut drawn = Rasterizer::with_options(gpu(), &s, b, first(CountMode::Drawn)).unwrap();
+    let mut chosen = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+    println!(
+        "{:>12} {:>6} {:>9} {:>11} {:>10} {:>10} {:>7}",
+        "scan", "R", "px/facet", "ID image ms", "drawn ms", "chosen ms", "strips"
+    );
+    let dirs = [(30.0, 45.0), (60.0, 200.0), (80.0, 300.0)];
+    for res in [1024u32, 2048, 4096] {
+        let mut t = [vec![], vec![], vec![]];
+        let (mut per, mut strips) = (0.0, 0);
+        for round in 0..5 {
+            for (theta, phi) in dirs {
+                let omega = Direction::new(theta, phi).unwrap().omega();
+                for (k, r) in [&mut ids, &mut drawn, &mut chosen].into_iter().enumerate() {
+                    let t0 = std::time::Instant::now();
+                    let c = r.count(omega, res).unwrap();
+                    t[k].push(t0.elapsed().as_secs_f64());
+                    let g = c.view.grid;
+                    per = g.width as f64 * g.height as f64 / c.view.counted_front as f64;
+                    if k == 2 && round == 0 && c.mode == CountMode::Compute {
+                        strips += 1;
+                    }
+                }
+            }
+        }
+        let [a, b, c] = t.map(|v| median(v) * 1e3);
+        println!(
+            "{:>12} {:>6} {:>9.1} {:>11.1} {:>10.1} {:>10.1} {:>5}/{}",
+            "sample-land",
+            res,
+            per,
+            a,
+            b,
+            c,
+            strips,
+            dirs.len()
+        );
+    }
 }
 
 /// The compute shader's two kernels on the same directions, end to end per direction at

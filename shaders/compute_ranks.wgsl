@@ -64,15 +64,16 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the image.
-    let x0 = max((e.lo.x + 127) >> 8u, 0);
-    let y0 = max((e.lo.y + 127) >> 8u, 0);
-    let x1 = min((e.hi.x - 128) >> 8u, i32(prm.view.size.x) - 1);
-    let y1 = min((e.hi.y - 128) >> 8u, i32(prm.view.size.y) - 1);
+    let bits = prm.view.size.w;
+    let x0 = max(first_centre(e.lo.x, bits), 0);
+    let y0 = max(first_centre(e.lo.y, bits), 0);
+    let x1 = min(last_centre(e.hi.x, bits), i32(prm.view.size.x) - 1);
+    let y1 = min(last_centre(e.hi.y, bits), i32(prm.view.size.y) - 1);
     let key = 0xffffffffu - k;
     for (var y = y0; y <= y1; y = y + 1) {
-        let qy = y * 256 + 128 - a.y;
+        let qy = centre_of(y, bits) - a.y;
         for (var x = x0; x <= x1; x = x + 1) {
-            let qx = x * 256 + 128 - a.x;
+            let qx = centre_of(x, bits) - a.x;
             if (all(e.nx * qx + e.ny * qy >= e.d)) {
                 atomicMax(&keys[u32(y) * prm.view.size.z + u32(x)], key);
             }
@@ -123,16 +124,17 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     let fb = front_box(ea, eb);
     let flo = fb.xy;
     let fhi = fb.zw;
-    let x0 = max((flo.x + 127) >> 8u, 0);
-    let y0 = max((flo.y + 127) >> 8u, 0);
-    let x1 = min((fhi.x - 128) >> 8u, i32(prm.view.size.x) - 1);
-    let y1 = min((fhi.y - 128) >> 8u, i32(prm.view.size.y) - 1);
+    let bits = prm.view.size.w;
+    let x0 = max(first_centre(flo.x, bits), 0);
+    let y0 = max(first_centre(flo.y, bits), 0);
+    let x1 = min(last_centre(fhi.x, bits), i32(prm.view.size.x) - 1);
+    let y1 = min(last_centre(fhi.y, bits), i32(prm.view.size.y) - 1);
     let ka = 0xffffffffu - first;
     let kb = ka - 1u;
     for (var y = y0; y <= y1; y = y + 1) {
-        let qy = y * 256 + 128 - p0.y;
+        let qy = centre_of(y, bits) - p0.y;
         for (var x = x0; x <= x1; x = x + 1) {
-            let qx = x * 256 + 128 - p0.x;
+            let qx = centre_of(x, bits) - p0.x;
             let at = u32(y) * prm.view.size.z + u32(x);
             if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
                 atomicMax(&keys[at], ka);

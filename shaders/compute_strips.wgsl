@@ -69,10 +69,11 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     let fhi = fb.zw;
     // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the strip and the image.
     let left = i32(strip) * 32;
-    let x0 = max((flo.x + 127) >> 8u, left);
-    let y0 = max((flo.y + 127) >> 8u, 0);
-    let x1 = min((fhi.x - 128) >> 8u, min(left + 31, i32(prm.view.size.x) - 1));
-    let y1 = min((fhi.y - 128) >> 8u, i32(prm.view.size.y) - 1);
+    let bits = prm.view.size.w;
+    let x0 = max(first_centre(flo.x, bits), left);
+    let y0 = max(first_centre(flo.y, bits), 0);
+    let x1 = min(last_centre(fhi.x, bits), min(left + 31, i32(prm.view.size.x) - 1));
+    let y1 = min(last_centre(fhi.y, bits), i32(prm.view.size.y) - 1);
     var won = vec2<u32>(0u);
     if (x0 > x1) {
         return won;
@@ -83,15 +84,16 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     let span = select((1u << w) - 1u, 0xffffffffu, w >= 32u) << u32(x0 - left);
     let keep_a = select(0u, span, ea.front);
     let keep_b = select(0u, span, eb.front);
-    let q0 = vec2<i32>(x0 * 256 + 128, y0 * 256 + 128) - o;
+    let q0 = vec2<i32>(centre_of(x0, bits), centre_of(y0, bits)) - o;
+    let unit = 1 << bits;
     var ra = ea.nx * q0.x + ea.ny * q0.y - ea.d;
     var rb = eb.nx * q0.x + eb.ny * q0.y - eb.d;
-    let sa = ea.nx * 256;
-    let sb = eb.nx * 256;
+    let sa = ea.nx * unit;
+    let sb = eb.nx * unit;
     let sa2 = sa + sa;
     let sb2 = sb + sb;
-    let ta = ea.ny * 256;
-    let tb = eb.ny * 256;
+    let ta = ea.ny * unit;
+    let tb = eb.ny * unit;
     var y = y0;
     loop {
         if (y > y1) {
@@ -155,28 +157,41 @@ fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>,
 // second pair's code would cost two-facet cells half their time.
 override SLOTS: u32 = 2u;
 
-// Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large.
+// Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large. A
+// grid with missing points has no copies (its shift is 0), so a missing corner stays marked.
 fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>) {
     let slots = SLOTS;
     var p4 = p0;
     if (slots == 4u) {
         p4 = at(i, j, 4u) + chunk.shift.xy;
     }
+    // The box of the measured corners, each missing one standing in as one that is measured
+    // (a cell with none measured has no facet).
+    let m = measured(measured(measured(p0, p1), p2), p3);
+    if (missing(m)) {
+        return;
+    }
+    let q0 = measured(p0, m);
+    let q1 = measured(p1, m);
+    let q2 = measured(p2, m);
+    let q3 = measured(p3, m);
+    let q4 = measured(p4, m);
     // The size check comes first: past it, the orientations' products may wrap, and a
     // front-facing facet could pass for a culled one.
-    let lo = min(min(min(p0, p1), min(p2, p3)), p4);
-    let hi = max(max(max(p0, p1), max(p2, p3)), p4);
+    let lo = min(min(min(q0, q1), min(q2, q3)), q4);
+    let hi = max(max(max(q0, q1), max(q2, q3)), q4);
     if (too_large(lo, hi)) {
         atomicOr(&counts[0], 1u);
         return;
     }
     // Cells that do not reach into the strip (taken in by the margins) end here.
-    let left = i32(strip) * 32 * 256;
-    if (hi.x < left || lo.x >= left + 32 * 256) {
+    let unit = 1 << prm.view.size.w;
+    let left = i32(strip) * 32 * unit;
+    if (hi.x < left || lo.x >= left + 32 * unit) {
         return;
     }
     // A copy's cells above or below the image.
-    if (hi.y < 0 || lo.y >= i32(prm.view.size.y) * 256) {
+    if (hi.y < 0 || lo.y >= i32(prm.view.size.y) * unit) {
         return;
     }
     var won = draw_pair(0u, p0, p1, p2, p3, p4, strip);
@@ -233,7 +248,7 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
     let n_out = select(order.grid.x, order.grid.y, rows);
     let flip_in = (order.grid.w & select(2u, 1u, rows)) != 0u;
     let flip_out = (order.grid.w & select(1u, 2u, rows)) != 0u;
-    let k0 = prm.lines.x + f32(chunk.shift.x) / 256.0;
+    let k0 = prm.lines.x + f32(chunk.shift.x) / f32(1 << prm.view.size.w);
     let k_in = select(prm.lines.z, prm.lines.y, rows);
     let k_out = select(prm.lines.y, prm.lines.z, rows);
     // A cell's corners lie within [lo, hi] of its first corner's x.

@@ -4,8 +4,8 @@
 // top-left rule.
 //
 // Coverage is decided in exact integer arithmetic: a corner's pixel position (f32, from the
-// view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does; a
-// pixel belongs to a facet when its centre lies strictly inside, or on an edge that is a top
+// view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does (more
+// coarsely in a direction with facets too large for that: `View.size.w`); a pixel belongs to a facet when its centre lies strictly inside, or on an edge that is a top
 // or a left one (the top-left rule): two facets that share an edge never both take, nor both
 // miss, a pixel centre on it.
 
@@ -14,7 +14,9 @@ struct View {
     // The view's affine map to the tile's NDC x and y (src/raster/view.rs, `View::matrix`).
     row_x: vec4<f32>,
     row_y: vec4<f32>,
-    // width, height (pixels), the kernel's row stride of its image, 0
+    // width, height (pixels), the kernel's row stride of its image, and the snapping's
+    // subpixel bits (8: 1/256 pixel; fewer where a facet is too large for them,
+    // src/raster/compute/mod.rs, `subpixel_bits`)
     size: vec4<u32>,
     // A periodic grid's one period along x, then along y, on the pixel grid in 1/256 pixel
     // (snap_corners.wgsl, `snap_wrapped`); zero otherwise.
@@ -47,6 +49,20 @@ fn at(i: u32, j: u32, c: u32) -> vec2<i32> {
     return textureLoad(snapped, vec2<u32>(ii, jj), select(0u, 1u, centre), 0).xy;
 }
 
+// A missing point's snapped position (snap_corners.wgsl, `snap`): no measured corner has it,
+// since those are clamped to ±2^30 first. A facet with a missing corner is culled (`edges`):
+// the facets a grid with points missing left out (src/raster/gaps.rs).
+const MISSING: i32 = -2147483647 - 1;
+
+fn missing(p: vec2<i32>) -> bool {
+    return p.x == MISSING;
+}
+
+// `p`, or where it is missing, `q`: a cell's box is that of its measured corners.
+fn measured(p: vec2<i32>, q: vec2<i32>) -> vec2<i32> {
+    return select(p, q, missing(p));
+}
+
 // 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it
 // turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
 fn owns(n: vec2<i32>) -> i32 {
@@ -71,7 +87,7 @@ fn edges(a: vec2<i32>, b0: vec2<i32>, c0: vec2<i32>, o: vec2<i32>) -> Edges {
     let ab = b0 - a;
     let ac = c0 - a;
     // Counter-clockwise in NDC (n·ω > 0) is clockwise with y down: negative here.
-    e.front = ab.x * ac.y - ab.y * ac.x < 0;
+    e.front = ab.x * ac.y - ab.y * ac.x < 0 && !(missing(a) || missing(b0) || missing(c0));
     // Turned so that the inside is positive.
     let b = c0;
     let c = b0;
@@ -99,8 +115,23 @@ fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p
     return select(low, p4, code == 4u);
 }
 
+// The first and last pixel whose centre lies in [lo, hi] (subpixels, `bits` a pixel): centres
+// at k·2^bits + 2^(bits − 1).
+fn first_centre(lo: i32, bits: u32) -> i32 {
+    return (lo + (1 << (bits - 1u)) - 1) >> bits;
+}
+
+fn last_centre(hi: i32, bits: u32) -> i32 {
+    return (hi - (1 << (bits - 1u))) >> bits;
+}
+
+// A pixel's centre, in subpixels.
+fn centre_of(k: i32, bits: u32) -> i32 {
+    return (k << bits) + (1 << (bits - 1u));
+}
+
 // A corner too far off the image for its subpixel position to fit an i32 (clamped), or a
-// box over 2^14 subpixels (64 pixels) on a side: past this check the edge functions' products
+// box over 2^14 subpixels (64 pixels at 1/256 pixel) on a side: past this check the edge functions' products
 // stay below 2^28 and their sums below 2^30.
 fn too_large(lo: vec2<i32>, hi: vec2<i32>) -> bool {
     let far = 1 << 28u;

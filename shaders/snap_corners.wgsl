@@ -32,13 +32,24 @@ fn corner(i: u32, j: u32, centre: bool) -> vec4<f32> {
     return vec4<f32>(axis(i, k), axis(j, k + 1u), h, 1.0);
 }
 
-// A position on the pixel grid (x right, y down), in 1/256 pixel.
+// A position on the pixel grid (x right, y down), in subpixels (1/256 pixel unless the view
+// says fewer, `View.size.w`), within ±2^30 (a corner
+// that far off is too large to draw either way, grid_cells.wgsl's `too_large`).
 fn snapped_at(p: vec4<f32>) -> vec2<i32> {
     let hw = f32(view.size.x) * 0.5;
     let hh = f32(view.size.y) * 0.5;
     let x = dot(view.row_x, p) * hw + hw;
     let y = hh - dot(view.row_y, p) * hh;
-    return vec2<i32>(i32(round(x * 256.0)), i32(round(y * 256.0)));
+    let far = 1073741824.0;
+    let unit = f32(1u << view.size.w);
+    return vec2<i32>(i32(clamp(round(x * unit), -far, far)), i32(clamp(round(y * unit), -far, far)));
+}
+
+// The snapped position of a vertex or centre, or `MISSING` where its height is not a number
+// (a missing point, src/raster/gaps.rs; the test reads the bits: an exponent of all ones).
+fn snap(p: vec4<f32>) -> vec2<i32> {
+    let gone = (bitcast<u32>(p.z) & 0x7f800000u) == 0x7f800000u;
+    return select(snapped_at(p), vec2<i32>(MISSING), gone);
 }
 
 // A triangle over the whole target (a layer of the snapped texture, one texel per vertex or
@@ -50,12 +61,12 @@ fn cover(@builtin(vertex_index) k: u32) -> @builtin(position) vec4<f32> {
 
 @fragment
 fn snap_corners(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
-    return vec4<i32>(snapped_at(corner(u32(p.x), u32(p.y), false)), 0, 0);
+    return vec4<i32>(snap(corner(u32(p.x), u32(p.y), false)), 0, 0);
 }
 
 @fragment
 fn snap_centres(@builtin(position) p: vec4<f32>) -> @location(0) vec4<i32> {
-    return vec4<i32>(snapped_at(corner(u32(p.x), u32(p.y), true)), 0, 0);
+    return vec4<i32>(snap(corner(u32(p.x), u32(p.y), true)), 0, 0);
 }
 
 // A periodic grid's last column and row, drawn over them after `snap_corners`: the first

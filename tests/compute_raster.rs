@@ -5,8 +5,9 @@
 mod common;
 
 use common::gpu;
+use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
-use facetvis::raster::compute::mirror::{mirror, mirror_of, snapper};
+use facetvis::raster::compute::mirror::{bits_of, mirror, mirror_of, snapper};
 use facetvis::raster::compute::Kernel;
 use facetvis::raster::order::GridOrder;
 use facetvis::raster::view::View;
@@ -180,6 +181,135 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
     }
 }
 
+/// A grid with points missing is drawn by the compute shader in strips, the whole grid with
+/// its left-out facets culled (`facetvis::raster::gaps`): its counts are the mirror's, pixel
+/// for pixel, for every split and a direction in every quadrant, and the surface's own
+/// facets get them. By rank it is not drawn (its keys would need the whole grid's facets).
+#[test]
+fn a_grid_with_points_missing_is_drawn_in_strips_as_the_mirror_draws_it() {
+    let mut hidden = 0;
+    for split in [Split::Anti, Split::Main, Split::Centre] {
+        let s = common::holey_grid(split);
+        let left_out = s.grid.as_ref().unwrap().left_out;
+        assert!(left_out > 20, "{split:?}: {left_out} facets left out");
+        assert_eq!(GridOrder::of(&s), None);
+        let mut r = computing(&s, Boundary::None, None);
+        let mut by_rank = computing(&s, Boundary::None, Some(Kernel::Ranks));
+        // A window counts only its facets; every facet still occludes.
+        let window = BoundaryMode::Window { fraction: 0.6 }
+            .resolve(&s, "holes")
+            .unwrap();
+        let counted = facetvis::boundary::counted_facets(&s, &window);
+        let mut windowed = computing(&s, window, None);
+        for (t, p) in common::ROUGH_DIRECTIONS {
+            let omega = Direction::new(t, p).unwrap().omega();
+            let c = r.count(omega, 160).unwrap();
+            assert_eq!(c.mode, CountMode::Compute, "{split:?} θ {t} φ {p}");
+            assert_eq!(c.counts.len(), s.triangles.len());
+            assert_eq!(
+                c.counts,
+                mirror(&s, &c.view, omega),
+                "{split:?} θ {t} φ {p}"
+            );
+            let w = windowed.count(omega, 160).unwrap();
+            assert_eq!(w.mode, CountMode::Compute, "{split:?} θ {t} φ {p}, window");
+            let mut want = mirror(&s, &w.view, omega);
+            for (n, &k) in want.iter_mut().zip(&counted) {
+                *n *= u32::from(k);
+            }
+            assert!(want.iter().sum::<u32>() > 1000);
+            assert_eq!(w.counts, want, "{split:?} θ {t} φ {p}, window");
+            assert_ne!(by_rank.count(omega, 160).unwrap().mode, CountMode::Compute);
+            // The ID image's counts differ only where two facets tie along the ray.
+            let ids = Rasterizer::of_mesh(gpu(), &s, Boundary::None)
+                .unwrap()
+                .count(omega, 160)
+                .unwrap();
+            let (a, b) = (c.visible_area(), ids.visible_area());
+            assert!(
+                (a - b).abs() <= 1e-3 * b,
+                "{split:?} θ {t} φ {p}: {a} in strips, {b} from the ID image"
+            );
+            if a / c.view.projected_area < 0.995 {
+                hidden += 1;
+            }
+        }
+    }
+    assert!(hidden >= 12, "only {hidden} directions hide anything");
+}
+
+/// A real scan with holes and spikes (`sample-land.x3p`): at grazing views a few facets are
+/// hundreds of pixels long, and the shader snaps the direction more coarsely rather than
+/// giving it away; its counts are still the mirror's, pixel for pixel, and its G1 near the
+/// oracle's.
+#[test]
+fn a_scan_with_spikes_is_drawn_in_strips_at_a_coarser_snapping() {
+    let path = common::scan("sample-land.x3p");
+    let s = load(path.to_str(), &LoadOptions::default()).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
+    for (t, p, res) in [(70.0, 300.0, 1024), (80.0, 300.0, 1024), (40.0, 45.0, 1024)] {
+        let omega = Direction::new(t, p).unwrap().omega();
+        let c = r.count(omega, res).unwrap();
+        assert_eq!(c.mode, CountMode::Compute, "θ {t} φ {p}");
+        let largest = c.view.largest_facet / c.view.grid.pixel[0];
+        assert_eq!(
+            bits_of(&c.view) < 8,
+            largest >= 32.0,
+            "θ {t} φ {p}: {largest} px"
+        );
+        assert_eq!(c.counts, mirror(&s, &c.view, omega), "θ {t} φ {p}");
+        let exact = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();
+        let g = c.visible_area() / c.view.projected_area;
+        let err = (g - exact.g1().unwrap()).abs();
+        assert!(err < 1e-3, "θ {t} φ {p}: |ΔG1| {err:.2e}");
+    }
+}
+
+/// The proven bound holds with points missing, against the oracle on the surface's own
+/// facets: a culled facet neither counts nor hides anything. The finest image meets 1e-3, not
+/// 1e-4: seen from above, the grid's diagonals pass through rows of pixel centres (cells of
+/// 10⅔ pixels), and where a diagonal bounds a hole the top-left rule gives each of those
+/// pixels wholly to one side, an error of a fixed fraction of a pixel per unit of the holes'
+/// boundary (measured: 5.6e-3 at 128², halving with every doubling of R to 6.9e-4 at 1024²,
+/// within the bound). A facet drawn into a hole, or hiding from it, would be off by percent.
+#[test]
+fn a_grid_with_points_missing_converges_to_exact_within_the_proven_bound() {
+    let s = load(
+        Some("gaussian:n=96,alpha=0.5,corr=0.1,seed=4"),
+        &LoadOptions::default(),
+    )
+    .unwrap();
+    let g = s.grid.as_ref().unwrap().grid.clone();
+    let (nx, ny) = (g.nx, g.ny);
+    let mut z = g.z.clone();
+    // Holes of every size: single points, a disc of radius 6, a band along one column.
+    for k in (0..nx * ny).filter(|k| k % 97 == 5) {
+        z[k] = f64::NAN;
+    }
+    for j in 0..ny {
+        for i in 0..nx {
+            let (a, b) = (i as f64 - 30.0, j as f64 - 60.0);
+            if a * a + b * b < 36.0 || i == 70 {
+                z[j * nx + i] = f64::NAN;
+            }
+        }
+    }
+    let s = facetvis::surface::height_grid::HeightGrid::new("holes", nx, ny, g.dx, g.dy, z)
+        .unwrap()
+        .mesh("holes", Split::Anti)
+        .unwrap();
+    let dirs = [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0), (85.0, 200.0)];
+    let resolutions = [128, 256, 512, 1024];
+    let snap = |v: &View| 2f64.sqrt() / f64::from(2u32 << bits_of(v));
+    let all = errors_within_bound(&s, Boundary::None, &dirs, &resolutions, &snap, 1e-3);
+    for ((t, _), errors) in dirs.iter().zip(all) {
+        assert!(
+            errors[3] < errors[0] || errors[0] < 1e-9,
+            "θ {t}: errors {errors:?}"
+        );
+    }
+}
+
 /// llvmpipe ends every loop of an invocation once they have run 65535 times in all: a strip
 /// drawn in one dispatch over a 512² grid at 2048² runs far more, and must come out as it does
 /// in dispatches of one line of cells each (which run a few hundred), by running again in
@@ -224,6 +354,7 @@ fn errors_within_bound(
     dirs: &[(f64, f64)],
     resolutions: &[u32],
     widen: &dyn Fn(&View) -> f64,
+    finest_within: f64,
 ) -> Vec<Vec<f64>> {
     let mut r = computing(s, boundary, None);
     let (lo, hi) = s.bounds();
@@ -250,16 +381,20 @@ fn errors_within_bound(
         }
         // On thousands of facets that bound sums every facet's visible boundary and exceeds 1
         // (errors between two visible facets cancel in G1), so the finest image must also
-        // meet the issue's |ΔG1| ≤ 1e-4, which a left-out copy or occluder would not.
+        // meet `finest_within` (the 1e-4 on whole grids), which a left-out copy or
+        // occluder would not.
         let finest = errors[errors.len() - 1];
-        assert!(finest <= 1e-4, "θ {t}: |ΔG1| {finest:.3e} at the finest R");
+        assert!(
+            finest <= finest_within,
+            "θ {t}: |ΔG1| {finest:.3e} at the finest R"
+        );
         all.push(errors);
     }
     all
 }
 
 /// The bound on a finite patch: each corner snapped to 1/256 pixel widens the pixel by
-/// √2/512 of itself.
+/// √2/512 of itself (at 1/256 pixel; √2/2^(b+1) at 2^-b, `subpixel_bits`).
 #[test]
 fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
     let s = load(
@@ -269,8 +404,8 @@ fn the_compute_shader_converges_to_exact_within_the_proven_bound() {
     .unwrap();
     let dirs = [(0.0, 0.0), (45.0, 30.0), (75.0, -100.0), (85.0, 200.0)];
     let resolutions = [128, 256, 512, 1024, 2048];
-    let snap = |_: &View| 2f64.sqrt() / 512.0;
-    let all = errors_within_bound(&s, Boundary::None, &dirs, &resolutions, &snap);
+    let snap = |v: &View| 2f64.sqrt() / f64::from(2u32 << bits_of(v));
+    let all = errors_within_bound(&s, Boundary::None, &dirs, &resolutions, &snap, 1e-4);
     for ((t, _), errors) in dirs.iter().zip(all) {
         assert!(
             errors[4] < errors[0] || errors[0] < 1e-9,
@@ -301,7 +436,7 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
             .map(|d| d[0].abs().round() + d[1].abs().round());
         2f64.sqrt() * (3.0 + far.fold(0.0, f64::max)) / 512.0
     };
-    let all = errors_within_bound(&s, b, &dirs, &resolutions, &copies);
+    let all = errors_within_bound(&s, b, &dirs, &resolutions, &copies, 1e-4);
     for ((t, _), errors) in dirs.iter().zip(all) {
         // Falling with R, if not at every step (a coarse image can be lucky).
         let (coarse, fine) = (errors[0] + errors[1], errors[2] + errors[3]);
@@ -309,31 +444,41 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
     }
 }
 
-/// A facet larger than the shader draws (64 pixels on a side) sends the direction to the
-/// fixed-function pipeline, counted as drawn, with the same counts that mode gives; so does
-/// a surface whose vertices are not on its grid's axes.
+/// Facets too large for 1/256 pixel (cells over 32 pixels a side) are snapped more coarsely
+/// (`subpixel_bits`, down to 1/8 pixel) and drawn in strips as the mirror draws them; a facet
+/// larger than that (1024 pixels on a side) sends the direction to the fixed-function
+/// pipeline, counted as drawn, with the same counts that mode gives; so does a surface whose
+/// vertices are not on its grid's axes.
 #[test]
 fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let s = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
     let mut r = computing(&s, Boundary::None, None);
     let drawn_first = at_any_size(Some(CountMode::Drawn), None);
-    let mut as_drawn = Rasterizer::with_options(gpu(), &s, Boundary::None, drawn_first).unwrap();
     let omega = Direction::new(40.0, 20.0).unwrap().omega();
-    let computed = r.count(omega, 2048).unwrap();
-    assert_eq!(computed.mode, CountMode::Drawn);
-    let drawn = as_drawn.count(omega, 2048).unwrap();
-    assert_eq!(computed.counts, drawn.counts);
-    // At a resolution where every facet is small enough, the shader draws it.
-    assert_eq!(r.count(omega, 256).unwrap().mode, CountMode::Compute);
-    // Facets so large that their orientation's products pass i32 (a cell of 200 pixels, its
-    // doubled area 2^31.3 subpixels²): still sent away, never culled by a wrapped sign.
+    // Cells of about 250 pixels at 2048², of 15 at 128².
+    for (res, coarse) in [(2048, true), (128, false)] {
+        let c = r.count(omega, res).unwrap();
+        assert_eq!(c.mode, CountMode::Compute, "R {res}");
+        assert_eq!(bits_of(&c.view) < 8, coarse, "R {res}");
+        assert_eq!(c.counts, mirror(&s, &c.view, omega), "R {res}");
+    }
+    // One cell of 400 pixels, snapped to 1/16 pixel, whose orientation's products would pass
+    // i32 at 1/256 (its doubled area 2^33 subpixels²): every pixel drawn once. At 4096² the
+    // cell is past what even 1/8 pixel holds: counted as drawn, with that mode's counts.
     let flat = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
     let mut r = computing(&flat, Boundary::None, None);
-    let c = r
-        .count(Direction::new(0.0, 0.0).unwrap().omega(), 400)
-        .unwrap();
-    assert_eq!(c.mode, CountMode::Drawn);
-    assert_eq!(c.counts.iter().sum::<u32>(), 400 * 400);
+    let mut as_drawn = Rasterizer::with_options(gpu(), &flat, Boundary::None, drawn_first).unwrap();
+    let above = Direction::new(0.0, 0.0).unwrap().omega();
+    for (res, mode) in [(400u32, CountMode::Compute), (4096, CountMode::Drawn)] {
+        let c = r.count(above, res).unwrap();
+        assert_eq!(c.mode, mode, "R {res}");
+        assert_eq!(c.counts.iter().sum::<u32>(), res * res, "R {res}");
+        assert_eq!(
+            c.counts,
+            as_drawn.count(above, res).unwrap().counts,
+            "R {res}"
+        );
+    }
     // A grid heightfield with one vertex off its column's x: the shader, which takes a
     // column's x for all its vertices, would draw another surface, so it is not used.
     let mut moved = s.clone();
@@ -366,27 +511,35 @@ fn a_kernel_whose_image_exceeds_one_binding_is_not_used() {
     assert!((g(&ranks) - g(&chosen)).abs() < 1e-3);
 }
 
-/// By default the compute shader is used only where facets are small on the image, on a
-/// finite patch or a periodic grid that wraps exactly (its period its extent); with another
-/// period, copies are counted as drawn where the period covers the grid, else from the ID
-/// image.
+/// By default the compute shader is used wherever its cells fit (at most 64 pixels a side),
+/// on a finite patch or a periodic grid that wraps exactly (its period its extent), and
+/// counting as drawn where they do not; with another period, copies are counted as drawn
+/// where the period covers the grid, else from the ID image.
 #[test]
-fn the_compute_shader_is_chosen_for_small_facets_only() {
+fn the_compute_shader_is_chosen_wherever_its_cells_fit() {
     let s = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();
     let omega = Direction::new(60.0, 20.0).unwrap().omega();
     for b in [Boundary::None, Boundary::Periodic { lx: 1.0, ly: 1.0 }] {
         let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
-        // 8192 facets: 16 pixels a facet at about 362², far more at 2048².
-        assert_eq!(
-            r.count(omega, 256).unwrap().mode,
-            CountMode::Compute,
-            "{b:?}"
-        );
-        assert_eq!(
-            r.count(omega, 2048).unwrap().mode,
-            CountMode::Drawn,
-            "{b:?}"
-        );
+        // 64 × 64 cells: facets up to 10 pixels a side at 256², 150 at 4096² (snapped more
+        // coarsely where there are no copies; with them, over the 64 pixels of 1/256 pixel).
+        let periodic = b != Boundary::None;
+        for (res, mode) in [
+            (256, CountMode::Compute),
+            (
+                4096,
+                if periodic {
+                    CountMode::Drawn
+                } else {
+                    CountMode::Compute
+                },
+            ),
+        ] {
+            let c = r.count(omega, res).unwrap();
+            assert_eq!(c.mode, mode, "{b:?} R {res}");
+            let fits = facetvis::raster::compute::subpixel_bits(&c.view).is_some();
+            assert_eq!(fits, mode == CountMode::Compute, "{b:?} R {res}");
+        }
     }
     for (l, mode) in [(1.25, CountMode::Drawn), (0.75, CountMode::Runs)] {
         let b = Boundary::Periodic { lx: l, ly: l };
@@ -478,15 +631,17 @@ fn a_batch_of_directions_gives_each_direction_its_own_total() {
     let mut r = computing(&s, periodic, None);
     check(&mut r, 1024, CountMode::Compute, "periodic");
     // Facets too large for the shader: counted as drawn instead.
-    let big = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
+    // (One cell of 2048 pixels: past even the coarsest snapping.)
+    let big = load(Some("flat:n=2"), &LoadOptions::default()).unwrap();
     let mut r = computing(&big, Boundary::None, Some(Kernel::Strips));
     check(&mut r, 2048, CountMode::Drawn, "too large");
-    // A window: not every facet counts, so not summed on the GPU.
+    // A window: not every facet counts, so not summed on the GPU, but drawn in strips one by
+    // one.
     let small = load(Some("gaussian:n=64,seed=4"), &LoadOptions::default()).unwrap();
     let window = Boundary::Window {
         x: [0.25, 0.75],
         y: [0.25, 0.75],
     };
     let mut r = Rasterizer::of_surface(gpu(), &small, window).unwrap();
-    check(&mut r, 512, CountMode::Runs, "window");
+    check(&mut r, 512, CountMode::Compute, "window");
 }

@@ -147,7 +147,8 @@ fn a_mesh_beyond_one_counts_binding_is_rasterized() {
 
 /// Counting as drawn (front to back, one atomic per pixel that passes the depth test) gives
 /// the counts of the ID image, pixel for pixel, on grid heightfields: each split, anisotropic
-/// spacing, finite, windowed and periodic (its copies drawn front to back too, the surface
+/// spacing, finite (whole, and with points missing: the whole grid's order, its left-out
+/// facets skipped), windowed and periodic (its copies drawn front to back too, the surface
 /// among them), in every quadrant of φ and on its axes. A facet drawn out of order would
 /// count the pixels it overdraws a second time; a copy drawn before the surface where it lies
 /// behind it would take the surface's pixels. (Only two facets within f32 rounding of each
@@ -160,6 +161,8 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
         (rough(Split::Anti), BoundaryMode::None),
         (rough(Split::Main), BoundaryMode::Window { fraction: 0.6 }),
         (rough(Split::Centre), BoundaryMode::None),
+        (common::holey_grid(Split::Anti), BoundaryMode::None),
+        (common::holey_grid(Split::Centre), BoundaryMode::None),
         (
             surface("gaussian:n=32,alpha=0.6,corr=0.1,seed=5"),
             BoundaryMode::Periodic,
@@ -171,8 +174,10 @@ fn counting_as_drawn_equals_the_id_image_counts_on_grid_heightfields() {
     ];
     for (s, mode) in &cases {
         let b = mode.resolve(s, "grid").unwrap();
+        // Counting as drawn at any size of the image: a window too.
         let first = |m| RasterOptions {
             count_mode: Some(m),
+            window_drawn_limit: f64::INFINITY,
             ..Default::default()
         };
         let mut by_ids = Rasterizer::with_options(gpu(), s, b, first(CountMode::Runs)).unwrap();

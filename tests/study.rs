@@ -216,7 +216,7 @@ fn study_reports_errors_fit_and_target() {
         // The raster value recorded is what the raster gives for this direction and
         // resolution, measured again here through the library; its error is within the
         // raster's proven bound (tests/raster.rs).
-        let mut ras = facetvis::raster::Rasterizer::of_mesh(gpu(), &s, b).unwrap();
+        let mut ras = facetvis::raster::Rasterizer::of_surface(gpu(), &s, b).unwrap();
         let c = ras
             .count(
                 Direction::new(r.theta_deg, r.phi_deg).unwrap().omega(),

@@ -8,7 +8,7 @@ use std::ops::Range;
 use rayon::prelude::*;
 
 use crate::raster::corners::Corners;
-use crate::raster::order::DirectionOrder;
+use crate::raster::gaps::WalkOrder;
 use crate::raster::view::View;
 
 /// The draw lists of one direction; the index list itself is handed to a writer as it is
@@ -38,14 +38,15 @@ pub trait IndexSink {
 /// Bins the facets of `view` into the tiles whose screen rectangles are `rects`
 /// ([u0, v0, u1, v1] each) for every copy in `view.shifts`, bucket by bucket (tile-major,
 /// then copy) and in facet order within a bucket (or in `order`, when given: a front-to-back
-/// order of the facets), handing the index list to `sink`.
+/// order of the facets, a grid's with points missing skipping its left-out facets), handing
+/// the index list to `sink`.
 pub fn bin_facets(
     view: &View,
     positions: &[[f64; 3]],
     triangles: &[[u32; 3]],
     corners: &Corners,
     rects: &[[f64; 4]],
-    order: Option<&DirectionOrder>,
+    order: Option<&WalkOrder>,
     sink: &mut dyn IndexSink,
 ) -> Bins {
     let mut bins = Bins {
@@ -58,8 +59,13 @@ pub fn bin_facets(
     }
     let offsets: Vec<[f64; 2]> = view.shifts.iter().map(|s| view.shift_offset(*s)).collect();
     let buckets = rects.len() * offsets.len();
-    let chunks: Vec<&[[u32; 3]]> = triangles.chunks(CHUNK).collect();
-    let facet = |k: usize| order.map_or(k, |o| o.facet(k));
+    // Positions in the order, in chunks; each position a facet of the surface or none.
+    let positions_in_order = order.map_or(triangles.len(), |o| o.len());
+    let chunks: Vec<Range<usize>> = (0..positions_in_order)
+        .step_by(CHUNK)
+        .map(|k| k..(k + CHUNK).min(positions_in_order))
+        .collect();
+    let facet = |k: usize| order.map_or(Some(k), |o| o.facet(k));
     // Which buckets facet f goes to.
     let each = |f: usize, out: &mut dyn FnMut(usize)| {
         if !view.front[f] {
@@ -79,8 +85,8 @@ pub fn bin_facets(
         .into_par_iter()
         .map(|c| {
             let mut n = vec![0u32; buckets];
-            for k in c * CHUNK..c * CHUNK + chunks[c].len() {
-                each(facet(k), &mut |b| n[b] += 1);
+            for f in chunks[c].clone().filter_map(facet) {
+                each(f, &mut |b| n[b] += 1);
             }
             n
         })
@@ -110,8 +116,7 @@ pub fn bin_facets(
                     .iter()
                     .map(|&n| Vec::with_capacity(3 * n as usize))
                     .collect();
-                for k in c * CHUNK..c * CHUNK + chunks[c].len() {
-                    let f = facet(k);
+                for f in chunks[c].clone().filter_map(facet) {
                     let v = corners.indices(triangles[f], f as u32);
                     each(f, &mut |b| out[b].extend_from_slice(&v));
                 }
@@ -170,7 +175,7 @@ mod tests {
         positions: &[[f64; 3]],
         tris: &[[u32; 3]],
         rects: &[[f64; 4]],
-        order: Option<&DirectionOrder>,
+        order: Option<&WalkOrder>,
     ) -> (Bins, Vec<u32>) {
         let mut sink = Checked::default();
         let corners = Corners::of(tris, positions.len());
@@ -210,10 +215,10 @@ mod tests {
             let tiles = view.tiles(20);
             assert!(tiles.len() > 4, "{mode:?}: several tiles");
             let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-            let grid = crate::raster::order::GridOrder::of(&s).expect("a grid surface");
+            let walk = crate::raster::gaps::Walk::of(&s).expect("a grid surface");
             // The layout `collect` draws with (the same mesh gives the same layout).
             let corners = Corners::of(&s.triangles, s.positions.len());
-            for order in [None, Some(grid.along(omega))] {
+            for order in [None, Some(walk.along(omega))] {
                 let (bins, indices) =
                     collect(&view, &s.positions, &s.triangles, &rects, order.as_ref());
                 let mut drawn_total = 0;
@@ -221,7 +226,7 @@ mod tests {
                     for (c, shift) in view.shifts.iter().enumerate() {
                         let o = view.shift_offset(*shift);
                         let want: Vec<usize> = (0..s.triangles.len())
-                            .map(|k| order.map_or(k, |o| o.facet(k)))
+                            .filter_map(|k| order.map_or(Some(k), |o| o.facet(k)))
                             .filter(|&f| view.front[f])
                             .filter(|&f| {
                                 let fb = view.facet_box(&s.positions, s.triangles[f]);

@@ -8,6 +8,8 @@
 //! - [`binning`]: which facets each tile draws (CPU, tested on its own);
 //! - [`corners`]: how the vertex buffer shares the corners, each facet's own entry first;
 //! - [`order`]: a front-to-back draw order of grid heightfields, for counting as drawn;
+//! - [`gaps`]: a grid with points missing as the compute shaders walk it, whole, with its
+//!   left-out facets culled;
 //! - [`compute`]: rasterizing a grid heightfield's small facets in a compute shader, by rank
 //!   in that order;
 //! - [`pipelines`]: the GPU programs and layouts, created once per device;
@@ -19,6 +21,7 @@ pub mod binning;
 pub mod compute;
 pub mod corners;
 pub mod device;
+pub mod gaps;
 pub mod order;
 pub mod pipelines;
 pub mod rasterizer;

@@ -30,7 +30,7 @@
 //! depth test only where two facets are within rounding of each other along the ray, which is
 //! where the ID buffer's winner is a coin toss too.
 
-use crate::surface::height_grid::Split;
+use crate::surface::height_grid::{GridOrigin, Split};
 use crate::surface::Surface;
 
 /// The layout of a grid heightfield's facets: `cells[0] × cells[1]` cells, row by row (i
@@ -53,11 +53,7 @@ impl GridOrder {
         if g.left_out != 0 || s.triangles.len() != g.full_facets() {
             return None;
         }
-        let o = GridOrder {
-            cells: [g.grid.nx - 1, g.grid.ny - 1],
-            spacing: [g.grid.dx, g.grid.dy],
-            split: g.split,
-        };
+        let o = GridOrder::whole(g);
         let points = g.grid.nx * g.grid.ny + if o.slots() == 4 { o.cell_count() } else { 0 };
         let laid_out = s.positions.len() == points
             && s.triangles
@@ -65,6 +61,16 @@ impl GridOrder {
                 .enumerate()
                 .all(|(f, t)| *t == o.corners(f));
         laid_out.then_some(o)
+    }
+
+    /// The order of grid `g`'s whole mesh, whatever a surface kept of it (see
+    /// [`crate::raster::gaps`]).
+    pub fn whole(g: &GridOrigin) -> GridOrder {
+        GridOrder {
+            cells: [g.grid.nx - 1, g.grid.ny - 1],
+            spacing: [g.grid.dx, g.grid.dy],
+            split: g.split,
+        }
     }
 
     /// Cells along x and y.
@@ -83,7 +89,7 @@ impl GridOrder {
 
     /// The vertices of facet f: the split's corners of its cell, as a whole grid's mesh
     /// numbers them (the layout the order is proved for).
-    fn corners(&self, f: usize) -> [u32; 3] {
+    pub(crate) fn corners(&self, f: usize) -> [u32; 3] {
         let (cell, slot) = (f / self.slots(), f % self.slots());
         let (i, j) = (cell % self.cells[0], cell / self.cells[0]);
         let nx = self.cells[0] + 1;
@@ -199,6 +205,16 @@ pub struct DirectionOrder {
 }
 
 impl DirectionOrder {
+    /// Positions in the order: the grid's facets.
+    pub fn len(&self) -> usize {
+        self.cells[0] * self.cells[1] * self.slots
+    }
+
+    /// Whether the grid has no facet.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
     /// The facet drawn at position `k` (0 ≤ k < facets).
     #[inline]
     pub fn facet(&self, k: usize) -> usize {

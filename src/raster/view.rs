@@ -189,6 +189,10 @@ pub struct View {
     pub projected_area: f64,
     /// How many facets are counted and front-facing.
     pub counted_front: usize,
+    /// The longest side of any facet's screen box, front-facing or not, in the frame's
+    /// units: a strategy with a bound on a facet's size on the image knows before drawing
+    /// that a direction exceeds it.
+    pub largest_facet: f64,
 }
 
 /// Screen (u, v) and depth w of a position, centred: what [`View::screen`] gives, before the
@@ -251,6 +255,7 @@ impl View {
             .collect();
         let all = parts.into_iter().fold(Sums::EMPTY, Sums::then);
         let (projected_area, counted_front) = (all.projected_area, all.counted_front);
+        let largest_facet = all.largest;
         let (lo, hi, mut wlo, mut whi) = (all.lo, all.hi, all.wlo, all.whi);
         let mut shifts = vec![[0.0, 0.0]];
         if projected_area == 0.0 {
@@ -267,6 +272,7 @@ impl View {
                 front,
                 projected_area,
                 counted_front,
+                largest_facet,
             });
         }
         if matches!(boundary, Boundary::Periodic { .. }) {
@@ -295,6 +301,7 @@ impl View {
             front,
             projected_area,
             counted_front,
+            largest_facet,
         })
     }
 
@@ -441,6 +448,8 @@ struct Sums {
     hi: [f64; 2],
     wlo: f64,
     whi: f64,
+    /// The longest side of a facet's screen box.
+    largest: f64,
 }
 
 impl Sums {
@@ -451,6 +460,7 @@ impl Sums {
         hi: [f64::NEG_INFINITY; 2],
         wlo: f64::INFINITY,
         whi: f64::NEG_INFINITY,
+        largest: 0.0,
     };
 
     /// A chunk's facets: marks the front-facing ones (doubled screen area > 0) in `front`.
@@ -516,6 +526,7 @@ impl Sums {
                 );
                 s.lo[k] = lower(s.lo[k], if adds { l } else { inf });
                 s.hi[k] = upper(s.hi[k], if adds { h } else { ninf });
+                s.largest = upper(s.largest, h - l);
             }
         }
         s
@@ -530,6 +541,7 @@ impl Sums {
             hi: [self.hi[0].max(o.hi[0]), self.hi[1].max(o.hi[1])],
             wlo: self.wlo.min(o.wlo),
             whi: self.whi.max(o.whi),
+            largest: self.largest.max(o.largest),
         }
     }
 }

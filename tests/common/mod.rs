@@ -69,6 +69,25 @@ pub fn rough_grid(split: facetvis::surface::height_grid::Split) -> facetvis::sur
         .unwrap()
 }
 
+/// `rough_grid` with points missing: single points, a hole of 3 × 2 points, an edge's run,
+/// a corner, and an infinite height (missing too).
+pub fn holey_grid(split: facetvis::surface::height_grid::Split) -> facetvis::surface::Surface {
+    let (nx, ny) = (24, 19);
+    let mut z: Vec<f64> = (0..nx * ny)
+        .map(|k| 0.8 * ((k as f64 * 1.37).sin() + (k as f64 * 0.29).cos()))
+        .collect();
+    let mut gone = vec![0, 25, 77, 200, 201, 202, 224, 225, 226, 455, 300];
+    gone.extend(nx * 10..nx * 10 + 5);
+    for k in gone {
+        z[k] = f64::NAN;
+    }
+    z[333] = f64::INFINITY;
+    facetvis::surface::height_grid::HeightGrid::new("holes", nx, ny, 1.0, 0.6, z)
+        .unwrap()
+        .mesh("holes", split)
+        .unwrap()
+}
+
 /// (θ, φ) in degrees: grazing and steep, one in every quadrant, where `rough_grid`'s facets
 /// hide each other.
 pub const ROUGH_DIRECTIONS: [(f64, f64); 6] = [

@@ -7,26 +7,36 @@
 
 use facetvis_oracle::bounds_centre;
 
-use crate::raster::order::GridOrder;
+use crate::raster::compute::subpixel_bits;
+use crate::raster::gaps::Walk;
 use crate::raster::view::{Tile, View};
 use crate::surface::Surface;
 
-/// A position on the pixel grid (x right, y down) in 1/256 pixel, in f32 as the shader takes it.
-pub fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), p: [f32; 3]) -> [i64; 2] {
+/// A position on the pixel grid (x right, y down) in 2^-`bits` pixel, in f32 as the shader
+/// takes it.
+pub fn snapped(m: &[[f32; 4]; 3], (w, h): (u32, u32), bits: u32, p: [f32; 3]) -> [i64; 2] {
     let row = |r: [f32; 4]| r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + r[3];
     let (hw, hh) = (w as f32 * 0.5, h as f32 * 0.5);
     let x = row(m[0]) * hw + hw;
     let y = hh - row(m[1]) * hh;
+    let unit = (1u32 << bits) as f32;
     [
-        (x * 256.0).round_ties_even() as i64,
-        (y * 256.0).round_ties_even() as i64,
+        (x * unit).round_ties_even() as i64,
+        (y * unit).round_ties_even() as i64,
     ]
+}
+
+/// The subpixel bits a view is snapped to (the kernels' choice, [`subpixel_bits`]); 8 where
+/// they would not draw it.
+pub fn bits_of(view: &View) -> u32 {
+    subpixel_bits(view).unwrap_or(8)
 }
 
 /// The rule, written again on the CPU with no shortcut but the facet's box: every
 /// front-facing facet (clockwise with y down) takes the pixel centres strictly inside it and
 /// those on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
-/// front-to-back order, among those that take it. Per facet, its pixels.
+/// front-to-back order, among those that take it (a grid's with points missing skipping the
+/// facets it left out). Per facet, its pixels.
 pub fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
     let snap = snapper(s, view);
     mirror_of(s, view, omega, &[([0, 0], true)], &|v| snap(v))
@@ -43,11 +53,13 @@ pub fn snapper<'s>(s: &'s Surface, view: &View) -> impl Fn(u32) -> [i64; 2] + 's
     };
     let m = view.matrix(&tile);
     let c = bounds_centre(&s.positions);
+    let bits = bits_of(view);
     move |v| {
         let p = s.positions[v as usize];
         snapped(
             &m,
             (w, h),
+            bits,
             [
                 (p[0] - c[0]) as f32,
                 (p[1] - c[1]) as f32,
@@ -68,7 +80,15 @@ pub fn mirror_of(
     corner: &dyn Fn(u32) -> [i64; 2],
 ) -> Vec<u32> {
     let (w, h) = (view.grid.width, view.grid.height);
-    let order = GridOrder::of(s).unwrap().along(omega);
+    let bits = bits_of(view);
+    let half = 1i64 << (bits - 1);
+    // The whole grid's order, its left-out facets skipped (`crate::raster::gaps`).
+    let walk = Walk::of(s).expect("a grid heightfield");
+    let order = walk.order.along(omega);
+    let grid_facets = walk
+        .gaps
+        .as_ref()
+        .map_or(s.triangles.len(), |g| g.facet.len());
     let mut owner = vec![usize::MAX; w as usize * h as usize];
     let orient = |a: [i64; 2], b: [i64; 2], p: [i64; 2]| {
         (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
@@ -76,8 +96,10 @@ pub fn mirror_of(
     // Pixels a copy takes and does not count: an owner past every facet.
     let nobody = s.triangles.len();
     for &(shift, counted) in copies {
-        for k in 0..s.triangles.len() {
-            let f = order.facet(k);
+        for k in 0..grid_facets {
+            let Some(f) = walk.facet(order.facet(k)) else {
+                continue;
+            };
             let q = s.triangles[f].map(|v| {
                 let p = corner(v);
                 [p[0] + shift[0], p[1] + shift[1]]
@@ -98,10 +120,10 @@ pub fn mirror_of(
                 [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
                 [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
             );
-            let ys = (lo[1] >> 8).max(0)..=(hi[1] >> 8).min(h as i64 - 1);
+            let ys = (lo[1] >> bits).max(0)..=(hi[1] >> bits).min(h as i64 - 1);
             for y in ys {
-                for x in (lo[0] >> 8).max(0)..=(hi[0] >> 8).min(w as i64 - 1) {
-                    let p = [x * 256 + 128, y * 256 + 128];
+                for x in (lo[0] >> bits).max(0)..=(hi[0] >> bits).min(w as i64 - 1) {
+                    let p = [(x << bits) + half, (y << bits) + half];
                     let inside = (0..3).all(|e| {
                         let (a, b) = (t[e], t[(e + 1) % 3]);
                         let d = orient(a, b, p);

@@ -6,9 +6,9 @@
 //! of the first facet in that order to take each pixel. No vertex or index buffer, and no CPU
 //! work per facet and direction but reading the counts back.
 //!
-//! On lavapipe the fixed-function pipeline pays mostly per triangle, so this wins where the
-//! facets are small on the image (a few pixels each) and loses where they are large (a
-//! facet's pixels are one invocation's loop): see [`suits`] and `docs/design.md` ("The raster method").
+//! On lavapipe the fixed-function pipeline pays per triangle and an atomic per visible pixel,
+//! and the strips one bit a pixel: they win at every facet size whose cells fit i32 edge
+//! functions ([`subpixel_bits`]; `docs/design.md`, "Strips at every size").
 
 pub mod mirror;
 mod ranks;
@@ -22,12 +22,42 @@ use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::GridOrder;
 use crate::raster::pipelines::Pipelines;
-use crate::raster::view::Tile;
+use crate::raster::view::{Tile, View};
 
 /// The most image pixels per front-facing facet at which the compute shader is used by
-/// default: measured on lavapipe (`docs/design.md`, "The raster method"), it was faster than counting as drawn up
-/// to about 16 pixels a facet at 4096² (and 32 at 2048²), and 1.5× slower at 128.
-pub const MAX_PIXELS_PER_FACET: f64 = 16.0;
+/// default: no limit. In strips it is faster than counting as drawn at every facet size it
+/// can draw (cells up to [`MAX_CELL_SUBPIXELS`]): 4–6× on Gaussians of 8 k–2 M facets from 2 to
+/// 540 pixels a facet, and on `x3p-2.x3p` from 5 to 80 (`docs/design.md`, "Strips at every
+/// size"). The limit of 16 it replaced was measured for the kernel by rank, before strips.
+pub const MAX_PIXELS_PER_FACET: f64 = f64::INFINITY;
+
+/// The most subpixels a side of a cell's box spans on the image for the kernels to draw it
+/// (`too_large` in `shaders/grid_cells.wgsl`: past it the edge functions could overflow i32).
+pub const MAX_CELL_SUBPIXELS: f64 = 16384.0;
+
+/// The subpixel bits to which the kernels snap a view's corners: 8 (1/256 pixel, as a
+/// rasterizer's snapping) where its largest facet allows, fewer, down to 3 (1/8 pixel), where a
+/// cell could otherwise exceed [`MAX_CELL_SUBPIXELS`] (a cell's box is at most twice its
+/// largest facet's side); `None` where even 1/8 pixel cannot hold it (facets over 1024 pixels
+/// a side), which is then drawn otherwise without trying. A view with periodic copies keeps 8
+/// (their shifts are on the 1/256-pixel grid) while its facets are under 64 pixels.
+///
+/// Why coarser rather than elsewhere: a scan's few spikes (5 facets of 407 k in
+/// `sample-land.x3p` at θ = 70°, 1024²; hundreds of pixels long at 4096²) otherwise sent
+/// whole directions to counting as drawn, 3–6× slower (`docs/design.md`, "Strips at every
+/// size"). A corner moves by at most 1/16 pixel at 1/8, well inside the half pixel by which
+/// sampling at pixel centres already errs, and the proven bound widens by it
+/// (`tests/compute_raster.rs`).
+pub fn subpixel_bits(view: &View) -> Option<u32> {
+    let largest = view.largest_facet / view.grid.pixel[0].min(view.grid.pixel[1]);
+    if view.shifts.len() > 1 {
+        // A cell that is larger after all is found by the kernel, which hands it on.
+        return (largest * 256.0 < MAX_CELL_SUBPIXELS).then_some(8);
+    }
+    (3..=8)
+        .rev()
+        .find(|&k| 2.0 * largest * f64::from(1u32 << k) < MAX_CELL_SUBPIXELS)
+}
 
 /// Whether a direction with `pixels` image pixels and `front` front-facing facets is drawn
 /// by the compute shader, at most `limit` pixels a facet (see [`MAX_PIXELS_PER_FACET`]).
@@ -431,8 +461,8 @@ fn image_of<'k>(
 }
 
 /// The view as both kernels' parameters begin (`shaders/grid_cells.wgsl`, `View`): the affine
-/// map to NDC x and y, the image's width, height and row stride (in the kernel's units), and a
-/// periodic grid's period on the pixel grid (x then y, in 1/256 pixel; zero otherwise).
+/// map to NDC x and y, the image's width, height and row stride (in the kernel's units), the
+/// snapping's subpixel bits, and a periodic grid's period on the pixel grid (x then y, in 1/256 pixel; zero otherwise).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct ViewWords {
@@ -443,11 +473,12 @@ struct ViewWords {
 }
 
 impl ViewWords {
-    fn new(tile: &Tile, matrix: [[f32; 4]; 3], stride: u32) -> ViewWords {
+    /// With the snapping's subpixel `bits` ([`subpixel_bits`]).
+    fn new(tile: &Tile, matrix: [[f32; 4]; 3], stride: u32, bits: u32) -> ViewWords {
         ViewWords {
             row_x: matrix[0],
             row_y: matrix[1],
-            size: [tile.width, tile.height, stride, 0],
+            size: [tile.width, tile.height, stride, bits],
             wrap: [0; 4],
         }
     }
@@ -542,11 +573,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn small_facets_suit_and_large_ones_do_not() {
-        let m = MAX_PIXELS_PER_FACET;
-        assert!(suits(16_777_216, 2_097_152, m));
-        assert!(!suits(16_777_216, 32_768, m));
-        assert!(suits(16_777_216, 32_768, f64::INFINITY));
-        assert!(!suits(100, 0, f64::INFINITY));
+    fn facets_suit_up_to_the_limit_and_a_view_with_none_never() {
+        assert!(suits(16_777_216, 2_097_152, 16.0));
+        assert!(!suits(16_777_216, 32_768, 16.0));
+        assert!(suits(16_777_216, 32_768, MAX_PIXELS_PER_FACET));
+        assert!(!suits(100, 0, MAX_PIXELS_PER_FACET));
     }
 }

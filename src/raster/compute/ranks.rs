@@ -37,7 +37,7 @@ impl ComputeRaster {
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
-        (tile, matrix): (&Tile, [[f32; 4]; 3]),
+        (tile, matrix, bits): (&Tile, [[f32; 4]; 3], u32),
         order: &OrderWords,
         (counts, ids, span): (&wgpu::Buffer, u64, u64),
     ) -> Result<bool> {
@@ -61,7 +61,7 @@ impl ComputeRaster {
                     gpu,
                     "compute raster view",
                     bytemuck::bytes_of(&Params {
-                        view: ViewWords::new(tile, matrix, stride),
+                        view: ViewWords::new(tile, matrix, stride, bits),
                         part: [base as u32, len as u32, 0, 0],
                     }),
                 );

@@ -196,7 +196,7 @@ impl ComputeRaster {
             return Ok(None);
         };
         let strips = tile.width.div_ceil(32);
-        let mut view = ViewWords::new(tile, matrix, strips);
+        let mut view = ViewWords::new(tile, matrix, strips, v.bits);
         // The walk's lines of cells: rows where the strips meet fewer cells a row than a
         // column, else columns.
         let rows = lines[1].abs() >= lines[2].abs();
@@ -346,6 +346,8 @@ impl ComputeRaster {
 pub struct StripsView {
     pub tile: Tile,
     pub matrix: [[f32; 4]; 3],
+    /// The snapping's subpixel bits ([`super::subpixel_bits`]).
+    pub bits: u32,
     pub order: OrderWords,
     pub copies: Option<StripsCopies>,
 }

@@ -1,7 +1,8 @@
-//! Counting by the compute shader ([`CountMode::Compute`]): a grid heightfield's small facets
-//! rasterized and counted by rank in its front-to-back order, in strips or by rank
+//! Counting by the compute shader ([`CountMode::Compute`]): a grid heightfield's facets
+//! rasterized and counted in its front-to-back order, in strips or by rank
 //! ([`crate::raster::compute`]). Decided per direction: only square-pixel, untilted views whose
-//! facets are small on the image, and whose image fits the kernel's binding.
+//! cells fit the kernels' edge functions at some snapping ([`compute::subpixel_bits`]), and
+//! whose image fits the kernel's binding.
 
 use std::time::Instant;
 
@@ -90,11 +91,12 @@ impl Computed {
         (view.grid.is_square()
             && view.r[2] == 0.0
             && (view.shifts.len() == 1 || mesh.wraps)
-            && mesh.order.is_some()
+            && mesh.walk.is_some()
             && [Kernel::Strips, Kernel::Ranks]
                 .into_iter()
                 .any(|k| ComputeRaster::fits(mesh.gpu, &tile, k))
-            && compute::suits(pixels, view.counted_front, self.limit))
+            && compute::suits(pixels, view.counted_front, self.limit)
+            && compute::subpixel_bits(view).is_some())
         .then_some(tile)
     }
 
@@ -107,9 +109,11 @@ impl Computed {
         tile: &Tile,
         omega: [f64; 3],
     ) -> Result<Option<Vec<u32>>> {
-        let grid = mesh.order.expect("computed with an order");
+        let walk = mesh.walk.as_ref().expect("computed with a walk");
+        let grid = walk.order;
         let order = grid.along(omega);
         let (matrix, words) = (view.matrix(tile), grid.words(&order));
+        let bits = compute::subpixel_bits(view).expect("taken with its bits");
         let Some(kernel) = self.kernel_for(mesh, tile, matrix)? else {
             return Ok(None);
         };
@@ -127,16 +131,20 @@ impl Computed {
                 let v = StripsView {
                     tile: *tile,
                     matrix,
+                    bits,
                     order: words,
                     copies,
                 };
-                raster.run_strips(gpu, pipelines, &v)?
+                let n = mesh.triangles.len();
+                raster
+                    .run_strips(gpu, pipelines, &v)?
+                    .map(|c| walk.to_surface(c, n))
             }
             Kernel::Ranks => {
                 mesh.clear_counts();
                 let n = mesh.triangles.len();
                 let parts = (&mesh.counts, n as u64 + 1, mesh.count_span);
-                if raster.run_ranks(gpu, pipelines, (tile, matrix), &words, parts)? {
+                if raster.run_ranks(gpu, pipelines, (tile, matrix, bits), &words, parts)? {
                     let by_rank = mesh.read_all_counts()?;
                     use rayon::prelude::*;
                     (by_rank[0] == 0).then(|| {
@@ -161,8 +169,9 @@ impl Computed {
     /// surface cannot be drawn by it (see [`ComputeRaster::new`]).
     pub fn raster(&mut self, mesh: &Resident) -> Result<Option<&mut ComputeRaster>> {
         if self.raster.is_none() {
-            let grid = mesh.order.expect("computed with an order");
-            let mut raster = ComputeRaster::new(mesh.gpu, mesh.positions, mesh.centre, &grid)?;
+            let walk = mesh.walk.as_ref().expect("computed with a walk");
+            let positions = walk.positions(mesh.positions);
+            let mut raster = ComputeRaster::new(mesh.gpu, positions, mesh.centre, &walk.order)?;
             if let (Some(r), Some(lines)) = (raster.as_mut(), self.lines) {
                 r.lines_per_dispatch = lines.max(1);
             }
@@ -181,13 +190,20 @@ impl Computed {
         matrix: [[f32; 4]; 3],
     ) -> Result<Option<Kernel>> {
         let set = self.kernel;
+        // By rank, the keys are the counts buffer's entries, one a facet of the surface: a
+        // grid with gaps has more facets than that, so it is drawn in strips only.
+        let gaps = mesh.walk.as_ref().is_some_and(|w| w.gaps.is_some());
         let Some(raster) = self.raster(mesh)? else {
             return Ok(None);
         };
-        Ok(match set {
+        let kernel = match set {
             Some(k) => ComputeRaster::fits(mesh.gpu, tile, k).then_some(k),
+            None if gaps => {
+                ComputeRaster::fits(mesh.gpu, tile, Kernel::Strips).then_some(Kernel::Strips)
+            }
             None => raster.kernel(mesh.gpu, tile, matrix),
-        })
+        };
+        Ok(kernel.filter(|&k| !(gaps && k == Kernel::Ranks)))
     }
 
     /// Where a direction is drawn in strips with every facet counted, so that its counts can
@@ -209,11 +225,12 @@ impl Computed {
         if self.kernel_for(mesh, &tile, matrix)? != Some(Kernel::Strips) {
             return Ok(None);
         }
-        let grid = mesh.order.expect("computed with an order");
+        let grid = mesh.walk.as_ref().expect("computed with a walk").order;
         let order = grid.words(&grid.along(omega));
         Ok(Some(StripsView {
             tile,
             matrix,
+            bits: compute::subpixel_bits(view).expect("taken with its bits"),
             order,
             copies: None,
         }))

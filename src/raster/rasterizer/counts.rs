@@ -24,8 +24,8 @@ pub enum CountMode {
     Pixels,
     /// Rasterized and counted in a compute shader, by rank in the front-to-back order (grid
     /// heightfields, see [`crate::raster::compute`]; the default for a finite patch of one).
-    /// Used where the facets are small on the image ([`crate::raster::compute::suits`]), the
-    /// image fits one storage binding and the surface's vertices lie on its grid's axes;
+    /// Used where the cells fit its edge functions ([`crate::raster::compute::subpixel_bits`]),
+    /// the image fits one storage binding and the surface's vertices lie on its grid's axes;
     /// elsewhere, and where a facet turns out too large for the shader, the direction is
     /// counted as drawn (or, where that cannot be used either, by `Runs`).
     Compute,

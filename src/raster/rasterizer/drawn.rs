@@ -18,14 +18,19 @@ use super::{Counted, Job, Strategy};
 /// then bound in parts, and counted from the ID image).
 pub struct Drawn {
     group: Option<wgpu::BindGroup>,
+    /// The most image pixels per counted front-facing facet at which a window is drawn here.
+    window_limit: f64,
 }
 
 impl Drawn {
-    pub fn new(gpu: &Gpu, counts: &wgpu::Buffer, counts_bytes: u64) -> Drawn {
+    pub fn new(gpu: &Gpu, counts: &wgpu::Buffer, counts_bytes: u64, window_limit: f64) -> Drawn {
         let layout = &gpu.pipelines().drawn_layout;
         let group = (counts_bytes <= gpu.limits.max_storage_buffer_binding_size)
             .then(|| buffer_group(&gpu.device, "counts drawn", layout, counts));
-        Drawn { group }
+        Drawn {
+            group,
+            window_limit,
+        }
     }
 }
 
@@ -34,11 +39,15 @@ impl Strategy for Drawn {
         CountMode::Drawn
     }
 
-    /// With periodic copies, only where they too can be drawn front to back.
+    /// With periodic copies, only where they too can be drawn front to back; with a window,
+    /// only up to its limit of pixels per counted facet.
     fn takes(&self, mesh: &Resident, job: &Job) -> bool {
+        let g = job.view.grid;
+        let per_facet = g.width as f64 * g.height as f64 / job.view.counted_front.max(1) as f64;
         !job.want_ids
+            && (mesh.all_counted || per_facet <= self.window_limit)
             && (job.view.shifts.len() == 1 || mesh.copies_period.is_some())
-            && mesh.order.is_some()
+            && mesh.walk.is_some()
             && mesh.pipelines.count_drawn.is_some()
             && self.group.is_some()
             && mesh.count_parts() == 1
@@ -50,7 +59,7 @@ impl Strategy for Drawn {
         fixed.upload_vertices(mesh)?;
         let t_bin = Instant::now();
         let rects: Vec<[f64; 4]> = tiles.iter().map(|t| view.tile_rect(t)).collect();
-        let order = mesh.order.expect("drawn").along(omega);
+        let order = mesh.walk.as_ref().expect("drawn").along(omega);
         let mut bins = fixed.bin_and_upload(mesh, view, &rects, Some(&order))?;
         // The copies front to back, the surface among them.
         let mut rank: Vec<usize> = (0..view.shifts.len())

@@ -9,7 +9,7 @@ use crate::error::{Error, Param, Result};
 use crate::raster::binning::{bin_facets, Bins, IndexSink};
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
-use crate::raster::order::DirectionOrder;
+use crate::raster::gaps::WalkOrder;
 use crate::raster::pipelines::{
     buffer_group, Instance, Vertex, DEPTH_FORMAT, DRAWN_DEPTH_FORMAT, ID_FORMAT,
 };
@@ -230,7 +230,7 @@ impl Fixed {
         mesh: &Resident,
         view: &View,
         rects: &[[f64; 4]],
-        order: Option<&DirectionOrder>,
+        order: Option<&WalkOrder>,
     ) -> Result<Bins> {
         self.indices = None;
         let gpu = mesh.gpu;

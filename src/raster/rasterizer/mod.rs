@@ -3,8 +3,8 @@
 //! ([`Rasterizer`]'s `strategies`), each falling back to the next where it cannot count a
 //! direction:
 //!
-//! - [`computed`]: the compute shader draws and counts a grid heightfield's small facets by
-//!   rank in its front-to-back order ([`CountMode::Compute`]);
+//! - [`computed`]: the compute shader draws and counts a grid heightfield's facets (whole, or
+//!   with points missing) in its front-to-back order ([`CountMode::Compute`]);
 //! - [`drawn`]: the fixed-function pipeline draws a grid heightfield front to back and counts
 //!   each pixel as it is drawn ([`CountMode::Drawn`]);
 //! - [`id_image`]: any mesh drawn into an ID image, tile by tile, then a counting pass over
@@ -33,6 +33,7 @@ use crate::error::Result;
 use crate::raster::compute::StripsView;
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
+use crate::raster::gaps::Walk;
 use crate::raster::order::GridOrder;
 use crate::raster::view::View;
 use crate::surface::Surface;
@@ -122,7 +123,7 @@ impl<'g> Rasterizer<'g> {
         resident::check_sizes(gpu, n, counts_bytes, vbytes, corner_bytes)?;
         let counted = boundary.counted(positions, triangles);
         let (counts, readback) = gpu.readable_storage("counts", counts_bytes);
-        let drawn = Drawn::new(gpu, &counts, counts_bytes);
+        let drawn = Drawn::new(gpu, &counts, counts_bytes, options.window_drawn_limit);
         let fixed = Fixed::new(gpu, corners, options.tile_side);
         gpu.check()?;
         let first = options.count_mode.unwrap_or(CountMode::Runs);
@@ -139,7 +140,7 @@ impl<'g> Rasterizer<'g> {
                 counts,
                 readback,
                 count_span: resident::count_span(gpu, options.count_span),
-                order: None,
+                walk: None,
                 copies_period: None,
                 wraps: false,
                 pixel_fit: options.pixel_fit,
@@ -171,13 +172,14 @@ impl<'g> Rasterizer<'g> {
         Rasterizer::with_options(gpu, s, boundary, RasterOptions::default())
     }
 
-    /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a whole
-    /// grid heightfield. Unless `options` say otherwise, a finite patch of one is then counted
-    /// by the compute shader where its facets are small on the image, else as drawn, both
-    /// faster than the ID image on lavapipe. A periodic one whose period covers its grid is
+    /// As [`Rasterizer::new`] for a surface, with its front-to-back order when it is a grid
+    /// heightfield, whole or with points missing (`crate::raster::gaps`). Unless `options`
+    /// say otherwise, a finite patch of one, or a window of it, is then counted by the
+    /// compute shader where its cells fit it, else as drawn, both faster than the ID image
+    /// on lavapipe. A whole periodic one whose period covers its grid is
     /// counted as drawn, its copies front to back too (by the compute shader where the grid
-    /// wraps exactly); with a window the ID image stays, where the measurements went both
-    /// ways (`docs/design.md`, "The raster method"; `cargo bench --bench raster`).
+    /// wraps exactly); a periodic one with points missing from the ID image
+    /// (`docs/design.md`, "The raster method"; `cargo bench --bench raster`).
     pub fn with_options(
         gpu: &'g Gpu,
         s: &'g Surface,
@@ -186,9 +188,17 @@ impl<'g> Rasterizer<'g> {
     ) -> Result<Rasterizer<'g>> {
         let mut r = Rasterizer::new(gpu, &s.positions, &s.triangles, boundary, options)?;
         let order = GridOrder::of(s);
-        r.mesh.order = order;
+        // A grid with points missing is walked whole, its left-out facets culled or skipped
+        // (`crate::raster::gaps`); not with periodic copies, which the strategies draw front
+        // to back only for a whole grid.
+        let copies = matches!(boundary, Boundary::Periodic { .. });
+        r.mesh.walk = match (order, copies) {
+            (Some(o), _) => Some(Walk::whole(o)),
+            (None, false) => Walk::with_gaps(s),
+            _ => None,
+        };
         let mut chosen = CountMode::Runs;
-        if order.is_some() && matches!(boundary, Boundary::None) {
+        if r.mesh.walk.is_some() && !copies {
             chosen = CountMode::Compute;
         }
         if let (Some(_), Boundary::Periodic { lx, ly }) = (order, boundary) {

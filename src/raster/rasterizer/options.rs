@@ -4,6 +4,15 @@
 use crate::raster::compute::{Kernel, MAX_PIXELS_PER_FACET};
 use crate::raster::view::PixelFit;
 
+/// The most image pixels per counted front-facing facet at which a window is counted as
+/// drawn by default. Drawn, every facet of the image costs its atomics, counted or not; from
+/// the ID image only the counting pass does. Measured with `sweep --window 0.5 --method
+/// raster` (θ 30, 60 × φ 30, 200, medians): at 16384², 131 k facets (about 9000 pixels a
+/// counted facet) the ID image took 1.4–1.5 s and counting as drawn 1.7 s, at 2.1 M facets
+/// (about 530) 2.0–2.1 s against 1.6 s; at 4096² with a window of 0.8, 131 k facets (about
+/// 200), 144 ms against 101 ms.
+pub const WINDOW_DRAWN_LIMIT: f64 = 2048.0;
+
 /// How a [`crate::raster::Rasterizer`] counts, given at construction. `Default` is what every
 /// command uses: the strategy chosen for the surface, the compute shader's kernel per
 /// direction, pixels fitted to the facets.
@@ -17,6 +26,9 @@ pub struct RasterOptions {
     pub kernel: Option<Kernel>,
     /// The most image pixels per front-facing facet at which the compute shader is used.
     pub compute_limit: f64,
+    /// The most image pixels per counted front-facing facet at which a window is counted as
+    /// drawn ([`WINDOW_DRAWN_LIMIT`]).
+    pub window_drawn_limit: f64,
     /// Lines of cells per dispatch the strips start at (halved whenever an invocation runs
     /// short); `None`: the shader's default.
     pub compute_lines: Option<u32>,
@@ -35,6 +47,7 @@ impl Default for RasterOptions {
             count_mode: None,
             kernel: None,
             compute_limit: MAX_PIXELS_PER_FACET,
+            window_drawn_limit: WINDOW_DRAWN_LIMIT,
             compute_lines: None,
             count_span: None,
             tile_side: None,

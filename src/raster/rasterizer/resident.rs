@@ -6,7 +6,7 @@ use facetvis_oracle::Boundary;
 
 use crate::error::{Error, Result};
 use crate::raster::device::Gpu;
-use crate::raster::order::GridOrder;
+use crate::raster::gaps::Walk;
 use crate::raster::pipelines::Pipelines;
 use crate::raster::view::{PixelFit, View};
 use crate::surface::Surface;
@@ -29,8 +29,10 @@ pub struct Resident<'g> {
     pub readback: Option<wgpu::Buffer>,
     /// Ids per counts binding (a multiple of the storage offset alignment).
     pub count_span: u64,
-    /// The surface's front-to-back order, where it is a whole grid heightfield.
-    pub order: Option<GridOrder>,
+    /// The surface's front-to-back order, over the walk of its grid, where it is a whole grid
+    /// heightfield or a finite patch of one with points missing ([`crate::raster::gaps`]):
+    /// for the strategies that draw front to back.
+    pub walk: Option<Walk>,
     /// The period, where periodic copies can be drawn in that order too: the boundary is
     /// periodic and its period covers the grid (see
     /// [`crate::raster::order::copies_in_order`]).
