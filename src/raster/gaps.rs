@@ -143,6 +143,17 @@ impl Gaps {
         if g.left_out == 0 || g.left_out + s.triangles.len() != g.full_facets() {
             return None;
         }
+        // The whole grid's positions, the map and the kept flags: where the machine cannot
+        // hold them, the surface is drawn as any mesh is (from the ID image) instead.
+        let points = g.grid.nx * g.grid.ny
+            + if g.split == Split::Centre {
+                g.full_facets() / 4
+            } else {
+                0
+            };
+        let bytes = 24 * points as u64 + 5 * g.full_facets() as u64;
+        crate::memory::ensure_fits("the whole grid of a surface with points missing", bytes)
+            .ok()?;
         let order = GridOrder::whole(g);
         let positions = whole_positions(g);
         let kept: Vec<bool> = (0..g.full_facets())
