@@ -281,3 +281,36 @@ fn method_auto_picks_the_faster_method_for_the_target() {
     assert_eq!(rows[0]["method"], "raster");
     assert!(rows[0]["predicted_error"].as_f64().unwrap() <= 1e-3);
 }
+
+/// A raster-only run says that its rows carry the prediction only; a run of both methods
+/// says what each row measured.
+#[test]
+fn a_raster_only_run_says_its_rows_are_not_measured() {
+    let d = tempfile::tempdir().unwrap();
+    for (method, want) in [
+        ("raster", "the rows are not measured against exact"),
+        ("both", "; measured on 4 rows: largest"),
+    ] {
+        let out = d.path().join(method);
+        let o = facetvis_ok(&[
+            "sweep",
+            "gaussian:n=32,seed=3",
+            "--theta",
+            "20,40,60,75",
+            "--phi",
+            "30",
+            "--method",
+            method,
+            "--target-error",
+            "1e-2",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let table = String::from_utf8_lossy(&o.stdout);
+        let line = table
+            .lines()
+            .find(|l| l.starts_with("target |ΔG1|"))
+            .expect("the target's line");
+        assert!(line.contains(want), "{method}: {line}");
+    }
+}

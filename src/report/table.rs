@@ -96,7 +96,11 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             .filter(|r| r.resolution.is_some_and(|x| x != m.resolution))
             .count();
         let _ = if measured.is_empty() {
-            writeln!(s)
+            // Raster only: the rows carry the prediction, and nothing checked them.
+            writeln!(
+                s,
+                "; the rows are not measured against exact (--method both measures each)"
+            )
         } else {
             writeln!(
                 s,
