@@ -99,7 +99,7 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             // Raster only: the rows carry the prediction, and nothing checked them.
             writeln!(
                 s,
-                "; the rows are not measured against exact (--method both measures each)"
+                "; the rows are not measured against exact (a run of both methods measures each)"
             )
         } else {
             writeln!(
