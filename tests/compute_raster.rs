@@ -455,12 +455,24 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let mut r = computing(&s, Boundary::None, None);
     let drawn_first = at_any_size(Some(CountMode::Drawn), None);
     let omega = Direction::new(40.0, 20.0).unwrap().omega();
-    // Cells of about 250 pixels at 2048², of 15 at 128².
+    let mut by_rank = computing(&s, Boundary::None, Some(Kernel::Ranks));
+    // Cells of about 250 pixels at 2048², of 15 at 128². By rank only down to 1/128 pixel
+    // (cells under 128 pixels): larger cells could be one invocation's loop past llvmpipe's
+    // 65535 turns, which the kernel by rank does not detect (asked for, it hands the
+    // direction on, and the counts are those of counting as drawn).
     for (res, coarse) in [(2048, true), (128, false)] {
         let c = r.count(omega, res).unwrap();
         assert_eq!(c.mode, CountMode::Compute, "R {res}");
         assert_eq!(bits_of(&c.view) < 8, coarse, "R {res}");
-        assert_eq!(c.counts, mirror(&s, &c.view, omega), "R {res}");
+        let want = mirror(&s, &c.view, omega);
+        assert_eq!(c.counts, want, "R {res}");
+        let ranks = by_rank.count(omega, res).unwrap();
+        if coarse {
+            assert_eq!(ranks.mode, CountMode::Drawn, "R {res}, by rank");
+        } else {
+            assert_eq!(ranks.mode, CountMode::Compute, "R {res}, by rank");
+            assert_eq!(ranks.counts, want, "R {res}, by rank");
+        }
     }
     // One cell of 400 pixels, snapped to 1/16 pixel, whose orientation's products would pass
     // i32 at 1/256 (its doubled area 2^33 subpixels²): every pixel drawn once. At 4096² the

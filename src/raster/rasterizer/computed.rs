@@ -114,7 +114,7 @@ impl Computed {
         let order = grid.along(omega);
         let (matrix, words) = (view.matrix(tile), grid.words(&order));
         let bits = compute::subpixel_bits(view).expect("taken with its bits");
-        let Some(kernel) = self.kernel_for(mesh, tile, matrix)? else {
+        let Some(kernel) = self.kernel_for(mesh, tile, matrix, bits)? else {
             return Ok(None);
         };
         // Periodic copies are drawn in strips only.
@@ -188,22 +188,27 @@ impl Computed {
         mesh: &Resident,
         tile: &Tile,
         matrix: [[f32; 4]; 3],
+        bits: u32,
     ) -> Result<Option<Kernel>> {
         let set = self.kernel;
-        // By rank, the keys are the counts buffer's entries, one a facet of the surface: a
-        // grid with gaps has more facets than that, so it is drawn in strips only.
-        let gaps = mesh.walk.as_ref().is_some_and(|w| w.gaps.is_some());
+        // In strips only: a grid with gaps, since by rank the keys are the counts buffer's
+        // entries, one a facet of the surface, and the whole grid has more; and a view snapped
+        // to under 2^-7 pixel, whose cells (128 to 1024 pixels a side) could be one
+        // invocation's loop past llvmpipe's 65535 turns, which by rank nothing detects (the
+        // strips check theirs and draw again in smaller parts). At 2^-7 a cell is under 128
+        // pixels a side: at most 16384 turns.
+        let strips_only = mesh.walk.as_ref().is_some_and(|w| w.gaps.is_some()) || bits < 7;
         let Some(raster) = self.raster(mesh)? else {
             return Ok(None);
         };
         let kernel = match set {
             Some(k) => ComputeRaster::fits(mesh.gpu, tile, k).then_some(k),
-            None if gaps => {
+            None if strips_only => {
                 ComputeRaster::fits(mesh.gpu, tile, Kernel::Strips).then_some(Kernel::Strips)
             }
             None => raster.kernel(mesh.gpu, tile, matrix),
         };
-        Ok(kernel.filter(|&k| !(gaps && k == Kernel::Ranks)))
+        Ok(kernel.filter(|&k| !(strips_only && k == Kernel::Ranks)))
     }
 
     /// Where a direction is drawn in strips with every facet counted, so that its counts can
@@ -222,7 +227,8 @@ impl Computed {
             return Ok(None);
         };
         let matrix = view.matrix(&tile);
-        if self.kernel_for(mesh, &tile, matrix)? != Some(Kernel::Strips) {
+        let bits = compute::subpixel_bits(view).expect("taken with its bits");
+        if self.kernel_for(mesh, &tile, matrix, bits)? != Some(Kernel::Strips) {
             return Ok(None);
         }
         let grid = mesh.walk.as_ref().expect("computed with a walk").order;
@@ -230,7 +236,7 @@ impl Computed {
         Ok(Some(StripsView {
             tile,
             matrix,
-            bits: compute::subpixel_bits(view).expect("taken with its bits"),
+            bits,
             order,
             copies: None,
         }))
