@@ -1,10 +1,11 @@
-//! A grid heightfield with points missing (a scan's holes), as the compute shaders draw it:
-//! the whole grid, every vertex on its lattice, a missing point's height NaN, and which of
-//! the surface's facets each of the grid's facets is.
+//! A grid heightfield with points missing (a scan's holes), as the front-to-back strategies
+//! draw it: the whole grid, every vertex on its lattice, a missing point's height NaN, and
+//! which of the surface's facets each of the grid's facets is.
 //!
 //! **Why the whole grid.** The compute kernels walk cells by their place in the grid
-//! ([`crate::raster::order`]) and fetch a cell's corners by (i, j); a left-out cell is then
-//! a gap in the walk, not a reason to draw the surface another way. A missing point snaps to
+//! ([`crate::raster::order`]) and fetch a cell's corners by (i, j), and counting as drawn bins
+//! the facets in the grid's order; a left-out cell is then a gap in the walk, not a reason to
+//! draw the surface another way. A missing point snaps to
 //! a mark no corner has (`shaders/snap_corners.wgsl`), and a facet with a marked corner is
 //! culled (`shaders/grid_cells.wgsl`, `edges`): exactly the facets that
 //! [`crate::surface::height_grid::HeightGrid::mesh`] left out, since it keeps a triangle
@@ -19,7 +20,8 @@ use crate::raster::order::{DirectionOrder, GridOrder};
 use crate::surface::height_grid::{GridOrigin, Split};
 use crate::surface::Surface;
 
-/// What the compute shaders walk: a grid's order, and where points are missing, its gaps.
+/// What the front-to-back strategies walk: a grid's order, and where points are missing, its
+/// gaps.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Walk {
     pub order: GridOrder,
