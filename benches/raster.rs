@@ -166,24 +166,19 @@ fn main() {
             }
         }
     }
-    // The compute shader (grid heightfields, by rank) against counting as drawn: end-to-end
-    // time per direction, the two alternating, medians of 5, with the pixels per front-facing
-    // facet that `compute::suits` decides by.
+    // The compute shader (grid heightfields, its kernel chosen per direction) against counting
+    // as drawn: end-to-end time per direction, the two alternating, medians of 5, with the
+    // pixels per front-facing facet (`docs/design.md`, "Strips at every size").
     println!(
         "{:>9} {:>7} {:>9} {:>12} {:>12}",
         "facets", "R", "px/facet", "as drawn ms", "compute ms"
     );
     for n in [256, 1024] {
         let s = surface(n);
-        let any_size = |mode| RasterOptions {
-            compute_limit: f64::INFINITY,
-            ..first(mode)
-        };
         let b = Boundary::None;
-        let mut as_drawn =
-            Rasterizer::with_options(gpu(), s, b, any_size(CountMode::Drawn)).unwrap();
+        let mut as_drawn = Rasterizer::with_options(gpu(), s, b, first(CountMode::Drawn)).unwrap();
         let mut computing =
-            Rasterizer::with_options(gpu(), s, b, any_size(CountMode::Compute)).unwrap();
+            Rasterizer::with_options(gpu(), s, b, first(CountMode::Compute)).unwrap();
         for res in [1024u32, 2048, 4096] {
             let (mut drawn, mut computed, mut per) = (vec![], vec![], 0.0);
             for _ in 0..5 {

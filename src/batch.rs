@@ -328,7 +328,6 @@ fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
 }
 
 fn fit_config(job: &FitJob) -> Result<FitConfig> {
-    use crate::study::model::Form;
     let method = crate::method::Method::from_name(&job.method)
         .ok_or_else(|| Error::param(Param::Method, &job.method, "expected exact or raster"))?;
     Ok(FitConfig {
@@ -342,18 +341,13 @@ fn fit_config(job: &FitJob) -> Result<FitConfig> {
             Error::param(Param::FitTarget, &job.target, "expected g1, ndf or both")
         })?,
         models: crate::study::fit::parse_models(&job.models)?,
-        forms: match job.forms.as_str() {
-            "iso" => vec![Form::Isotropic],
-            "aniso" => vec![Form::Anisotropic],
-            "both" => vec![Form::Isotropic, Form::Anisotropic],
-            other => {
-                return Err(Error::param(
-                    Param::Models,
-                    other,
-                    "forms: expected iso, aniso or both",
-                ))
-            }
-        },
+        forms: crate::study::fit::forms_from_name(&job.forms).ok_or_else(|| {
+            Error::param(
+                Param::Models,
+                &job.forms,
+                "forms: expected iso, aniso or both",
+            )
+        })?,
         bins: crate::study::normals::NormalBins {
             n_theta: job.bins_theta,
             n_phi: job.bins_phi,

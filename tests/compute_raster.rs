@@ -17,20 +17,18 @@ use facetvis::surface::spec::{load, LoadOptions};
 use facetvis::surface::Surface;
 use facetvis_oracle::{visible_areas, Boundary};
 
-/// Options with the compute shader used at any facet size, by `kernel` where set, counting
-/// first by `mode`.
-fn at_any_size(mode: Option<CountMode>, kernel: Option<Kernel>) -> RasterOptions {
+/// Options with the compute shader's kernel `kernel` where set, counting first by `mode`.
+fn choosing(mode: Option<CountMode>, kernel: Option<Kernel>) -> RasterOptions {
     RasterOptions {
         count_mode: mode,
         kernel,
-        compute_limit: f64::INFINITY,
         ..Default::default()
     }
 }
 
-/// A rasterizer of `s` with the compute shader used at any facet size (`at_any_size`).
+/// A rasterizer of `s` counting by the compute shader first, by `kernel` where set.
 fn computing<'g>(s: &'g Surface, b: Boundary, kernel: Option<Kernel>) -> Rasterizer<'g> {
-    Rasterizer::with_options(gpu(), s, b, at_any_size(None, kernel)).unwrap()
+    Rasterizer::with_options(gpu(), s, b, choosing(None, kernel)).unwrap()
 }
 
 /// A periodic grid's copies drawn in strips: the copies front to back (`copies_in_order`),
@@ -142,7 +140,7 @@ fn the_compute_shader_counts_what_a_cpu_mirror_of_its_rule_counts() {
         // By rank, the counts bound in parts of 64 ids, as a mesh beyond one binding has them.
         let o = RasterOptions {
             count_span: Some(64),
-            ..at_any_size(None, Some(Kernel::Ranks))
+            ..choosing(None, Some(Kernel::Ranks))
         };
         let mut in_parts = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
         assert!(in_parts.count_parts() > 10);
@@ -247,16 +245,17 @@ fn a_scan_with_spikes_is_drawn_in_strips_at_a_coarser_snapping() {
     let path = common::scan("sample-land.x3p");
     let s = load(path.to_str(), &LoadOptions::default()).unwrap();
     let mut r = Rasterizer::of_surface(gpu(), &s, Boundary::None).unwrap();
-    for (t, p, res) in [(70.0, 300.0, 1024), (80.0, 300.0, 1024), (40.0, 45.0, 1024)] {
+    // At 1024², facets of 74 and 103 pixels at the grazing views, under 32 at (20°, 45°).
+    for (t, p, coarse) in [
+        (70.0, 300.0, true),
+        (80.0, 300.0, true),
+        (20.0, 45.0, false),
+    ] {
         let omega = Direction::new(t, p).unwrap().omega();
-        let c = r.count(omega, res).unwrap();
+        let c = r.count(omega, 1024).unwrap();
         assert_eq!(c.mode, CountMode::Compute, "θ {t} φ {p}");
         let largest = c.view.largest_facet / c.view.grid.pixel[0];
-        assert_eq!(
-            bits_of(&c.view) < 8,
-            largest >= 32.0,
-            "θ {t} φ {p}: {largest} px"
-        );
+        assert_eq!(bits_of(&c.view) < 8, coarse, "θ {t} φ {p}: {largest} px");
         assert_eq!(c.counts, mirror(&s, &c.view, omega), "θ {t} φ {p}");
         let exact = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();
         let g = c.visible_area() / c.view.projected_area;
@@ -319,7 +318,7 @@ fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
     let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
     let lines = |n| RasterOptions {
         compute_lines: Some(n),
-        ..at_any_size(None, Some(Kernel::Strips))
+        ..choosing(None, Some(Kernel::Strips))
     };
     for (t, p) in [(70.0, 30.0), (60.0, 0.0)] {
         let omega = Direction::new(t, p).unwrap().omega();
@@ -453,7 +452,7 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
 fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
     let s = load(Some("gaussian:n=8,seed=4"), &LoadOptions::default()).unwrap();
     let mut r = computing(&s, Boundary::None, None);
-    let drawn_first = at_any_size(Some(CountMode::Drawn), None);
+    let drawn_first = choosing(Some(CountMode::Drawn), None);
     let omega = Direction::new(40.0, 20.0).unwrap().omega();
     let mut by_rank = computing(&s, Boundary::None, Some(Kernel::Ranks));
     // Cells of about 250 pixels at 2048², of 15 at 128². By rank only down to 1/128 pixel
@@ -555,7 +554,7 @@ fn the_compute_shader_is_chosen_wherever_its_cells_fit() {
     }
     for (l, mode) in [(1.25, CountMode::Drawn), (0.75, CountMode::Runs)] {
         let b = Boundary::Periodic { lx: l, ly: l };
-        let o = at_any_size(Some(CountMode::Compute), None);
+        let o = choosing(Some(CountMode::Compute), None);
         let mut r = Rasterizer::with_options(gpu(), &s, b, o).unwrap();
         let c = r.count(omega, 256).unwrap();
         assert!(c.view.shifts.len() > 1, "period {l}: no copies");
@@ -588,7 +587,7 @@ fn a_grid_wider_than_a_texture_is_drawn_otherwise() {
             };
             assert_eq!(c.mode, want, "{nx} vertices a row, {kernel:?}");
             if !computed {
-                let o = at_any_size(Some(CountMode::Drawn), kernel);
+                let o = choosing(Some(CountMode::Drawn), kernel);
                 let mut r = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
                 let drawn = r.count(omega, 2048).unwrap();
                 assert_eq!(c.counts, drawn.counts, "{nx} vertices a row, {kernel:?}");
@@ -623,7 +622,7 @@ fn a_batch_of_directions_gives_each_direction_its_own_total() {
     let s = load(Some("gaussian:n=512,seed=2"), &LoadOptions::default()).unwrap();
     let o = RasterOptions {
         compute_lines: Some(512),
-        ..at_any_size(None, None)
+        ..choosing(None, None)
     };
     let mut r = Rasterizer::with_options(gpu(), &s, Boundary::None, o).unwrap();
     // Whole lines of cells a dispatch run short at 2048² (see above): drawn again, in the

@@ -87,9 +87,9 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
 
 /// The case: `sample-land.x3p` (holes, a finite patch), θ 0:85:5 × φ 0:315:45, both
 /// methods, target 1e-4. Calibrated on 12 directions spread over the run (both ends of every
-/// azimuth axis among them), and every raster row within 1e-4 of the exact one. At the model's
-/// resolution alone 14 rows, all at φ = 180°, erred up to 3.1e-4 (the raster's error there
-/// oscillates with R about a floor of 3e-5): measured again finer, they meet it.
+/// azimuth axis among them), and every raster row within 1e-4 of the exact one: the rows that
+/// miss it at the model's resolution (the raster's error on this scan oscillates with R about
+/// a floor of a few 10⁻⁵) are measured again finer until they meet it.
 #[test]
 fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
     let d = tempfile::tempdir().unwrap();

@@ -89,22 +89,18 @@ fn gpu_if(raster: bool) -> PyResult<Option<&'static Gpu>> {
 }
 
 fn methods(method: &str, both: bool) -> PyResult<Methods> {
-    match method {
-        "exact" => Ok(Methods::EXACT),
-        "raster" => Ok(Methods::RASTER),
-        "both" if both => Ok(Methods {
-            exact: true,
-            raster: true,
-        }),
-        m => Err(value_err(
-            &format!("method='{m}'"),
-            if both {
-                "expected 'exact', 'raster' or 'both'"
-            } else {
-                "expected 'exact' or 'raster'"
-            },
-        )),
-    }
+    Methods::from_name(method)
+        .filter(|m| both || *m != Methods::BOTH)
+        .ok_or_else(|| {
+            value_err(
+                &format!("method='{method}'"),
+                if both {
+                    "expected 'exact', 'raster' or 'both'"
+                } else {
+                    "expected 'exact' or 'raster'"
+                },
+            )
+        })
 }
 
 /// As [`methods`], with 'auto' too (for `g1` and `sweep`): the methods to run and whether
@@ -626,7 +622,6 @@ impl Surface {
         bins_phi: usize,
     ) -> PyResult<Bound<'py, PyAny>> {
         use facetvis::study::fit::{self, FitConfig, Target};
-        use facetvis::study::model::Form;
         let grid = facetvis::study::grid::parse_angles;
         let m = methods(method, false)?;
         let cfg = FitConfig {
@@ -653,17 +648,12 @@ impl Surface {
                 )
             })?,
             models: fit::parse_models(models).map_err(py_err)?,
-            forms: match forms {
-                "iso" => vec![Form::Isotropic],
-                "aniso" => vec![Form::Anisotropic],
-                "both" => vec![Form::Isotropic, Form::Anisotropic],
-                f => {
-                    return Err(value_err(
-                        &format!("forms='{f}'"),
-                        "expected 'iso', 'aniso' or 'both'",
-                    ))
-                }
-            },
+            forms: fit::forms_from_name(forms).ok_or_else(|| {
+                value_err(
+                    &format!("forms='{forms}'"),
+                    "expected 'iso', 'aniso' or 'both'",
+                )
+            })?,
             bins: facetvis::study::normals::NormalBins {
                 n_theta: bins_theta,
                 n_phi: bins_phi,

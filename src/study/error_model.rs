@@ -25,7 +25,9 @@ use crate::boundary::Resolved;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
 use crate::raster::Rasterizer;
-use crate::study::resolution::{check_target, direction_rows, power_law, summarize, StudyRow};
+use crate::study::resolution::{
+    check_target, direction_rows, line_fit, power_law, summarize, StudyRow,
+};
 use crate::surface::Surface;
 
 /// The resolutions the model is first measured at (cheap next to the run it serves).
@@ -71,18 +73,15 @@ impl ErrorModel {
             .iter()
             .map(|&(r, t)| ((r as f64).powi(2), t))
             .collect();
-        let n = pts.len() as f64;
         if pts.is_empty() {
             return f64::INFINITY;
         }
-        let (mx, my) = (
-            pts.iter().map(|p| p.0).sum::<f64>() / n,
-            pts.iter().map(|p| p.1).sum::<f64>() / n,
-        );
-        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let b = if sxx > 0.0 { (sxy / sxx).max(0.0) } else { 0.0 };
-        let a = (my - b * mx).max(0.0);
+        let mean = pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64;
+        let (b, a) = match line_fit(&pts) {
+            // A falling fit is no per-pixel cost: then the mean is the fixed one.
+            Some((b, a)) if b >= 0.0 => (b, a.max(0.0)),
+            _ => (0.0, mean),
+        };
         a + b * (r as f64).powi(2)
     }
 }

@@ -323,6 +323,17 @@ pub fn run(
     })
 }
 
+/// The forms fitted, by name: "iso", "aniso" or "both" (isotropic first); `None` for any other
+/// name, which each driver refuses in its own words.
+pub fn forms_from_name(s: &str) -> Option<Vec<Form>> {
+    match s {
+        "iso" => Some(vec![Form::Isotropic]),
+        "aniso" => Some(vec![Form::Anisotropic]),
+        "both" => Some(vec![Form::Isotropic, Form::Anisotropic]),
+        _ => None,
+    }
+}
+
 /// Models by name, comma-separated: "beckmann,ggx".
 pub fn parse_models(s: &str) -> Result<Vec<Distribution>> {
     let mut out = vec![];

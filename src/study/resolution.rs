@@ -208,6 +208,12 @@ pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) ->
 /// The power law e ≈ c·R^−p through points (ln R, ln e), by least squares in log-log: (p, c);
 /// `None` for fewer than two distinct resolutions.
 pub fn power_law(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
+    line_fit(pts).map(|(slope, at_zero)| (-slope, at_zero.exp()))
+}
+
+/// The least-squares line y ≈ a + b·x through `pts`: (b, a); `None` for fewer than two
+/// distinct x.
+pub fn line_fit(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     if pts.len() < 2 || pts.iter().all(|q| q.0 == pts[0].0) {
         return None;
     }
@@ -219,7 +225,7 @@ pub fn power_law(pts: &[(f64, f64)]) -> Option<(f64, f64)> {
     let sxy: f64 = pts.iter().map(|q| (q.0 - mx) * (q.1 - my)).sum();
     let sxx: f64 = pts.iter().map(|q| (q.0 - mx).powi(2)).sum();
     let slope = sxy / sxx;
-    Some((-slope, (my - slope * mx).exp()))
+    Some((slope, my - slope * mx))
 }
 
 /// A target error must be a positive number.

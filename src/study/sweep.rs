@@ -174,7 +174,7 @@ pub fn run(
                 let mut row = sweep_row(k, m, sm, fits, predicted);
                 row.measured_error = row.g1.zip(exact_g1).map(|(r, e)| (r - e).abs());
                 if let (Some(target), Some(r)) = (cfg.target_error, raster.as_mut()) {
-                    refine(&mut row, exact_g1, target, r, g, cfg.boundary)?;
+                    refine(&mut row, exact_g1, target, r, g, &b)?;
                 }
                 rows.push(row);
             }
@@ -208,7 +208,7 @@ fn refine(
     target: f64,
     r: &mut Rasterizer,
     gpu: &Gpu,
-    mode: BoundaryMode,
+    b: &crate::boundary::Resolved,
 ) -> Result<()> {
     let (Some(e), Some(mut res)) = (exact_g1, row.resolution) else {
         return Ok(());
@@ -216,9 +216,7 @@ fn refine(
     let d = Direction::new(row.theta_deg, row.phi_deg)?;
     while row.measured_error.is_some_and(|m| m > target) && res < MOST_REFINED {
         res = ((res as f64 * std::f64::consts::SQRT_2).round() as u32).min(MOST_REFINED);
-        let t0 = std::time::Instant::now();
-        let c = r.count(d.omega(), res)?;
-        let m = c.measurement(gpu, d, mode, res, t0.elapsed().as_secs_f64());
+        let m = crate::raster::measure_with(r, gpu, d, b, res)?;
         row.g1 = m.g1;
         row.visible_area = m.visible_area;
         row.resolution = Some(res);

@@ -24,18 +24,15 @@ use crate::raster::order::GridOrder;
 use crate::raster::pipelines::Pipelines;
 use crate::raster::view::{Tile, View};
 
-/// The most image pixels per front-facing facet at which the compute shader is used by
-/// default: no limit. In strips it is faster than counting as drawn at every facet size it
-/// can draw (cells up to [`MAX_CELL_SUBPIXELS`]): 4–6× on Gaussians of 8 k–2 M facets from 2 to
-/// 540 pixels a facet, and on `x3p-2.x3p` from 5 to 80 (`docs/design.md`, "Strips at every
-/// size"). The limit of 16 it replaced was measured for the kernel by rank, before strips.
-pub const MAX_PIXELS_PER_FACET: f64 = f64::INFINITY;
-
 /// The most subpixels a side of a cell's box spans on the image for the kernels to draw it
 /// (`too_large` in `shaders/grid_cells.wgsl`: past it the edge functions could overflow i32).
 pub const MAX_CELL_SUBPIXELS: f64 = 16384.0;
 
-/// The subpixel bits to which the kernels snap a view's corners: 8 (1/256 pixel, as a
+/// The subpixel bits to which the kernels snap a view's corners, which also decide whether
+/// they draw it at all: at every facet size they can draw the strips beat counting as drawn,
+/// 4–6× on Gaussians of 8 k–2 M facets from 2 to 540 pixels a facet and on `x3p-2.x3p` from
+/// 5 to 80 (`docs/design.md`, "Strips at every size"; a limit of 16 pixels a facet, measured
+/// for the kernel by rank before the strips, is gone). The bits are 8 (1/256 pixel, as a
 /// rasterizer's snapping) where its largest facet allows, fewer, down to 3 (1/8 pixel), where a
 /// cell could otherwise exceed [`MAX_CELL_SUBPIXELS`] (a cell's box is at most twice its
 /// largest facet's side); `None` where even 1/8 pixel cannot hold it (facets over 1024 pixels
@@ -57,12 +54,6 @@ pub fn subpixel_bits(view: &View) -> Option<u32> {
     (3..=8)
         .rev()
         .find(|&k| 2.0 * largest * f64::from(1u32 << k) < MAX_CELL_SUBPIXELS)
-}
-
-/// Whether a direction with `pixels` image pixels and `front` front-facing facets is drawn
-/// by the compute shader, at most `limit` pixels a facet (see [`MAX_PIXELS_PER_FACET`]).
-pub fn suits(pixels: u64, front: usize, limit: f64) -> bool {
-    front > 0 && pixels as f64 <= limit * front as f64
 }
 
 /// Which compute shader draws a direction.
@@ -565,18 +556,5 @@ fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
     wgpu::BindGroupEntry {
         binding,
         resource: buffer.as_entire_binding(),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn facets_suit_up_to_the_limit_and_a_view_with_none_never() {
-        assert!(suits(16_777_216, 2_097_152, 16.0));
-        assert!(!suits(16_777_216, 32_768, 16.0));
-        assert!(suits(16_777_216, 32_768, MAX_PIXELS_PER_FACET));
-        assert!(!suits(100, 0, MAX_PIXELS_PER_FACET));
     }
 }

@@ -21,8 +21,6 @@ use super::{Counted, Job, Strategy};
 pub struct Computed {
     /// `Some(None)`: the surface cannot be drawn by it (see [`ComputeRaster::new`]).
     raster: Option<Option<ComputeRaster>>,
-    /// The most image pixels per facet at which it is used.
-    limit: f64,
     /// The kernel where set, else chosen per direction.
     kernel: Option<Kernel>,
     /// Lines of cells per dispatch the strips start at, where set.
@@ -39,11 +37,11 @@ impl Strategy for Computed {
     }
 
     fn count(&mut self, mesh: &Resident, _: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
-        let Some(tile) = self.tile(mesh, job.view) else {
+        let Some((tile, bits)) = self.tile(mesh, job.view) else {
             return Ok(None);
         };
         let t0 = Instant::now();
-        let Some(counts) = self.counts(mesh, job.view, &tile, job.omega)? else {
+        let Some(counts) = self.counts(mesh, job.view, (&tile, bits), job.omega)? else {
             return Ok(None);
         };
         Ok(Some(Counted {
@@ -60,7 +58,6 @@ impl Computed {
     pub fn new(options: &RasterOptions) -> Computed {
         Computed {
             raster: None,
-            limit: options.compute_limit,
             kernel: options.kernel,
             lines: options.compute_lines,
         }
@@ -75,9 +72,10 @@ impl Computed {
         }
     }
 
-    /// The tile a direction is drawn in by the compute shader, where it is; `None` where it
-    /// is not.
-    fn tile(&self, mesh: &Resident, view: &View) -> Option<Tile> {
+    /// The tile a direction is drawn in by the compute shader and the subpixel bits its
+    /// corners are snapped to ([`compute::subpixel_bits`]), where it is; `None` where it is
+    /// not.
+    fn tile(&self, mesh: &Resident, view: &View) -> Option<(Tile, u32)> {
         // The image is a buffer here, not a texture: one tile as large as one binding holds.
         let tile = Tile {
             x0: 0,
@@ -85,7 +83,6 @@ impl Computed {
             width: view.grid.width,
             height: view.grid.height,
         };
-        let pixels = tile.width as u64 * tile.height as u64;
         // The shader's lines assume square pixels and screen right horizontal (r has no z): a
         // view fitted to long thin facets is drawn otherwise.
         (view.grid.is_square()
@@ -95,9 +92,9 @@ impl Computed {
             && [Kernel::Strips, Kernel::Ranks]
                 .into_iter()
                 .any(|k| ComputeRaster::fits(mesh.gpu, &tile, k))
-            && compute::suits(pixels, view.counted_front, self.limit)
-            && compute::subpixel_bits(view).is_some())
-        .then_some(tile)
+            && view.counted_front > 0)
+            .then(|| compute::subpixel_bits(view).map(|bits| (tile, bits)))
+            .flatten()
     }
 
     /// One direction's counts per facet; `None` when the surface or one of its facets turned
@@ -106,14 +103,13 @@ impl Computed {
         &mut self,
         mesh: &Resident,
         view: &View,
-        tile: &Tile,
+        (tile, bits): (&Tile, u32),
         omega: [f64; 3],
     ) -> Result<Option<Vec<u32>>> {
         let walk = mesh.walk.as_ref().expect("computed with a walk");
         let grid = walk.order;
         let order = grid.along(omega);
         let (matrix, words) = (view.matrix(tile), grid.words(&order));
-        let bits = compute::subpixel_bits(view).expect("taken with its bits");
         let Some(kernel) = self.kernel_for(mesh, tile, matrix, bits)? else {
             return Ok(None);
         };
@@ -198,17 +194,16 @@ impl Computed {
         // strips check theirs and draw again in smaller parts). At 2^-7 a cell is under 128
         // pixels a side: at most 16384 turns.
         let strips_only = mesh.walk.as_ref().is_some_and(|w| w.gaps.is_some()) || bits < 7;
+        let allowed =
+            |k| ComputeRaster::fits(mesh.gpu, tile, k) && !(strips_only && k == Kernel::Ranks);
         let Some(raster) = self.raster(mesh)? else {
             return Ok(None);
         };
-        let kernel = match set {
-            Some(k) => ComputeRaster::fits(mesh.gpu, tile, k).then_some(k),
-            None if strips_only => {
-                ComputeRaster::fits(mesh.gpu, tile, Kernel::Strips).then_some(Kernel::Strips)
-            }
+        Ok(match set {
+            Some(k) => allowed(k).then_some(k),
+            None if strips_only => allowed(Kernel::Strips).then_some(Kernel::Strips),
             None => raster.kernel(mesh.gpu, tile, matrix),
-        };
-        Ok(kernel.filter(|&k| !(strips_only && k == Kernel::Ranks)))
+        })
     }
 
     /// Where a direction is drawn in strips with every facet counted, so that its counts can
@@ -223,11 +218,10 @@ impl Computed {
         if !mesh.all_counted || mesh.pipelines.sum_taken.is_none() || view.shifts.len() > 1 {
             return Ok(None);
         }
-        let Some(tile) = self.tile(mesh, view) else {
+        let Some((tile, bits)) = self.tile(mesh, view) else {
             return Ok(None);
         };
         let matrix = view.matrix(&tile);
-        let bits = compute::subpixel_bits(view).expect("taken with its bits");
         if self.kernel_for(mesh, &tile, matrix, bits)? != Some(Kernel::Strips) {
             return Ok(None);
         }

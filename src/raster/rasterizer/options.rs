@@ -1,7 +1,7 @@
 //! The knobs a rasterizer is built with: by default every choice is made for the surface and
 //! the direction; tests and benches fix one to check or to measure it.
 
-use crate::raster::compute::{Kernel, MAX_PIXELS_PER_FACET};
+use crate::raster::compute::Kernel;
 use crate::raster::view::PixelFit;
 
 /// The most image pixels per counted front-facing facet at which a window is counted as
@@ -24,8 +24,6 @@ pub struct RasterOptions {
     /// The compute shader's kernel where it can draw the tile; `None`: chosen per direction
     /// ([`crate::raster::compute::ComputeRaster::kernel`]).
     pub kernel: Option<Kernel>,
-    /// The most image pixels per front-facing facet at which the compute shader is used.
-    pub compute_limit: f64,
     /// The most image pixels per counted front-facing facet at which a window is counted as
     /// drawn ([`WINDOW_DRAWN_LIMIT`]).
     pub window_drawn_limit: f64,
@@ -46,7 +44,6 @@ impl Default for RasterOptions {
         RasterOptions {
             count_mode: None,
             kernel: None,
-            compute_limit: MAX_PIXELS_PER_FACET,
             window_drawn_limit: WINDOW_DRAWN_LIMIT,
             compute_lines: None,
             count_span: None,
