@@ -128,23 +128,154 @@ fn raster_g2_converges_to_exact() {
         (d(65.0, 30.0), d(20.0, 0.0)),
     ] {
         let (e, _) = exact(&s, GAUSS, v, l, mode).unwrap();
-        let errs: Vec<f64> = [256, 512, 1024, 2048]
-            .iter()
-            .map(|&res| {
-                (raster(&mut r, &s, v, l, &b, res).unwrap().g2.unwrap() - e.g2.unwrap()).abs()
-            })
-            .collect();
-        // The error sits on shadow boundaries, about a pixel wide: it falls as 1/R, and the
-        // exact occluder test on the light's neighbouring pixels keeps it small from the start
-        // (3.3e-3 at 256² and 2.4e-4 at 2048² on the first pair).
-        assert!(
-            errs[3] < errs[1] / 2.0 && errs[2] < errs[0] / 2.0,
-            "{v:?} {l:?}: {errs:?}"
-        );
-        assert!(errs[0] < 5e-3 && errs[3] < 1e-3, "{v:?} {l:?}: {errs:?}");
-        // G2(ω, ω) by raster is its G1 up to pixels re-projected onto a neighbour.
+        // The light's side is exact per point, so the error is the view's sampling at pixel
+        // centres: a few 1e-4 at 256² (the light's ID image gave 3.3e-3 on the first pair),
+        // under 1e-4 from 1024². Each row's predicted error covers it.
+        for res in [256, 512, 1024, 2048] {
+            let row = raster(&mut r, &s, v, l, &b, res).unwrap();
+            let err = (row.g2.unwrap() - e.g2.unwrap()).abs();
+            let predicted = row.predicted_error.unwrap();
+            let within = if res >= 1024 { 1e-4 } else { 5e-4 };
+            assert!(err < within, "{v:?} {l:?} {res}²: |ΔG2| {err:e}");
+            assert!(
+                predicted >= err && predicted < 2e-3,
+                "{v:?} {l:?} {res}²: predicted {predicted:e}, made {err:e}"
+            );
+        }
+        // G2(ω, ω) by raster is its G1: the ray towards the light is the pixel's own.
         let same = raster(&mut r, &s, v, v, &b, 1024).unwrap();
+        let gap = (same.g2.unwrap() - same.g1_view.unwrap()).abs();
+        assert!(gap < 1e-5, "{v:?}: G2(ω, ω) − G1 = {gap:e}");
         assert!((same.g2.unwrap() - same.g1_view.unwrap()).abs() < 5e-3);
+    }
+}
+
+/// Whether the barycentric point `q` lies inside one of a facet's visible pieces by more than
+/// `m`: `Some(true)`; outside all of them by more than `m`: `Some(false)`; else `None`.
+fn in_pieces(pieces: &[Vec<[f64; 2]>], q: [f64; 2], m: f64) -> Option<bool> {
+    let mut near = false;
+    for poly in pieces {
+        // Signed distances to the (counter-clockwise) edges' lines: positive inside.
+        let d = (0..poly.len()).map(|k| {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            let (ex, ey) = (b[0] - a[0], b[1] - a[1]);
+            (ex * (q[1] - a[1]) - ey * (q[0] - a[0])) / ex.hypot(ey)
+        });
+        let (lo, _) = d.fold((f64::INFINITY, 0), |(lo, n), x| (lo.min(x), n + 1));
+        if lo > m {
+            return Some(true);
+        }
+        // A convex piece lies within each edge's half-plane: beyond one by m, beyond it.
+        near |= lo >= -m;
+    }
+    (!near).then_some(false)
+}
+
+/// The raster G2's shadow rays against the oracle: a point of a facet is lit exactly when it
+/// lies in the facet's visible region from the light (`visible_regions`, exact), at points
+/// away from the regions' edges, finite and periodic, from steep to grazing lights.
+#[test]
+fn shadow_rays_light_what_the_exact_lit_regions_hold() {
+    use facetvis::raster::view::{PixelFit, View};
+    use facetvis::study::shadow_rays::ShadowRays;
+    use facetvis_oracle::{bounds_centre, visible_regions};
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    let mut seed = 12345u64;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for mode in [BoundaryMode::None, BoundaryMode::Periodic] {
+        let b = mode.resolve(&s, GAUSS).unwrap();
+        let counted = counted_facets(&s, &b);
+        for light in [
+            d(30.0, 10.0),
+            d(60.0, 150.0),
+            d(80.0, 20.0),
+            d(87.0, -100.0),
+        ] {
+            let w = light.omega();
+            let centre = bounds_centre(&s.positions);
+            let view = View::new(
+                &s.positions,
+                &s.triangles,
+                &counted,
+                centre,
+                w,
+                &b,
+                64,
+                PixelFit::Square,
+            )
+            .unwrap();
+            let rays = ShadowRays::new(&s, &view).unwrap();
+            let (_, regions) = visible_regions(&s.positions, &s.triangles, w, &b).unwrap();
+            let (mut lit, mut dark) = (0, 0);
+            for f in 0..s.facet_count() {
+                let a = s.area_vector(f);
+                let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                if (a[0] * w[0] + a[1] * w[1] + a[2] * w[2]).abs() < 1e-9 * n {
+                    continue;
+                }
+                let c = s.corners(f);
+                for _ in 0..6 {
+                    let (l1, l2) = (uniform(), uniform());
+                    let (l1, l2) = if l1 + l2 > 1.0 {
+                        (1.0 - l1, 1.0 - l2)
+                    } else {
+                        (l1, l2)
+                    };
+                    let Some(want) = in_pieces(&regions[f], [l1, l2], 1e-7) else {
+                        continue;
+                    };
+                    let l0 = 1.0 - l1 - l2;
+                    let p = [0, 1, 2].map(|k| l0 * c[0][k] + l1 * c[1][k] + l2 * c[2][k]);
+                    assert_eq!(
+                        rays.lit(f, p),
+                        want,
+                        "{mode:?} light {light:?}: facet {f} at ({l1}, {l2})"
+                    );
+                    if want {
+                        lit += 1;
+                    } else {
+                        dark += 1;
+                    }
+                }
+            }
+            // Both answers are tried, thousands of times where the light is low.
+            let low = light.theta_deg >= 60.0;
+            assert!(
+                lit > 1000 && (!low || dark > 300),
+                "{mode:?} {light:?}: {lit} lit, {dark} dark"
+            );
+        }
+    }
+}
+
+/// A real scan whose near-vertical walls are thinner than a light pixel (`sample-land.x3p`,
+/// view 60°/45°, light 70°/200°): the raster G2 at 1024² is within 1e-3 of exact (the light's
+/// ID image, which such walls slip through, erred by +1.9e-2 here), and its predicted error
+/// is no smaller than the error it makes.
+#[test]
+fn raster_g2_on_a_scan_casts_the_thin_walls_shadows() {
+    let path = common::scan("sample-land.x3p");
+    let name = path.to_str().unwrap();
+    let s = load(Some(name), &LoadOptions::default()).unwrap();
+    let (v, l) = (d(60.0, 45.0), d(70.0, 200.0));
+    let (e, _) = exact(&s, name, v, l, BoundaryMode::None).unwrap();
+    let b = BoundaryMode::None.resolve(&s, name).unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+    for res in [1024, 2048] {
+        let row = raster(&mut r, &s, v, l, &b, res).unwrap();
+        let err = (row.g2.unwrap() - e.g2.unwrap()).abs();
+        let predicted = row.predicted_error.unwrap();
+        assert!(err < 1e-3, "{res}²: |ΔG2| = {err:e}");
+        assert!(
+            predicted >= err,
+            "{res}²: predicted {predicted:e}, made {err:e}"
+        );
+        assert!(predicted < 2e-3, "{res}²: predicted {predicted:e}");
     }
 }
 

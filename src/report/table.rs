@@ -340,9 +340,11 @@ pub fn normals_text(rec: &crate::study::normals::NormalsRecord) -> String {
 /// One G2 row on one line.
 pub fn g2_line(r: &crate::study::g2::G2Row) -> String {
     let f = |x: Option<f64>| x.map_or("—".to_string(), |g| format!("{g:.6}"));
-    let bound = r
-        .error_bound
-        .map_or(String::new(), |b| format!(" (bound {b:.1e})"));
+    let bound = match (r.error_bound, r.predicted_error, r.resolution) {
+        (Some(b), _, _) => format!(" (bound {b:.1e})"),
+        (_, Some(e), Some(res)) => format!(" ({res}², predicted |ΔG2| {e:.1e})"),
+        _ => String::new(),
+    };
     format!(
         "{:<6} G2={}{bound}  G1(view)={}  G1(light)={}  Smith separable={:.6}  height-correlated={:.6}  (light-facing share {:.4})  {:.3} s",
         r.method,

@@ -10,12 +10,11 @@
 //! - exact: `facetvis_oracle::visible_and_lit`: the lit pieces carried onto the view's grid and
 //!   intersected with the visible pieces by the oracle's exact predicates, with a certified
 //!   bound (its method and proof are in the oracle's `shadowing` module);
-//! - raster: ID buffers from ωo and ωi; a pixel visible from ωo is lit unless one of the facets
-//!   the light sees in the 3 × 3 pixels around its surface point, re-projected into the light's
-//!   ID buffer, covers the point's light ray nearer the light (an exact ray–triangle test, not a
-//!   comparison of ids or depths at pixel centres), so the error stays in pixel-wide bands on
-//!   shadow boundaries (why not a same-facet test on the light's pixels: `docs/design.md`,
-//!   "Studies").
+//! - raster: the view's ID image samples the visible points at pixel centres; from each, a
+//!   shadow ray towards the light is tested against every facet facing the light that its
+//!   bins list (`shadow_rays.rs`), so thin occluders cast their shadows and the error is the
+//!   view's sampling alone (why not the light's ID image: `docs/design.md`, "G2's raster
+//!   test").
 //!
 //! Smith's Λ models masking only, not a facet facing away from the light, so both Smith forms
 //! are multiplied by F, the share of the viewer's projected area that faces the light:
@@ -29,10 +28,11 @@ use crate::direction::Direction;
 use crate::error::{Error, Result};
 use crate::raster::Rasterizer;
 use crate::study::model::Distribution;
+use crate::study::shadow_rays::ShadowRays;
 use crate::study::smith::MeshSlopes;
 use crate::study::{Method, Methods};
 use crate::surface::Surface;
-use crate::vector::{add, dot, norm, scale, sub};
+use crate::vector::dot;
 
 /// One G2 measurement.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -46,6 +46,13 @@ pub struct G2Row {
     /// Exact method: certified bound on |g2 − its exact value for the input mesh|.
     #[serde(default)]
     pub error_bound: Option<f64>,
+    /// Raster: the predicted error, the largest |G2 at R − G2 at R/2| over the four samplings
+    /// at R/2 that the image holds (every second pixel of every second row, at each of the four
+    /// offsets). The error of sampling at pixel centres falls with R, so the step from R/2 to
+    /// R is no smaller than what is left at R unless the error has stopped falling
+    /// (`docs/design.md`, "G2's raster test").
+    #[serde(default)]
+    pub predicted_error: Option<f64>,
     pub g1_view: Option<f64>,
     pub g1_light: Option<f64>,
     /// Σ visible-and-lit area projected toward ωo, and the G1 denominator it is divided by.
@@ -129,6 +136,7 @@ pub fn exact(
         light_phi_deg: light.phi_deg,
         g2: r.g2(),
         error_bound: r.g2_bound(),
+        predicted_error: None,
         g1_view: vo.g1(),
         g1_light: vi.g1(),
         visible_lit_area: lit,
@@ -144,7 +152,10 @@ pub fn exact(
     Ok((row, fractions))
 }
 
-/// G2 by rasterization at resolution R (single-tile views: R up to the tile side).
+/// G2 by rasterization at resolution R (single-tile views: R up to the tile side): the view's
+/// ID image samples the visible points at pixel centres, and a shadow ray from each towards
+/// the light decides whether it is lit ([`ShadowRays`]). The predicted error is the largest
+/// step from the image's samplings at R/2 (see [`G2Row::predicted_error`]).
 pub fn raster(
     r: &mut Rasterizer,
     s: &Surface,
@@ -155,50 +166,55 @@ pub fn raster(
 ) -> Result<G2Row> {
     let t0 = std::time::Instant::now();
     let (co, ids_o) = r.count_with_ids(view.omega(), resolution)?;
-    let (ci, ids_i) = r.count_with_ids(light.omega(), resolution)?;
+    let ci = r.count(light.omega(), resolution)?;
+    let rays = ShadowRays::new(s, &ci.view)?;
     let go = &co.view.grid;
-    let (vo, vi) = (&co.view, &ci.view);
-    let normals: Vec<[f64; 3]> = (0..s.facet_count()).map(|f| s.area_vector(f)).collect();
-    let shadow = Light {
-        s,
-        view: vi,
-        ids: &ids_i,
-        normals: &normals,
-    };
-    let lit: u64 = (0..go.height as usize)
+    let vo = &co.view;
+    let (width, height) = (go.width as usize, go.height as usize);
+    // Per row, the lit pixels of each of the four samplings at R/2: the pixels whose column
+    // and row have a given parity, each standing for a 2 × 2 cell of a lattice twice as
+    // coarse. Together they are the image's lit pixels.
+    let phases: [u64; 4] = (0..height)
         .into_par_iter()
         .map(|row| {
             let v = go.v0 + (go.height as f64 - row as f64 - 0.5) * go.pixel[1];
-            (0..go.width as usize)
-                .filter(|&x| {
-                    let id = ids_o[row * go.width as usize + x];
-                    if id == 0 {
-                        return false;
-                    }
-                    let f = (id - 1) as usize;
-                    let u = go.u0 + (x as f64 + 0.5) * go.pixel[0];
-                    // The pixel's ray meets the facet's plane at q + s·ω (centre-relative).
-                    let q = add(scale(vo.r, u), scale(vo.t, v));
-                    let nrm = normals[f];
-                    let a = sub(s.positions[s.triangles[f][0] as usize], vo.centre);
-                    let sd = dot(nrm, sub(a, q)) / dot(nrm, vo.w);
-                    shadow.lights(id, add(add(q, scale(vo.w, sd)), vo.centre))
-                })
-                .count() as u64
+            let mut n = [0u64; 4];
+            for x in 0..width {
+                let id = ids_o[row * width + x];
+                if id == 0 {
+                    continue;
+                }
+                let f = (id - 1) as usize;
+                let u = go.u0 + (x as f64 + 0.5) * go.pixel[0];
+                if rays.lit(f, on_facet(s, vo, f, [u, v])) {
+                    n[2 * (row % 2) + x % 2] += 1;
+                }
+            }
+            n
         })
-        .sum();
+        .reduce(|| [0; 4], |a, b| [0, 1, 2, 3].map(|k| a[k] + b[k]));
+    let lit: u64 = phases.iter().sum();
     let seconds = t0.elapsed().as_secs_f64();
     let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, boundary));
     let num = lit as f64 * go.pixel_area();
-    let (po, pi) = (vo.projected_area, vi.projected_area);
+    let (po, pi) = (vo.projected_area, ci.view.projected_area);
+    let g2 = (po > 0.0).then(|| num / po);
+    // The largest step from a sampling at R/2 to the whole image's.
+    let step = |g: f64| {
+        phases
+            .iter()
+            .map(|&n| (4.0 * n as f64 * go.pixel_area() / po - g).abs())
+            .fold(0.0, f64::max)
+    };
     Ok(G2Row {
         method: Method::Raster,
         view_theta_deg: view.theta_deg,
         view_phi_deg: view.phi_deg,
         light_theta_deg: light.theta_deg,
         light_phi_deg: light.phi_deg,
-        g2: (po > 0.0).then(|| num / po),
+        g2,
         error_bound: None,
+        predicted_error: g2.map(step),
         g1_view: (po > 0.0).then(|| co.visible_area() / po),
         g1_light: (pi > 0.0).then(|| ci.visible_area() / pi),
         visible_lit_area: num,
@@ -213,92 +229,25 @@ pub fn raster(
     })
 }
 
-/// The light's side of the raster shadow test: its view, ID buffer and the facets' normals.
-struct Light<'a> {
-    s: &'a Surface,
-    view: &'a crate::raster::view::View,
-    ids: &'a [u32],
-    normals: &'a [[f64; 3]],
-}
-
-impl Light<'_> {
-    /// The id (facet + 1, 0 for nothing or a periodic copy) of the light's pixel (x, y).
-    fn id(&self, x: i64, y: i64) -> u32 {
-        let g = &self.view.grid;
-        if x >= 0 && y >= 0 && x < g.width as i64 && y < g.height as i64 {
-            self.ids[y as usize * g.width as usize + x as usize]
-        } else {
-            0
-        }
+/// The point of facet f that the view's pixel centre (u, v) samples: where the pixel's ray meets
+/// the facet, by barycentric coordinates on the view's screen, clamped into the facet. A centre
+/// that the ID image gave to f may lie just outside f's triangle (the image snaps corners to
+/// its subpixels); there the facet's plane runs on under its neighbour, which would shadow it.
+/// Clamped, the point lies on f, on its side of every edge it shares.
+fn on_facet(s: &Surface, view: &crate::raster::view::View, f: usize, q: [f64; 2]) -> [f64; 3] {
+    let p = s.corners(f);
+    let c = p.map(|x| view.screen(x));
+    let edge =
+        |a: [f64; 3], b: [f64; 3]| (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]);
+    // Each edge's function is the weight of the corner opposite it; the facet faces the view,
+    // so its corners run counter-clockwise and the weights inside are positive.
+    let l = [edge(c[1], c[2]), edge(c[2], c[0]), edge(c[0], c[1])].map(|x| x.max(0.0));
+    let sum = l[0] + l[1] + l[2];
+    if sum.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return p[0];
     }
-
-    /// Whether the point `p` (world coordinates) of the facet with this id, visible from the
-    /// view, is lit. A facet facing away from the light is unlit. Otherwise the facets the
-    /// light sees in the 3 × 3 pixels around the point are tested exactly: the point is in
-    /// shadow when one of them covers its light ray (the point's projection inside the facet's)
-    /// nearer the light. The nearest surface along that ray shows at a pixel centre that close
-    /// unless it is thinner than a pixel there, so the error lies in bands a pixel wide along
-    /// shadow boundaries and falls as 1/R. Where the light sees the facet itself at the point
-    /// it is lit; where it sees nothing or a periodic copy (id 0, no facet to test) the point
-    /// is lit when the facet shows among the 2 × 2 pixels whose centres surround it.
-    fn lights(&self, id: u32, p: [f64; 3]) -> bool {
-        let v = self.view;
-        let g = &v.grid;
-        if dot(self.normals[(id - 1) as usize], v.w) <= 0.0 {
-            return false;
-        }
-        let pl = sub(p, v.centre);
-        let q = [dot(pl, v.r), dot(pl, v.t)];
-        let xf = (q[0] - g.u0) / g.pixel[0];
-        let yf = (g.v0 + g.height as f64 * g.pixel[1] - q[1]) / g.pixel[1];
-        let (cx, cy) = (xf.floor() as i64, yf.floor() as i64);
-        match self.id(cx, cy) {
-            h if h == id => true,
-            0 => {
-                let (x0, y0) = ((xf - 0.5).floor() as i64, (yf - 0.5).floor() as i64);
-                (y0..=y0 + 1).any(|y| (x0..=x0 + 1).any(|x| self.id(x, y) == id))
-            }
-            _ => {
-                let mut seen = [0u32; 9];
-                let mut k = 0;
-                for y in cy - 1..=cy + 1 {
-                    for x in cx - 1..=cx + 1 {
-                        let h = self.id(x, y);
-                        if h == 0 || h == id || seen[..k].contains(&h) {
-                            continue;
-                        }
-                        seen[k] = h;
-                        k += 1;
-                        if self.occludes((h - 1) as usize, pl, q) {
-                            return false;
-                        }
-                    }
-                }
-                true
-            }
-        }
-    }
-
-    /// Whether facet h covers the light ray through `pl` (centre-relative; `q` its light-screen
-    /// position) and lies nearer the light there.
-    fn occludes(&self, h: usize, pl: [f64; 3], q: [f64; 2]) -> bool {
-        let v = self.view;
-        let corners = self.s.triangles[h].map(|k| sub(self.s.positions[k as usize], v.centre));
-        let c = corners.map(|x| [dot(x, v.r), dot(x, v.t)]);
-        // Counter-clockwise on the light's screen, as every facet facing it is.
-        let inside = (0..3).all(|j| {
-            let (a, b) = (c[j], c[(j + 1) % 3]);
-            (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) > 0.0
-        });
-        if !inside {
-            return false;
-        }
-        let (n, a) = (self.normals[h], corners[0]);
-        // How far along the light's ray from the point the facet's plane lies; ties (the point
-        // on the facet's own plane, up to rounding) are not occlusion.
-        let ahead = dot(n, sub(a, pl)) / dot(n, v.w);
-        ahead > 1e-9 * (norm(a) + norm(pl))
-    }
+    let at = |k: usize| (l[0] * p[0][k] + l[1] * p[1][k] + l[2] * p[2][k]) / sum;
+    [at(0), at(1), at(2)]
 }
 
 /// Every parameter and the rows of a `g2` run (one light or a sweep over lights).
