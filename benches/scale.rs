@@ -15,7 +15,8 @@
 //! Rasterizer set-up is timed apart, and the first direction (the warm-up, where the mesh or
 //! the compute shader's positions are uploaded) is left out: a sweep pays those once.
 //! `FACETVIS_BENCH_SIZES=1024,2048` picks the surfaces (n per side). Then divan times the two
-//! methods per direction at 2 M facets, the exact one also at θ = 30° and 85°.
+//! methods per direction at 2 M facets, the exact one also at θ = 30° and 85°, and the exact
+//! one at 131 k facets at all three.
 
 use std::time::Instant;
 
@@ -233,6 +234,16 @@ fn two_million() -> &'static Surface {
 #[divan::bench(consts = [30, 70, 85], sample_count = 3, sample_size = 1)]
 fn exact_2m<const THETA: u32>(bencher: Bencher) {
     let s = two_million();
+    let omega = Direction::new(THETA as f64, 30.0).unwrap().omega();
+    bencher
+        .counter(ItemsCount::new(s.facet_count()))
+        .bench(|| visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap());
+}
+
+/// The smallest surface of the range, 131 k facets (n = 256), where fixed costs weigh most.
+#[divan::bench(consts = [30, 70, 85], sample_count = 9, sample_size = 1)]
+fn exact_131k<const THETA: u32>(bencher: Bencher) {
+    let s = gaussian(256);
     let omega = Direction::new(THETA as f64, 30.0).unwrap().omega();
     bencher
         .counter(ItemsCount::new(s.facet_count()))

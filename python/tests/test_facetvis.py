@@ -142,6 +142,10 @@ def test_normals_g2_render_fit_and_smith(tmp_path):
             assert got == [float(c) if c else None for c in cells], k
     g = s.g2(view=(40, 0), light=(60, 180))
     assert 0 < g["g2"] <= g["g1_view"]
+    # The raster's row predicts its error, and the error it makes is within that here.
+    r = s.g2(view=(40, 0), light=(60, 180), method="raster", resolution=512)
+    assert r["method"] == "raster" and r["resolution"] == 512
+    assert abs(r["g2"] - g["g2"]) <= r["predicted_error"] < 5e-3
     same = s.g2(view=(50, 20), light=(50, 20))
     assert math.isclose(same["g2"], s.g1(theta=50, phi=20).g1, rel_tol=1e-12)
     img = s.render(theta=75, phi=45, resolution=320)
