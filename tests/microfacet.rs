@@ -279,6 +279,39 @@ fn raster_g2_on_a_scan_casts_the_thin_walls_shadows() {
     }
 }
 
+/// A run's lights share the view's ID image: each raster row is what that light alone gives.
+#[test]
+fn a_light_sweep_shares_the_view_image() {
+    use facetvis::method::Methods;
+    use facetvis::study::g2::{run, G2Config};
+    use facetvis::study::progress::Silent;
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    let mode = BoundaryMode::Periodic;
+    let b = mode.resolve(&s, GAUSS).unwrap();
+    let v = d(50.0, 10.0);
+    let lights = vec![d(30.0, 200.0), d(70.0, 180.0), d(85.0, 90.0)];
+    let cfg = G2Config {
+        view: v,
+        lights: lights.clone(),
+        methods: Methods::RASTER,
+        boundary: mode,
+        resolution: 512,
+        models: None,
+    };
+    let rec = run(&s, GAUSS, &cfg, Some(gpu()), &Silent).unwrap();
+    assert_eq!(rec.rows.len(), 3);
+    let mut r = Rasterizer::of_surface(gpu(), &s, b).unwrap();
+    for (row, &l) in rec.rows.iter().zip(&lights) {
+        let alone = raster(&mut r, &s, v, l, &b, 512).unwrap();
+        assert_eq!(row.g2, alone.g2, "{l:?}");
+        assert_eq!(row.predicted_error, alone.predicted_error, "{l:?}");
+    }
+    assert!(
+        rec.rows[0].g2 > rec.rows[2].g2,
+        "the grazing light shadows more"
+    );
+}
+
 #[test]
 fn binned_g1_sums_back_to_the_whole_and_raster_bins_converge() {
     let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();

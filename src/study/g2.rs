@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::{counted_facets, BoundaryMode};
 use crate::direction::Direction;
 use crate::error::{Error, Result};
-use crate::raster::Rasterizer;
+use crate::raster::{RasterCounts, Rasterizer};
 use crate::study::model::Distribution;
 use crate::study::shadow_rays::ShadowRays;
 use crate::study::smith::MeshSlopes;
@@ -68,6 +68,8 @@ pub struct G2Row {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit_ggx_correlated: Option<f64>,
     pub resolution: Option<u32>,
+    /// What the row took. A run's raster rows share the view's ID image: the first row's time
+    /// includes it, the others' are their light's alone.
     pub seconds: f64,
 }
 
@@ -152,10 +154,34 @@ pub fn exact(
     Ok((row, fractions))
 }
 
-/// G2 by rasterization at resolution R (single-tile views: R up to the tile side): the view's
-/// ID image samples the visible points at pixel centres, and a shadow ray from each towards
-/// the light decides whether it is lit ([`ShadowRays`]). The predicted error is the largest
-/// step from the image's samplings at R/2 (see [`G2Row::predicted_error`]).
+/// The view's side of the raster G2, which every light of a run shares: its counts and its ID
+/// image at R (one tile, so R up to the adapter's texture side), and what they took.
+pub struct ViewImage {
+    view: Direction,
+    counts: RasterCounts,
+    ids: Vec<u32>,
+    resolution: u32,
+    seconds: f64,
+}
+
+impl ViewImage {
+    pub fn new(r: &mut Rasterizer, view: Direction, resolution: u32) -> Result<ViewImage> {
+        let t0 = std::time::Instant::now();
+        let (counts, ids) = r.count_with_ids(view.omega(), resolution)?;
+        Ok(ViewImage {
+            view,
+            counts,
+            ids,
+            resolution,
+            seconds: t0.elapsed().as_secs_f64(),
+        })
+    }
+}
+
+/// G2 by rasterization at resolution R: the view's ID image samples the visible points at
+/// pixel centres, and a shadow ray from each towards the light decides whether it is lit
+/// ([`ShadowRays`]). The predicted error is the largest step from the image's samplings at R/2
+/// (see [`G2Row::predicted_error`]). The row's time includes the view's image.
 pub fn raster(
     r: &mut Rasterizer,
     s: &Surface,
@@ -164,8 +190,24 @@ pub fn raster(
     boundary: &facetvis_oracle::Boundary,
     resolution: u32,
 ) -> Result<G2Row> {
+    let image = ViewImage::new(r, view, resolution)?;
+    let mut row = raster_with(r, s, &image, light, boundary)?;
+    row.seconds += image.seconds;
+    Ok(row)
+}
+
+/// As [`raster`], with the view's image made already; the row's time is the light's alone.
+pub fn raster_with(
+    r: &mut Rasterizer,
+    s: &Surface,
+    image: &ViewImage,
+    light: Direction,
+    boundary: &facetvis_oracle::Boundary,
+) -> Result<G2Row> {
     let t0 = std::time::Instant::now();
-    let (co, ids_o) = r.count_with_ids(view.omega(), resolution)?;
+    let view = image.view;
+    let (co, ids_o) = (&image.counts, &image.ids);
+    let resolution = image.resolution;
     let ci = r.count(light.omega(), resolution)?;
     let rays = ShadowRays::new(s, &ci.view)?;
     let go = &co.view.grid;
@@ -297,12 +339,23 @@ pub fn run(
     };
     progress.begin("g2", lights.len());
     let mut rows = vec![];
+    // The view's image once for all lights: the first raster row's time includes it.
+    let mut image: Option<ViewImage> = None;
     for &l in lights.iter() {
         if methods.exact {
             rows.push(exact(s, name, view, l, mode)?.0);
         }
         if let Some(r) = r.as_mut() {
-            rows.push(raster(r, s, view, l, &b, resolution)?);
+            let first = image.is_none();
+            if first {
+                image = Some(ViewImage::new(r, view, resolution)?);
+            }
+            let im = image.as_ref().expect("made above");
+            let mut row = raster_with(r, s, im, l, &b)?;
+            if first {
+                row.seconds += im.seconds;
+            }
+            rows.push(row);
         }
         progress.step();
     }
