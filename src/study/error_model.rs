@@ -294,6 +294,37 @@ fn decide(target: f64, measured: &[(u32, f64)]) -> Decision {
 mod tests {
     use super::*;
 
+    /// Auto picks the method its calibration costs predict faster, the exact one on a tie; the
+    /// raster's cost at the chosen resolution comes from the fitted t = a + b·R².
+    #[test]
+    fn auto_picks_the_predicted_faster_method() {
+        let model = |exact_seconds: f64, raster_seconds: Vec<(u32, f64)>| ErrorModel {
+            target_error: 1e-3,
+            c: None,
+            p: None,
+            calibration: vec![],
+            measured: vec![],
+            resolution: 1024,
+            predicted_error: 1e-3,
+            exact_seconds,
+            raster_seconds,
+        };
+        // Raster: 1 ms + 1 ms per 512²-pixel block, so 5 ms at 1024².
+        let costs = vec![(256, 0.00125), (512, 0.002)];
+        let c = MethodChoice::of(&model(0.004, costs.clone()));
+        assert_eq!(c.chosen, crate::method::Method::Exact);
+        assert!((c.raster_seconds - 0.005).abs() < 1e-12, "{c:?}");
+        let c = MethodChoice::of(&model(0.006, costs.clone()));
+        assert_eq!(c.chosen, crate::method::Method::Raster);
+        let tie = MethodChoice::of(&model(0.005, vec![(512, 0.005), (1024, 0.005)]));
+        assert_eq!(tie.chosen, crate::method::Method::Exact);
+        // Without raster costs the raster is never predicted faster.
+        assert_eq!(
+            MethodChoice::of(&model(10.0, vec![])).chosen,
+            crate::method::Method::Exact
+        );
+    }
+
     #[test]
     fn calibration_spreads_over_elevations_and_azimuths() {
         let d = |t, p| Direction::new(t, p).unwrap();
