@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::raster::view::View;
 use crate::surface::Surface;
-use crate::vector::{cross, dot, sub};
+use crate::vector::dot;
 
 /// One facet (or periodic copy) in one bin: its nearest depth towards the light.
 #[derive(Clone, Copy)]
@@ -32,16 +32,14 @@ struct Entry {
 /// Every facet facing the light, binned on the light's screen.
 pub struct ShadowRays<'a> {
     s: &'a Surface,
-    /// The light's orthonormal frame: screen axes r, t and w towards the light (r × t = w, so
-    /// a facet facing the light runs counter-clockwise on the screen), and the centre that
-    /// positions are taken relative to.
-    frame: [[f64; 3]; 4],
+    /// The light's view: its orthonormal screen frame (r × t = w towards the light, so a facet
+    /// facing the light runs counter-clockwise on the screen) and, per facet, whether it faces
+    /// the light (`front`).
+    light: &'a View,
     /// Per vertex: (u, v, depth) on the light's screen.
     screen: Vec<[f64; 3]>,
     /// Per copy: its offset in (u, v, depth); the first is the surface itself.
     copies: Vec<[f64; 3]>,
-    /// Per facet: n·ωi > 0.
-    facing: Vec<bool>,
     bins: Bins,
     /// Where bin k's entries begin in `entries` (`start[k]..start[k + 1]`).
     start: Vec<u32>,
@@ -166,33 +164,20 @@ impl Bands {
 const MAX_ENTRIES: u64 = u32::MAX as u64;
 
 impl<'a> ShadowRays<'a> {
-    /// The bins for the light whose view is `light` (its direction, centre and periodic
-    /// copies).
-    pub fn new(s: &'a Surface, light: &View) -> Result<ShadowRays<'a>> {
-        let w = light.w;
-        let h = w[0].hypot(w[1]);
-        let r = if h > 0.0 {
-            [-w[1] / h, w[0] / h, 0.0]
-        } else {
-            [0.0, 1.0, 0.0]
-        };
-        let frame = [r, cross(w, r), w, light.centre];
-        let on_screen = |d: [f64; 3]| [dot(d, frame[0]), dot(d, frame[1]), dot(d, frame[2])];
+    /// The bins for the light whose view is `light`: its screen frame, its front-facing flags
+    /// (the light's culling, as its own count has it) and its periodic copies.
+    pub fn new(s: &'a Surface, light: &'a View) -> Result<ShadowRays<'a>> {
         let screen: Vec<[f64; 3]> = s
             .positions
             .par_iter()
             .with_min_len(4096)
-            .map(|&p| on_screen(sub(p, frame[3])))
+            .map(|&p| light.screen(p))
             .collect();
-        let facing: Vec<bool> = (0..s.facet_count())
-            .into_par_iter()
-            .with_min_len(4096)
-            .map(|f| dot(s.area_vector(f), w) > 0.0)
-            .collect();
+        let axes = [light.r, light.t, light.w];
         let copies = light
             .shifts
             .iter()
-            .map(|&[x, y]| on_screen([x, y, 0.0]))
+            .map(|&[x, y]| axes.map(|a| dot([x, y, 0.0], a)))
             .collect();
         let radius = screen
             .par_iter()
@@ -200,10 +185,9 @@ impl<'a> ShadowRays<'a> {
             .reduce(|| 0.0, f64::max);
         let mut rays = ShadowRays {
             s,
-            frame,
+            light,
             screen,
             copies,
-            facing,
             bins: Bins {
                 origin: [0.0; 2],
                 per_unit: [1.0; 2],
@@ -247,7 +231,7 @@ impl<'a> ShadowRays<'a> {
         let ids: Vec<u32> = (0..self.s.facet_count() as u32)
             .into_par_iter()
             .with_min_len(4096)
-            .filter(|&g| self.facing[g as usize])
+            .filter(|&g| self.light.front[g as usize])
             .collect();
         ids.into_par_iter()
             .with_min_len(4096)
@@ -385,15 +369,10 @@ impl<'a> ShadowRays<'a> {
     /// Whether the point `p` (world coordinates) of facet f is lit: f faces the light and no
     /// facet facing it (nor a periodic copy) covers p's ray towards the light nearer the light.
     pub fn lit(&self, f: usize, p: [f64; 3]) -> bool {
-        if !self.facing[f] {
+        if !self.light.front[f] {
             return false;
         }
-        let d = sub(p, self.frame[3]);
-        let q = [
-            dot(d, self.frame[0]),
-            dot(d, self.frame[1]),
-            dot(d, self.frame[2]),
-        ];
+        let q = self.light.screen(p);
         let k = self.bins.at(q[1], 1) * self.bins.n[0] + self.bins.at(q[0], 0);
         let bin = &self.entries[self.start[k] as usize..self.start[k + 1] as usize];
         for e in bin {
