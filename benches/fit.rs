@@ -21,6 +21,8 @@ use facetvis::study::normals::NormalBins;
 use facetvis::study::progress::Silent;
 use facetvis::surface::spec::{load, LoadOptions};
 
+mod common;
+
 /// The allocator the `facetvis` binary uses, so that the figures are the ones users get.
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
@@ -88,7 +90,7 @@ fn main() {
         bench("gaussian:n=256", Method::Exact, None);
     }
     if which.is_empty() || which == "raster" {
-        let land = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/sample-land.x3p");
+        let land = common::scan("sample-land.x3p");
         bench(land.to_str().unwrap(), Method::Raster, Some(1e-3));
     }
 }

@@ -40,9 +40,7 @@ fn main() {
         "scan", "exact G2", "exact s", "R", "first s", "warm s", "|dG2|", "predicted", "speed-up"
     );
     for name in ["sample-land.x3p", "x3p-2.x3p"] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared/scans")
-            .join(name);
+        let path = common::scan(name);
         let path = path.to_str().unwrap();
         let s = load(Some(path), &LoadOptions::default()).unwrap();
         let mut g = 0.0;

@@ -215,7 +215,7 @@ fn main() {
 /// front-facing facet and how many of the directions the default drew in strips
 /// (`GAPS_ONLY=1` stops after this table; skipped where the scan is absent).
 fn gaps() {
-    let path = std::path::Path::new("../shared/scans/sample-land.x3p");
+    let path = common::scan("sample-land.x3p");
     if !path.exists() {
         println!("no {}: the scan with holes is skipped", path.display());
         return;

@@ -29,7 +29,7 @@ static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 const DIRECTIONS: [(f64, f64); 3] = [(30.0, 0.0), (60.0, 45.0), (80.0, 135.0)];
 
 fn scan() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/sample-land.x3p")
+    common::scan("sample-land.x3p")
 }
 
 /// The scan with the `axis` ("CX" or "CY") increment multiplied by `k`, written into `dir`.

@@ -1,4 +1,5 @@
-//! Helpers shared by the benches: the Gaussian heightfield they all measure, and medians.
+//! Helpers shared by the benches: the Gaussian heightfield they all measure, the real scans,
+//! and medians.
 #![allow(dead_code)]
 
 use facetvis::surface::generate::Gaussian;
@@ -23,4 +24,11 @@ pub fn gaussian(n: usize) -> Surface {
 pub fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
+}
+
+/// A real scan of `../shared/scans/` (read there, never copied into the repository).
+pub fn scan(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../shared/scans")
+        .join(name)
 }
