@@ -239,8 +239,11 @@ fn method_auto_picks_the_faster_method_for_the_target() {
         let rec: SweepRecord =
             serde_json::from_slice(&std::fs::read(out.join("sweep.json")).unwrap()).unwrap();
         let c = rec.method_choice.expect("the choice is recorded");
-        let want = expect.unwrap_or(c.chosen);
-        assert_eq!(c.chosen, want, "{spec}: {c:?}");
+        if let Some(want) = expect {
+            assert_eq!(c.chosen, want, "{spec}: {c:?}");
+        }
+        // The choice the run reports, its recorded costs and its rows agree.
+        let want = c.chosen;
         assert!(
             c.exact_seconds > 0.0 && c.raster_seconds > 0.0,
             "{spec}: {c:?}"
