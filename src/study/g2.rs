@@ -340,19 +340,17 @@ pub fn run(
     progress.begin("g2", lights.len());
     let mut rows = vec![];
     // The view's image once for all lights: the first raster row's time includes it.
-    let mut image: Option<ViewImage> = None;
-    for &l in lights.iter() {
+    let image = match r.as_mut() {
+        Some(r) => Some(ViewImage::new(r, view, resolution)?),
+        None => None,
+    };
+    for (k, &l) in lights.iter().enumerate() {
         if methods.exact {
             rows.push(exact(s, name, view, l, mode)?.0);
         }
-        if let Some(r) = r.as_mut() {
-            let first = image.is_none();
-            if first {
-                image = Some(ViewImage::new(r, view, resolution)?);
-            }
-            let im = image.as_ref().expect("made above");
+        if let (Some(r), Some(im)) = (r.as_mut(), image.as_ref()) {
             let mut row = raster_with(r, s, im, l, &b)?;
-            if first {
+            if k == 0 {
                 row.seconds += im.seconds;
             }
             rows.push(row);
