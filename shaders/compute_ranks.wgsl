@@ -63,17 +63,18 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (!e.front) {
         return;
     }
-    // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the image.
+    // The pixels whose samples (`sample_x`, `sample_y`) may lie within the box (each in its
+    // pixel), clamped to the image.
     let bits = prm.view.size.w;
-    let x0 = max(first_centre(e.lo.x, bits), 0);
-    let y0 = max(first_centre(e.lo.y, bits), 0);
-    let x1 = min(last_centre(e.hi.x, bits), i32(prm.view.size.x) - 1);
-    let y1 = min(last_centre(e.hi.y, bits), i32(prm.view.size.y) - 1);
+    let y0 = max(e.lo.y >> bits, 0);
+    let y1 = min(e.hi.y >> bits, i32(prm.view.size.y) - 1);
     let key = 0xffffffffu - k;
     for (var y = y0; y <= y1; y = y + 1) {
-        let qy = centre_of(y, bits) - a.y;
+        let x0 = max(first_sample(e.lo.x, y, bits), 0);
+        let x1 = min(last_sample(e.hi.x, y, bits), i32(prm.view.size.x) - 1);
         for (var x = x0; x <= x1; x = x + 1) {
-            let qx = centre_of(x, bits) - a.x;
+            let qx = sample_x(x, y, bits) - a.x;
+            let qy = sample_y(x, y, bits) - a.y;
             if (all(e.nx * qx + e.ny * qy >= e.d)) {
                 atomicMax(&keys[u32(y) * prm.view.size.z + u32(x)], key);
             }
@@ -125,16 +126,16 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     let flo = fb.xy;
     let fhi = fb.zw;
     let bits = prm.view.size.w;
-    let x0 = max(first_centre(flo.x, bits), 0);
-    let y0 = max(first_centre(flo.y, bits), 0);
-    let x1 = min(last_centre(fhi.x, bits), i32(prm.view.size.x) - 1);
-    let y1 = min(last_centre(fhi.y, bits), i32(prm.view.size.y) - 1);
+    let y0 = max(flo.y >> bits, 0);
+    let y1 = min(fhi.y >> bits, i32(prm.view.size.y) - 1);
     let ka = 0xffffffffu - first;
     let kb = ka - 1u;
     for (var y = y0; y <= y1; y = y + 1) {
-        let qy = centre_of(y, bits) - p0.y;
+        let x0 = max(first_sample(flo.x, y, bits), 0);
+        let x1 = min(last_sample(fhi.x, y, bits), i32(prm.view.size.x) - 1);
         for (var x = x0; x <= x1; x = x + 1) {
-            let qx = centre_of(x, bits) - p0.x;
+            let qx = sample_x(x, y, bits) - p0.x;
+            let qy = sample_y(x, y, bits) - p0.y;
             let at = u32(y) * prm.view.size.z + u32(x);
             if (ea.front && all(ea.nx * qx + ea.ny * qy >= ea.d)) {
                 atomicMax(&keys[at], ka);

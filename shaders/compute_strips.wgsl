@@ -59,7 +59,8 @@ var<immediate> chunk: Chunk;
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
 // facet drawn before took: the union of their boxes is visited once, each pixel going to the
-// first that takes it, and each row's bits are set at once.
+// first that takes it, and each row's bits are set at once. A pixel is taken by its sample
+// (`sample_x`, `sample_y`: one height for the strip's rows, one offset along each row).
 fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     if (!ea.front && !eb.front) {
         return vec2<u32>(0u);
@@ -67,45 +68,45 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
     let fb = front_box(ea, eb);
     let flo = fb.xy;
     let fhi = fb.zw;
-    // Pixel centres (x + 1/2, y + 1/2) within the box, clamped to the strip and the image.
+    // Rows whose samples in this strip lie within the box, clamped to the image; the columns
+    // any row's samples there can take (a sample lies in [x, x + 1) pixel), clamped to the
+    // strip.
     let left = i32(strip) * 32;
     let bits = prm.view.size.w;
-    let x0 = max(first_centre(flo.x, bits), left);
-    let y0 = max(first_centre(flo.y, bits), 0);
-    let x1 = min(last_centre(fhi.x, bits), min(left + 31, i32(prm.view.size.x) - 1));
-    let y1 = min(last_centre(fhi.y, bits), i32(prm.view.size.y) - 1);
+    let right = min(left + 31, i32(prm.view.size.x) - 1);
+    let y0 = max(first_row(flo.y, left, bits), 0);
+    let y1 = min(last_row(fhi.y, left, bits), i32(prm.view.size.y) - 1);
     var won = vec2<u32>(0u);
-    if (x0 > x1) {
+    if (max(flo.x >> bits, left) > min(fhi.x >> bits, right)) {
         return won;
     }
-    // The pixels x0..x1 of a row, and the facets' edge functions at (x0, y0) and their steps
-    // a pixel along x and y (within the bounds above, one pixel past the box included).
-    let w = u32(x1 - x0 + 1);
-    let span = select((1u << w) - 1u, 0xffffffffu, w >= 32u) << u32(x0 - left);
-    let keep_a = select(0u, span, ea.front);
-    let keep_b = select(0u, span, eb.front);
-    let q0 = vec2<i32>(centre_of(x0, bits), centre_of(y0, bits)) - o;
+    // The facets' steps a pixel along x (within the bounds above, one pixel past the box
+    // included).
     let unit = 1 << bits;
-    var ra = ea.nx * q0.x + ea.ny * q0.y - ea.d;
-    var rb = eb.nx * q0.x + eb.ny * q0.y - eb.d;
     let sa = ea.nx * unit;
     let sb = eb.nx * unit;
     let sa2 = sa + sa;
     let sb2 = sb + sb;
-    let ta = ea.ny * unit;
-    let tb = eb.ny * unit;
+    let qy0 = sample_y(left, y0, bits) - o.y;
     var y = y0;
     loop {
         if (y > y1) {
             break;
         }
+        // This row's pixels x0..x1 whose samples lie within the box, and the facets' edge
+        // functions at the first.
+        let x0 = max(first_sample(flo.x, y, bits), left);
+        let x1 = min(last_sample(fhi.x, y, bits), right);
+        let w = x1 - x0 + 1;
+        let span = select(0u, select((1u << u32(w)) - 1u, 0xffffffffu, w >= 32) << u32(x0 - left), w > 0);
+        let q = vec2<i32>(sample_x(x0, y, bits) - o.x, qy0 + (y - y0) * unit);
         var ma = 0u;
         var mb = 0u;
         // Two pixels a turn (a loop's turn costs llvmpipe more than the tests), the second
         // one past x1 where the row is odd: `span` drops it.
         var x = x0;
-        var a0 = ra;
-        var b0 = rb;
+        var a0 = ea.nx * q.x + ea.ny * q.y - ea.d;
+        var b0 = eb.nx * q.x + eb.ny * q.y - eb.d;
         loop {
             if (x > x1) {
                 break;
@@ -120,15 +121,13 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
             x = x + 2;
         }
         // A pixel goes to the first facet that takes it.
-        ma = ma & keep_a;
-        mb = mb & keep_b & ~ma;
+        ma = ma & select(0u, span, ea.front);
+        mb = mb & select(0u, span, eb.front) & ~ma;
         short = short || x <= x1;
         let at = vec2<u32>(strip, u32(y));
         let before = textureLoad(taken, at).r;
         textureStore(taken, at, vec4<u32>(before | ma | mb));
         won = won + vec2<u32>(countOneBits(ma & ~before), countOneBits(mb & ~before));
-        ra = ra + ta;
-        rb = rb + tb;
         y = y + 1;
     }
     short = short || y <= y1;

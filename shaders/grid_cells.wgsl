@@ -5,9 +5,10 @@
 //
 // Coverage is decided in exact integer arithmetic: a corner's pixel position (f32, from the
 // view's affine map) is rounded to 1/256 pixel, as a rasterizer's subpixel snapping does (more
-// coarsely in a direction with facets too large for that: `View.size.w`); a pixel belongs to a facet when its centre lies strictly inside, or on an edge that is a top
-// or a left one (the top-left rule): two facets that share an edge never both take, nor both
-// miss, a pixel centre on it.
+// coarsely in a direction with facets too large for that: `View.size.w`); a pixel belongs to a
+// facet when its sample (`sample_x`, `sample_y`) lies strictly inside, or on an edge
+// that is a top or a left one (the top-left rule): two facets that share an edge never both
+// take, nor both miss, a sample on it.
 
 // The view, as each kernel's parameters begin.
 struct View {
@@ -64,7 +65,7 @@ fn measured(p: vec2<i32>, q: vec2<i32>) -> vec2<i32> {
 }
 
 // 0 for a top or left edge (inward normal n, y down), else −1: added to the edge function, it
-// turns "≥ 0" into "> 0" on the edges that do not own their pixel centres.
+// turns "≥ 0" into "> 0" on the edges that do not own their samples.
 fn owns(n: vec2<i32>) -> i32 {
     return select(-1, 0, n.x > 0 || (n.x == 0 && n.y > 0));
 }
@@ -115,19 +116,48 @@ fn pick(code: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>, p
     return select(low, p4, code == 4u);
 }
 
-// The first and last pixel whose centre lies in [lo, hi] (subpixels, `bits` a pixel): centres
-// at k·2^bits + 2^(bits − 1).
-fn first_centre(lo: i32, bits: u32) -> i32 {
-    return (lo + (1 << (bits - 1u)) - 1) >> bits;
+// Where pixel (x, y) takes its sample, in subpixels from its top-left corner: along x, the
+// fraction of y·0.618034 (40503/65536), the same for a whole row; along y, the fraction of
+// s·0.754878 (49472/65536) for strip s = x / 32 of the image, the same for a whole strip. One
+// sample in each pixel, so the proven bound (a pixel is wrong only where a boundary meets it)
+// holds as at pixel centres. At centres, every sample of a column met an edge that projects
+// along the column at one offset, and every sample of a row one along the row (a grid's edges
+// along x seen from φ = 0° or 180°, its flatter edges along y, a patch's outline): their
+// errors did not average out along them (`docs/design.md`, "Samples off the pixel centres").
+// Their CPU mirror: `sample_offset` in src/raster/compute/mod.rs.
+fn row_offset(y: i32, bits: u32) -> i32 {
+    return i32(((u32(y) * 40503u) & 0xffffu) >> (16u - bits));
 }
 
-fn last_centre(hi: i32, bits: u32) -> i32 {
-    return (hi - (1 << (bits - 1u))) >> bits;
+fn strip_offset(x: i32, bits: u32) -> i32 {
+    return i32(((u32(x >> 5u) * 49472u) & 0xffffu) >> (16u - bits));
 }
 
-// A pixel's centre, in subpixels.
-fn centre_of(k: i32, bits: u32) -> i32 {
-    return (k << bits) + (1 << (bits - 1u));
+// The first and last pixel of row y whose sample lies in [lo, hi] along x (subpixels).
+fn first_sample(lo: i32, y: i32, bits: u32) -> i32 {
+    return (lo - row_offset(y, bits) + (1 << bits) - 1) >> bits;
+}
+
+fn last_sample(hi: i32, y: i32, bits: u32) -> i32 {
+    return (hi - row_offset(y, bits)) >> bits;
+}
+
+// The first and last row whose samples in the strip of column x lie in [lo, hi] along y.
+fn first_row(lo: i32, x: i32, bits: u32) -> i32 {
+    return (lo - strip_offset(x, bits) + (1 << bits) - 1) >> bits;
+}
+
+fn last_row(hi: i32, x: i32, bits: u32) -> i32 {
+    return (hi - strip_offset(x, bits)) >> bits;
+}
+
+// Pixel (x, y)'s sample, in subpixels.
+fn sample_x(x: i32, y: i32, bits: u32) -> i32 {
+    return (x << bits) + row_offset(y, bits);
+}
+
+fn sample_y(x: i32, y: i32, bits: u32) -> i32 {
+    return (y << bits) + strip_offset(x, bits);
 }
 
 // A corner too far off the image for its subpixel position to fit an i32 (clamped), or a

@@ -218,16 +218,26 @@ fn a_grid_with_points_missing_is_drawn_in_strips_as_the_mirror_draws_it() {
             assert!(want.iter().sum::<u32>() > 1000);
             assert_eq!(w.counts, want, "{split:?} θ {t} φ {p}, window");
             assert_ne!(by_rank.count(omega, 160).unwrap().mode, CountMode::Compute);
-            // The ID image's counts differ only where two facets tie along the ray.
+            // The strips sample a sheared lattice and the ID image pixel centres: each is
+            // within the proven bound of the exact visible area.
             let ids = Rasterizer::of_mesh(gpu(), &s, Boundary::None)
                 .unwrap()
                 .count(omega, 160)
                 .unwrap();
-            let (a, b) = (c.visible_area(), ids.visible_area());
-            assert!(
-                (a - b).abs() <= 1e-3 * b,
-                "{split:?} θ {t} φ {p}: {a} in strips, {b} from the ID image"
-            );
+            let exact = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();
+            let snap = 2f64.sqrt() / f64::from(2u32 << bits_of(&c.view));
+            let bound = proven_bound(&s, &c.view, &exact, snap) * c.view.projected_area;
+            for (how, a) in [
+                ("in strips", c.visible_area()),
+                ("from the ID image", ids.visible_area()),
+            ] {
+                let err = (a - exact.visible_area).abs();
+                assert!(
+                    err <= bound,
+                    "{split:?} θ {t} φ {p}: {how} off by {err:.3e} > {bound:.3e}"
+                );
+            }
+            let a = c.visible_area();
             if a / c.view.projected_area < 0.995 {
                 hidden += 1;
             }
@@ -342,6 +352,20 @@ fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
     }
 }
 
+/// The raster's proven bound on |ΔG1| (see tests/raster.rs, `assert_converges`): p·Σℓ +
+/// 2p²·Σe over the projected area, with the pixel p widened by `widen` of itself (the corners'
+/// snapping) and by the f32 positions' shift. It holds for samples anywhere on a lattice of
+/// rows, as the kernels' sheared one: each pixel counts as the unit cell centred on its sample
+/// (a brick tiling), and a point counted wrongly lies within half a pixel of the boundary.
+fn proven_bound(s: &Surface, view: &View, exact: &facetvis_oracle::Visibility, widen: f64) -> f64 {
+    let (lo, hi) = s.bounds();
+    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
+    let l: f64 = exact.visible_boundary.iter().sum();
+    let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
+    let px = view.grid.pixel_side() * (1.0 + widen) + 4.0 * extent / (1u64 << 24) as f64;
+    (px * l + 2.0 * px * px * e) / view.projected_area
+}
+
 /// Asserts |G1 compute − G1 exact| within the raster's proven bound (see tests/raster.rs,
 /// `assert_converges`) from each direction at each resolution, all drawn by the compute
 /// shader: p·Σℓ + 2p²·Σe over the projected area, with the pixel p widened by `widen(view)` of
@@ -356,24 +380,17 @@ fn errors_within_bound(
     finest_within: f64,
 ) -> Vec<Vec<f64>> {
     let mut r = computing(s, boundary, None);
-    let (lo, hi) = s.bounds();
-    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
     let mut all = vec![];
     for &(t, p) in dirs {
         let dir = Direction::new(t, p).unwrap();
         let exact = visible_areas(&s.positions, &s.triangles, dir.omega(), &boundary).unwrap();
         let g_exact = exact.g1().unwrap();
-        let l: f64 = exact.visible_boundary.iter().sum();
-        let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
         let mut errors = vec![];
         for &res in resolutions {
             let c = r.count(dir.omega(), res).unwrap();
             assert_eq!(c.mode, CountMode::Compute, "θ {t} R {res}");
-            let proj = c.view.projected_area;
-            let g = c.visible_area() / proj;
-            let px = c.view.grid.pixel_side() * (1.0 + widen(&c.view))
-                + 4.0 * extent / (1u64 << 24) as f64;
-            let bound = (px * l + 2.0 * px * px * e) / proj;
+            let g = c.visible_area() / c.view.projected_area;
+            let bound = proven_bound(s, &c.view, &exact, widen(&c.view));
             let err = (g - g_exact).abs();
             assert!(err <= bound, "θ {t} R {res}: |ΔG1| {err:.3e} > {bound:.3e}");
             errors.push(err);
@@ -435,7 +452,11 @@ fn periodic_copies_in_strips_converge_to_exact_within_the_proven_bound() {
             .map(|d| d[0].abs().round() + d[1].abs().round());
         2f64.sqrt() * (3.0 + far.fold(0.0, f64::max)) / 512.0
     };
-    let all = errors_within_bound(&s, b, &dirs, &resolutions, &copies, 1e-4);
+    // 512² is as fine as the copies are drawn in strips here (their cells stay under 64
+    // pixels); at θ = 45° the error there is 1.2·10⁻⁴, halving with each doubling of R from
+    // 1.4·10⁻³ at 64², so the finest must meet 1.5·10⁻⁴. A copy left out or drawn out of
+    // order would be off by percent.
+    let all = errors_within_bound(&s, b, &dirs, &resolutions, &copies, 1.5e-4);
     for ((t, _), errors) in dirs.iter().zip(all) {
         // Falling with R, if not at every step (a coarse image can be lucky).
         let (coarse, fine) = (errors[0] + errors[1], errors[2] + errors[3]);
@@ -484,11 +505,13 @@ fn a_facet_too_large_for_the_compute_shader_falls_back_to_counting_as_drawn() {
         let c = r.count(above, res).unwrap();
         assert_eq!(c.mode, mode, "R {res}");
         assert_eq!(c.counts.iter().sum::<u32>(), res * res, "R {res}");
-        assert_eq!(
-            c.counts,
-            as_drawn.count(above, res).unwrap().counts,
-            "R {res}"
-        );
+        // The shader's rule where it draws, the fixed-function pipeline's where it does not
+        // (the two sample different lattices).
+        let want = match mode {
+            CountMode::Compute => mirror(&flat, &c.view, above),
+            _ => as_drawn.count(above, res).unwrap().counts,
+        };
+        assert_eq!(c.counts, want, "R {res}");
     }
     // A grid heightfield with one vertex off its column's x: the shader, which takes a
     // column's x for all its vertices, would draw another surface, so it is not used.

@@ -189,8 +189,11 @@ fn study_reports_errors_fit_and_target() {
         "40,70",
         "--phi",
         "0",
+        // Resolutions the compute kernels draw this periodic surface at: from 512² its cells
+        // are past what they draw with copies, and the fixed-function pipeline, which samples
+        // pixel centres, draws it, with errors of 2–3·10⁻⁴ where the kernels' fall to 6·10⁻⁵.
         "--resolutions",
-        "128,256,512,1024",
+        "32,64,128,256",
         "--periodic",
         "--target-error",
         "0.01",
@@ -240,7 +243,7 @@ fn study_reports_errors_fit_and_target() {
             .unwrap()
             .1
     };
-    assert!(worst_at(1024) < worst_at(128));
+    assert!(worst_at(256) < worst_at(32));
     if let Some(r) = rec.summary.resolution_for_target {
         assert!(worst_at(r) <= 0.01);
     }

@@ -1,13 +1,14 @@
 //! The compute kernels' rule written again on the CPU, beside the shaders it mirrors
 //! (`shaders/compute_ranks.wgsl`, `shaders/compute_strips.wgsl`): each front-facing facet takes
-//! the pixel centres strictly inside its corners snapped to 1/256 pixel and those on its top and
-//! left edges, and a pixel belongs to the first facet in the surface's front-to-back order that
-//! takes it. Slow (every facet's box of pixels is visited) and without the shaders' shortcuts,
-//! so that the tests can hold both kernels to it pixel for pixel.
+//! the pixels whose samples ([`sample_offset`]) lie strictly inside its corners snapped to 1/256
+//! pixel or on its top and left edges, and a pixel belongs to the first facet in the surface's
+//! front-to-back order that takes it. Slow (every facet's box of pixels is visited) and
+//! without the shaders' shortcuts, so that the tests can hold both kernels to it pixel for
+//! pixel.
 
 use facetvis_oracle::bounds_centre;
 
-use crate::raster::compute::subpixel_bits;
+use crate::raster::compute::{sample_offset, subpixel_bits};
 use crate::raster::gaps::Walk;
 use crate::raster::view::{Tile, View};
 use crate::surface::Surface;
@@ -33,8 +34,8 @@ pub fn bits_of(view: &View) -> u32 {
 }
 
 /// The rule, written again on the CPU with no shortcut but the facet's box: every
-/// front-facing facet (clockwise with y down) takes the pixel centres strictly inside it and
-/// those on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
+/// front-facing facet (clockwise with y down) takes the pixels whose samples lie strictly
+/// inside it or on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
 /// front-to-back order, among those that take it (a grid's with points missing skipping the
 /// facets it left out). Per facet, its pixels.
 pub fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
@@ -79,9 +80,29 @@ pub fn mirror_of(
     copies: &[([i64; 2], bool)],
     corner: &dyn Fn(u32) -> [i64; 2],
 ) -> Vec<u32> {
+    let nobody = s.triangles.len();
+    let mut counts = vec![0u32; nobody];
+    for &f in owners_of(s, view, omega, copies, corner)
+        .iter()
+        .filter(|&&f| f < nobody)
+    {
+        counts[f] += 1;
+    }
+    counts
+}
+
+/// The image of [`mirror_of`]: per pixel (rows of `view.grid.width`, y down), the facet that
+/// counts it; the facet count where a copy that counts nothing took it, and `usize::MAX` where
+/// nothing did.
+pub fn owners_of(
+    s: &Surface,
+    view: &View,
+    omega: [f64; 3],
+    copies: &[([i64; 2], bool)],
+    corner: &dyn Fn(u32) -> [i64; 2],
+) -> Vec<usize> {
     let (w, h) = (view.grid.width, view.grid.height);
     let bits = bits_of(view);
-    let half = 1i64 << (bits - 1);
     // The whole grid's order, its left-out facets skipped (`crate::raster::gaps`).
     let walk = Walk::of(s).expect("a grid heightfield");
     let order = walk.order.along(omega);
@@ -115,7 +136,7 @@ pub fn mirror_of(
                 let (nx, ny) = (a[1] - b[1], b[0] - a[0]);
                 nx > 0 || (nx == 0 && ny > 0)
             };
-            // Only the facet's box of pixels can hold its pixel centres.
+            // Only the facet's box of pixels can hold its samples (each in its pixel).
             let (lo, hi) = (
                 [0, 1].map(|k| t.iter().map(|p| p[k]).min().unwrap()),
                 [0, 1].map(|k| t.iter().map(|p| p[k]).max().unwrap()),
@@ -123,7 +144,8 @@ pub fn mirror_of(
             let ys = (lo[1] >> bits).max(0)..=(hi[1] >> bits).min(h as i64 - 1);
             for y in ys {
                 for x in (lo[0] >> bits).max(0)..=(hi[0] >> bits).min(w as i64 - 1) {
-                    let p = [(x << bits) + half, (y << bits) + half];
+                    let [ox, oy] = sample_offset(x, y, bits);
+                    let p = [(x << bits) + ox, (y << bits) + oy];
                     let inside = (0..3).all(|e| {
                         let (a, b) = (t[e], t[(e + 1) % 3]);
                         let d = orient(a, b, p);
@@ -137,9 +159,5 @@ pub fn mirror_of(
             }
         }
     }
-    let mut counts = vec![0u32; s.triangles.len()];
-    for &f in owner.iter().filter(|&&f| f < nobody) {
-        counts[f] += 1;
-    }
-    counts
+    owner
 }

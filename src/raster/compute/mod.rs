@@ -42,8 +42,8 @@ pub const MAX_CELL_SUBPIXELS: f64 = 16384.0;
 /// Why coarser rather than elsewhere: a scan's few spikes (5 facets of 407 k in
 /// `sample-land.x3p` at θ = 70°, 1024²; hundreds of pixels long at 4096²) otherwise sent
 /// whole directions to counting as drawn, 3–6× slower (`docs/design.md`, "Strips at every
-/// size"). A corner moves by at most 1/16 pixel at 1/8, well inside the half pixel by which
-/// sampling at pixel centres already errs, and the proven bound widens by it
+/// size"). A corner moves by at most 1/16 pixel at 1/8, well inside the pixel by which
+/// sampling already errs, and the proven bound widens by it
 /// (`tests/compute_raster.rs`).
 pub fn subpixel_bits(view: &View) -> Option<u32> {
     let largest = view.largest_facet / view.grid.pixel[0].min(view.grid.pixel[1]);
@@ -54,6 +54,21 @@ pub fn subpixel_bits(view: &View) -> Option<u32> {
     (3..=8)
         .rev()
         .find(|&k| 2.0 * largest * f64::from(1u32 << k) < MAX_CELL_SUBPIXELS)
+}
+
+/// Where the kernels sample pixel (x, y), in 2^-`bits` pixel from its top-left corner (x
+/// right, y down): along x the fraction of y·40503/65536 (0.618034), one offset a row; along y
+/// the fraction of (x / 32)·49472/65536 (0.754878), one offset a strip of 32 columns (the
+/// strips kernel's invocation). Each offset lies in [0, 2^bits), so each sample lies in its
+/// pixel and the proven bound (a pixel is misassigned only where a boundary meets it) holds as
+/// at pixel centres. At centres, a grid's edges that project along a column (every edge along
+/// x seen from φ = 0° or 180°) or along a row (its flatter edges along y, a patch's outline)
+/// were met by every sample at one offset, so their errors did not average out along them
+/// (`docs/design.md`, "Samples off the pixel centres"). The shaders' `row_offset` and
+/// `strip_offset` (`shaders/grid_cells.wgsl`).
+pub fn sample_offset(x: i64, y: i64, bits: u32) -> [i64; 2] {
+    let frac = |k: i64, a: u32| ((k as u32).wrapping_mul(a) & 0xffff) as i64 >> (16 - bits);
+    [frac(y, 40503), frac(x >> 5, 49472)]
 }
 
 /// Which compute shader draws a direction.

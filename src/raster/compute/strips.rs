@@ -253,11 +253,12 @@ impl ComputeRaster {
     }
 
     /// The lines of the walk (rows where `rows`, else columns) whose cells, moved by `shift`
-    /// (1/256 pixel), can take a pixel centre of the image: from each line's corners at the
-    /// lowest and highest heights, the cells' box must pass the first and the last pixel
-    /// centres of a row and of a column by 1/4 pixel (more than the f32 positions, the
-    /// snapping and the period's rounding can move a corner, see [`StripsCopies`]). A line's
-    /// extremes move linearly along the walk, so those lines are one range.
+    /// (1/256 pixel), can take a sample of the image: from each line's corners at the lowest
+    /// and highest heights, the cells' box must reach within 1/4 pixel of the image, where the
+    /// samples lie anywhere in their pixels (`super::sample_offset`; 1/4 pixel is more than
+    /// the f32 positions, the snapping and the period's rounding can move a corner, see
+    /// [`StripsCopies`]). A line's extremes move linearly along the walk, so those lines are
+    /// one range.
     fn reaching(
         &self,
         tile: &Tile,
@@ -299,7 +300,7 @@ impl ComputeRaster {
         };
         let x = affine(matrix[0], hw, 1.0, shift[0]);
         let y = affine(matrix[1], hh, -1.0, shift[1]);
-        let meets = |(lo, hi): (f64, f64), size: u32| hi > 0.25 && lo < f64::from(size) - 0.25;
+        let meets = |(lo, hi): (f64, f64), size: u32| hi > -0.25 && lo < f64::from(size) + 0.25;
         let reaches = |o: u32| meets(span(x, o), tile.width) && meets(span(y, o), tile.height);
         let Some(first) = (0..n_out).find(|&o| reaches(o)) else {
             return 0..0;
