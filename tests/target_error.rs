@@ -29,7 +29,8 @@ fn sweep(dir: &std::path::Path, target: &str) -> SweepRecord {
 fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
     let d = tempfile::tempdir().unwrap();
     let mut chosen = vec![];
-    for target in [1e-3, 2e-4] {
+    // The default surface meets 1.8·10⁻⁴ from 256², and 1.0·10⁻⁵ at 1024².
+    for target in [1e-3, 5e-5] {
         let rec = sweep(&d.path().join(format!("{target}")), &format!("{target}"));
         let m = rec.error_model.as_ref().expect("the model is recorded");
         assert_eq!(m.target_error, target);
@@ -88,8 +89,8 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
 /// The case: `sample-land.x3p` (holes, a finite patch), θ 0:85:5 × φ 0:315:45, both
 /// methods, target 1e-4. Calibrated on 12 directions spread over the run (both ends of every
 /// azimuth axis among them), and every raster row within 1e-4 of the exact one: the rows that
-/// miss it at the model's resolution (the raster's error on this scan oscillates with R about
-/// a floor of a few 10⁻⁵) are measured again finer until they meet it.
+/// miss it at the model's resolution (the model predicts the run's largest error at 99 %, not
+/// a bound) are measured again finer until they meet it.
 #[test]
 fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
     let d = tempfile::tempdir().unwrap();
@@ -124,9 +125,47 @@ fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
         .filter(|r| r.method == Method::Raster)
         .collect();
     assert_eq!(raster.len(), 18 * 8);
-    for r in raster {
+    for r in &raster {
         let err = r.measured_error.unwrap();
         assert!(err <= 1e-4, "({}, {}): {err}", r.theta_deg, r.phi_deg);
+    }
+    // The raster alone: the same model and resolution, its rows unchecked by the run, and
+    // each within 1e-4 of the exact row above (the largest measured 7.8·10⁻⁵; at pixel
+    // centres, with the largest calibration error deciding, 21 rows missed it).
+    let alone = d.path().join("raster");
+    facetvis_ok(&[
+        "sweep",
+        scan.to_str().unwrap(),
+        "--theta",
+        "0:85:5",
+        "--phi",
+        "0:315:45",
+        "--method",
+        "raster",
+        "--target-error",
+        "1e-4",
+        "--out",
+        alone.to_str().unwrap(),
+    ]);
+    let only: SweepRecord =
+        serde_json::from_slice(&std::fs::read(alone.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(only.error_model.as_ref().unwrap().resolution, m.resolution);
+    assert_eq!(only.rows.len(), 18 * 8);
+    for r in &only.rows {
+        let e = rec
+            .rows
+            .iter()
+            .find(|x| x.direction == r.direction && x.method == Method::Exact)
+            .unwrap();
+        assert_eq!(r.resolution, Some(m.resolution));
+        assert_eq!(r.measured_error, None);
+        let err = (r.g1.unwrap() - e.g1.unwrap()).abs();
+        assert!(
+            err <= 1e-4,
+            "raster alone ({}, {}): {err}",
+            r.theta_deg,
+            r.phi_deg
+        );
     }
 }
 

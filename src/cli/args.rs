@@ -92,7 +92,8 @@ pub struct MaskingArgs {
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     /// Raster: pick the resolution whose error, by a model measured now against the exact
-    /// method on three of the directions, is at most E (instead of --resolution).
+    /// method on up to 12 of the directions (spread over the run's θ and φ), is at most E
+    /// (instead of --resolution).
     #[arg(long, value_name = "E", conflicts_with = "resolution")]
     pub target_error: Option<f64>,
     #[command(flatten)]

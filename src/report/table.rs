@@ -82,11 +82,20 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
     if let Some(m) = &rec.error_model {
         let _ = write!(
             s,
-            "target |ΔG1| ≤ {:.1e}: R = {}, predicted {:.1e} on {} calibration directions",
+            "target |ΔG1| ≤ {:.1e}: R = {}, predicted {:.1e} at most on {} calibration directions{}",
             m.target_error,
             m.resolution,
             m.predicted_error,
-            m.calibration.len()
+            m.calibration.len(),
+            if m.predicted_directions > 0 {
+                format!(
+                    " and, at {:.0} %, the {} others",
+                    100.0 * crate::study::error_model::RUN_CONFIDENCE,
+                    m.predicted_directions
+                )
+            } else {
+                String::new()
+            }
         );
         let measured: Vec<f64> = rec.rows.iter().filter_map(|r| r.measured_error).collect();
         let over = measured.iter().filter(|&&e| e > m.target_error).count();

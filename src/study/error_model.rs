@@ -1,7 +1,7 @@
 //! The raster's error model for one surface, measured on the fly: `--target-error E` picks the
 //! resolution from it. Nothing is assumed: on calibration directions spread over the run's
 //! elevations and azimuths, the raster is measured at small resolutions against the exact
-//! method, and the largest error per resolution decides:
+//! method, and the largest error over the run predicted from them at each resolution decides:
 //!
 //! - where every calibrated resolution from some R on met E, the smallest such R is chosen
 //!   (measured, not predicted);
@@ -14,10 +14,18 @@
 //!   again. A power law is never extrapolated past the resolutions where the errors stopped
 //!   falling.
 //!
-//! The chosen R and its predicted (or measured) error go into every row. The prediction is of
-//! the largest error over the calibration directions; a direction of the run outside them is
-//! predicted, not measured: a sweep that also measures exactly reports each raster row's own
-//! error beside it (`measured_error`).
+//! That prediction, at each calibrated R: the largest calibration error, or, where the run
+//! has directions outside the calibration, z·s if larger, s the calibration errors' root mean
+//! square and z the factor by which the largest of that many half-normal errors of that rms
+//! stays below z·s with probability [`RUN_CONFIDENCE`] ([`largest_of`]). With the kernels'
+//! samples off the pixel centres the raster's errors are the sampling's, spread over the
+//! directions: the largest of 144 lay 3.3 rms out on both real scans, and the largest of 12
+//! calibration directions fell short of it by up to 2× (`docs/design.md`, "The raster's error
+//! over a run").
+//!
+//! The chosen R and its predicted (or measured) error go into every row. A direction of the
+//! run outside the calibration is predicted, not measured: a sweep that also measures exactly
+//! reports each raster row's own error beside it (`measured_error`).
 
 use serde::{Deserialize, Serialize};
 
@@ -40,6 +48,30 @@ pub const MOST_CALIBRATED: u32 = 4096;
 /// The most calibration directions taken from a run.
 pub const CALIBRATION_DIRECTIONS: usize = 12;
 
+/// The probability with which the largest error over a run's directions outside the
+/// calibration is predicted to lie below the prediction (see [`largest_of`]).
+pub const RUN_CONFIDENCE: f64 = 0.99;
+
+/// z such that the largest of `n` half-normal errors of rms σ is at most z·σ with probability
+/// [`RUN_CONFIDENCE`]: 2Φ(z) − 1 = RUN_CONFIDENCE^(1/n). 0 for n = 0; 3.96 for 132.
+pub fn largest_of(n: usize) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    // P(|X| > z) for one error, as erfc(z/√2), solved by bisection (erfc falls with z).
+    let tail = -(RUN_CONFIDENCE.ln() / n as f64).exp_m1();
+    let (mut lo, mut hi) = (0.0f64, 40.0f64);
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if libm::erfc(mid / std::f64::consts::SQRT_2) > tail {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    hi
+}
+
 /// A measured error model and the resolution it picks for a target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ErrorModel {
@@ -51,8 +83,18 @@ pub struct ErrorModel {
     pub calibration: Vec<Direction>,
     /// Per calibration resolution, the largest |ΔG1| over the calibration directions.
     pub measured: Vec<(u32, f64)>,
-    /// The resolution chosen, and the error the model predicts there (measured, where the
-    /// resolution was calibrated).
+    /// Per calibration resolution, the root mean square of the calibration directions' |ΔG1|.
+    #[serde(default)]
+    pub rms: Vec<(u32, f64)>,
+    /// The run's directions outside the calibration, and the factor z by which their largest
+    /// error is predicted from the rms ([`largest_of`]).
+    #[serde(default)]
+    pub predicted_directions: usize,
+    #[serde(default)]
+    pub largest_factor: f64,
+    /// The resolution chosen, and the largest error over the run that the model predicts
+    /// there: at a calibrated resolution the larger of its largest calibration error and
+    /// `largest_factor` × its rms, else the envelope of those through the last three.
     pub resolution: u32,
     pub predicted_error: f64,
     /// The calibration's costs: the median exact seconds a direction, and per calibrated
@@ -190,6 +232,16 @@ pub fn fit(
 ) -> Result<ErrorModel> {
     check_target(target)?;
     let calibration = calibration_directions(dirs);
+    // The run's distinct directions that the calibration does not measure.
+    let mut others: Vec<[f64; 2]> = dirs
+        .iter()
+        .filter(|d| !calibration.contains(d))
+        .map(|d| [d.theta_deg, d.phi_deg])
+        .collect();
+    others.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    others.dedup();
+    let predicted_directions = others.len();
+    let z = largest_of(predicted_directions);
     // Every exact measurement first, before the device has work: its seconds are then what an
     // exact run costs (`--method auto` compares them), not slowed by the driver's threads.
     for d in &calibration {
@@ -213,7 +265,17 @@ pub fn fit(
         done = resolutions.len();
         let sm = summarize(&rows, &resolutions, Some(target));
         let measured: Vec<(u32, f64)> = sm.per_resolution.iter().map(|x| (x.0, x.1)).collect();
-        match decide(target, &measured) {
+        let rms: Vec<(u32, f64)> = measured
+            .iter()
+            .map(|&(r, _)| (r, rms_at(&rows, r)))
+            .collect();
+        // The largest error predicted over the whole run, per calibrated resolution.
+        let over_run: Vec<(u32, f64)> = measured
+            .iter()
+            .zip(&rms)
+            .map(|(&(r, worst), &(_, rms))| (r, worst.max(z * rms)))
+            .collect();
+        match decide(target, &over_run) {
             Decision::Chosen(resolution, predicted_error, fit) => {
                 return Ok(ErrorModel {
                     target_error: target,
@@ -221,6 +283,9 @@ pub fn fit(
                     p: fit.map(|f| f.1),
                     calibration,
                     measured,
+                    rms,
+                    predicted_directions,
+                    largest_factor: z,
                     resolution,
                     predicted_error,
                     exact_seconds: sm.median_exact_seconds,
@@ -244,6 +309,16 @@ pub fn fit(
             }
         }
     }
+}
+
+/// The root mean square of the rows' errors at resolution `r`.
+fn rms_at(rows: &[StudyRow], r: u32) -> f64 {
+    let e: Vec<f64> = rows
+        .iter()
+        .filter(|x| x.resolution == r)
+        .map(|x| x.abs_error)
+        .collect();
+    (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
 }
 
 /// The smallest C with C·R^−p ≥ every measured error e at R.
@@ -304,6 +379,9 @@ mod tests {
             p: None,
             calibration: vec![],
             measured: vec![],
+            rms: vec![],
+            predicted_directions: 0,
+            largest_factor: 0.0,
             resolution: 1024,
             predicted_error: 1e-3,
             exact_seconds,
@@ -357,6 +435,23 @@ mod tests {
         );
         let three = [d(10.0, 0.0), d(20.0, 0.0), d(10.0, 0.0)];
         assert_eq!(calibration_directions(&three).len(), 2);
+    }
+
+    /// The largest of n half-normal errors: z from 2Φ(z) − 1 = 0.99^(1/n), against the normal
+    /// quantiles (Φ⁻¹(0.995) = 2.575829, Φ⁻¹(0.99996193) = 3.956248, from Python's
+    /// `statistics.NormalDist`).
+    #[test]
+    fn the_largest_of_n_errors_lies_at_the_half_normal_quantile() {
+        assert_eq!(RUN_CONFIDENCE, 0.99);
+        assert_eq!(largest_of(0), 0.0);
+        assert!((largest_of(1) - 2.575829).abs() < 1e-5, "{}", largest_of(1));
+        // 0.99^(1/132) = 0.99992386, so Φ(z) = 0.99996193.
+        assert!(
+            (largest_of(132) - 3.956248).abs() < 1e-5,
+            "{}",
+            largest_of(132)
+        );
+        assert!(largest_of(1000) > largest_of(132));
     }
 
     #[test]
