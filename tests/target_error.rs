@@ -95,22 +95,25 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
 fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
     let d = tempfile::tempdir().unwrap();
     let scan = common::scan("sample-land.x3p");
-    facetvis_ok(&[
-        "sweep",
-        scan.to_str().unwrap(),
-        "--theta",
-        "0:85:5",
-        "--phi",
-        "0:315:45",
-        "--method",
-        "both",
-        "--target-error",
-        "1e-4",
-        "--out",
-        d.path().to_str().unwrap(),
-    ]);
-    let rec: SweepRecord =
-        serde_json::from_slice(&std::fs::read(d.path().join("sweep.json")).unwrap()).unwrap();
+    let run = |method: &str| -> SweepRecord {
+        let out = d.path().join(method);
+        facetvis_ok(&[
+            "sweep",
+            scan.to_str().unwrap(),
+            "--theta",
+            "0:85:5",
+            "--phi",
+            "0:315:45",
+            "--method",
+            method,
+            "--target-error",
+            "1e-4",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        serde_json::from_slice(&std::fs::read(out.join("sweep.json")).unwrap()).unwrap()
+    };
+    let rec = run("both");
     let m = rec.error_model.as_ref().unwrap();
     assert_eq!(m.calibration.len(), 12);
     for phi in [0.0, 180.0] {
@@ -132,23 +135,7 @@ fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
     // The raster alone: the same model and resolution, its rows unchecked by the run, and
     // each within 1e-4 of the exact row above (the largest measured 7.8·10⁻⁵; at pixel
     // centres, with the largest calibration error deciding, 21 rows missed it).
-    let alone = d.path().join("raster");
-    facetvis_ok(&[
-        "sweep",
-        scan.to_str().unwrap(),
-        "--theta",
-        "0:85:5",
-        "--phi",
-        "0:315:45",
-        "--method",
-        "raster",
-        "--target-error",
-        "1e-4",
-        "--out",
-        alone.to_str().unwrap(),
-    ]);
-    let only: SweepRecord =
-        serde_json::from_slice(&std::fs::read(alone.join("sweep.json")).unwrap()).unwrap();
+    let only = run("raster");
     assert_eq!(only.error_model.as_ref().unwrap().resolution, m.resolution);
     assert_eq!(only.rows.len(), 18 * 8);
     for r in &only.rows {
