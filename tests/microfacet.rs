@@ -146,7 +146,6 @@ fn raster_g2_converges_to_exact() {
         let same = raster(&mut r, &s, v, v, &b, 1024).unwrap();
         let gap = (same.g2.unwrap() - same.g1_view.unwrap()).abs();
         assert!(gap < 1e-5, "{v:?}: G2(ω, ω) − G1 = {gap:e}");
-        assert!((same.g2.unwrap() - same.g1_view.unwrap()).abs() < 5e-3);
     }
 }
 

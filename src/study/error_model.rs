@@ -3,8 +3,8 @@
 //! elevations and azimuths, the raster is measured at small resolutions against the exact
 //! method, and the largest error over the run predicted from them at each resolution decides:
 //!
-//! - where every calibrated resolution from some R on met E, the smallest such R is chosen
-//!   (measured, not predicted);
+//! - where the prediction at every calibrated resolution from some R on meets E, the smallest
+//!   such R is chosen (from measured errors, not extrapolated);
 //! - else, where the errors of the last three calibrated resolutions still fall steadily
 //!   (a log-log slope p > 0.25), the envelope C·R^−p of those three (C raised until it lies on
 //!   or above each: raster errors oscillate about a fit) is extrapolated, but by one octave at
@@ -86,15 +86,13 @@ pub struct ErrorModel {
     /// Per calibration resolution, the root mean square of the calibration directions' |ΔG1|.
     #[serde(default)]
     pub rms: Vec<(u32, f64)>,
-    /// The run's directions outside the calibration, and the factor z by which their largest
-    /// error is predicted from the rms ([`largest_of`]).
+    /// The run's directions outside the calibration, whose largest error is predicted from the
+    /// rms by the factor [`largest_of`]`(predicted_directions)`.
     #[serde(default)]
     pub predicted_directions: usize,
-    #[serde(default)]
-    pub largest_factor: f64,
     /// The resolution chosen, and the largest error over the run that the model predicts
     /// there: at a calibrated resolution the larger of its largest calibration error and
-    /// `largest_factor` × its rms, else the envelope of those through the last three.
+    /// z × its rms, else the envelope of those through the last three.
     pub resolution: u32,
     pub predicted_error: f64,
     /// The calibration's costs: the median exact seconds a direction, and per calibrated
@@ -285,7 +283,6 @@ pub fn fit(
                     measured,
                     rms,
                     predicted_directions,
-                    largest_factor: z,
                     resolution,
                     predicted_error,
                     exact_seconds: sm.median_exact_seconds,
@@ -381,7 +378,6 @@ mod tests {
             measured: vec![],
             rms: vec![],
             predicted_directions: 0,
-            largest_factor: 0.0,
             resolution: 1024,
             predicted_error: 1e-3,
             exact_seconds,

@@ -7,7 +7,7 @@
 //! no centre and casts no shadow, whatever neighbourhood is searched (`docs/design.md`, "G2's
 //! raster test"). Here every facet facing the light is listed in each bin that its screen box
 //! meets, so a ray meets every occluder over its point, however thin; the raster G2's error is
-//! then the view's sampling at pixel centres alone, as G1's is.
+//! then the view's sampling (its ID image's pixel centres) alone.
 //!
 //! A bin's entries go by decreasing nearest depth towards the light, so a ray stops at the
 //! first entry wholly behind its point. A facet facing away from the light is unlit and
@@ -228,13 +228,10 @@ impl<'a> ShadowRays<'a> {
 
     /// Each facet facing the light, with its box and nearest depth (the surface itself).
     fn reaches(&self) -> Vec<(u32, [f64; 4], f64)> {
-        let ids: Vec<u32> = (0..self.s.facet_count() as u32)
+        (0..self.s.facet_count() as u32)
             .into_par_iter()
             .with_min_len(4096)
             .filter(|&g| self.light.front[g as usize])
-            .collect();
-        ids.into_par_iter()
-            .with_min_len(4096)
             .map(|g| {
                 let (b, near) = self.reach(g);
                 (g, b, near)

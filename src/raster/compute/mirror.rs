@@ -35,9 +35,9 @@ pub fn bits_of(view: &View) -> u32 {
 
 /// The rule, written again on the CPU with no shortcut but the facet's box: every
 /// front-facing facet (clockwise with y down) takes the pixels whose samples lie strictly
-/// inside it or on its top and left edges; a pixel belongs to the facet drawn first, in the surface's
-/// front-to-back order, among those that take it (a grid's with points missing skipping the
-/// facets it left out). Per facet, its pixels.
+/// inside it or on its top and left edges; a pixel belongs to the facet drawn first, in the
+/// surface's front-to-back order, among those that take it (a grid's with points missing
+/// skipping the facets it left out). Per facet, its pixels.
 pub fn mirror(s: &Surface, view: &View, omega: [f64; 3]) -> Vec<u32> {
     let snap = snapper(s, view);
     mirror_of(s, view, omega, &[([0, 0], true)], &|v| snap(v))
@@ -80,27 +80,6 @@ pub fn mirror_of(
     copies: &[([i64; 2], bool)],
     corner: &dyn Fn(u32) -> [i64; 2],
 ) -> Vec<u32> {
-    let nobody = s.triangles.len();
-    let mut counts = vec![0u32; nobody];
-    for &f in owners_of(s, view, omega, copies, corner)
-        .iter()
-        .filter(|&&f| f < nobody)
-    {
-        counts[f] += 1;
-    }
-    counts
-}
-
-/// The image of [`mirror_of`]: per pixel (rows of `view.grid.width`, y down), the facet that
-/// counts it; the facet count where a copy that counts nothing took it, and `usize::MAX` where
-/// nothing did.
-pub fn owners_of(
-    s: &Surface,
-    view: &View,
-    omega: [f64; 3],
-    copies: &[([i64; 2], bool)],
-    corner: &dyn Fn(u32) -> [i64; 2],
-) -> Vec<usize> {
     let (w, h) = (view.grid.width, view.grid.height);
     let bits = bits_of(view);
     // The whole grid's order, its left-out facets skipped (`crate::raster::gaps`).
@@ -159,5 +138,9 @@ pub fn owners_of(
             }
         }
     }
-    owner
+    let mut counts = vec![0u32; s.triangles.len()];
+    for &f in owner.iter().filter(|&&f| f < nobody) {
+        counts[f] += 1;
+    }
+    counts
 }
