@@ -86,15 +86,17 @@ fn a_sweep_picks_its_resolution_from_the_measured_model_and_meets_the_target() {
     );
 }
 
-/// The case: `sample-land.x3p` (holes, a finite patch), θ 0:85:5 × φ 0:315:45, both
-/// methods, target 1e-4. Calibrated on 12 directions spread over the run (both ends of every
-/// azimuth axis among them), and every raster row within 1e-4 of the exact one: the rows that
-/// miss it at the model's resolution (the model predicts the run's largest error at 99 %, not
-/// a bound) are measured again finer until they meet it.
-#[test]
-fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
+/// The case on both real scans (holes, a finite patch): θ 0:85:5 × φ 0:315:45,
+/// target 1e-4. Calibrated on 12 directions spread over the run (both ends of every azimuth
+/// axis among them). A run of both methods holds every raster row within 1e-4 of the exact
+/// one: the rows that miss it at the model's resolution are measured again finer. A run of
+/// the raster alone takes the same model and resolution, and its rows, unchecked by the run,
+/// meet 1e-4 too: the model predicts the run's largest error at 99 %, answering for its
+/// estimate of the errors' spread from 12 directions, for grazing views that err more than the
+/// rest, and extrapolating no faster a fall than R^-1.5 (`src/study/run_error.rs`).
+fn every_row_of_a_sweep_meets_the_target(name: &str) {
     let d = tempfile::tempdir().unwrap();
-    let scan = common::scan("sample-land.x3p");
+    let scan = common::scan(name);
     let run = |method: &str| -> SweepRecord {
         let out = d.path().join(method);
         facetvis_ok(&[
@@ -130,11 +132,13 @@ fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
     assert_eq!(raster.len(), 18 * 8);
     for r in &raster {
         let err = r.measured_error.unwrap();
-        assert!(err <= 1e-4, "({}, {}): {err}", r.theta_deg, r.phi_deg);
+        assert!(
+            err <= 1e-4,
+            "{name} ({}, {}): {err}",
+            r.theta_deg,
+            r.phi_deg
+        );
     }
-    // The raster alone: the same model and resolution, its rows unchecked by the run, and
-    // each within 1e-4 of the exact row above (the largest measured 7.8·10⁻⁵; at pixel
-    // centres, with the largest calibration error deciding, 21 rows missed it).
     let only = run("raster");
     assert_eq!(only.error_model.as_ref().unwrap().resolution, m.resolution);
     assert_eq!(only.rows.len(), 18 * 8);
@@ -149,11 +153,25 @@ fn every_row_of_a_sweep_of_the_real_scan_meets_the_target() {
         let err = (r.g1.unwrap() - e.g1.unwrap()).abs();
         assert!(
             err <= 1e-4,
-            "raster alone ({}, {}): {err}",
+            "{name}, raster alone ({}, {}): {err}",
             r.theta_deg,
             r.phi_deg
         );
     }
+}
+
+/// With the half-normal factor for a known spread (3.96), 0 rows missed 1e-4 here; at pixel
+/// centres, with the largest calibration error deciding, 21 did.
+#[test]
+fn every_row_of_a_sweep_of_sample_land_meets_the_target() {
+    every_row_of_a_sweep_meets_the_target("sample-land.x3p");
+}
+
+/// With the half-normal factor for a known spread (3.96, R = 1232), the raster alone missed
+/// 1e-4 on one row, by 1.03·10⁻⁴ at (85°, 225°).
+#[test]
+fn every_row_of_a_sweep_of_x3p_2_meets_the_target() {
+    every_row_of_a_sweep_meets_the_target("x3p-2.x3p");
 }
 
 #[test]

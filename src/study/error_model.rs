@@ -7,21 +7,26 @@
 //!   such R is chosen (from measured errors, not extrapolated);
 //! - else, where the errors of the last three calibrated resolutions still fall steadily
 //!   (a log-log slope p > 0.25), the envelope C·R^−p of those three (C raised until it lies on
-//!   or above each: raster errors oscillate about a fit) is extrapolated, but by one octave at
-//!   most: the smallest R with C·R^−p ≤ E, if R is at most twice the largest calibrated one;
+//!   or above each: raster errors oscillate about a fit; p at most the sampling's order 1.5,
+//!   [`SAMPLING_ORDER`]) is extrapolated, but by one octave at most: the smallest R with
+//!   C·R^−p ≤ E, if R is at most twice the largest calibrated one;
 //! - otherwise (the errors stopped falling, or the target lies further out) the raster is
 //!   calibrated at the next half-octave resolution, up to [`MOST_CALIBRATED`], and decided
 //!   again. A power law is never extrapolated past the resolutions where the errors stopped
 //!   falling.
 //!
-//! That prediction, at each calibrated R: the largest calibration error, or, where the run
-//! has directions outside the calibration, z·s if larger, s the calibration errors' root mean
-//! square and z the factor by which the largest of that many half-normal errors of that rms
-//! stays below z·s with probability [`RUN_CONFIDENCE`] ([`largest_of`]). With the kernels'
-//! samples off the pixel centres the raster's errors are the sampling's, spread over the
-//! directions: the largest of 144 lay 3.3 rms out on both real scans, and the largest of 12
-//! calibration directions fell short of it by up to 2× (`docs/design.md`, "The raster's error
-//! over a run").
+//! That prediction, at each calibrated R: the largest calibration error, and, where the run
+//! has directions outside the calibration, two predictions of the largest of their errors at
+//! probability [`RUN_CONFIDENCE`], whichever of the three is largest (`run_error`): z·s, s the
+//! calibration errors' root mean square there and z answering for s being an estimate from
+//! few directions ([`largest_of`]: 5.58 for 132 others over 12, where a known spread would
+//! give 3.96); and the pooled one, from every calibrated resolution's errors scaled as
+//! R^−1.5, each direction weighted by how its elevation errs. With the kernels' samples off
+//! the pixel centres the raster's errors are the sampling's, spread over the directions: the
+//! largest of 144 lay 3.3 rms out on both real scans, the largest of 12 calibration
+//! directions fell short of it by up to 2×, the 12 directions' rms fell short of the 144's by
+//! up to 1.6×, and the rms of the grazing rows was up to 3.5× the run's (`docs/design.md`,
+//! "The raster's error over a run").
 //!
 //! The chosen R and its predicted (or measured) error go into every row. A direction of the
 //! run outside the calibration is predicted, not measured: a sweep that also measures exactly
@@ -36,6 +41,7 @@ use crate::raster::Rasterizer;
 use crate::study::resolution::{
     check_target, direction_rows, line_fit, power_law, summarize, StudyRow,
 };
+use crate::study::run_error::{elevation_weights, pooled, Calibrated, SAMPLING_ORDER};
 use crate::surface::Surface;
 
 /// The resolutions the model is first measured at (cheap next to the run it serves).
@@ -48,29 +54,7 @@ pub const MOST_CALIBRATED: u32 = 4096;
 /// The most calibration directions taken from a run.
 pub const CALIBRATION_DIRECTIONS: usize = 12;
 
-/// The probability with which the largest error over a run's directions outside the
-/// calibration is predicted to lie below the prediction (see [`largest_of`]).
-pub const RUN_CONFIDENCE: f64 = 0.99;
-
-/// z such that the largest of `n` half-normal errors of rms σ is at most z·σ with probability
-/// [`RUN_CONFIDENCE`]: 2Φ(z) − 1 = RUN_CONFIDENCE^(1/n). 0 for n = 0; 3.96 for 132.
-pub fn largest_of(n: usize) -> f64 {
-    if n == 0 {
-        return 0.0;
-    }
-    // P(|X| > z) for one error, as erfc(z/√2), solved by bisection (erfc falls with z).
-    let tail = -(RUN_CONFIDENCE.ln() / n as f64).exp_m1();
-    let (mut lo, mut hi) = (0.0f64, 40.0f64);
-    for _ in 0..100 {
-        let mid = 0.5 * (lo + hi);
-        if libm::erfc(mid / std::f64::consts::SQRT_2) > tail {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    hi
-}
+pub use crate::study::run_error::{largest_of, RUN_CONFIDENCE};
 
 /// A measured error model and the resolution it picks for a target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -87,12 +71,22 @@ pub struct ErrorModel {
     #[serde(default)]
     pub rms: Vec<(u32, f64)>,
     /// The run's directions outside the calibration, whose largest error is predicted from the
-    /// rms by the factor [`largest_of`]`(predicted_directions)`.
+    /// rms by the factor [`largest_of`]`(predicted_directions, calibration.len())`, and from
+    /// the pooled model ([`crate::study::run_error::pooled`]).
     #[serde(default)]
     pub predicted_directions: usize,
+    /// Per calibration elevation (θ in degrees), its errors' mean square relative to the
+    /// calibration's at each resolution, over every calibrated resolution (the pooled
+    /// model's weights).
+    #[serde(default)]
+    pub elevation_weights: Vec<(f64, f64)>,
+    /// Per calibrated resolution, the largest error over the run predicted there: the
+    /// largest of the largest calibration error, z × rms, and the pooled model's.
+    #[serde(default)]
+    pub predicted: Vec<(u32, f64)>,
     /// The resolution chosen, and the largest error over the run that the model predicts
-    /// there: at a calibrated resolution the larger of its largest calibration error and
-    /// z × its rms, else the envelope of those through the last three.
+    /// there: at a calibrated resolution its value in `predicted`, else the envelope of the
+    /// last three of those.
     pub resolution: u32,
     pub predicted_error: f64,
     /// The calibration's costs: the median exact seconds a direction, and per calibrated
@@ -239,7 +233,8 @@ pub fn fit(
     others.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
     others.dedup();
     let predicted_directions = others.len();
-    let z = largest_of(predicted_directions);
+    let others_deg: Vec<f64> = others.iter().map(|d| d[0]).collect();
+    let z = largest_of(predicted_directions, calibration.len());
     // Every exact measurement first, before the device has work: its seconds are then what an
     // exact run costs (`--method auto` compares them), not slowed by the driver's threads.
     for d in &calibration {
@@ -268,12 +263,24 @@ pub fn fit(
             .map(|&(r, _)| (r, rms_at(&rows, r)))
             .collect();
         // The largest error predicted over the whole run, per calibrated resolution.
-        let over_run: Vec<(u32, f64)> = measured
+        let errors: Vec<Calibrated> = rows
+            .iter()
+            .map(|x| Calibrated {
+                theta_deg: x.theta_deg,
+                resolution: x.resolution,
+                error: x.abs_error,
+            })
+            .collect();
+        let elevation_weights = elevation_weights(&errors);
+        let predicted: Vec<(u32, f64)> = measured
             .iter()
             .zip(&rms)
-            .map(|(&(r, worst), &(_, rms))| (r, worst.max(z * rms)))
+            .map(|(&(r, worst), &(_, rms))| {
+                let pooled = pooled(&errors, &elevation_weights, &others_deg, r);
+                (r, worst.max(z * rms).max(pooled))
+            })
             .collect();
-        match decide(target, &over_run) {
+        match decide(target, &predicted) {
             Decision::Chosen(resolution, predicted_error, fit) => {
                 return Ok(ErrorModel {
                     target_error: target,
@@ -283,6 +290,8 @@ pub fn fit(
                     measured,
                     rms,
                     predicted_directions,
+                    elevation_weights,
+                    predicted,
                     resolution,
                     predicted_error,
                     exact_seconds: sm.median_exact_seconds,
@@ -351,7 +360,11 @@ fn decide(target: f64, measured: &[(u32, f64)]) -> Decision {
     }
     let last = measured[measured.len() - 1].0;
     let tail = &measured[measured.len().saturating_sub(3)..];
-    if let Some(p) = slope(tail).filter(|&p| p > 0.25) {
+    // A fall faster than the sampling's order is noise between neighbouring resolutions.
+    if let Some(p) = slope(tail)
+        .filter(|&p| p > 0.25)
+        .map(|p| p.min(SAMPLING_ORDER))
+    {
         let c = envelope(p, tail);
         let r = (c / target).powf(1.0 / p).ceil();
         if r <= 2.0 * last as f64 {
@@ -378,6 +391,8 @@ mod tests {
             measured: vec![],
             rms: vec![],
             predicted_directions: 0,
+            elevation_weights: vec![],
+            predicted: vec![],
             resolution: 1024,
             predicted_error: 1e-3,
             exact_seconds,
@@ -433,23 +448,6 @@ mod tests {
         assert_eq!(calibration_directions(&three).len(), 2);
     }
 
-    /// The largest of n half-normal errors: z from 2Φ(z) − 1 = 0.99^(1/n), against the normal
-    /// quantiles (Φ⁻¹(0.995) = 2.575829, Φ⁻¹(0.99996193) = 3.956248, from Python's
-    /// `statistics.NormalDist`).
-    #[test]
-    fn the_largest_of_n_errors_lies_at_the_half_normal_quantile() {
-        assert_eq!(RUN_CONFIDENCE, 0.99);
-        assert_eq!(largest_of(0), 0.0);
-        assert!((largest_of(1) - 2.575829).abs() < 1e-5, "{}", largest_of(1));
-        // 0.99^(1/132) = 0.99992386, so Φ(z) = 0.99996193.
-        assert!(
-            (largest_of(132) - 3.956248).abs() < 1e-5,
-            "{}",
-            largest_of(132)
-        );
-        assert!(largest_of(1000) > largest_of(132));
-    }
-
     #[test]
     fn a_measured_resolution_meeting_the_target_is_chosen_first() {
         let m = [
@@ -480,6 +478,14 @@ mod tests {
         assert!((1999..=2001).contains(&r) && e <= 1e-3 * (1.0 + 1e-9));
         // Further out than one octave: calibrate at the next half octave instead.
         assert_eq!(decide(1e-4, &m), Decision::MeasureAt(1448));
+        // A fall as R^-2.27 between 512² and 1024² (noise, as on x3p-2.x3p) is extrapolated
+        // as R^-1.5: the envelope through 512²'s 2.9e-4 meets 5e-5 at 1653², where R^-2.27
+        // would have promised it at 1208².
+        let steep = [(512, 2.9e-4), (724, 1.6e-4), (1024, 6e-5)];
+        let Decision::Chosen(r, _, Some((_, p))) = decide(5e-5, &steep) else {
+            panic!("{:?}", decide(5e-5, &steep));
+        };
+        assert_eq!((r, p), (1653, SAMPLING_ORDER));
         // The envelope lies on or above every measured point, touching the worst.
         let noisy = [(256, 1e-2), (512, 6e-3), (1024, 2e-3)];
         let c = envelope(1.0, &noisy);

@@ -13,6 +13,7 @@ pub mod picture;
 pub mod progress;
 pub mod provenance;
 pub mod resolution;
+pub mod run_error;
 pub mod shadow_rays;
 pub mod smith;
 pub mod sweep;
