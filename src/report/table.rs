@@ -90,7 +90,7 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             if m.predicted_directions > 0 {
                 format!(
                     " and, at {:.0} %, the {} others",
-                    100.0 * crate::study::error_model::RUN_CONFIDENCE,
+                    100.0 * crate::study::run_error::RUN_CONFIDENCE,
                     m.predicted_directions
                 )
             } else {

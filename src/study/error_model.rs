@@ -17,10 +17,10 @@
 //!
 //! That prediction, at each calibrated R: the largest calibration error, and, where the run
 //! has directions outside the calibration, two predictions of the largest of their errors at
-//! probability [`RUN_CONFIDENCE`], whichever of the three is largest (`run_error`): z·s, s the
-//! calibration errors' root mean square there and z answering for s being an estimate from
-//! few directions ([`largest_of`]: 5.58 for 132 others over 12, where a known spread would
-//! give 3.96); and the pooled one, from every calibrated resolution's errors scaled as
+//! 99 % ([`RUN_CONFIDENCE`](crate::study::run_error::RUN_CONFIDENCE)), whichever of the three
+//! is largest (`run_error`): z·s, s the calibration errors' root mean square there and z
+//! answering for s being an estimate from few directions ([`largest_of`]: 5.58 for 132
+//! others over 12, where a known spread would give 3.96); and the pooled one, from every calibrated resolution's errors scaled as
 //! R^−1.5, each direction weighted by how its elevation errs. With the kernels' samples off
 //! the pixel centres the raster's errors are the sampling's, spread over the directions: the
 //! largest of 144 lay 3.3 rms out on both real scans, the largest of 12 calibration
@@ -41,7 +41,7 @@ use crate::raster::Rasterizer;
 use crate::study::resolution::{
     check_target, direction_rows, line_fit, power_law, summarize, StudyRow,
 };
-use crate::study::run_error::{elevation_weights, pooled, Calibrated, SAMPLING_ORDER};
+use crate::study::run_error::{elevation_weights, largest_of, pooled, Calibrated, SAMPLING_ORDER};
 use crate::surface::Surface;
 
 /// The resolutions the model is first measured at (cheap next to the run it serves).
@@ -53,8 +53,6 @@ pub const MOST_CALIBRATED: u32 = 4096;
 
 /// The most calibration directions taken from a run.
 pub const CALIBRATION_DIRECTIONS: usize = 12;
-
-pub use crate::study::run_error::{largest_of, RUN_CONFIDENCE};
 
 /// A measured error model and the resolution it picks for a target.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -272,13 +270,11 @@ pub fn fit(
             })
             .collect();
         let elevation_weights = elevation_weights(&errors);
+        let pooled = pooled(&errors, &elevation_weights, &others_deg);
         let predicted: Vec<(u32, f64)> = measured
             .iter()
             .zip(&rms)
-            .map(|(&(r, worst), &(_, rms))| {
-                let pooled = pooled(&errors, &elevation_weights, &others_deg, r);
-                (r, worst.max(z * rms).max(pooled))
-            })
+            .map(|(&(r, worst), &(_, rms))| (r, worst.max(z * rms).max(pooled.at(r))))
             .collect();
         match decide(target, &predicted) {
             Decision::Chosen(resolution, predicted_error, fit) => {

@@ -162,18 +162,33 @@ pub fn weight_at(theta_deg: f64, weights: &[(f64, f64)]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The pooled prediction at resolution `r` of the largest error over the run's other
-/// directions (their elevations `others_deg`): σ² = mean over every calibration error of
-/// e²·(R_e/r)^(2q)/w(θ_e), σ_d = σ·√w(θ_d), through [`largest_within`] with one degree of
-/// freedom a calibration error.
-pub fn pooled(errors: &[Calibrated], weights: &[(f64, f64)], others_deg: &[f64], r: u32) -> f64 {
+/// The pooled prediction of the largest error over the run's other directions: C·R^−q at
+/// resolution R. Every spread scales as R^−q, and the largest error with them, so the chi
+/// integral is solved once, not once a resolution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pooled {
+    c: f64,
+}
+
+impl Pooled {
+    /// The prediction at resolution `r`.
+    pub fn at(&self, r: u32) -> f64 {
+        self.c * f64::from(r).powf(-SAMPLING_ORDER)
+    }
+}
+
+/// The pooled prediction for the run's other directions (their elevations `others_deg`):
+/// σ² R^−2q with σ² the mean over every calibration error of e²·R_e^(2q)/w(θ_e), each other
+/// direction of spread σ·√w(θ_d)·R^−q, through [`largest_within`] with one degree of freedom a
+/// calibration error.
+pub fn pooled(errors: &[Calibrated], weights: &[(f64, f64)], others_deg: &[f64]) -> Pooled {
     if errors.is_empty() || others_deg.is_empty() {
-        return 0.0;
+        return Pooled { c: 0.0 };
     }
     let ms = errors
         .iter()
         .map(|e| {
-            let scale = (e.resolution as f64 / r as f64).powf(2.0 * SAMPLING_ORDER);
+            let scale = f64::from(e.resolution).powf(2.0 * SAMPLING_ORDER);
             e.error * e.error * scale / weight_at(e.theta_deg, weights).max(f64::MIN_POSITIVE)
         })
         .sum::<f64>()
@@ -187,7 +202,9 @@ pub fn pooled(errors: &[Calibrated], weights: &[(f64, f64)], others_deg: &[f64],
             None => groups.push((s, 1)),
         }
     }
-    largest_within(&groups, errors.len())
+    Pooled {
+        c: largest_within(&groups, errors.len()),
+    }
 }
 
 #[cfg(test)]
@@ -285,9 +302,9 @@ mod tests {
         let w = elevation_weights(&errors);
         assert!(w.iter().all(|x| (x.1 - 1.0).abs() < 1e-12), "{w:?}");
         let others = [10.0; 20];
-        let e = pooled(&errors, &w, &others, 2048);
+        let e = pooled(&errors, &w, &others).at(2048);
         let sigma = 1e-3 * (256.0f64 / 2048.0).powf(SAMPLING_ORDER);
         assert!((e - sigma * largest_of(20, 9)).abs() < 1e-9 * e, "{e}");
-        assert_eq!(pooled(&errors, &w, &[], 2048), 0.0);
+        assert_eq!(pooled(&errors, &w, &[]).at(2048), 0.0);
     }
 }
