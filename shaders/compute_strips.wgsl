@@ -39,12 +39,21 @@ struct Params {
     view: View,
     // k0, kx, ky: the pixel x of grid vertex (i, j) is k0 + kx·i + ky·j; 0
     lines: vec4<f32>,
+    // x: 1 where the counts are a word a facet (`counts[1 + facet]`), 0 where two facets share
+    // a word, 16 bits each (a grid whose facets' words exceed one binding); y: the most loop
+    // turns an invocation may run before it stops and flags itself short, as llvmpipe's limit
+    // does (0: none; tests set it to show that a short run is drawn again, never counted).
+    counting: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> prm: Params;
 // A texel per strip (x) and row (y): on llvmpipe a texel load is one gather, where a
 // storage-buffer load is a loop over the SIMD lanes.
 @group(0) @binding(3) var taken: texture_storage_2d<r32uint, read_write>;
+// counts[0]: flags (bit 0: a cell too large to draw, bit 16: an invocation ran short, bit 17:
+// a facet's 16-bit count overflowed); then the facets' pixels (`prm.counting.x`); last, the
+// pixels the copies took, so that every bit of the image is in exactly one count (the check
+// against the image's popcount, src/raster/compute/strips.rs).
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 // This dispatch's lines of cells in the walk, [x, y), whether they are columns (z = 1), and
 // whether the copy drawn counts its pixels (w = 1: the surface itself); then the copy's shift
@@ -56,6 +65,15 @@ struct Chunk {
     shift: vec4<i32>,
 }
 var<immediate> chunk: Chunk;
+
+// Loop turns this invocation has run, counted only where `prm.counting.y` sets a limit.
+var<private> turns: u32 = 0u;
+
+// Adds `n` turns; true where that passes the limit (the loop then stops, and is flagged short).
+fn over(n: u32) -> bool {
+    turns = turns + n;
+    return prm.counting.y != 0u && turns > prm.counting.y;
+}
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
 // facet drawn before took: the union of their boxes is visited once, each pixel going to the
@@ -99,6 +117,9 @@ fn draw(ea: Edges, eb: Edges, o: vec2<i32>, strip: u32) -> vec2<u32> {
         let x1 = min(last_sample(fhi.x, y, bits), right);
         let w = x1 - x0 + 1;
         let span = select(0u, select((1u << u32(w)) - 1u, 0xffffffffu, w >= 32) << u32(x0 - left), w > 0);
+        if (over(u32(max(w, 0) + 1) / 2u + 1u)) {
+            break;
+        }
         let q = vec2<i32>(sample_x(x0, y, bits) - o.x, qy0 + (y - y0) * unit);
         var ma = 0u;
         var mb = 0u;
@@ -197,17 +218,52 @@ fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>,
     if (slots == 4u) {
         won = won + draw_pair(2u, p0, p1, p2, p3, p4, strip);
     }
-    // A copy takes its pixels and counts none.
+    // A copy takes its pixels and counts none of the surface's: they go to the last word.
     if (chunk.lines.w == 0u) {
+        let taken_by_copy = won.x + won.y + won.z + won.w;
+        if (taken_by_copy != 0u) {
+            atomicAdd(&counts[arrayLength(&counts) - 1u], taken_by_copy);
+        }
         return;
     }
     let c = j * order.grid.x + i;
+    if (prm.counting.x != 0u) {
+        // A word a facet: an image holds under 2^32 pixels, so no count wraps.
+        let f = 1u + c * slots;
+        if (won.x != 0u) {
+            atomicAdd(&counts[f], won.x);
+        }
+        if (won.y != 0u) {
+            atomicAdd(&counts[f + 1u], won.y);
+        }
+        if (SLOTS == 4u && won.z != 0u) {
+            atomicAdd(&counts[f + 2u], won.z);
+        }
+        if (SLOTS == 4u && won.w != 0u) {
+            atomicAdd(&counts[f + 3u], won.w);
+        }
+        return;
+    }
+    // Two facets a word: a half that would pass 65535 (and carry into the other) is found from
+    // the value before the add, exactly, and flagged; the direction is then counted otherwise.
     if (any(won.xy != vec2<u32>(0u))) {
-        atomicAdd(&counts[1u + c * (slots / 2u)], won.x | (won.y << 16u));
+        let before = atomicAdd(&counts[1u + c * (slots / 2u)], won.x | (won.y << 16u));
+        if (overflows(before, won.xy)) {
+            atomicOr(&counts[0], 0x20000u);
+        }
     }
     if (SLOTS == 4u && any(won.zw != vec2<u32>(0u))) {
-        atomicAdd(&counts[2u + c * 2u], won.z | (won.w << 16u));
+        let before = atomicAdd(&counts[2u + c * 2u], won.z | (won.w << 16u));
+        if (overflows(before, won.zw)) {
+            atomicOr(&counts[0], 0x20000u);
+        }
     }
+}
+
+// Whether adding `won` (two facets' pixels) to a word of two 16-bit halves `before` passes
+// 65535 in either half.
+fn overflows(before: u32, won: vec2<u32>) -> bool {
+    return (before & 0xffffu) + won.x > 0xffffu || (before >> 16u) + won.y > 0xffffu;
 }
 
 // The cell's slots in drawing order and their corners' codes (`order`), read once per
@@ -262,6 +318,9 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (w >= stop) {
             break;
         }
+        if (over(1u)) {
+            break;
+        }
         let o = select(w, n_out - 1u - w, flip_out);
         // Cells of line o with [base + k_in·n + lo, base + k_in·n + hi] meeting [x0, x1].
         let base = k0 + k_out * f32(o);
@@ -285,6 +344,9 @@ fn raster_strips(@builtin(global_invocation_id) gid: vec3<u32>) {
         var n = n0;
         loop {
             if (n >= n1) {
+                break;
+            }
+            if (over(1u)) {
                 break;
             }
             let m = select(n, n0 + n1 - 1u - n, flip_in);

@@ -43,6 +43,7 @@ pub fn measure(
         resolution: None,
         predicted_error: None,
         adapter: None,
+        checked: None,
         boundary: mode.label(),
         counted_facets: v.counted.iter().filter(|&&c| c).count(),
     };

@@ -31,6 +31,10 @@ pub struct Measurement {
     /// Raster method: the adapter used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adapter: Option<String>,
+    /// Raster method: whether the count passed an invariant made apart from it (the counted
+    /// pixels equal the covered pixels of the image, `RasterCounts::checked`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub checked: Option<bool>,
     /// Boundary mode label.
     pub boundary: String,
     /// Facets counted (front-facing and inside the boundary's window).

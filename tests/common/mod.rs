@@ -1,6 +1,7 @@
 //! Helpers shared by the integration tests: the one GPU, the CLI runner, the real scans.
 #![allow(dead_code)]
 
+pub mod bound;
 pub mod stretch;
 
 use std::path::PathBuf;

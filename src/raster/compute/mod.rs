@@ -14,7 +14,7 @@ pub mod mirror;
 mod ranks;
 mod strips;
 
-pub use strips::{StripsCopies, StripsView};
+pub use strips::{StripsCopies, StripsCounts, StripsView};
 
 use wgpu::util::DeviceExt;
 
@@ -71,6 +71,43 @@ pub fn sample_offset(x: i64, y: i64, bits: u32) -> [i64; 2] {
     [frac(y, 40503), frac(x >> 5, 49472)]
 }
 
+/// How the strips' counts hold the facets' pixels.
+///
+/// 0.4.0 through 0.5.1 always packed two facets a word, 16 bits each: a facet of more than
+/// 65535 pixels (cells of about 362 pixels a side and more, drawn since the snapping went down
+/// to 1/8 pixel) carried into its neighbour's count, and a single direction of a coarse grid
+/// came out up to 90 % low with nothing said (`docs/design.md`, "Coarse cells: the counts
+/// that wrapped"). Now a facet has a word of its own wherever those fit one storage binding
+/// (no image holds 2^32 pixels, so none wraps); only a grid too large for that packs them, and
+/// there a half that would pass 65535 is found exactly and the direction counted otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CountLayout {
+    /// `counts[1 + facet]`.
+    Wide,
+    /// Facets 2k and 2k + 1 in the low and high half of `counts[1 + k]`.
+    Packed,
+}
+
+impl CountLayout {
+    /// Wide where a word a facet (with the flags and the copies' words) fits `binding` bytes.
+    pub fn for_facets(facets: u64, binding: u64) -> CountLayout {
+        if CountLayout::Wide.bytes(facets) <= binding {
+            CountLayout::Wide
+        } else {
+            CountLayout::Packed
+        }
+    }
+
+    /// The counts' bytes: the flags, the facets' words, the copies' word.
+    pub fn bytes(self, facets: u64) -> u64 {
+        let words = match self {
+            CountLayout::Wide => facets,
+            CountLayout::Packed => facets.div_ceil(2),
+        };
+        4 * (2 + words)
+    }
+}
+
 /// Which compute shader draws a direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
@@ -120,10 +157,15 @@ pub struct ComputeRaster {
     origin: [f64; 2],
     spacing: [f64; 2],
     /// In strips: `counts[0]`, flags (bit 0: a cell too large to draw, bit 16: an invocation
-    /// ran short); then two facets' pixels a word, per cell.
+    /// ran short, bit 17: a 16-bit count overflowed); then the facets' pixels ([`CountLayout`]);
+    /// last, the pixels the periodic copies took.
     counts: wgpu::Buffer,
     readback: Option<wgpu::Buffer>,
     facets: usize,
+    layout: CountLayout,
+    /// Where set, the loop turns after which an invocation stops and flags itself short, as
+    /// llvmpipe's limit makes it (tests force it small; 0: none but the driver's).
+    pub(crate) loop_limit: u32,
     /// The lowest and highest height relative to the centre, as the heights' texture holds
     /// them (for the lines of a periodic copy that can reach the image, in strips).
     height_range: [f64; 2],
@@ -136,6 +178,18 @@ pub struct ComputeRaster {
     snapped: Snapped,
     /// By rank: the keys, a rank a pixel.
     keys: Option<(wgpu::Buffer, u64)>,
+}
+
+impl ComputeRaster {
+    /// How the strips' counts hold the facets' pixels.
+    pub fn count_layout(&self) -> CountLayout {
+        self.layout
+    }
+
+    /// Two facets' counts a word from now on (the buffer, sized for either, stays).
+    pub(crate) fn pack_counts(&mut self) {
+        self.layout = CountLayout::Packed;
+    }
 }
 
 /// The f32 coordinate k of vertex v relative to the centre, as the vertex buffer holds it.
@@ -222,10 +276,12 @@ impl ComputeRaster {
         use rayon::prelude::*;
         let [cx, cy] = grid.cells();
         let slots = if grid.centres() { 4 } else { 2 };
-        let count_bytes = 4 * (1 + (cx * cy * slots / 2) as u64);
+        let facets = cx * cy * slots;
+        let binding = gpu.limits.max_storage_buffer_binding_size;
+        let layout = CountLayout::for_facets(facets as u64, binding);
+        let count_bytes = layout.bytes(facets as u64);
         let bytes = positions.len() as u64 * 4;
         let size = Snapped::size(grid);
-        let binding = gpu.limits.max_storage_buffer_binding_size;
         if size[0].max(size[1]) > gpu.limits.max_texture_dimension_2d || count_bytes > binding {
             return Ok(None);
         }
@@ -291,7 +347,9 @@ impl ComputeRaster {
             spacing,
             counts,
             readback,
-            facets: cx * cy * slots,
+            facets,
+            layout,
+            loop_limit: 0,
             height_range: height_range(positions, centre),
             lines_per_dispatch: 64,
             taken: None,

@@ -14,7 +14,7 @@
 //! several dispatches, and where an invocation ran short, the direction is drawn again with
 //! half as many lines a dispatch.
 
-use super::{entry, uniform, ComputeRaster, ViewWords};
+use super::{entry, uniform, ComputeRaster, CountLayout, ViewWords};
 use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::OrderWords;
@@ -29,6 +29,8 @@ struct Params {
     view: ViewWords,
     /// k0, kx, ky: grid vertex (i, j) at pixel x k0 + kx·i + ky·j; 0.
     lines: [f32; 4],
+    /// Whether a facet has a word of its own ([`CountLayout`]); the loop limit forced, or 0.
+    layout: [u32; 4],
 }
 
 /// Strips (invocations) per workgroup of `raster_strips`: one SIMD row of llvmpipe's on AVX2.
@@ -58,37 +60,60 @@ impl ComputeRaster {
         tile.width <= 32768 && tile.width.div_ceil(32) <= side && tile.height <= side
     }
 
-    /// Rasterizes and counts the image (one tile): per facet (in the mesh's numbering) its
-    /// pixels; `None` where a cell was too large to draw here (then the direction must be
-    /// drawn otherwise).
+    /// Rasterizes and counts the image (one tile): per facet (in the walk's numbering) its
+    /// pixels, with the image's own count of its taken pixels to check them against
+    /// ([`StripsCounts`]); `None` where a cell was too large to draw here, a packed count
+    /// overflowed, or an invocation ran short even one line of cells a dispatch (then the
+    /// direction must be drawn otherwise).
     pub fn run_strips(
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
         view: &StripsView,
-    ) -> Result<Option<Vec<u32>>> {
-        let Some(draw) = self.prepare(gpu, pipelines, view)? else {
+    ) -> Result<Option<StripsCounts>> {
+        let (Some(draw), Some(sum)) = (self.prepare(gpu, pipelines, view)?, &pipelines.sum_taken)
+        else {
             return Ok(None);
         };
+        let (totals, totals_back) = gpu.readable_storage("covered pixels", 8);
+        let group = sum_group(gpu, pipelines, &draw.view, &totals, &self.counts);
         loop {
             let per = self.lines_per_dispatch.min(draw.lines_out).max(1);
             let mut enc = gpu.device.create_command_encoder(&Default::default());
+            enc.clear_buffer(&totals, 0, None);
             self.record(&draw, pipelines, per, &mut enc);
+            record_sum(&mut enc, sum, &group, (0, &draw));
             if let Some(copy) = &self.readback {
                 enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
             }
+            if let Some(copy) = &totals_back {
+                enc.copy_buffer_to_buffer(&totals, 0, copy, 0, None);
+            }
             gpu.queue.submit([enc.finish()]);
             let from = self.readback.as_ref().unwrap_or(&self.counts);
-            let facets = self.facets;
+            let (facets, layout) = (self.facets, self.layout);
             let out = gpu.read_mapped(from, |raw| {
                 let words: &[u32] = bytemuck::cast_slice(raw);
                 match Try::of(words[0]) {
-                    Try::Drawn => Ok(unpack(&words[1..], facets)),
+                    Try::Drawn => Ok((
+                        unpack(&words[1..words.len() - 1], facets, layout),
+                        u64::from(words[words.len() - 1]),
+                    )),
                     t => Err(t),
                 }
             })?;
             match out {
-                Ok(c) => return Ok(Some(c)),
+                Ok((counts, copies)) => {
+                    let covered = gpu
+                        .read_mapped(totals_back.as_ref().unwrap_or(&totals), |raw| {
+                            u64::from(bytemuck::cast_slice::<u8, u32>(raw)[1])
+                        })?;
+                    return Ok(Some(StripsCounts {
+                        counts,
+                        copies,
+                        covered,
+                    }));
+                }
                 Err(Try::Short) if per > 1 => self.lines_per_dispatch = per / 2,
                 Err(_) => return Ok(None),
             }
@@ -128,18 +153,7 @@ impl ComputeRaster {
         let bytes = 8 * draws.len() as u64;
         let (totals, readback) = gpu.readable_storage("direction totals", bytes);
         // Every direction draws into that one image.
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sum taken"),
-            layout: &pipelines.sum_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&image),
-                },
-                entry(1, &totals),
-                entry(2, &self.counts),
-            ],
-        });
+        let group = sum_group(gpu, pipelines, &image, &totals, &self.counts);
         loop {
             let per = draws
                 .iter()
@@ -149,13 +163,7 @@ impl ComputeRaster {
             enc.clear_buffer(&totals, 0, None);
             for (slot, ((_, d), &per)) in draws.iter().zip(&per).enumerate() {
                 self.record(d, pipelines, per, &mut enc);
-                // An invocation a row of the image.
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(sum);
-                pass.set_bind_group(0, &group, &[]);
-                let size = [slot as u32, d.strips, d.rows_of_image, 0];
-                pass.set_immediates(0, bytemuck::bytes_of(&size));
-                pass.dispatch_workgroups(d.rows_of_image.div_ceil(64), 1, 1);
+                record_sum(&mut enc, sum, &group, (slot as u32, d));
             }
             if let Some(copy) = &readback {
                 enc.copy_buffer_to_buffer(&totals, 0, copy, 0, None);
@@ -167,7 +175,8 @@ impl ComputeRaster {
             let mut again = vec![];
             for (slot, ((k, d), per)) in draws.into_iter().zip(per).enumerate() {
                 match Try::of(words[2 * slot]) {
-                    Try::Drawn => out[k] = Some(u64::from(words[2 * slot + 1])),
+                    // The total is the image's bits: a packed count that overflowed is not read.
+                    Try::Drawn | Try::Overflow => out[k] = Some(u64::from(words[2 * slot + 1])),
                     Try::Short if per > 1 => {
                         self.lines_per_dispatch = self.lines_per_dispatch.min(per / 2);
                         again.push((k, d));
@@ -216,10 +225,20 @@ impl ComputeRaster {
                 .filter(|(_, _, reach)| !reach.is_empty())
                 .collect();
         }
+        let layout = [
+            u32::from(self.layout == CountLayout::Wide),
+            self.loop_limit,
+            0,
+            0,
+        ];
         let params = uniform(
             gpu,
             "compute raster view",
-            bytemuck::bytes_of(&Params { view, lines }),
+            bytemuck::bytes_of(&Params {
+                view,
+                lines,
+                layout,
+            }),
         );
         let order_words = v.order;
         let order = uniform(gpu, "compute raster order", bytemuck::bytes_of(&v.order));
@@ -242,6 +261,7 @@ impl ComputeRaster {
         Ok(Some(Draw {
             group,
             snap,
+            view: taken.view.clone(),
             image: taken.texture.clone(),
             rows_of_image: tile.height,
             pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
@@ -387,7 +407,9 @@ struct Chunk {
 struct Draw {
     group: wgpu::BindGroup,
     snap: super::Snap,
-    /// The image, and the rows of it that the direction draws.
+    /// The image (as the sum of its bits reads it, and as it is cleared), and the rows of it
+    /// that the direction draws.
+    view: wgpu::TextureView,
     image: wgpu::Texture,
     rows_of_image: u32,
     pipeline: wgpu::ComputePipeline,
@@ -401,6 +423,27 @@ struct Draw {
     copies: Vec<([i32; 2], bool, std::ops::Range<u32>)>,
 }
 
+/// A direction counted in strips: per facet its pixels, the pixels its periodic copies took,
+/// and the image's taken pixels as the sum of its bits counts them (`shaders/sum_taken.wgsl`).
+/// Every taken pixel was taken by exactly one facet or copy, so `covered` must equal the sum
+/// of the rest: the check made of every direction drawn in strips
+/// ([`StripsCounts::discrepancy`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StripsCounts {
+    pub counts: Vec<u32>,
+    pub copies: u64,
+    pub covered: u64,
+}
+
+impl StripsCounts {
+    /// The counted pixels (facets and copies) less the image's taken ones: 0 where the
+    /// counts are right.
+    pub fn discrepancy(&self) -> i64 {
+        let counted: u64 = self.counts.iter().map(|&c| u64::from(c)).sum();
+        (counted + self.copies) as i64 - self.covered as i64
+    }
+}
+
 /// What one try at a direction gave, by its flags (`counts[0]`).
 enum Try {
     Drawn,
@@ -408,6 +451,8 @@ enum Try {
     TooLarge,
     /// An invocation ran short of loop iterations (llvmpipe's limit, see the shader).
     Short,
+    /// A facet's packed 16-bit count would have passed 65535 ([`CountLayout::Packed`]).
+    Overflow,
 }
 
 impl Try {
@@ -415,20 +460,64 @@ impl Try {
         match flags {
             0 => Try::Drawn,
             f if f & 0xffff != 0 => Try::TooLarge,
-            _ => Try::Short,
+            f if f & 0x10000 != 0 => Try::Short,
+            _ => Try::Overflow,
         }
     }
 }
 
-/// Per facet its pixels, from two facets' a word (the even one in the low half): facet
-/// 4c + s of a four-facet cell c is in word 2c + s/2, facet 2c + s of a two-facet one in c.
-fn unpack(words: &[u32], facets: usize) -> Vec<u32> {
+/// Per facet its pixels from the facets' words ([`CountLayout`]): a word each, or two facets
+/// a word (the even one in the low half: facet 4c + s of a four-facet cell c is in word
+/// 2c + s/2, facet 2c + s of a two-facet one in c).
+fn unpack(words: &[u32], facets: usize, layout: CountLayout) -> Vec<u32> {
     use rayon::prelude::*;
-    (0..facets)
-        .into_par_iter()
-        .with_min_len(1 << 14)
-        .map(|f| (words[f / 2] >> (16 * (f % 2))) & 0xffff)
-        .collect()
+    match layout {
+        CountLayout::Wide => words[..facets].to_vec(),
+        CountLayout::Packed => (0..facets)
+            .into_par_iter()
+            .with_min_len(1 << 14)
+            .map(|f| (words[f / 2] >> (16 * (f % 2))) & 0xffff)
+            .collect(),
+    }
+}
+
+/// The bind group that sums the bits of `image` into `totals` (a direction's flags and taken
+/// pixels a slot, `shaders/sum_taken.wgsl`).
+fn sum_group(
+    gpu: &Gpu,
+    pipelines: &Pipelines,
+    image: &wgpu::TextureView,
+    totals: &wgpu::Buffer,
+    counts: &wgpu::Buffer,
+) -> wgpu::BindGroup {
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("sum taken"),
+        layout: &pipelines.sum_layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(image),
+            },
+            entry(1, totals),
+            entry(2, counts),
+        ],
+    })
+}
+
+/// Records the sum of a drawn direction's image into slot `slot` of the totals: an invocation
+/// a row of the image.
+fn record_sum(
+    enc: &mut wgpu::CommandEncoder,
+    sum: &wgpu::ComputePipeline,
+    group: &wgpu::BindGroup,
+    (slot, d): (u32, &Draw),
+) {
+    let mut pass = enc.begin_compute_pass(&Default::default());
+    pass.set_pipeline(sum);
+    pass.set_bind_group(0, group, &[]);
+    let size = [slot, d.strips, d.rows_of_image, 0];
+    pass.set_immediates(0, bytemuck::bytes_of(&size));
+    pass.dispatch_workgroups(d.rows_of_image.div_ceil(64), 1, 1);
 }
 
 /// The image: a bit a pixel, a texel (`r32uint`) per strip and row. A storage texture, not a

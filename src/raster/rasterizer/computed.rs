@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use crate::error::Result;
-use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsView};
+use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsCounts, StripsView};
 use crate::raster::order::copies_in_order;
 use crate::raster::view::{Tile, View};
 
@@ -25,6 +25,33 @@ pub struct Computed {
     kernel: Option<Kernel>,
     /// Lines of cells per dispatch the strips start at, where set.
     lines: Option<u32>,
+    /// The loop limit forced on the strips, where set (see [`RasterOptions::loop_limit`]).
+    loop_limit: Option<u32>,
+    /// A fault injected into the strips' counts before their check (tests only).
+    fault: Option<Fault>,
+    /// Two facets' counts a word, where a word a facet would fit (tests only).
+    packed: bool,
+    /// Why the last direction's counts were refused, where they failed their check.
+    pub(super) failed: Option<String>,
+}
+
+/// A fault a test injects into the strips' counts, to show that a count failing its check is
+/// never used: one pixel more for the first facet that has any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    OnePixelMore,
+}
+
+impl Fault {
+    fn apply(self, c: &mut StripsCounts) {
+        match self {
+            Fault::OnePixelMore => {
+                if let Some(k) = c.counts.iter_mut().find(|k| **k > 0) {
+                    *k += 1;
+                }
+            }
+        }
+    }
 }
 
 impl Strategy for Computed {
@@ -41,7 +68,7 @@ impl Strategy for Computed {
             return Ok(None);
         };
         let t0 = Instant::now();
-        let Some(counts) = self.counts(mesh, job.view, (&tile, bits), job.omega)? else {
+        let Some((counts, checked)) = self.counts(mesh, job.view, (&tile, bits), job.omega)? else {
             return Ok(None);
         };
         Ok(Some(Counted {
@@ -50,6 +77,7 @@ impl Strategy for Computed {
             tiles: 1,
             // Counting and reading back are within the render's seconds here.
             seconds: [t0.elapsed().as_secs_f64(), 0.0, 0.0],
+            checked,
         }))
     }
 }
@@ -60,6 +88,10 @@ impl Computed {
             raster: None,
             kernel: options.kernel,
             lines: options.compute_lines,
+            loop_limit: options.loop_limit,
+            fault: options.fault,
+            packed: options.packed_counts,
+            failed: None,
         }
     }
 
@@ -97,15 +129,17 @@ impl Computed {
             .flatten()
     }
 
-    /// One direction's counts per facet; `None` when the surface or one of its facets turned
-    /// out unfit for the shader (see [`ComputeRaster`]).
+    /// One direction's counts per facet, and whether they were checked against the image's
+    /// own count of its covered pixels (in strips: [`StripsCounts::discrepancy`]); `None` when
+    /// the surface or one of its facets turned out unfit for the shader (see
+    /// [`ComputeRaster`]), or the counts failed that check (kept in [`Computed::failed`]).
     fn counts(
         &mut self,
         mesh: &Resident,
         view: &View,
         (tile, bits): (&Tile, u32),
         omega: [f64; 3],
-    ) -> Result<Option<Vec<u32>>> {
+    ) -> Result<Option<(Vec<u32>, bool)>> {
         let walk = mesh.walk.as_ref().expect("computed with a walk");
         let grid = walk.order;
         let order = grid.along(omega);
@@ -122,7 +156,7 @@ impl Computed {
             return Ok(None);
         };
         let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
-        let counts = match kernel {
+        let counts: Option<Vec<u32>> = match kernel {
             Kernel::Strips => {
                 let v = StripsView {
                     tile: *tile,
@@ -132,9 +166,24 @@ impl Computed {
                     copies,
                 };
                 let n = mesh.triangles.len();
-                raster
-                    .run_strips(gpu, pipelines, &v)?
-                    .map(|c| walk.to_surface(c, n))
+                let Some(mut c) = raster.run_strips(gpu, pipelines, &v)? else {
+                    return Ok(None);
+                };
+                if let Some(fault) = self.fault {
+                    fault.apply(&mut c);
+                }
+                let off = c.discrepancy();
+                if off != 0 {
+                    self.failed = Some(format!(
+                        "the strips' counts sum to {} pixels more than the {} their image \
+                         covers",
+                        off, c.covered
+                    ));
+                    return Ok(None);
+                }
+                let mut counts = walk.to_surface(c.counts, n);
+                mesh.clear_uncounted(&mut counts);
+                return Ok(Some((counts, true)));
             }
             Kernel::Ranks => {
                 mesh.clear_counts();
@@ -157,7 +206,7 @@ impl Computed {
         };
         Ok(counts.map(|mut c| {
             mesh.clear_uncounted(&mut c);
-            c
+            (c, false)
         }))
     }
 
@@ -170,6 +219,12 @@ impl Computed {
             let mut raster = ComputeRaster::new(mesh.gpu, positions, mesh.centre, &walk.order)?;
             if let (Some(r), Some(lines)) = (raster.as_mut(), self.lines) {
                 r.lines_per_dispatch = lines.max(1);
+            }
+            if let (Some(r), Some(limit)) = (raster.as_mut(), self.loop_limit) {
+                r.loop_limit = limit.max(1);
+            }
+            if let (Some(r), true) = (raster.as_mut(), self.packed) {
+                r.pack_counts();
             }
             self.raster = Some(raster);
         }

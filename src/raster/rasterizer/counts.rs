@@ -45,6 +45,13 @@ pub struct RasterCounts {
     pub render_seconds: f64,
     pub count_seconds: f64,
     pub readback_seconds: f64,
+    /// Whether the counts passed an invariant made apart from them: in strips, their sum (with
+    /// the periodic copies' pixels) equals the covered pixels of the image, counted from its
+    /// bits (`docs/design.md`, "Coarse cells: the counts that wrapped"). Every front-facing
+    /// pixel is taken by exactly one facet or copy, so a count that wrapped, carried, was lost
+    /// or was added twice shows. `false` where the strategy has no such check yet (counting as
+    /// drawn, from the ID image, and by rank).
+    pub checked: bool,
 }
 
 impl RasterCounts {
@@ -65,7 +72,9 @@ impl RasterCounts {
             .with_min_len(1 << 16)
             .map(|&c| u64::from(c))
             .sum();
-        RasterTotal::of(&self.view, pixels, self.mode, seconds)
+        let mut t = RasterTotal::of(&self.view, pixels, self.mode, seconds);
+        t.checked = self.checked;
+        t
     }
 
     /// The G1 measurement these counts give (the denominator is the view's analytic one).
@@ -96,6 +105,10 @@ pub struct RasterTotal {
     pub mode: CountMode,
     /// The direction's seconds (in a batch, its share of the batch's).
     pub seconds: f64,
+    /// As [`RasterCounts::checked`]; in a sweep's batch drawn in strips the total is the
+    /// image's covered pixels itself, summed from its bits, so no per-facet count enters it,
+    /// and its flags (a cell too large, a run short) are read.
+    pub checked: bool,
 }
 
 impl RasterTotal {
@@ -107,6 +120,7 @@ impl RasterTotal {
             counted_front: view.counted_front,
             mode,
             seconds,
+            checked: false,
         }
     }
 
@@ -138,6 +152,7 @@ impl RasterTotal {
             resolution: Some(resolution),
             predicted_error: None,
             adapter: Some(gpu.adapter_name.clone()),
+            checked: Some(self.checked),
             boundary: mode.label(),
             counted_facets: self.counted_front,
         }

@@ -92,6 +92,7 @@ impl Strategy for Drawn {
             ids: None,
             tiles: tiles.len(),
             seconds: [render_seconds, 0.0, t2.elapsed().as_secs_f64()],
+            checked: false,
         }))
     }
 }

@@ -66,6 +66,7 @@ impl Strategy for IdImage {
             ids,
             tiles: tiles.len(),
             seconds,
+            checked: false,
         }))
     }
 }

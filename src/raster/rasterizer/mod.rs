@@ -66,6 +66,9 @@ pub struct Counted {
     pub tiles: usize,
     /// Rendering (binning included), counting, reading back.
     pub seconds: [f64; 3],
+    /// Whether the counts passed an invariant made apart from them (see
+    /// [`RasterCounts::checked`]).
+    pub checked: bool,
 }
 
 /// A way to count a direction's pixels per facet.
@@ -88,6 +91,14 @@ pub struct Rasterizer<'g> {
     id_image: IdImage,
     /// The first strategy tried.
     first: CountMode,
+}
+
+impl Rasterizer<'_> {
+    /// Why the last direction counted by the compute shader failed its check and went to the
+    /// next strategy; `None` where it passed, or was not counted there.
+    pub fn failed_check(&self) -> Option<&str> {
+        self.computed.failed.as_deref()
+    }
 }
 
 /// The strategies tried from `first` on, in order: the choice among them, made here only.
@@ -283,7 +294,10 @@ impl<'g> Rasterizer<'g> {
             };
             if let Some(strips) = strips {
                 batch.push((totals.len(), strips));
-                totals.push(RasterTotal::of(&view, 0, CountMode::Compute, 0.0));
+                // Its total is the image's covered pixels, its flags read (see `checked`).
+                let mut t = RasterTotal::of(&view, 0, CountMode::Compute, 0.0);
+                t.checked = true;
+                totals.push(t);
             } else {
                 let (c, _) = self.count_view(view, omega, resolution, false, self.first)?;
                 totals.push(c.total(0.0));
@@ -333,6 +347,7 @@ impl<'g> Rasterizer<'g> {
             resolution,
             want_ids,
         };
+        self.computed.failed = None;
         let (mesh, fixed) = (&self.mesh, &mut self.fixed);
         let chain = strategies(
             first,
@@ -353,6 +368,7 @@ impl<'g> Rasterizer<'g> {
                     render_seconds: c.seconds[0],
                     count_seconds: c.seconds[1],
                     readback_seconds: c.seconds[2],
+                    checked: c.checked,
                 };
                 return Ok((counts, c.ids));
             }

@@ -37,6 +37,15 @@ pub struct RasterOptions {
     pub tile_side: Option<u32>,
     /// How each direction's frame and pixels are chosen (pictures ask for square pixels).
     pub pixel_fit: PixelFit,
+    /// The loop turns after which a strips invocation stops and flags itself short, as
+    /// llvmpipe's limit (65535) makes it; `None`: the driver's own. Tests force it small to
+    /// show that a short run is drawn again, never counted.
+    pub loop_limit: Option<u32>,
+    /// A fault injected into the strips' counts before their check (tests only).
+    pub fault: Option<super::computed::Fault>,
+    /// Two facets' counts a word in strips, 16 bits each, even where a word a facet fits
+    /// (tests: a half that would overflow must send the direction elsewhere).
+    pub packed_counts: bool,
 }
 
 impl Default for RasterOptions {
@@ -49,6 +58,9 @@ impl Default for RasterOptions {
             count_span: None,
             tile_side: None,
             pixel_fit: PixelFit::Facets,
+            loop_limit: None,
+            fault: None,
+            packed_counts: false,
         }
     }
 }

@@ -1,0 +1,102 @@
+//! Coarse grids, whose cells span hundreds of pixels: 0.4.0 through 0.5.1 counted a
+//! single direction of them wrong by up to 90 % with no warning (two facets' pixels shared a
+//! 32-bit word in the strips, 16 bits each, and a facet of over 65535 pixels carried into its
+//! neighbour). Every case the issue reported, within the raster's proven bound of exact, by
+//! the strategy each direction is counted with by default, single and batched. These tests
+//! need a Vulkan driver.
+
+mod common;
+
+use common::bound::{proven_bound, snapping};
+use common::gpu;
+use facetvis::direction::Direction;
+use facetvis::raster::Rasterizer;
+use facetvis::surface::spec::{load, LoadOptions};
+use facetvis::surface::Surface;
+use facetvis_oracle::{visible_areas, Boundary};
+
+/// Asserts that `s` seen from (θ, φ) at `resolution` is within the proven bound of exact,
+/// counted by the default strategy alone and in a sweep's batch.
+fn assert_within_bound(name: &str, s: &Surface, (t, p): (f64, f64), resolution: u32) {
+    let omega = Direction::new(t, p).unwrap().omega();
+    let exact = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();
+    let g_exact = exact.g1().unwrap();
+    let mut r = Rasterizer::of_surface(gpu(), s, Boundary::None).unwrap();
+    let c = r.count(omega, resolution).unwrap();
+    let bound = proven_bound(s, &c.view, &exact, snapping(c.mode, &c.view));
+    let g = c.visible_area() / c.view.projected_area;
+    let err = (g - g_exact).abs();
+    assert!(
+        err <= bound,
+        "{name} θ {t} φ {p} at {resolution}² by {:?}: G1 {g:.9} against {g_exact:.9}, \
+         |ΔG1| {err:.3e} > bound {bound:.3e}",
+        c.mode
+    );
+    let batched = r.count_totals(&[omega, omega], resolution).unwrap();
+    for b in batched {
+        let g = b.visible_area() / b.projected_area;
+        let err = (g - g_exact).abs();
+        assert!(
+            err <= bound,
+            "{name} θ {t} φ {p} at {resolution}², batched: |ΔG1| {err:.3e} > {bound:.3e}"
+        );
+    }
+}
+
+/// The issue's table: `gaussian:n=N,alpha=0.5` at (45°, 30°), every (N, R) that was off by
+/// 0.6–0.9, and the resolutions either side of each.
+#[test]
+fn coarse_gaussians_are_within_the_proven_bound_at_every_resolution() {
+    for (n, resolutions) in [
+        (2, &[512, 1024, 2048, 4096][..]),
+        (4, &[1024, 2048, 4096, 8192][..]),
+        (8, &[2048, 4096, 8192][..]),
+        (16, &[4096, 8192][..]),
+        (32, &[8192, 16384][..]),
+    ] {
+        let spec = format!("gaussian:n={n},alpha=0.5");
+        let s = load(Some(&spec), &LoadOptions::default()).unwrap();
+        for &res in resolutions {
+            assert_within_bound(&spec, &s, (45.0, 30.0), res);
+        }
+    }
+}
+
+/// A 9 × 9-point V-groove written by hand as an OBJ (heights 0, 1, 0, 1, … along x, a unit
+/// spacing), read as a user's file is: 0.5.1 gave G1 0.2227 at θ = 0 for 1.
+pub fn vgroove_obj(dir: &std::path::Path) -> std::path::PathBuf {
+    let n = 9;
+    let mut obj = String::new();
+    for j in 0..n {
+        for i in 0..n {
+            obj += &format!("v {i} {j} {}\n", i % 2);
+        }
+    }
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let a = j * n + i + 1;
+            obj += &format!(
+                "f {a} {} {}\nf {a} {} {}\n",
+                a + 1,
+                a + n + 1,
+                a + n + 1,
+                a + n
+            );
+        }
+    }
+    let path = dir.join("vgroove-9x9.obj");
+    std::fs::write(&path, obj).unwrap();
+    path
+}
+
+#[test]
+fn a_hand_written_vgroove_obj_is_within_the_proven_bound() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = vgroove_obj(dir.path());
+    let s = load(path.to_str(), &LoadOptions::default()).unwrap();
+    for dir in [(0.0, 0.0), (30.0, 0.0), (45.0, 0.0), (60.0, 45.0)] {
+        for res in [1024, 4096, 8192] {
+            assert_within_bound("vgroove OBJ", &s, dir, res);
+        }
+    }
+}
