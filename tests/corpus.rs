@@ -1,5 +1,7 @@
 //! The hard-case corpus (`tests/corpus/*.obj`, values in `expected.toml`) against both methods:
-//! read by the OBJ reader, exact to 1e-12, raster within its C/R bound at R = 1024.
+//! read by the OBJ reader, exact to 1e-12, raster within its C/R bound at R = 1024; and the
+//! coarse grids at their `resolutions` (4096², 8192²), counted as a user's run counts them (a
+//! grid's front-to-back strategies), within the bound widened by the corners' snapping.
 
 use facetvis::surface::obj::{read_obj, Up};
 use facetvis_oracle::{visible_areas, Boundary};
@@ -14,6 +16,16 @@ struct Corpus {
 struct Case {
     name: String,
     g1: Vec<[f64; 3]>,
+    #[serde(default)]
+    resolutions: Vec<u32>,
+}
+
+/// |ΔG1| allowed: p·Σℓ + 2p²·Σe over the projected area, the pixel widened by `widen`.
+fn allowed(v: &facetvis_oracle::Visibility, pixel: f64, widen: f64) -> f64 {
+    let px = pixel * (1.0 + widen);
+    let l: f64 = v.visible_boundary.iter().sum();
+    let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
+    (px * l + 2.0 * px * px * e) / v.projected_area
 }
 
 #[test]
@@ -53,15 +65,32 @@ fn every_corpus_case_holds_for_both_methods() {
             );
             let counts = r.count(omega, 1024).unwrap();
             let gr = counts.visible_area() / counts.view.projected_area;
-            let px = counts.view.grid.pixel_side() * (1.0 + 1e-5);
-            let l: f64 = v.visible_boundary.iter().sum();
-            let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
-            let bound = (px * l + 2.0 * px * px * e) / v.projected_area;
+            let bound = allowed(&v, counts.view.grid.pixel_side(), 1e-5);
             assert!(
                 (gr - want).abs() <= bound,
                 "{} θ={t} φ={p}: raster {gr} vs {want} (bound {bound:.2e})",
                 c.name
             );
+            let mut users =
+                facetvis::raster::Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
+            for &res in &c.resolutions {
+                let counts = users.count(omega, res).unwrap();
+                let gr = counts.visible_area() / counts.view.projected_area;
+                let bits = match counts.mode {
+                    facetvis::raster::CountMode::Compute => {
+                        facetvis::raster::compute::mirror::bits_of(&counts.view)
+                    }
+                    _ => 8,
+                };
+                let widen = 2f64.sqrt() / f64::from(2u32 << bits) + 1e-5;
+                let bound = allowed(&v, counts.view.grid.pixel_side(), widen);
+                assert!(
+                    (gr - want).abs() <= bound,
+                    "{} θ={t} φ={p} at {res}² by {:?}: raster {gr} vs {want} (bound {bound:.2e})",
+                    c.name,
+                    counts.mode
+                );
+            }
         }
     }
 }
