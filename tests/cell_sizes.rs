@@ -14,7 +14,7 @@ use common::bound::{proven_bound, snapping};
 use common::gpu;
 use facetvis::direction::Direction;
 use facetvis::raster::compute::Kernel;
-use facetvis::raster::rasterizer::computed::Fault;
+use facetvis::raster::rasterizer::options::Fault;
 use facetvis::raster::view::View;
 use facetvis::raster::{CountMode, RasterOptions, Rasterizer};
 use facetvis::surface::height_grid::{HeightGrid, Split};

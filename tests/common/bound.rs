@@ -1,5 +1,5 @@
 //! The raster's proven bound on |ΔG1| against the exact oracle (derived in tests/raster.rs,
-//! `assert_converges`, and `docs/design.md`, "The raster's proven bound"): p·Σℓ + 2p²·Σe over
+//! `assert_converges`): p·Σℓ + 2p²·Σe over
 //! the projected area, Σℓ the exact visible boundary's length and Σe its edges, with the pixel
 //! p widened by the corners' snapping and by the f32 positions' shift.
 

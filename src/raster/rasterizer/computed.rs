@@ -13,7 +13,7 @@ use crate::raster::view::{Tile, View};
 
 use super::counts::CountMode;
 use super::fixed::Fixed;
-use super::options::RasterOptions;
+use super::options::{Fault, RasterOptions};
 use super::resident::Resident;
 use super::{Counted, Job, Strategy};
 
@@ -35,20 +35,12 @@ pub struct Computed {
     pub(super) failed: Option<String>,
 }
 
-/// A fault a test injects into the strips' counts, to show that a count failing its check is
-/// never used: one pixel more for the first facet that has any.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Fault {
-    OnePixelMore,
-}
-
-impl Fault {
-    fn apply(self, c: &mut StripsCounts) {
-        match self {
-            Fault::OnePixelMore => {
-                if let Some(k) = c.counts.iter_mut().find(|k| **k > 0) {
-                    *k += 1;
-                }
+/// Injects `fault` into the strips' counts (tests only).
+fn inject(fault: Fault, c: &mut StripsCounts) {
+    match fault {
+        Fault::OnePixelMore => {
+            if let Some(k) = c.counts.iter_mut().find(|k| **k > 0) {
+                *k += 1;
             }
         }
     }
@@ -170,7 +162,7 @@ impl Computed {
                     return Ok(None);
                 };
                 if let Some(fault) = self.fault {
-                    fault.apply(&mut c);
+                    inject(fault, &mut c);
                 }
                 let off = c.discrepancy();
                 if off != 0 {

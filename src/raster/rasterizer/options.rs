@@ -13,6 +13,13 @@ use crate::raster::view::PixelFit;
 /// 200), 144 ms against 101 ms.
 pub const WINDOW_DRAWN_LIMIT: f64 = 2048.0;
 
+/// A fault a test injects into the strips' counts, to show that a count failing its check is
+/// never used: one pixel more for the first facet that has any.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    OnePixelMore,
+}
+
 /// How a [`crate::raster::Rasterizer`] counts, given at construction. `Default` is what every
 /// command uses: the strategy chosen for the surface, the compute shader's kernel per
 /// direction, pixels fitted to the facets.
@@ -42,7 +49,7 @@ pub struct RasterOptions {
     /// show that a short run is drawn again, never counted.
     pub loop_limit: Option<u32>,
     /// A fault injected into the strips' counts before their check (tests only).
-    pub fault: Option<super::computed::Fault>,
+    pub fault: Option<Fault>,
     /// Two facets' counts a word in strips, 16 bits each, even where a word a facet fits
     /// (tests: a half that would overflow must send the direction elsewhere).
     pub packed_counts: bool,
