@@ -321,6 +321,8 @@ fn a_packed_count_that_would_overflow_is_never_used() {
         CountMode::Compute,
         "a facet of 131 k pixels packed in 16 bits"
     );
+    // Refused by the overflow flag, before the counts reached their check.
+    assert!(r.failed_check().is_none(), "{:?}", r.failed_check());
     assert!((g - 1.0).abs() < 1e-4, "G1 {g}");
     // At 512² the facets have 2048 pixels: packed, they are counted in strips.
     let (g, mode, checked) = g1_of(&mut r, omega, 512);

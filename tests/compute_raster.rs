@@ -4,6 +4,7 @@
 
 mod common;
 
+use common::bound::proven_bound;
 use common::gpu;
 use facetvis::boundary::BoundaryMode;
 use facetvis::direction::Direction;
@@ -350,20 +351,6 @@ fn a_strip_that_runs_short_is_drawn_again_in_smaller_parts() {
         assert_eq!(whole.counts, parts.counts, "θ {t} φ {p}");
         assert!(whole.counts.iter().any(|&c| c > 0));
     }
-}
-
-/// The raster's proven bound on |ΔG1| (see tests/raster.rs, `assert_converges`): p·Σℓ +
-/// 2p²·Σe over the projected area, with the pixel p widened by `widen` of itself (the corners'
-/// snapping) and by the f32 positions' shift. It holds for samples anywhere on a lattice of
-/// rows, as the kernels' sheared one: each pixel counts as the unit cell centred on its sample
-/// (a brick tiling), and a point counted wrongly lies within half a pixel of the boundary.
-fn proven_bound(s: &Surface, view: &View, exact: &facetvis_oracle::Visibility, widen: f64) -> f64 {
-    let (lo, hi) = s.bounds();
-    let extent = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 4.0;
-    let l: f64 = exact.visible_boundary.iter().sum();
-    let e: f64 = exact.visible_edges.iter().map(|&k| k as f64).sum();
-    let px = view.grid.pixel_side() * (1.0 + widen) + 4.0 * extent / (1u64 << 24) as f64;
-    (px * l + 2.0 * px * px * e) / view.projected_area
 }
 
 /// Asserts |G1 compute − G1 exact| within the raster's proven bound (see tests/raster.rs,

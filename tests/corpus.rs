@@ -3,6 +3,9 @@
 //! coarse grids at their `resolutions` (4096², 8192²), counted as a user's run counts them (a
 //! grid's front-to-back strategies), within the bound widened by the corners' snapping.
 
+mod common;
+
+use common::bound::{proven_bound, snapping};
 use facetvis::surface::obj::{read_obj, Up};
 use facetvis_oracle::{visible_areas, Boundary};
 use serde::Deserialize;
@@ -18,14 +21,6 @@ struct Case {
     g1: Vec<[f64; 3]>,
     #[serde(default)]
     resolutions: Vec<u32>,
-}
-
-/// |ΔG1| allowed: p·Σℓ + 2p²·Σe over the projected area, the pixel widened by `widen`.
-fn allowed(v: &facetvis_oracle::Visibility, pixel: f64, widen: f64) -> f64 {
-    let px = pixel * (1.0 + widen);
-    let l: f64 = v.visible_boundary.iter().sum();
-    let e: f64 = v.visible_edges.iter().map(|&k| k as f64).sum();
-    (px * l + 2.0 * px * px * e) / v.projected_area
 }
 
 #[test]
@@ -54,6 +49,8 @@ fn every_corpus_case_holds_for_both_methods() {
     for c in &corpus.case {
         let s = read_obj(&root.join(format!("{}.obj", c.name)), Up::Z).unwrap();
         let mut r = facetvis::raster::Rasterizer::of_mesh(&gpu, &s, Boundary::None).unwrap();
+        let mut users = (!c.resolutions.is_empty())
+            .then(|| facetvis::raster::Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap());
         for &[t, p, want] in &c.g1 {
             let omega = facetvis::direction::Direction::new(t, p).unwrap().omega();
             let v = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None).unwrap();
@@ -65,25 +62,18 @@ fn every_corpus_case_holds_for_both_methods() {
             );
             let counts = r.count(omega, 1024).unwrap();
             let gr = counts.visible_area() / counts.view.projected_area;
-            let bound = allowed(&v, counts.view.grid.pixel_side(), 1e-5);
+            let bound = proven_bound(&s, &counts.view, &v, 1e-5);
             assert!(
                 (gr - want).abs() <= bound,
                 "{} θ={t} φ={p}: raster {gr} vs {want} (bound {bound:.2e})",
                 c.name
             );
-            let mut users =
-                facetvis::raster::Rasterizer::of_surface(&gpu, &s, Boundary::None).unwrap();
             for &res in &c.resolutions {
+                let users = users.as_mut().expect("made where resolutions are given");
                 let counts = users.count(omega, res).unwrap();
                 let gr = counts.visible_area() / counts.view.projected_area;
-                let bits = match counts.mode {
-                    facetvis::raster::CountMode::Compute => {
-                        facetvis::raster::compute::mirror::bits_of(&counts.view)
-                    }
-                    _ => 8,
-                };
-                let widen = 2f64.sqrt() / f64::from(2u32 << bits) + 1e-5;
-                let bound = allowed(&v, counts.view.grid.pixel_side(), widen);
+                let widen = snapping(counts.mode, &counts.view) + 1e-5;
+                let bound = proven_bound(&s, &counts.view, &v, widen);
                 assert!(
                     (gr - want).abs() <= bound,
                     "{} θ={t} φ={p} at {res}² by {:?}: raster {gr} vs {want} (bound {bound:.2e})",

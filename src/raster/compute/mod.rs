@@ -163,6 +163,9 @@ pub struct ComputeRaster {
     readback: Option<wgpu::Buffer>,
     facets: usize,
     layout: CountLayout,
+    /// A single direction's flags and covered pixels, summed from its image's bits (the check
+    /// of its counts, [`StripsCounts`]), and their readback where the device needs one.
+    covered: (wgpu::Buffer, Option<wgpu::Buffer>),
     /// Where set, the loop turns after which an invocation stops and flags itself short, as
     /// llvmpipe's limit makes it (tests force it small; 0: none but the driver's).
     pub(crate) loop_limit: u32,
@@ -181,11 +184,6 @@ pub struct ComputeRaster {
 }
 
 impl ComputeRaster {
-    /// How the strips' counts hold the facets' pixels.
-    pub fn count_layout(&self) -> CountLayout {
-        self.layout
-    }
-
     /// Two facets' counts a word from now on (the buffer, sized for either, stays).
     pub(crate) fn pack_counts(&mut self) {
         self.layout = CountLayout::Packed;
@@ -349,6 +347,7 @@ impl ComputeRaster {
             readback,
             facets,
             layout,
+            covered: gpu.readable_storage("covered pixels", 8),
             loop_limit: 0,
             height_range: height_range(positions, centre),
             lines_per_dispatch: 64,

@@ -75,19 +75,19 @@ impl ComputeRaster {
         else {
             return Ok(None);
         };
-        let (totals, totals_back) = gpu.readable_storage("covered pixels", 8);
-        let group = sum_group(gpu, pipelines, &draw.view, &totals, &self.counts);
+        let (totals, totals_back) = &self.covered;
+        let group = sum_group(gpu, pipelines, &draw.view, totals, &self.counts);
         loop {
             let per = self.lines_per_dispatch.min(draw.lines_out).max(1);
             let mut enc = gpu.device.create_command_encoder(&Default::default());
-            enc.clear_buffer(&totals, 0, None);
+            enc.clear_buffer(totals, 0, None);
             self.record(&draw, pipelines, per, &mut enc);
             record_sum(&mut enc, sum, &group, (0, &draw));
             if let Some(copy) = &self.readback {
                 enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
             }
-            if let Some(copy) = &totals_back {
-                enc.copy_buffer_to_buffer(&totals, 0, copy, 0, None);
+            if let Some(copy) = totals_back {
+                enc.copy_buffer_to_buffer(totals, 0, copy, 0, None);
             }
             gpu.queue.submit([enc.finish()]);
             let from = self.readback.as_ref().unwrap_or(&self.counts);
@@ -105,7 +105,7 @@ impl ComputeRaster {
             match out {
                 Ok((counts, copies)) => {
                     let covered = gpu
-                        .read_mapped(totals_back.as_ref().unwrap_or(&totals), |raw| {
+                        .read_mapped(totals_back.as_ref().unwrap_or(totals), |raw| {
                             u64::from(bytemuck::cast_slice::<u8, u32>(raw)[1])
                         })?;
                     return Ok(Some(StripsCounts {

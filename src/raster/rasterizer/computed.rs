@@ -148,7 +148,7 @@ impl Computed {
             return Ok(None);
         };
         let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
-        let counts: Option<Vec<u32>> = match kernel {
+        let counts = match kernel {
             Kernel::Strips => {
                 let v = StripsView {
                     tile: *tile,
@@ -173,9 +173,7 @@ impl Computed {
                     ));
                     return Ok(None);
                 }
-                let mut counts = walk.to_surface(c.counts, n);
-                mesh.clear_uncounted(&mut counts);
-                return Ok(Some((counts, true)));
+                Some((walk.to_surface(c.counts, n), true))
             }
             Kernel::Ranks => {
                 mesh.clear_counts();
@@ -185,20 +183,21 @@ impl Computed {
                     let by_rank = mesh.read_all_counts()?;
                     use rayon::prelude::*;
                     (by_rank[0] == 0).then(|| {
-                        (0..n)
+                        let counts = (0..n)
                             .into_par_iter()
                             .with_min_len(4096)
                             .map(|f| by_rank[order.rank(f) + 1])
-                            .collect()
+                            .collect();
+                        (counts, false)
                     })
                 } else {
                     None
                 }
             }
         };
-        Ok(counts.map(|mut c| {
+        Ok(counts.map(|(mut c, checked)| {
             mesh.clear_uncounted(&mut c);
-            (c, false)
+            (c, checked)
         }))
     }
 
