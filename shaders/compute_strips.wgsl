@@ -39,11 +39,10 @@ struct Params {
     view: View,
     // k0, kx, ky: the pixel x of grid vertex (i, j) is k0 + kx·i + ky·j; 0
     lines: vec4<f32>,
-    // x: 1 where the counts are a word a facet (`counts[1 + facet]`), 0 where two facets share
-    // a word, 16 bits each (a grid whose facets' words exceed one binding); y: the most loop
-    // turns an invocation may run before it stops and flags itself short, as llvmpipe's limit
-    // does (0: none; tests set it to show that a short run is drawn again, never counted).
-    counting: vec4<u32>,
+    // x: the most loop turns an invocation may run before it stops and flags itself short, as
+    // llvmpipe's limit does (0: none; tests set it to show that a short run is drawn again,
+    // never counted); y, z, w: 0.
+    limits: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> prm: Params;
@@ -51,9 +50,10 @@ struct Params {
 // storage-buffer load is a loop over the SIMD lanes.
 @group(0) @binding(3) var taken: texture_storage_2d<r32uint, read_write>;
 // counts[0]: flags (bit 0: a cell too large to draw, bit 16: an invocation ran short, bit 17:
-// a facet's 16-bit count overflowed); then the facets' pixels (`prm.counting.x`); last, the
-// pixels the copies took, so that every bit of the image is in exactly one count (the check
-// against the image's popcount, src/raster/compute/strips.rs).
+// a facet's 16-bit count overflowed); then the facets' pixels (`WIDE`); then the pixels the
+// copies took, so that every bit of the image is in exactly one count (the check against the
+// image's popcount, src/raster/compute/strips.rs), and last two words the host copies that
+// popcount into (`TAIL_WORDS`).
 @group(0) @binding(4) var<storage, read_write> counts: array<atomic<u32>>;
 // This dispatch's lines of cells in the walk, [x, y), whether they are columns (z = 1), and
 // whether the copy drawn counts its pixels (w = 1: the surface itself); then the copy's shift
@@ -66,13 +66,13 @@ struct Chunk {
 }
 var<immediate> chunk: Chunk;
 
-// Loop turns this invocation has run, counted only where `prm.counting.y` sets a limit.
+// Loop turns this invocation has run, counted only where `prm.limits.x` sets a limit.
 var<private> turns: u32 = 0u;
 
 // Adds `n` turns; true where that passes the limit (the loop then stops, and is flagged short).
 fn over(n: u32) -> bool {
     turns = turns + n;
-    return prm.counting.y != 0u && turns > prm.counting.y;
+    return prm.limits.x != 0u && turns > prm.limits.x;
 }
 
 // The pixels of two facets (either may be culled), `ea` drawn first, in strip `strip`, that no
@@ -177,6 +177,11 @@ fn draw_pair(k: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>,
 // second pair's code would cost two-facet cells half their time.
 override SLOTS: u32 = 2u;
 
+// 1 where the counts are a word a facet (`counts[1 + facet]`), 0 where two facets share a word,
+// 16 bits each (src/raster/compute/mod.rs, `CountLayout`): a constant of the pipeline too, so
+// that each layout runs only its own stores.
+override WIDE: u32 = 0u;
+
 // Draws cell (i, j) and stores its facets' pixels, or flags it (`counts[0]`) if too large. A
 // grid with missing points has no copies (its shift is 0), so a missing corner stays marked.
 fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>, p3: vec2<i32>) {
@@ -222,12 +227,12 @@ fn cell(i: u32, j: u32, strip: u32, p0: vec2<i32>, p1: vec2<i32>, p2: vec2<i32>,
     if (chunk.lines.w == 0u) {
         let taken_by_copy = won.x + won.y + won.z + won.w;
         if (taken_by_copy != 0u) {
-            atomicAdd(&counts[arrayLength(&counts) - 1u], taken_by_copy);
+            atomicAdd(&counts[arrayLength(&counts) - 3u], taken_by_copy);
         }
         return;
     }
     let c = j * order.grid.x + i;
-    if (prm.counting.x != 0u) {
+    if (WIDE == 1u) {
         // A word a facet: an image holds under 2^32 pixels, so no count wraps.
         let f = 1u + c * slots;
         if (won.x != 0u) {

@@ -73,7 +73,7 @@ pub struct Pipelines {
     /// In strips: one invocation per strip of the image (`strips_layout`; 32 bytes of
     /// immediates: the chunk of lines and the copy), for two facets a cell and for four; only
     /// where the device takes 32 bytes of immediates and clears textures.
-    pub raster_strips: Option<[wgpu::ComputePipeline; 2]>,
+    pub raster_strips: Option<[[wgpu::ComputePipeline; 2]; 2]>,
     /// Bindings 0, 1, 3, 4 and 7 of the raster pass in strips: as `raster_layout`, but its
     /// image is a storage texture (bits, [`IMAGE_FORMAT`]).
     pub strips_layout: wgpu::BindGroupLayout,
@@ -292,7 +292,7 @@ fn snapping(
 /// The compute kernel in strips, and the sum of a batch's directions; made only where the
 /// device has immediates and texture clears.
 struct InStrips {
-    raster_strips: Option<[wgpu::ComputePipeline; 2]>,
+    raster_strips: Option<[[wgpu::ComputePipeline; 2]; 2]>,
     strips_layout: wgpu::BindGroupLayout,
     sum_taken: Option<wgpu::ComputePipeline>,
     sum_layout: wgpu::BindGroupLayout,
@@ -330,17 +330,19 @@ fn in_strips(device: &wgpu::Device) -> InStrips {
     // a dispatch where rebinding a uniform costs milliseconds on lavapipe (`docs/design.md`,
     // "Rebinding costs 8 ms a dispatch"). The facets a cell are a constant of the pipeline, so
     // that two-facet cells do not run the code of the other two (llvmpipe runs both sides of
-    // every branch, see the shader).
+    // every branch, see the shader), and so is the counts' layout: `[four facets][wide]`.
     let raster_strips = features.then(|| {
         [2.0, 4.0].map(|slots| {
-            compute_pipeline(
-                device,
-                &strips_module,
-                "raster_strips",
-                &strips_layout,
-                32,
-                &[("SLOTS", slots)],
-            )
+            [0.0, 1.0].map(|wide| {
+                compute_pipeline(
+                    device,
+                    &strips_module,
+                    "raster_strips",
+                    &strips_layout,
+                    32,
+                    &[("SLOTS", slots), ("WIDE", wide)],
+                )
+            })
         })
     });
     let sum_taken = features.then(|| {

@@ -73,13 +73,14 @@ pub fn sample_offset(x: i64, y: i64, bits: u32) -> [i64; 2] {
 
 /// How the strips' counts hold the facets' pixels.
 ///
-/// 0.4.0 through 0.5.1 always packed two facets a word, 16 bits each: a facet of more than
-/// 65535 pixels (cells of about 362 pixels a side and more, drawn since the snapping went down
-/// to 1/8 pixel) carried into its neighbour's count, and a single direction of a coarse grid
-/// came out up to 90 % low with nothing said (`docs/design.md`, "Coarse cells: the counts
-/// that wrapped"). Now a facet has a word of its own wherever those fit one storage binding
-/// (no image holds 2^32 pixels, so none wraps); only a grid too large for that packs them, and
-/// there a half that would pass 65535 is found exactly and the direction counted otherwise.
+/// 0.4.0 through 0.5.1 always packed two facets a word, 16 bits each, unguarded: a facet of
+/// more than 65535 pixels (cells of about 362 pixels a side and more, drawn since the snapping
+/// went down to 1/8 pixel) carried into its neighbour's count, and a single direction of a
+/// coarse grid came out up to 90 % low with nothing said (`docs/design.md`, "Coarse cells: the
+/// counts that wrapped"). Now every direction is first counted packed (half the atomics and
+/// the readback of a word each), and the shader finds exactly the add that would pass 65535.
+/// Such a direction is drawn again with a word a facet where those fit one storage binding (no
+/// image holds 2^32 pixels, so none wraps), else counted by the next strategy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum CountLayout {
     /// `counts[1 + facet]`.
@@ -98,15 +99,20 @@ impl CountLayout {
         }
     }
 
-    /// The counts' bytes: the flags, the facets' words, the copies' word.
+    /// The counts' bytes: the flags, the facets' words, then [`TAIL_WORDS`].
     pub fn bytes(self, facets: u64) -> u64 {
         let words = match self {
             CountLayout::Wide => facets,
             CountLayout::Packed => facets.div_ceil(2),
         };
-        4 * (2 + words)
+        4 * (1 + words + TAIL_WORDS)
     }
 }
+
+/// The counts' last words: the pixels the periodic copies took, then the image's flags and
+/// covered pixels as `sum_taken` counts them, copied there so that one readback holds the
+/// counts and their check.
+pub const TAIL_WORDS: u64 = 3;
 
 /// Which compute shader draws a direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,14 +164,16 @@ pub struct ComputeRaster {
     spacing: [f64; 2],
     /// In strips: `counts[0]`, flags (bit 0: a cell too large to draw, bit 16: an invocation
     /// ran short, bit 17: a 16-bit count overflowed); then the facets' pixels ([`CountLayout`]);
-    /// last, the pixels the periodic copies took.
+    /// last, [`TAIL_WORDS`].
     counts: wgpu::Buffer,
     readback: Option<wgpu::Buffer>,
     facets: usize,
+    /// The widest layout the counts buffer holds: a direction that overflows packed counts is
+    /// drawn again in it where it is `Wide`.
     layout: CountLayout,
     /// A single direction's flags and covered pixels, summed from its image's bits (the check
-    /// of its counts, [`StripsCounts`]), and their readback where the device needs one.
-    covered: (wgpu::Buffer, Option<wgpu::Buffer>),
+    /// of its counts, [`StripsCounts`]) before they are copied to the counts' tail.
+    covered: wgpu::Buffer,
     /// Where set, the loop turns after which an invocation stops and flags itself short, as
     /// llvmpipe's limit makes it (tests force it small; 0: none but the driver's).
     pub(crate) loop_limit: u32,
@@ -347,7 +355,7 @@ impl ComputeRaster {
             readback,
             facets,
             layout,
-            covered: gpu.readable_storage("covered pixels", 8),
+            covered: gpu.readable_storage("covered pixels", 8).0,
             loop_limit: 0,
             height_range: height_range(positions, centre),
             lines_per_dispatch: 64,

@@ -29,8 +29,8 @@ struct Params {
     view: ViewWords,
     /// k0, kx, ky: grid vertex (i, j) at pixel x k0 + kx·i + ky·j; 0.
     lines: [f32; 4],
-    /// Whether a facet has a word of its own ([`CountLayout`]); the loop limit forced, or 0.
-    layout: [u32; 4],
+    /// The loop limit forced, or 0; then 0, 0, 0.
+    limits: [u32; 4],
 }
 
 /// Strips (invocations) per workgroup of `raster_strips`: one SIMD row of llvmpipe's on AVX2.
@@ -71,50 +71,43 @@ impl ComputeRaster {
         pipelines: &Pipelines,
         view: &StripsView,
     ) -> Result<Option<StripsCounts>> {
-        let (Some(draw), Some(sum)) = (self.prepare(gpu, pipelines, view)?, &pipelines.sum_taken)
+        let (Some(mut draw), Some(sum)) =
+            (self.prepare(gpu, pipelines, view)?, &pipelines.sum_taken)
         else {
             return Ok(None);
         };
-        let (totals, totals_back) = &self.covered;
+        let totals = &self.covered;
         let group = sum_group(gpu, pipelines, &draw.view, totals, &self.counts);
+        let tail = self.counts.size() - 8;
         loop {
             let per = self.lines_per_dispatch.min(draw.lines_out).max(1);
             let mut enc = gpu.device.create_command_encoder(&Default::default());
             enc.clear_buffer(totals, 0, None);
             self.record(&draw, pipelines, per, &mut enc);
             record_sum(&mut enc, sum, &group, (0, &draw));
+            enc.copy_buffer_to_buffer(totals, 0, &self.counts, tail, Some(8));
             if let Some(copy) = &self.readback {
                 enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
             }
-            if let Some(copy) = totals_back {
-                enc.copy_buffer_to_buffer(totals, 0, copy, 0, None);
-            }
             gpu.queue.submit([enc.finish()]);
             let from = self.readback.as_ref().unwrap_or(&self.counts);
-            let (facets, layout) = (self.facets, self.layout);
+            let (facets, layout) = (self.facets, draw.layout);
             let out = gpu.read_mapped(from, |raw| {
                 let words: &[u32] = bytemuck::cast_slice(raw);
+                let n = words.len();
                 match Try::of(words[0]) {
-                    Try::Drawn => Ok((
-                        unpack(&words[1..words.len() - 1], facets, layout),
-                        u64::from(words[words.len() - 1]),
-                    )),
+                    Try::Drawn => Ok(StripsCounts {
+                        counts: unpack(&words[1..n - 3], facets, layout),
+                        copies: u64::from(words[n - 3]),
+                        covered: u64::from(words[n - 1]),
+                    }),
                     t => Err(t),
                 }
             })?;
             match out {
-                Ok((counts, copies)) => {
-                    let covered = gpu
-                        .read_mapped(totals_back.as_ref().unwrap_or(totals), |raw| {
-                            u64::from(bytemuck::cast_slice::<u8, u32>(raw)[1])
-                        })?;
-                    return Ok(Some(StripsCounts {
-                        counts,
-                        copies,
-                        covered,
-                    }));
-                }
+                Ok(c) => return Ok(Some(c)),
                 Err(Try::Short) if per > 1 => self.lines_per_dispatch = per / 2,
+                Err(Try::Overflow) if draw.layout != self.layout => draw.layout = self.layout,
                 Err(_) => return Ok(None),
             }
         }
@@ -225,19 +218,15 @@ impl ComputeRaster {
                 .filter(|(_, _, reach)| !reach.is_empty())
                 .collect();
         }
-        let layout = [
-            u32::from(self.layout == CountLayout::Wide),
-            self.loop_limit,
-            0,
-            0,
-        ];
+        // Packed first; wide where that overflows (`run_strips`).
+        let layout = CountLayout::Packed;
         let params = uniform(
             gpu,
             "compute raster view",
             bytemuck::bytes_of(&Params {
                 view,
                 lines,
-                layout,
+                limits: [self.loop_limit, 0, 0, 0],
             }),
         );
         let order_words = v.order;
@@ -261,10 +250,11 @@ impl ComputeRaster {
         Ok(Some(Draw {
             group,
             snap,
+            layout,
             view: taken.view.clone(),
             image: taken.texture.clone(),
             rows_of_image: tile.height,
-            pipeline: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
+            pipelines: pipeline[usize::from(order_words.grid[2] == 4)].clone(),
             rows,
             lines_out,
             strips,
@@ -341,7 +331,7 @@ impl ComputeRaster {
         enc.clear_buffer(&self.counts, 0, None);
         d.snap.record(pipelines, enc);
         let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&d.pipeline);
+        pass.set_pipeline(&d.pipelines[usize::from(d.layout == CountLayout::Wide)]);
         pass.set_bind_group(0, &d.group, &[]);
         for (shift, counted, reach) in &d.copies {
             for w0 in reach.clone().step_by(per as usize) {
@@ -407,12 +397,14 @@ struct Chunk {
 struct Draw {
     group: wgpu::BindGroup,
     snap: super::Snap,
+    /// How its counts hold the facets' pixels, and its kernel in each layout (packed, wide).
+    layout: CountLayout,
+    pipelines: [wgpu::ComputePipeline; 2],
     /// The image (as the sum of its bits reads it, and as it is cleared), and the rows of it
     /// that the direction draws.
     view: wgpu::TextureView,
     image: wgpu::Texture,
     rows_of_image: u32,
-    pipeline: wgpu::ComputePipeline,
     /// Whether the walk's lines of cells are rows (else columns), and how many there are.
     rows: bool,
     lines_out: u32,
