@@ -14,13 +14,16 @@
 // from the corners that snap_corners.wgsl snapped for this direction.
 // Edge functions are evaluated relative to a corner, within a box under 64 pixels on a side (a
 // cell's box, for `raster_cells`); a larger facet, or one so far off the image that its
-// corners might not fit an i32, is not drawn but counted in `counts[0]`, and the direction is
-// then drawn by the fixed-function pipeline instead.
+// corners might not fit an i32, is not drawn but flagged in `counts[0]` (`TOO_LARGE`), and the
+// direction is then drawn by the fixed-function pipeline instead.
 //
 // `count_ranks` then adds up each row's runs of equal keys, one atomic per run, into
 // `counts[rank + 1]`; counts larger than one binding are bound in parts, one pass over the
 // image each, each counting only the ranks of its part (the raster pass binds the first,
 // for `counts[0]`).
+
+// The top bit of `counts[0]`: a facet too large to draw here (its low bits: the check's count).
+const TOO_LARGE: u32 = 0x80000000u;
 
 struct Params {
     view: View,
@@ -57,7 +60,7 @@ fn raster_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c = at(i, j, codes.z);
     let e = edges(a, b, c, a);
     if (too_large(e.lo, e.hi)) {
-        atomicAdd(&counts[0], 1u);
+        atomicOr(&counts[0], TOO_LARGE);
         return;
     }
     if (!e.front) {
@@ -114,7 +117,7 @@ fn raster_cells(@builtin(global_invocation_id) gid: vec3<u32>) {
     let lo = min(min(p0, p1), min(p2, p3));
     let hi = max(max(p0, p1), max(p2, p3));
     if (too_large(lo, hi)) {
-        atomicAdd(&counts[0], 1u);
+        atomicOr(&counts[0], TOO_LARGE);
         return;
     }
     if (!ea.front && !eb.front) {
@@ -151,6 +154,25 @@ const CHUNK: u32 = 16u;
 
 @group(0) @binding(5) var<storage, read> drawn: array<vec4<u32>>;
 
+// The check: each pass over the part holding rank 0 also counts the image's covered pixels
+// (key ≠ 0), key by key and apart from the runs, into the low bits of `counts[0]` (an image
+// has fewer than 2^31 pixels); its top bit is the flag `TOO_LARGE`. The host holds the sum of
+// the counts against it.
+var<workgroup> covered_here: atomic<u32>;
+
+fn tally(covered: u32, local: u32) {
+    if (covered != 0u) {
+        atomicAdd(&covered_here, covered);
+    }
+    workgroupBarrier();
+    if (local == 0u && prm.part.x == 0u) {
+        let all = atomicLoad(&covered_here);
+        if (all != 0u) {
+            atomicAdd(&counts[0], all);
+        }
+    }
+}
+
 fn add(key: u32, n: u32) {
     let id = 0xffffffffu - key + 1u;
     if (key != 0u && id >= prm.part.x && id - prm.part.x < prm.part.y) {
@@ -161,29 +183,34 @@ fn add(key: u32, n: u32) {
 // Runs of equal keys along a row, read four at a time (the padding past the image's width
 // holds 0, nothing drawn).
 @compute @workgroup_size(64, 1, 1)
-fn count_ranks(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn count_ranks(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+) {
     let quads = prm.view.size.z / 4u;
     let y = gid.y;
     let q0 = gid.x * CHUNK;
-    if (y >= prm.view.size.y || q0 >= quads) {
-        return;
-    }
-    let q1 = min(q0 + CHUNK, quads);
-    let row = y * quads;
-    var current = drawn[row + q0].x;
-    var run = 0u;
-    for (var q = q0; q < q1; q = q + 1u) {
-        let k = drawn[row + q];
-        for (var m = 0u; m < 4u; m = m + 1u) {
-            let key = k[m];
-            if (key == current) {
-                run = run + 1u;
-            } else {
-                add(current, run);
-                current = key;
-                run = 1u;
+    var covered = 0u;
+    if (y < prm.view.size.y && q0 < quads) {
+        let q1 = min(q0 + CHUNK, quads);
+        let row = y * quads;
+        var current = drawn[row + q0].x;
+        var run = 0u;
+        for (var q = q0; q < q1; q = q + 1u) {
+            let k = drawn[row + q];
+            covered = covered + dot(select(vec4<u32>(0u), vec4<u32>(1u), k != vec4<u32>(0u)), vec4<u32>(1u));
+            for (var m = 0u; m < 4u; m = m + 1u) {
+                let key = k[m];
+                if (key == current) {
+                    run = run + 1u;
+                } else {
+                    add(current, run);
+                    current = key;
+                    run = 1u;
+                }
             }
         }
+        add(current, run);
     }
-    add(current, run);
+    tally(covered, local);
 }

@@ -210,10 +210,28 @@ fn run(case: &Case, dir: &std::path::Path) -> Result<(f64, f64), String> {
         widen += copies_widen(&c.view, p);
     }
     let bound = proven_bound(&s, &c.view, &exact, widen);
+    // Every count is checked, but counting as drawn with periodic copies (whose pixels it
+    // counts nowhere), and no check failed on the way.
+    let unchecked = c.mode == CountMode::Drawn && c.view.shifts.len() > 1;
+    if c.checked == unchecked {
+        return Err(format!(
+            "checked {} when counted by {:?}",
+            c.checked, c.mode
+        ));
+    }
+    if let Some(why) = r.failed_check() {
+        return Err(format!("a check failed: {why}"));
+    }
     let g = if case.batched {
         let t = r
             .count_totals(&[omega], case.resolution)
             .map_err(|e| e.to_string())?;
+        if t[0].checked == unchecked {
+            return Err(format!(
+                "batched: checked {} by {:?}",
+                t[0].checked, t[0].mode
+            ));
+        }
         t[0].visible_area() / t[0].projected_area
     } else {
         c.visible_area() / c.view.projected_area
@@ -274,33 +292,92 @@ fn g1_of(r: &mut Rasterizer, omega: [f64; 3], res: u32) -> (f64, CountMode, bool
     (c.visible_area() / c.view.projected_area, c.mode, c.checked)
 }
 
-/// A count that fails its check (one pixel too many, injected after the strips) is never
-/// used: the direction is counted by the next strategy, which gives the right G1, and the
-/// rasterizer says why.
+/// A count that fails its check (one pixel too many, injected before it) is never used, in
+/// any strategy: the direction is counted by the next one, which gives the right G1, and
+/// the rasterizer says why. Where the last strategy fails too, the direction is refused
+/// with its direction and each strategy's discrepancy.
 #[test]
 fn a_count_that_fails_its_check_is_measured_by_another_strategy() {
-    let s = coarse();
+    let coarse = coarse();
+    // Cells of 8 pixels at 512²: drawn by rank where that kernel is forced.
+    let fine = load(Some("gaussian:n=64,alpha=0.5"), &LoadOptions::default()).unwrap();
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
-    let options = |fault| RasterOptions {
-        fault,
+    let cases = [
+        (&coarse, 4096, None, None, Some(CountMode::Drawn)),
+        (
+            &fine,
+            512,
+            Some(CountMode::Compute),
+            Some(Kernel::Ranks),
+            Some(CountMode::Drawn),
+        ),
+        (
+            &coarse,
+            4096,
+            Some(CountMode::Drawn),
+            None,
+            Some(CountMode::Runs),
+        ),
+        (&coarse, 1024, Some(CountMode::Runs), None, None),
+        (&coarse, 1024, Some(CountMode::Pixels), None, None),
+    ];
+    for (s, res, first, kernel, next) in cases {
+        let options = |fault| RasterOptions {
+            count_mode: first,
+            kernel,
+            fault,
+            ..Default::default()
+        };
+        let what = format!("first {first:?}, kernel {kernel:?} at {res}²");
+        let mut ok = Rasterizer::with_options(gpu(), s, Boundary::None, options(None)).unwrap();
+        let (g, mode, checked) = g1_of(&mut ok, omega, res);
+        assert_eq!(mode, first.unwrap_or(CountMode::Compute), "{what}");
+        assert!(checked && ok.failed_check().is_none(), "{what}");
+        let fault = Fault::OnePixelMoreIn(mode);
+        let mut bad =
+            Rasterizer::with_options(gpu(), s, Boundary::None, options(Some(fault))).unwrap();
+        match next {
+            Some(next) => {
+                let (g_bad, got, checked) = g1_of(&mut bad, omega, res);
+                assert_eq!((got, checked), (next, true), "{what}");
+                let why = bad.failed_check().expect("the failed check is kept");
+                assert!(why.contains(mode.label()), "{what}: {why}");
+                assert!((g_bad - g).abs() < 1e-5, "{what}: {g_bad} against {g}");
+            }
+            None => {
+                let e = bad.count(omega, res).err().expect("refused").to_string();
+                assert!(e.contains("θ=45") && e.contains("φ=30"), "{what}: {e}");
+                assert!(e.contains("sum to"), "{what}: {e}");
+            }
+        }
+    }
+    // A fault in every strategy: the direction is refused, each discrepancy named.
+    let everywhere = RasterOptions {
+        fault: Some(Fault::OnePixelMoreEverywhere),
         ..Default::default()
     };
-    let mut ok = Rasterizer::with_options(gpu(), &s, Boundary::None, options(None)).unwrap();
-    let (g, mode, checked) = g1_of(&mut ok, omega, 4096);
-    assert_eq!((mode, checked), (CountMode::Compute, true));
-    assert!(ok.failed_check().is_none());
-    let mut bad = Rasterizer::with_options(
-        gpu(),
-        &s,
-        Boundary::None,
-        options(Some(Fault::OnePixelMore)),
-    )
-    .unwrap();
-    let (g_bad, mode, checked) = g1_of(&mut bad, omega, 4096);
-    assert_eq!((mode, checked), (CountMode::Drawn, false));
-    let why = bad.failed_check().expect("the failed check is kept");
-    assert!(why.contains("1 pixels more"), "{why}");
-    assert!((g_bad - g).abs() < 1e-5, "{g_bad} against {g}");
+    let mut r = Rasterizer::with_options(gpu(), &coarse, Boundary::None, everywhere).unwrap();
+    let e = r.count(omega, 4096).err().expect("refused").to_string();
+    for mode in [CountMode::Compute, CountMode::Drawn, CountMode::Runs] {
+        assert!(e.contains(mode.label()), "{e}");
+    }
+    // Each by the one pixel injected: "… sum to X pixels, the image covers Y" with X = Y + 1.
+    let offs: Vec<i64> = e
+        .split("sum to ")
+        .skip(1)
+        .map(|rest| {
+            let num = |s: &str| -> i64 {
+                s.chars()
+                    .take_while(char::is_ascii_digit)
+                    .collect::<String>()
+                    .parse()
+                    .unwrap()
+            };
+            let covers = rest.split("covers ").nth(1).unwrap();
+            num(rest) - num(covers)
+        })
+        .collect();
+    assert_eq!(offs, vec![1, 1, 1], "{e}");
 }
 
 /// Two facets a word, as a grid too large for a word a facet has them: a facet of over 65535

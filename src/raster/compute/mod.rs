@@ -14,6 +14,7 @@ pub mod mirror;
 mod ranks;
 mod strips;
 
+pub use ranks::ranks_flags;
 pub use strips::{StripsCopies, StripsCounts, StripsView};
 
 use wgpu::util::DeviceExt;

@@ -21,6 +21,16 @@ struct Params {
     part: [u32; 4],
 }
 
+/// The top bit of `counts[0]` by rank: a facet too large to draw there.
+const TOO_LARGE: u32 = 1 << 31;
+
+/// `counts[0]` after a direction by rank: whether a facet was too large to draw there (then
+/// the direction is drawn otherwise), and the image's covered pixels as the counting pass
+/// counted them key by key (an image that fits one binding has fewer than 2^31).
+pub fn ranks_flags(word: u32) -> (bool, u64) {
+    (word & TOO_LARGE != 0, u64::from(word & !TOO_LARGE))
+}
+
 impl ComputeRaster {
     /// Whether the keys of a tile fit one storage binding (rows padded to 4 keys).
     pub fn ranks_fit(gpu: &Gpu, tile: &Tile) -> bool {
@@ -29,8 +39,7 @@ impl ComputeRaster {
     }
 
     /// Rasterizes and counts the image (one tile): `counts[k + 1]` gets the pixels of the
-    /// facet of rank k, `counts[0]` the facets too large to draw here (then the counts are
-    /// incomplete and the direction must be drawn otherwise). `counts` (`ids` entries, bound
+    /// facet of rank k, `counts[0]` the flag and the covered pixels of [`ranks_flags`]. `counts` (`ids` entries, bound
     /// in parts of `span`, a multiple of the offset alignment) must be cleared. `false`, with
     /// nothing done, for a grid whose rows the dispatch cannot span.
     pub fn run_ranks(

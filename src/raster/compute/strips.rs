@@ -419,21 +419,12 @@ struct Draw {
 /// and the image's taken pixels as the sum of its bits counts them (`shaders/sum_taken.wgsl`).
 /// Every taken pixel was taken by exactly one facet or copy, so `covered` must equal the sum
 /// of the rest: the check made of every direction drawn in strips
-/// ([`StripsCounts::discrepancy`]).
+/// (`crate::raster::rasterizer::check`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct StripsCounts {
     pub counts: Vec<u32>,
     pub copies: u64,
     pub covered: u64,
-}
-
-impl StripsCounts {
-    /// The counted pixels (facets and copies) less the image's taken ones: 0 where the
-    /// counts are right.
-    pub fn discrepancy(&self) -> i64 {
-        let counted: u64 = self.counts.iter().map(|&c| u64::from(c)).sum();
-        (counted + self.copies) as i64 - self.covered as i64
-    }
 }
 
 /// What one try at a direction gave, by its flags (`counts[0]`).

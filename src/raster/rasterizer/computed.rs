@@ -7,15 +7,16 @@
 use std::time::Instant;
 
 use crate::error::Result;
-use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsCounts, StripsView};
+use crate::raster::compute::{self, ComputeRaster, Kernel, StripsCopies, StripsView};
 use crate::raster::order::copies_in_order;
 use crate::raster::view::{Tile, View};
 
+use super::check::{check, Coverage};
 use super::counts::CountMode;
 use super::fixed::Fixed;
-use super::options::{Fault, RasterOptions};
+use super::options::RasterOptions;
 use super::resident::Resident;
-use super::{Counted, Job, Strategy};
+use super::{Counted, Job, Outcome, Strategy};
 
 /// The compute-shader rasterizer of the surface, made on its first use, and its knobs.
 pub struct Computed {
@@ -27,23 +28,8 @@ pub struct Computed {
     lines: Option<u32>,
     /// The loop limit forced on the strips, where set (see [`RasterOptions::loop_limit`]).
     loop_limit: Option<u32>,
-    /// A fault injected into the strips' counts before their check (tests only).
-    fault: Option<Fault>,
     /// Two facets' counts a word, where a word a facet would fit (tests only).
     packed: bool,
-    /// Why the last direction's counts were refused, where they failed their check.
-    pub(super) failed: Option<String>,
-}
-
-/// Injects `fault` into the strips' counts (tests only).
-fn inject(fault: Fault, c: &mut StripsCounts) {
-    match fault {
-        Fault::OnePixelMore => {
-            if let Some(k) = c.counts.iter_mut().find(|k| **k > 0) {
-                *k += 1;
-            }
-        }
-    }
 }
 
 impl Strategy for Computed {
@@ -55,21 +41,23 @@ impl Strategy for Computed {
         !job.want_ids && self.tile(mesh, job.view).is_some()
     }
 
-    fn count(&mut self, mesh: &Resident, _: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
+    fn count(&mut self, mesh: &Resident, _: &mut Fixed, job: &Job) -> Result<Outcome> {
         let Some((tile, bits)) = self.tile(mesh, job.view) else {
-            return Ok(None);
+            return Ok(Outcome::Declined);
         };
         let t0 = Instant::now();
-        let Some((counts, checked)) = self.counts(mesh, job.view, (&tile, bits), job.omega)? else {
-            return Ok(None);
+        let counts = match self.counts(mesh, job.view, (&tile, bits), job.omega)? {
+            Some(Ok(counts)) => counts,
+            Some(Err(why)) => return Ok(Outcome::Failed(why)),
+            None => return Ok(Outcome::Declined),
         };
-        Ok(Some(Counted {
+        Ok(Outcome::Counted(Counted {
             counts,
             ids: None,
             tiles: 1,
             // Counting and reading back are within the render's seconds here.
             seconds: [t0.elapsed().as_secs_f64(), 0.0, 0.0],
-            checked,
+            checked: true,
         }))
     }
 }
@@ -81,9 +69,7 @@ impl Computed {
             kernel: options.kernel,
             lines: options.compute_lines,
             loop_limit: options.loop_limit,
-            fault: options.fault,
             packed: options.packed_counts,
-            failed: None,
         }
     }
 
@@ -121,17 +107,17 @@ impl Computed {
             .flatten()
     }
 
-    /// One direction's counts per facet, and whether they were checked against the image's
-    /// own count of its covered pixels (in strips: [`StripsCounts::discrepancy`]); `None` when
-    /// the surface or one of its facets turned out unfit for the shader (see
-    /// [`ComputeRaster`]), or the counts failed that check (kept in [`Computed::failed`]).
+    /// One direction's counts per facet, checked against the image's own count of its covered
+    /// pixels ([`check`]): in strips from the image's bits, by rank key by key beside the
+    /// runs; `Err` says why they failed. `None` when the surface or one of its facets turned
+    /// out unfit for the shader (see [`ComputeRaster`]).
     fn counts(
         &mut self,
         mesh: &Resident,
         view: &View,
         (tile, bits): (&Tile, u32),
         omega: [f64; 3],
-    ) -> Result<Option<(Vec<u32>, bool)>> {
+    ) -> Result<Option<std::result::Result<Vec<u32>, String>>> {
         let walk = mesh.walk.as_ref().expect("computed with a walk");
         let grid = walk.order;
         let order = grid.along(omega);
@@ -148,7 +134,9 @@ impl Computed {
             return Ok(None);
         };
         let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
-        let counts = match kernel {
+        let n = mesh.triangles.len();
+        let mode = CountMode::Compute;
+        let mut counts = match kernel {
             Kernel::Strips => {
                 let v = StripsView {
                     tile: *tile,
@@ -157,48 +145,43 @@ impl Computed {
                     order: words,
                     copies,
                 };
-                let n = mesh.triangles.len();
                 let Some(mut c) = raster.run_strips(gpu, pipelines, &v)? else {
                     return Ok(None);
                 };
-                if let Some(fault) = self.fault {
-                    inject(fault, &mut c);
+                let coverage = Coverage {
+                    copies: c.copies,
+                    covered: c.covered,
+                };
+                if let Err(why) = check(mode, &mut c.counts, coverage, mesh.fault) {
+                    return Ok(Some(Err(why)));
                 }
-                let off = c.discrepancy();
-                if off != 0 {
-                    self.failed = Some(format!(
-                        "the strips' counts sum to {} pixels more than the {} their image \
-                         covers",
-                        off, c.covered
-                    ));
-                    return Ok(None);
-                }
-                Some((walk.to_surface(c.counts, n), true))
+                walk.to_surface(c.counts, n)
             }
             Kernel::Ranks => {
                 mesh.clear_counts();
-                let n = mesh.triangles.len();
                 let parts = (&mesh.counts, n as u64 + 1, mesh.count_span);
-                if raster.run_ranks(gpu, pipelines, (tile, matrix, bits), &words, parts)? {
-                    let by_rank = mesh.read_all_counts()?;
-                    use rayon::prelude::*;
-                    (by_rank[0] == 0).then(|| {
-                        let counts = (0..n)
-                            .into_par_iter()
-                            .with_min_len(4096)
-                            .map(|f| by_rank[order.rank(f) + 1])
-                            .collect();
-                        (counts, false)
-                    })
-                } else {
-                    None
+                if !raster.run_ranks(gpu, pipelines, (tile, matrix, bits), &words, parts)? {
+                    return Ok(None);
                 }
+                let mut by_rank = mesh.read_all_counts()?;
+                let (too_large, covered) = compute::ranks_flags(by_rank[0]);
+                if too_large {
+                    return Ok(None);
+                }
+                let coverage = Coverage { copies: 0, covered };
+                if let Err(why) = check(mode, &mut by_rank[1..], coverage, mesh.fault) {
+                    return Ok(Some(Err(why)));
+                }
+                use rayon::prelude::*;
+                (0..n)
+                    .into_par_iter()
+                    .with_min_len(4096)
+                    .map(|f| by_rank[order.rank(f) + 1])
+                    .collect()
             }
         };
-        Ok(counts.map(|(mut c, checked)| {
-            mesh.clear_uncounted(&mut c);
-            (c, checked)
-        }))
+        mesh.clear_uncounted(&mut counts);
+        Ok(Some(Ok(counts)))
     }
 
     /// The compute-shader rasterizer of this surface, made on its first use; `None` where the

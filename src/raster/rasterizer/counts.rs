@@ -31,6 +31,18 @@ pub enum CountMode {
     Compute,
 }
 
+impl CountMode {
+    /// Its name in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            CountMode::Runs => "the ID image's runs",
+            CountMode::Drawn => "counting as drawn",
+            CountMode::Pixels => "the ID image's pixels",
+            CountMode::Compute => "the compute shader",
+        }
+    }
+}
+
 /// Per-facet pixel counts for one direction, with what produced them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RasterCounts {

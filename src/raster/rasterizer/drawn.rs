@@ -1,6 +1,7 @@
 //! Counting as drawn ([`CountMode::Drawn`]): a grid heightfield drawn front to back with depth
 //! only, each pixel counted once, for the first facet drawn over it, by one atomic in the
-//! fragment shader. No ID image and no pass over it.
+//! fragment shader. No ID image; a pass over the depth target counts the pixels taken, for the
+//! check ([`super::check`]).
 
 use std::time::Instant;
 
@@ -8,11 +9,13 @@ use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::copies_in_order;
 use crate::raster::pipelines::buffer_group;
+use crate::raster::view::Tile;
 
+use super::check::{check, Coverage};
 use super::counts::CountMode;
 use super::fixed::{Fixed, Pass};
 use super::resident::Resident;
-use super::{Counted, Job, Strategy};
+use super::{Counted, Job, Outcome, Strategy};
 
 /// The counts, bound for fragments; `None` when they exceed one storage binding (they are
 /// then bound in parts, and counted from the ID image).
@@ -53,7 +56,7 @@ impl Strategy for Drawn {
             && mesh.count_parts() == 1
     }
 
-    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
+    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Outcome> {
         let (view, omega) = (job.view, job.omega);
         let tiles = fixed.tiles_of(mesh, view, job.resolution, (false, false))?;
         fixed.upload_vertices(mesh)?;
@@ -81,18 +84,69 @@ impl Strategy for Drawn {
             .group
             .as_ref()
             .expect("taken with the counts in one binding");
+        // The copies' pixels are counted nowhere, so with copies there is no check.
+        let checked = view.shifts.len() == 1;
+        let mut count_seconds = 0.0;
         for (tile, draws) in tiles.iter().zip(&bins.draws) {
             fixed.render_tile(mesh, view, tile, draws, Pass::Drawn(group))?;
+            if checked {
+                let t1 = Instant::now();
+                count_covered(mesh, fixed, tile)?;
+                count_seconds += t1.elapsed().as_secs_f64();
+            }
         }
-        let render_seconds = t_bin.elapsed().as_secs_f64();
+        let render_seconds = t_bin.elapsed().as_secs_f64() - count_seconds;
         let t2 = Instant::now();
-        let counts = mesh.read_counts()?;
-        Ok(Some(Counted {
+        let mut counts = mesh.read_all_counts()?;
+        // The depth pass counted the taken pixels into entry 0, which no facet uses.
+        let covered = u64::from(counts.remove(0));
+        if checked {
+            let coverage = Coverage { copies: 0, covered };
+            if let Err(why) = check(CountMode::Drawn, &mut counts, coverage, mesh.fault) {
+                return Ok(Outcome::Failed(why));
+            }
+        }
+        mesh.clear_uncounted(&mut counts);
+        Ok(Outcome::Counted(Counted {
             counts,
             ids: None,
             tiles: tiles.len(),
-            seconds: [render_seconds, 0.0, t2.elapsed().as_secs_f64()],
-            checked: false,
+            seconds: [render_seconds, count_seconds, t2.elapsed().as_secs_f64()],
+            checked,
         }))
     }
+}
+
+/// Adds the texels of `tile` its depth target took to the counts' entry 0
+/// (`shaders/covered_depth.wgsl`).
+fn count_covered(mesh: &Resident, fixed: &Fixed, tile: &Tile) -> Result<()> {
+    let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
+    let depth = fixed.depth_texture().create_view(&Default::default());
+    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("covered depth"),
+        layout: &pipelines.covered_layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&depth),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &mesh.counts,
+                    offset: 0,
+                    size: std::num::NonZeroU64::new(4),
+                }),
+            },
+        ],
+    });
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipelines.covered_depth);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(tile.width.div_ceil(64).div_ceil(64), tile.height, 1);
+    }
+    gpu.queue.submit([enc.finish()]);
+    Ok(())
 }

@@ -211,7 +211,12 @@ impl Fixed {
             let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
             make("ids", ID_FORMAT, usage)
         });
-        let depth = make("depth", depth_format, U::RENDER_ATTACHMENT);
+        // Counting as drawn is checked against its depth target's taken texels.
+        let depth = make(
+            "depth",
+            depth_format,
+            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+        );
         gpu.check()?;
         self.targets = Some(Targets {
             width: w,
@@ -261,6 +266,11 @@ impl Fixed {
             .collect();
         upload(&mut self.instances, gpu, bytemuck::cast_slice(&instances));
         Ok(bins)
+    }
+
+    /// The depth texture of the targets (made by [`Fixed::tiles_of`]).
+    pub fn depth_texture(&self) -> &wgpu::Texture {
+        &self.targets.as_ref().expect("allocated by tiles_of").depth
     }
 
     /// The ID texture of the targets (made when the ids are drawn).
@@ -315,7 +325,11 @@ impl Fixed {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
+                        store: if drawn {
+                            wgpu::StoreOp::Store
+                        } else {
+                            wgpu::StoreOp::Discard
+                        },
                     }),
                     stencil_ops: None,
                 }),

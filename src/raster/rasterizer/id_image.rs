@@ -8,10 +8,11 @@ use std::time::Instant;
 use crate::error::Result;
 use crate::raster::view::Tile;
 
+use super::check::{check, Coverage};
 use super::counts::CountMode;
 use super::fixed::{Fixed, Pass};
 use super::resident::Resident;
-use super::{Counted, Job, Strategy};
+use super::{Counted, Job, Outcome, Strategy};
 
 /// The counting pass: runs of equal ids along a row, one atomic per run, or (`per_pixel`) one
 /// atomic per pixel.
@@ -32,7 +33,7 @@ impl Strategy for IdImage {
         true
     }
 
-    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Option<Counted>> {
+    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Outcome> {
         let view = job.view;
         let tiles = fixed.tiles_of(mesh, view, job.resolution, (job.want_ids, true))?;
         fixed.upload_vertices(mesh)?;
@@ -59,14 +60,21 @@ impl Strategy for IdImage {
             }
         }
         let t2 = Instant::now();
-        let counts = mesh.read_counts()?;
+        let mut counts = mesh.read_all_counts()?;
         seconds[2] = t2.elapsed().as_secs_f64();
-        Ok(Some(Counted {
+        // The counting pass counted the covered pixels into entry 0, which no facet uses.
+        let covered = u64::from(counts.remove(0));
+        let coverage = Coverage { copies: 0, covered };
+        if let Err(why) = check(self.mode(), &mut counts, coverage, mesh.fault) {
+            return Ok(Outcome::Failed(why));
+        }
+        mesh.clear_uncounted(&mut counts);
+        Ok(Outcome::Counted(Counted {
             counts,
             ids,
             tiles: tiles.len(),
             seconds,
-            checked: false,
+            checked: true,
         }))
     }
 }

@@ -17,6 +17,7 @@
 //! sums come back. Why each strategy is used where it is: `docs/design.md`, "The raster
 //! method"; `cargo bench --bench raster` measures them against each other.
 
+pub mod check;
 pub mod computed;
 pub mod counts;
 pub mod drawn;
@@ -29,7 +30,7 @@ use std::time::Instant;
 
 use facetvis_oracle::Boundary;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::raster::compute::StripsView;
 use crate::raster::corners::Corners;
 use crate::raster::device::Gpu;
@@ -71,15 +72,24 @@ pub struct Counted {
     pub checked: bool,
 }
 
+/// What a strategy made of a direction.
+pub enum Outcome {
+    Counted(Counted),
+    /// It found, while drawing, that it cannot count the direction: the next strategy does.
+    Declined,
+    /// Its counts failed their check ([`check`]), for the reason given: the next strategy
+    /// counts the direction, and where none passes, it is refused.
+    Failed(String),
+}
+
 /// A way to count a direction's pixels per facet.
 pub trait Strategy {
     /// What the counts it gives report.
     fn mode(&self) -> CountMode;
     /// Whether it can count `job`, decided on the CPU before anything is drawn.
     fn takes(&self, mesh: &Resident, job: &Job) -> bool;
-    /// The counts of `job`; `None` where it found, while drawing, that it cannot (then the
-    /// next strategy counts it).
-    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Option<Counted>>;
+    /// The counts of `job`, checked where the strategy can ([`Counted::checked`]).
+    fn count(&mut self, mesh: &Resident, fixed: &mut Fixed, job: &Job) -> Result<Outcome>;
 }
 
 /// A surface resident on the GPU, ready to be measured from any direction.
@@ -91,13 +101,15 @@ pub struct Rasterizer<'g> {
     id_image: IdImage,
     /// The first strategy tried.
     first: CountMode,
+    /// Why the last direction's counts failed their check in a strategy, where they did.
+    failed: Option<String>,
 }
 
 impl Rasterizer<'_> {
-    /// Why the last direction counted by the compute shader failed its check and went to the
-    /// next strategy; `None` where it passed, or was not counted there.
+    /// Why the last direction counted failed its check in a strategy and went to the next;
+    /// `None` where the first strategy that counted it passed.
     pub fn failed_check(&self) -> Option<&str> {
-        self.computed.failed.as_deref()
+        self.failed.as_deref()
     }
 }
 
@@ -155,6 +167,7 @@ impl<'g> Rasterizer<'g> {
                 copies_period: None,
                 wraps: false,
                 pixel_fit: options.pixel_fit,
+                fault: options.fault,
             },
             fixed,
             computed: Computed::new(&options),
@@ -163,6 +176,7 @@ impl<'g> Rasterizer<'g> {
                 per_pixel: first == CountMode::Pixels,
             },
             first,
+            failed: None,
         })
     }
 
@@ -347,7 +361,7 @@ impl<'g> Rasterizer<'g> {
             resolution,
             want_ids,
         };
-        self.computed.failed = None;
+        self.failed = None;
         let (mesh, fixed) = (&self.mesh, &mut self.fixed);
         let chain = strategies(
             first,
@@ -355,24 +369,48 @@ impl<'g> Rasterizer<'g> {
             &mut self.drawn,
             &mut self.id_image,
         );
+        let mut failures = vec![];
         for s in chain {
             if !s.takes(mesh, &job) {
                 continue;
             }
-            if let Some(c) = s.count(mesh, fixed, &job)? {
-                let counts = RasterCounts {
-                    counts: c.counts,
-                    view,
-                    tiles: c.tiles,
-                    mode: s.mode(),
-                    render_seconds: c.seconds[0],
-                    count_seconds: c.seconds[1],
-                    readback_seconds: c.seconds[2],
-                    checked: c.checked,
-                };
-                return Ok((counts, c.ids));
-            }
+            let c = match s.count(mesh, fixed, &job)? {
+                Outcome::Counted(c) => c,
+                Outcome::Declined => continue,
+                Outcome::Failed(why) => {
+                    failures.push(why);
+                    continue;
+                }
+            };
+            self.failed = failures.first().cloned();
+            let counts = RasterCounts {
+                counts: c.counts,
+                view,
+                tiles: c.tiles,
+                mode: s.mode(),
+                render_seconds: c.seconds[0],
+                count_seconds: c.seconds[1],
+                readback_seconds: c.seconds[2],
+                checked: c.checked,
+            };
+            return Ok((counts, c.ids));
         }
-        unreachable!("the ID image takes and counts every direction")
+        // The ID image takes every direction and declines none: it failed its check too.
+        Err(refused(self.mesh.gpu, omega, resolution, &failures))
     }
+}
+
+/// The error of a direction that no strategy counted to its check: the direction, and each
+/// strategy's discrepancy.
+fn refused(gpu: &Gpu, omega: [f64; 3], resolution: u32, failures: &[String]) -> Error {
+    let theta = omega[2].clamp(-1.0, 1.0).acos().to_degrees();
+    let phi = omega[1].atan2(omega[0]).to_degrees().rem_euclid(360.0);
+    Error::device(
+        &gpu.adapter_name,
+        format!(
+            "θ={theta:.6} φ={phi:.6} at {resolution}²: no strategy's counts passed their \
+             check, so no G1 is given ({})",
+            failures.join("; ")
+        ),
+    )
 }

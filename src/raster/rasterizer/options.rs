@@ -3,6 +3,7 @@
 
 use crate::raster::compute::Kernel;
 use crate::raster::view::PixelFit;
+use crate::raster::CountMode;
 
 /// The most image pixels per counted front-facing facet at which a window is counted as
 /// drawn by default. Drawn, every facet of the image costs its atomics, counted or not; from
@@ -13,11 +14,24 @@ use crate::raster::view::PixelFit;
 /// 200), 144 ms against 101 ms.
 pub const WINDOW_DRAWN_LIMIT: f64 = 2048.0;
 
-/// A fault a test injects into the strips' counts, to show that a count failing its check is
-/// never used: one pixel more for the first facet that has any.
+/// A fault a test injects into the counts before their check ([`super::check`]), to show that
+/// a count failing it is never used: one pixel more for the first facet that has any.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Fault {
-    OnePixelMore,
+    /// In one strategy's counts only: the direction goes to the next strategy.
+    OnePixelMoreIn(CountMode),
+    /// In every strategy's counts: none passes, and the direction is refused.
+    OnePixelMoreEverywhere,
+}
+
+impl Fault {
+    /// Whether it is injected into the counts of `mode`.
+    pub fn applies_to(self, mode: CountMode) -> bool {
+        match self {
+            Fault::OnePixelMoreIn(m) => m == mode,
+            Fault::OnePixelMoreEverywhere => true,
+        }
+    }
 }
 
 /// How a [`crate::raster::Rasterizer`] counts, given at construction. `Default` is what every
@@ -26,8 +40,8 @@ pub enum Fault {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RasterOptions {
     /// The first strategy tried (each falls back to the next, see
-    /// [`crate::raster::CountMode`]); `None`: chosen for the surface and boundary.
-    pub count_mode: Option<crate::raster::CountMode>,
+    /// [`CountMode`]); `None`: chosen for the surface and boundary.
+    pub count_mode: Option<CountMode>,
     /// The compute shader's kernel where it can draw the tile; `None`: chosen per direction
     /// ([`crate::raster::compute::ComputeRaster::kernel`]).
     pub kernel: Option<Kernel>,
@@ -48,7 +62,7 @@ pub struct RasterOptions {
     /// llvmpipe's limit (65535) makes it; `None`: the driver's own. Tests force it small to
     /// show that a short run is drawn again, never counted.
     pub loop_limit: Option<u32>,
-    /// A fault injected into the strips' counts before their check (tests only).
+    /// A fault injected into the counts before their check (tests only).
     pub fault: Option<Fault>,
     /// Two facets' counts a word in strips, 16 bits each, even where a word a facet fits
     /// (tests: a half that would overflow must send the direction elsewhere).

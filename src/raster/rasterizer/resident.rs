@@ -11,6 +11,8 @@ use crate::raster::pipelines::Pipelines;
 use crate::raster::view::{PixelFit, View};
 use crate::surface::Surface;
 
+use super::options::Fault;
+
 /// The mesh, its counts buffer, and its order where it has one.
 pub struct Resident<'g> {
     pub gpu: &'g Gpu,
@@ -41,6 +43,8 @@ pub struct Resident<'g> {
     /// are its first moved by one period. Then the compute shader draws its copies in strips.
     pub wraps: bool,
     pub pixel_fit: PixelFit,
+    /// A fault injected into the counts before their check (tests only).
+    pub fault: Option<Fault>,
 }
 
 /// The most ids one storage binding of the counts holds, aligned for binding offsets; at
@@ -111,14 +115,6 @@ impl Resident<'_> {
                     *c = 0;
                 }
             });
-    }
-
-    /// The per-facet counts (id 0, "nothing", dropped), uncounted facets cleared.
-    pub fn read_counts(&self) -> Result<Vec<u32>> {
-        let mut all = self.read_all_counts()?;
-        all.remove(0);
-        self.clear_uncounted(&mut all);
-        Ok(all)
     }
 
     /// The whole counts buffer, entry 0 included.
