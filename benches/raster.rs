@@ -50,6 +50,10 @@ fn surface(n: usize) -> &'static Surface {
 fn main() {
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
     println!("adapter: {}", gpu().adapter_name);
+    checks();
+    if std::env::var("CHECK_ONLY").is_ok() {
+        return;
+    }
     gaps();
     if std::env::var("GAPS_ONLY").is_ok() {
         return;
@@ -207,6 +211,63 @@ fn main() {
     divan::main();
 }
 
+/// What the check of each direction's counts costs (`RasterOptions::check`, `docs/design.md`,
+/// "Coarse cells: the counts that wrapped"): one direction at 4096², end to end, checked and
+/// not, the two alternating, medians of 21, per strategy (the one chosen, counting as drawn,
+/// the ID image), on `gaussian:n=256` and `sample-land.x3p` (where present). The ID image's
+/// tally, made within its counting pass, is in both columns (`CHECK_ONLY=1` stops here).
+fn checks() {
+    let mut surfaces = vec![("gaussian:n=256", common::gaussian(256))];
+    let path = common::scan("sample-land.x3p");
+    if path.exists() {
+        let load = facetvis::surface::spec::LoadOptions::default();
+        let s = facetvis::surface::spec::load(path.to_str(), &load).expect("the scan");
+        surfaces.push(("sample-land", s));
+    }
+    println!(
+        "{:>15} {:>10} {:>11} {:>11} {:>13} {:>7}",
+        "surface", "direction", "strategy", "checked ms", "unchecked ms", "cost"
+    );
+    for (name, s) in &surfaces {
+        for mode in [None, Some(CountMode::Drawn), Some(CountMode::Runs)] {
+            let with = |check| RasterOptions {
+                count_mode: mode,
+                check,
+                ..Default::default()
+            };
+            let b = Boundary::None;
+            let mut on = Rasterizer::with_options(gpu(), s, b, with(true)).unwrap();
+            let mut off = Rasterizer::with_options(gpu(), s, b, with(false)).unwrap();
+            for (theta, phi) in [(60.0, 30.0), (30.0, 200.0)] {
+                let omega = Direction::new(theta, phi).unwrap().omega();
+                let (mut t_on, mut t_off) = (vec![], vec![]);
+                let mut counted = None;
+                for _ in 0..21 {
+                    for (r, out, want) in
+                        [(&mut on, &mut t_on, true), (&mut off, &mut t_off, false)]
+                    {
+                        let t = std::time::Instant::now();
+                        let c = r.count(omega, 4096).unwrap();
+                        out.push(t.elapsed().as_secs_f64());
+                        assert_eq!(c.checked, want);
+                        counted = Some(c.mode);
+                    }
+                }
+                let (a, b) = (median(t_on), median(t_off));
+                println!(
+                    "{:>15} {:>10} {:>11} {:>11.1} {:>13.1} {:>6.1}%",
+                    name,
+                    format!("{theta}/{phi}"),
+                    format!("{:?}", counted.unwrap()),
+                    a * 1e3,
+                    b * 1e3,
+                    100.0 * (a / b - 1.0)
+                );
+            }
+        }
+    }
+}
+
 /// A scan with holes (`sample-land.x3p`, 13 % of its facets left out): the ID image, counting
 /// as drawn (front to back over the whole grid's walk, the left-out facets skipped:
 /// `facetvis::raster::gaps`) and the default choice (in strips, snapped more coarsely where
@@ -319,6 +380,20 @@ fn end_to_end<const N: usize>(bencher: Bencher, res: u32) {
     bencher
         .counter(ItemsCount::new(px.width as usize * px.height as usize))
         .bench_local(|| r.count(omega, res).unwrap());
+}
+
+/// One direction of a finite grid as `masking` draws it at 4096², its counts checked or not
+/// (`RasterOptions::check`).
+#[divan::bench(args = [true, false], sample_count = 21, sample_size = 1)]
+fn grid_checked(bencher: Bencher, check: bool) {
+    let s = surface(256);
+    let omega = Direction::new(60.0, 30.0).unwrap().omega();
+    let options = RasterOptions {
+        check,
+        ..Default::default()
+    };
+    let mut r = Rasterizer::with_options(gpu(), s, Boundary::None, options).unwrap();
+    bencher.bench_local(|| r.count(omega, 4096).unwrap());
 }
 
 #[divan::bench(args = [1024, 4096], consts = [256, 1024], sample_count = 3, sample_size = 1)]

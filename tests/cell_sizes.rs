@@ -210,14 +210,9 @@ fn run(case: &Case, dir: &std::path::Path) -> Result<(f64, f64), String> {
         widen += copies_widen(&c.view, p);
     }
     let bound = proven_bound(&s, &c.view, &exact, widen);
-    // Every count is checked, but counting as drawn with periodic copies (whose pixels it
-    // counts nowhere), and no check failed on the way.
-    let unchecked = c.mode == CountMode::Drawn && c.view.shifts.len() > 1;
-    if c.checked == unchecked {
-        return Err(format!(
-            "checked {} when counted by {:?}",
-            c.checked, c.mode
-        ));
+    // Every count is checked, and no check failed on the way.
+    if !c.checked {
+        return Err(format!("unchecked when counted by {:?}", c.mode));
     }
     if let Some(why) = r.failed_check() {
         return Err(format!("a check failed: {why}"));
@@ -226,11 +221,8 @@ fn run(case: &Case, dir: &std::path::Path) -> Result<(f64, f64), String> {
         let t = r
             .count_totals(&[omega], case.resolution)
             .map_err(|e| e.to_string())?;
-        if t[0].checked == unchecked {
-            return Err(format!(
-                "batched: checked {} by {:?}",
-                t[0].checked, t[0].mode
-            ));
+        if !t[0].checked {
+            return Err(format!("batched: unchecked by {:?}", t[0].mode));
         }
         t[0].visible_area() / t[0].projected_area
     } else {
@@ -302,40 +294,40 @@ fn a_count_that_fails_its_check_is_measured_by_another_strategy() {
     // Cells of 8 pixels at 512²: drawn by rank where that kernel is forced.
     let fine = load(Some("gaussian:n=64,alpha=0.5"), &LoadOptions::default()).unwrap();
     let omega = Direction::new(45.0, 30.0).unwrap().omega();
+    let [lx, ly] = coarse.period.expect("a generated Gaussian is periodic");
+    let periodic = Boundary::Periodic { lx, ly };
+    let none = Boundary::None;
+    let (drawn, runs) = (Some(CountMode::Drawn), Some(CountMode::Runs));
     let cases = [
-        (&coarse, 4096, None, None, Some(CountMode::Drawn)),
+        (&coarse, 4096, none, None, None, drawn),
         (
             &fine,
             512,
+            none,
             Some(CountMode::Compute),
             Some(Kernel::Ranks),
-            Some(CountMode::Drawn),
+            drawn,
         ),
-        (
-            &coarse,
-            4096,
-            Some(CountMode::Drawn),
-            None,
-            Some(CountMode::Runs),
-        ),
-        (&coarse, 1024, Some(CountMode::Runs), None, None),
-        (&coarse, 1024, Some(CountMode::Pixels), None, None),
+        (&coarse, 4096, none, drawn, None, runs),
+        (&coarse, 1024, none, runs, None, None),
+        (&coarse, 1024, none, Some(CountMode::Pixels), None, None),
+        // With periodic copies, as drawn: the copies' pixels by their draws' occlusion queries.
+        (&coarse, 1024, periodic, drawn, None, runs),
     ];
-    for (s, res, first, kernel, next) in cases {
+    for (s, res, b, first, kernel, next) in cases {
         let options = |fault| RasterOptions {
             count_mode: first,
             kernel,
             fault,
             ..Default::default()
         };
-        let what = format!("first {first:?}, kernel {kernel:?} at {res}²");
-        let mut ok = Rasterizer::with_options(gpu(), s, Boundary::None, options(None)).unwrap();
+        let what = format!("first {first:?}, kernel {kernel:?} at {res}², {b:?}");
+        let mut ok = Rasterizer::with_options(gpu(), s, b, options(None)).unwrap();
         let (g, mode, checked) = g1_of(&mut ok, omega, res);
         assert_eq!(mode, first.unwrap_or(CountMode::Compute), "{what}");
         assert!(checked && ok.failed_check().is_none(), "{what}");
         let fault = Fault::OnePixelMoreIn(mode);
-        let mut bad =
-            Rasterizer::with_options(gpu(), s, Boundary::None, options(Some(fault))).unwrap();
+        let mut bad = Rasterizer::with_options(gpu(), s, b, options(Some(fault))).unwrap();
         match next {
             Some(next) => {
                 let (g_bad, got, checked) = g1_of(&mut bad, omega, res);
@@ -345,7 +337,11 @@ fn a_count_that_fails_its_check_is_measured_by_another_strategy() {
                 assert!((g_bad - g).abs() < 1e-5, "{what}: {g_bad} against {g}");
             }
             None => {
-                let e = bad.count(omega, res).err().expect("refused").to_string();
+                let e = bad
+                    .count(omega, res)
+                    .map(|_| ())
+                    .expect_err("refused")
+                    .to_string();
                 assert!(e.contains("θ=45") && e.contains("φ=30"), "{what}: {e}");
                 assert!(e.contains("sum to"), "{what}: {e}");
             }
@@ -357,7 +353,11 @@ fn a_count_that_fails_its_check_is_measured_by_another_strategy() {
         ..Default::default()
     };
     let mut r = Rasterizer::with_options(gpu(), &coarse, Boundary::None, everywhere).unwrap();
-    let e = r.count(omega, 4096).err().expect("refused").to_string();
+    let e = r
+        .count(omega, 4096)
+        .map(|_| ())
+        .expect_err("refused")
+        .to_string();
     for mode in [CountMode::Compute, CountMode::Drawn, CountMode::Runs] {
         assert!(e.contains(mode.label()), "{e}");
     }

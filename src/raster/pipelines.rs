@@ -48,10 +48,6 @@ pub struct Pipelines {
     pub count_drawn: Option<wgpu::RenderPipeline>,
     /// Binding 0 (group 1 of `count_drawn`): the counts, written by fragments.
     pub drawn_layout: wgpu::BindGroupLayout,
-    /// The check of counting as drawn: its depth target's taken texels counted (bindings 0, 1:
-    /// the depth texture, the counts).
-    pub covered_depth: wgpu::ComputePipeline,
-    pub covered_layout: wgpu::BindGroupLayout,
     /// Binding 0: the view's uniform (the matrix of a tile).
     pub view_layout: wgpu::BindGroupLayout,
     /// Bindings 0–2: the ID texture, one part of the counts, that part's id range.
@@ -102,8 +98,6 @@ impl Pipelines {
             count_pixels: f.count_pixels,
             count_drawn: f.count_drawn,
             drawn_layout: f.drawn_layout,
-            covered_depth: f.covered_depth,
-            covered_layout: f.covered_layout,
             view_layout: f.view_layout,
             count_layout: f.count_layout,
             raster_ranks: r.raster_ranks,
@@ -164,8 +158,6 @@ struct FixedFunction {
     count_pixels: wgpu::ComputePipeline,
     count_drawn: Option<wgpu::RenderPipeline>,
     drawn_layout: wgpu::BindGroupLayout,
-    covered_depth: wgpu::ComputePipeline,
-    covered_layout: wgpu::BindGroupLayout,
     view_layout: wgpu::BindGroupLayout,
     count_layout: wgpu::BindGroupLayout,
 }
@@ -217,28 +209,12 @@ fn fixed_function(device: &wgpu::Device) -> FixedFunction {
         DEPTH_FORMAT,
     );
     let count = |entry| compute_pipeline(device, &count_module, entry, &count_layout, 0, &[]);
-    let covered_layout = layout(
-        device,
-        "covered depth",
-        &[depth_texture(0), storage(1, wgpu::ShaderStages::COMPUTE)],
-    );
-    let covered_module = module(device, "covered_depth.wgsl", shaders::COVERED_DEPTH);
-    let covered_depth = compute_pipeline(
-        device,
-        &covered_module,
-        "count_covered",
-        &covered_layout,
-        0,
-        &[],
-    );
     FixedFunction {
         ids,
         count_runs: count("count_runs"),
         count_pixels: count("count_pixels"),
         count_drawn,
         drawn_layout,
-        covered_depth,
-        covered_layout,
         view_layout,
         count_layout,
     }
@@ -588,19 +564,6 @@ fn image_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
             access: wgpu::StorageTextureAccess::ReadWrite,
             format: IMAGE_FORMAT,
             view_dimension: wgpu::TextureViewDimension::D2,
-        },
-        count: None,
-    }
-}
-
-fn depth_texture(binding: u32) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Depth,
-            view_dimension: wgpu::TextureViewDimension::D2,
-            multisampled: false,
         },
         count: None,
     }

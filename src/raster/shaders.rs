@@ -6,8 +6,6 @@ pub const IDS: &str = include_str!("../../shaders/ids.wgsl");
 pub const COUNT: &str = include_str!("../../shaders/count.wgsl");
 /// Fragment, compiled after [`IDS`]: counting the pixels as they are drawn, front to back.
 pub const COUNT_DRAWN: &str = include_str!("../../shaders/count_drawn.wgsl");
-/// Compute: the check of counting as drawn, the pixels its depth target took.
-pub const COVERED_DEPTH: &str = include_str!("../../shaders/covered_depth.wgsl");
 /// Compiled before the snapping and each of the two kernels below: a grid's layout, a cell's
 /// snapped corners and its facets' edge functions.
 pub const GRID_CELLS: &str = include_str!("../../shaders/grid_cells.wgsl");

@@ -64,12 +64,14 @@ impl ComputeRaster {
     /// pixels, with the image's own count of its taken pixels to check them against
     /// ([`StripsCounts`]); `None` where a cell was too large to draw here, a packed count
     /// overflowed, or an invocation ran short even one line of cells a dispatch (then the
-    /// direction must be drawn otherwise).
+    /// direction must be drawn otherwise). Without `check`, the taken pixels are not summed
+    /// (`covered` is 0).
     pub fn run_strips(
         &mut self,
         gpu: &Gpu,
         pipelines: &Pipelines,
         view: &StripsView,
+        check: bool,
     ) -> Result<Option<StripsCounts>> {
         let (Some(mut draw), Some(sum)) =
             (self.prepare(gpu, pipelines, view)?, &pipelines.sum_taken)
@@ -84,8 +86,10 @@ impl ComputeRaster {
             let mut enc = gpu.device.create_command_encoder(&Default::default());
             enc.clear_buffer(totals, 0, None);
             self.record(&draw, pipelines, per, &mut enc);
-            record_sum(&mut enc, sum, &group, (0, &draw));
-            enc.copy_buffer_to_buffer(totals, 0, &self.counts, tail, Some(8));
+            if check {
+                record_sum(&mut enc, sum, &group, (0, &draw));
+                enc.copy_buffer_to_buffer(totals, 0, &self.counts, tail, Some(8));
+            }
             if let Some(copy) = &self.readback {
                 enc.copy_buffer_to_buffer(&self.counts, 0, copy, 0, None);
             }

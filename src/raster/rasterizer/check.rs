@@ -8,7 +8,7 @@
 //! drawn wrong does not (that is what the proven bound and the oracle are for).
 
 use super::counts::CountMode;
-use super::options::Fault;
+use super::resident::Resident;
 
 /// What a direction's counts are held against: the pixels the periodic copies took (counted
 /// in no facet) and the image's covered pixels.
@@ -19,15 +19,18 @@ pub struct Coverage {
 }
 
 /// Holds `counts` (every facet's, the uncounted ones not yet cleared) against `coverage`,
-/// after injecting `fault` where it applies to `mode` (tests); `Err` says by how much they
-/// differ.
+/// after injecting the mesh's fault where it applies to `mode` (tests); `Err` says by how much
+/// they differ. Nothing is held where the mesh is not checked ([`Resident::check`]).
 pub fn check(
+    mesh: &Resident,
     mode: CountMode,
     counts: &mut [u32],
     coverage: Coverage,
-    fault: Option<Fault>,
 ) -> Result<(), String> {
-    if fault.is_some_and(|f| f.applies_to(mode)) {
+    if !mesh.check {
+        return Ok(());
+    }
+    if mesh.fault.is_some_and(|f| f.applies_to(mode)) {
         if let Some(k) = counts.iter_mut().find(|k| **k > 0) {
             *k += 1;
         }

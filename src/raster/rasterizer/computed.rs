@@ -57,7 +57,7 @@ impl Strategy for Computed {
             tiles: 1,
             // Counting and reading back are within the render's seconds here.
             seconds: [t0.elapsed().as_secs_f64(), 0.0, 0.0],
-            checked: true,
+            checked: mesh.check,
         }))
     }
 }
@@ -145,14 +145,14 @@ impl Computed {
                     order: words,
                     copies,
                 };
-                let Some(mut c) = raster.run_strips(gpu, pipelines, &v)? else {
+                let Some(mut c) = raster.run_strips(gpu, pipelines, &v, mesh.check)? else {
                     return Ok(None);
                 };
                 let coverage = Coverage {
                     copies: c.copies,
                     covered: c.covered,
                 };
-                if let Err(why) = check(mode, &mut c.counts, coverage, mesh.fault) {
+                if let Err(why) = check(mesh, mode, &mut c.counts, coverage) {
                     return Ok(Some(Err(why)));
                 }
                 walk.to_surface(c.counts, n)
@@ -169,7 +169,7 @@ impl Computed {
                     return Ok(None);
                 }
                 let coverage = Coverage { copies: 0, covered };
-                if let Err(why) = check(mode, &mut by_rank[1..], coverage, mesh.fault) {
+                if let Err(why) = check(mesh, mode, &mut by_rank[1..], coverage) {
                     return Ok(Some(Err(why)));
                 }
                 use rayon::prelude::*;

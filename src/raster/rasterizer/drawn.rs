@@ -1,7 +1,7 @@
 //! Counting as drawn ([`CountMode::Drawn`]): a grid heightfield drawn front to back with depth
 //! only, each pixel counted once, for the first facet drawn over it, by one atomic in the
-//! fragment shader. No ID image; a pass over the depth target counts the pixels taken, for the
-//! check ([`super::check`]).
+//! fragment shader. No ID image and no pass over it: for the check ([`super::check`]), an
+//! occlusion query a draw counts the pixels taken, by the fixed-function depth test.
 
 use std::time::Instant;
 
@@ -9,11 +9,10 @@ use crate::error::Result;
 use crate::raster::device::Gpu;
 use crate::raster::order::copies_in_order;
 use crate::raster::pipelines::buffer_group;
-use crate::raster::view::Tile;
 
 use super::check::{check, Coverage};
 use super::counts::CountMode;
-use super::fixed::{Fixed, Pass};
+use super::fixed::{Fixed, Occlusion, Pass};
 use super::resident::Resident;
 use super::{Counted, Job, Outcome, Strategy};
 
@@ -84,25 +83,23 @@ impl Strategy for Drawn {
             .group
             .as_ref()
             .expect("taken with the counts in one binding");
-        // The copies' pixels are counted nowhere, so with copies there is no check.
-        let checked = view.shifts.len() == 1;
+        let queries = mesh.check.then(|| Queries::new(mesh, &bins.draws));
         let mut count_seconds = 0.0;
-        for (tile, draws) in tiles.iter().zip(&bins.draws) {
-            fixed.render_tile(mesh, view, tile, draws, Pass::Drawn(group))?;
-            if checked {
-                let t1 = Instant::now();
-                count_covered(mesh, fixed, tile)?;
-                count_seconds += t1.elapsed().as_secs_f64();
-            }
+        for (k, (tile, draws)) in tiles.iter().zip(&bins.draws).enumerate() {
+            let occlusion = queries.as_ref().map(|q| q.of_tile(k));
+            fixed.render_tile(mesh, view, tile, draws, Pass::Drawn(group, occlusion))?;
         }
-        let render_seconds = t_bin.elapsed().as_secs_f64() - count_seconds;
+        let render_seconds = t_bin.elapsed().as_secs_f64();
         let t2 = Instant::now();
         let mut counts = mesh.read_all_counts()?;
-        // The depth pass counted the taken pixels into entry 0, which no facet uses.
-        let covered = u64::from(counts.remove(0));
-        if checked {
-            let coverage = Coverage { copies: 0, covered };
-            if let Err(why) = check(CountMode::Drawn, &mut counts, coverage, mesh.fault) {
+        let readback_seconds = t2.elapsed().as_secs_f64();
+        // Entry 0 is no facet's.
+        counts.remove(0);
+        if let Some(q) = queries {
+            let t1 = Instant::now();
+            let coverage = q.coverage(mesh, &bins.draws)?;
+            count_seconds = t1.elapsed().as_secs_f64();
+            if let Err(why) = check(mesh, CountMode::Drawn, &mut counts, coverage) {
                 return Ok(Outcome::Failed(why));
             }
         }
@@ -111,42 +108,88 @@ impl Strategy for Drawn {
             counts,
             ids: None,
             tiles: tiles.len(),
-            seconds: [render_seconds, count_seconds, t2.elapsed().as_secs_f64()],
-            checked,
+            seconds: [render_seconds, count_seconds, readback_seconds],
+            checked: mesh.check,
         }))
     }
 }
 
-/// Adds the texels of `tile` its depth target took to the counts' entry 0
-/// (`shaders/covered_depth.wgsl`).
-fn count_covered(mesh: &Resident, fixed: &Fixed, tile: &Tile) -> Result<()> {
-    let (gpu, pipelines) = (mesh.gpu, mesh.pipelines);
-    let depth = fixed.depth_texture().create_view(&Default::default());
-    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("covered depth"),
-        layout: &pipelines.covered_layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::TextureView(&depth),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &mesh.counts,
-                    offset: 0,
-                    size: std::num::NonZeroU64::new(4),
-                }),
-            },
-        ],
-    });
-    let mut enc = gpu.device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipelines.covered_depth);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(tile.width.div_ceil(64).div_ceil(64), tile.height, 1);
+/// The occlusion queries of a direction's draws, one a draw, each tile's resolved into a slot
+/// of its own. With a less-than depth test and one depth for every fragment, a pixel passes
+/// once, for the first draw over it, so the samples passed are the pixels taken: the
+/// surface's draws' are its covered pixels, the copies' the copies' pixels.
+struct Queries {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    /// Bytes a tile's slot (a multiple of the resolve alignment).
+    slot: u64,
+}
+
+impl Queries {
+    fn new(mesh: &Resident, draws: &[Vec<(u32, std::ops::Range<u32>)>]) -> Queries {
+        let device = &mesh.gpu.device;
+        let most = draws.iter().map(Vec::len).max().unwrap_or(0).max(1) as u64;
+        let slot = (most * 8).next_multiple_of(wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT);
+        Queries {
+            set: device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("drawn occlusion"),
+                ty: wgpu::QueryType::Occlusion,
+                count: most as u32,
+            }),
+            resolve: device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("drawn occlusion resolve"),
+                size: slot * draws.len().max(1) as u64,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }),
+            slot,
+        }
     }
-    gpu.queue.submit([enc.finish()]);
-    Ok(())
+
+    fn of_tile(&self, k: usize) -> Occlusion<'_> {
+        Occlusion {
+            queries: &self.set,
+            resolve: &self.resolve,
+            offset: k as u64 * self.slot,
+        }
+    }
+
+    /// The pixels each tile's draws took, read back: the surface's and the copies'.
+    fn coverage(
+        &self,
+        mesh: &Resident,
+        draws: &[Vec<(u32, std::ops::Range<u32>)>],
+    ) -> Result<Coverage> {
+        let gpu = mesh.gpu;
+        let read = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("drawn occlusion readback"),
+            size: self.resolve.size(),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        enc.copy_buffer_to_buffer(&self.resolve, 0, &read, 0, None);
+        gpu.queue.submit([enc.finish()]);
+        let slot = self.slot as usize / 8;
+        gpu.read_mapped(&read, |raw| {
+            let passed: &[u64] = bytemuck::cast_slice(raw);
+            let mut c = Coverage {
+                copies: 0,
+                covered: 0,
+            };
+            for (k, tile) in draws.iter().enumerate() {
+                for (i, (s, _)) in tile.iter().enumerate() {
+                    let n = passed[k * slot + i];
+                    if *s == 0 {
+                        c.covered += n;
+                    } else {
+                        c.copies += n;
+                    }
+                }
+            }
+            // Every taken pixel is the surface's or a copy's.
+            c.covered += c.copies;
+            c
+        })
+    }
 }

@@ -25,10 +25,18 @@ pub const TILE: u32 = 8192;
 const UPLOAD_ENTRIES: usize = 1 << 18;
 
 /// What a tile's render pass writes: the ID image, or (counting as drawn) only the counts,
-/// bound for the fragments.
+/// bound for the fragments, and where asked the samples each draw passed ([`Occlusion`]).
 pub enum Pass<'a> {
     Ids,
-    Drawn(&'a wgpu::BindGroup),
+    Drawn(&'a wgpu::BindGroup, Option<Occlusion<'a>>),
+}
+
+/// One occlusion query a draw of a tile, resolved into `resolve` from byte `offset` on: the
+/// samples that passed its depth test, counted by the fixed-function pipeline.
+pub struct Occlusion<'a> {
+    pub queries: &'a wgpu::QuerySet,
+    pub resolve: &'a wgpu::Buffer,
+    pub offset: u64,
 }
 
 struct Targets {
@@ -211,12 +219,7 @@ impl Fixed {
             let usage = U::RENDER_ATTACHMENT | U::TEXTURE_BINDING | U::COPY_SRC;
             make("ids", ID_FORMAT, usage)
         });
-        // Counting as drawn is checked against its depth target's taken texels.
-        let depth = make(
-            "depth",
-            depth_format,
-            U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
-        );
+        let depth = make("depth", depth_format, U::RENDER_ATTACHMENT);
         gpu.check()?;
         self.targets = Some(Targets {
             width: w,
@@ -268,11 +271,6 @@ impl Fixed {
         Ok(bins)
     }
 
-    /// The depth texture of the targets (made by [`Fixed::tiles_of`]).
-    pub fn depth_texture(&self) -> &wgpu::Texture {
-        &self.targets.as_ref().expect("allocated by tiles_of").depth
-    }
-
     /// The ID texture of the targets (made when the ids are drawn).
     pub fn id_texture(&self) -> &wgpu::Texture {
         self.targets
@@ -298,7 +296,7 @@ impl Fixed {
         gpu.queue
             .write_buffer(&self.uniform, 0, bytemuck::cast_slice(&m));
         let targets = self.targets.as_ref().expect("allocated by tiles_of");
-        let drawn = matches!(pass_kind, Pass::Drawn(_));
+        let drawn = matches!(pass_kind, Pass::Drawn(..));
         let ids_view = (!drawn).then(|| self.id_texture().create_view(&Default::default()));
         let depth_view = targets.depth.create_view(&Default::default());
         let color = ids_view
@@ -325,25 +323,24 @@ impl Fixed {
                     view: &depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
-                        store: if drawn {
-                            wgpu::StoreOp::Store
-                        } else {
-                            wgpu::StoreOp::Discard
-                        },
+                        store: wgpu::StoreOp::Discard,
                     }),
                     stencil_ops: None,
                 }),
                 timestamp_writes: None,
-                occlusion_query_set: None,
+                occlusion_query_set: match &pass_kind {
+                    Pass::Drawn(_, Some(o)) => Some(o.queries),
+                    _ => None,
+                },
                 multiview_mask: None,
             });
             pass.set_viewport(0.0, 0.0, tile.width as f32, tile.height as f32, 0.0, 1.0);
             pass.set_scissor_rect(0, 0, tile.width, tile.height);
-            match pass_kind {
-                Pass::Drawn(counts) => {
+            match &pass_kind {
+                Pass::Drawn(counts, _) => {
                     let pipeline = mesh.pipelines.count_drawn.as_ref().expect("drawn");
                     pass.set_pipeline(pipeline);
-                    pass.set_bind_group(1, counts, &[]);
+                    pass.set_bind_group(1, *counts, &[]);
                 }
                 Pass::Ids => pass.set_pipeline(&mesh.pipelines.ids),
             }
@@ -354,9 +351,19 @@ impl Fixed {
                 self.indices.as_ref().expect("uploaded").slice(..),
                 wgpu::IndexFormat::Uint32,
             );
-            for (s, range) in draws {
+            let queried = matches!(pass_kind, Pass::Drawn(_, Some(_)));
+            for (k, (s, range)) in draws.iter().enumerate() {
+                if queried {
+                    pass.begin_occlusion_query(k as u32);
+                }
                 pass.draw_indexed(range.clone(), 0, *s..*s + 1);
+                if queried {
+                    pass.end_occlusion_query();
+                }
             }
+        }
+        if let (Pass::Drawn(_, Some(o)), false) = (&pass_kind, draws.is_empty()) {
+            enc.resolve_query_set(o.queries, 0..draws.len() as u32, o.resolve, o.offset);
         }
         gpu.queue.submit([enc.finish()]);
         gpu.wait()

@@ -65,7 +65,7 @@ impl Strategy for IdImage {
         // The counting pass counted the covered pixels into entry 0, which no facet uses.
         let covered = u64::from(counts.remove(0));
         let coverage = Coverage { copies: 0, covered };
-        if let Err(why) = check(self.mode(), &mut counts, coverage, mesh.fault) {
+        if let Err(why) = check(mesh, self.mode(), &mut counts, coverage) {
             return Ok(Outcome::Failed(why));
         }
         mesh.clear_uncounted(&mut counts);
@@ -74,7 +74,7 @@ impl Strategy for IdImage {
             ids,
             tiles: tiles.len(),
             seconds,
-            checked: true,
+            checked: mesh.check,
         }))
     }
 }

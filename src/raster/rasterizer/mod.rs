@@ -167,6 +167,7 @@ impl<'g> Rasterizer<'g> {
                 copies_period: None,
                 wraps: false,
                 pixel_fit: options.pixel_fit,
+                check: options.check,
                 fault: options.fault,
             },
             fixed,
@@ -310,7 +311,7 @@ impl<'g> Rasterizer<'g> {
                 batch.push((totals.len(), strips));
                 // Its total is the image's covered pixels, its flags read (see `checked`).
                 let mut t = RasterTotal::of(&view, 0, CountMode::Compute, 0.0);
-                t.checked = true;
+                t.checked = self.mesh.check;
                 totals.push(t);
             } else {
                 let (c, _) = self.count_view(view, omega, resolution, false, self.first)?;

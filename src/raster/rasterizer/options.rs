@@ -62,6 +62,12 @@ pub struct RasterOptions {
     /// llvmpipe's limit (65535) makes it; `None`: the driver's own. Tests force it small to
     /// show that a short run is drawn again, never counted.
     pub loop_limit: Option<u32>,
+    /// Whether each direction's counts are checked against its image's coverage
+    /// ([`super::check`]): what every command does. Off, the strips skip summing their
+    /// image, counting as drawn skips its pass over the depth target, and no row is
+    /// `checked` (`cargo bench --bench raster` measures the difference); the ID image's and
+    /// the kernel by rank's tallies, made within their counting passes, stay.
+    pub check: bool,
     /// A fault injected into the counts before their check (tests only).
     pub fault: Option<Fault>,
     /// Two facets' counts a word in strips, 16 bits each, even where a word a facet fits
@@ -80,6 +86,7 @@ impl Default for RasterOptions {
             tile_side: None,
             pixel_fit: PixelFit::Facets,
             loop_limit: None,
+            check: true,
             fault: None,
             packed_counts: false,
         }

@@ -43,6 +43,9 @@ pub struct Resident<'g> {
     /// are its first moved by one period. Then the compute shader draws its copies in strips.
     pub wraps: bool,
     pub pixel_fit: PixelFit,
+    /// Whether each direction's counts are checked ([`super::check`]; benches turn it off to
+    /// measure what it costs).
+    pub check: bool,
     /// A fault injected into the counts before their check (tests only).
     pub fault: Option<Fault>,
 }
