@@ -100,3 +100,31 @@ fn a_hand_written_vgroove_obj_is_within_the_proven_bound() {
         }
     }
 }
+
+/// The raster's own figures on coarse grids: `study` fits its error as a power law that
+/// falls (p > 0.8) on `gaussian:n=N` for N = 2 to 64. Before the coarse grids were drawn
+/// refined (`facetvis::raster::refine`), the kernels snapped their large cells to 1/8–1/32
+/// pixel and the error stopped falling (N = 2: 3–8·10⁻⁵ rms from 1024² to 4096²); before the
+/// fit went through each resolution's rms, a direction counted exactly at one resolution
+/// flattened it to p = 0.26.
+#[test]
+fn study_fits_a_falling_power_law_on_coarse_grids() {
+    use facetvis::boundary::BoundaryMode;
+    use facetvis::study::progress::Silent;
+    use facetvis::study::resolution::{run, StudyConfig};
+    let cfg = StudyConfig {
+        thetas: vec![17.0, 51.0, 85.0],
+        phis: vec![0.0, 45.0, 90.0, 135.0],
+        resolutions: vec![256, 512, 1024, 2048, 4096],
+        boundary: BoundaryMode::None,
+        target_error: None,
+    };
+    for n in [2, 3, 4, 8, 16, 64] {
+        let spec = format!("gaussian:n={n},alpha=0.5");
+        let s = load(Some(&spec), &LoadOptions::default()).unwrap();
+        let rec = run(&s, &spec, &cfg, gpu(), &Silent).unwrap();
+        let p = rec.summary.p.expect("a fit");
+        println!("{spec}: |ΔG1| ∝ R^-{p:.3}");
+        assert!(p > 0.8, "{spec}: |ΔG1| ∝ R^-{p:.3}");
+    }
+}

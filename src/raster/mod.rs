@@ -25,6 +25,7 @@ pub mod gaps;
 pub mod order;
 pub mod pipelines;
 pub mod rasterizer;
+pub mod refine;
 pub mod shaders;
 pub mod view;
 

@@ -55,8 +55,16 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
     } else {
         None
     };
+    // A coarse grid is drawn refined (`crate::raster::refine`), for the resolution given or
+    // the largest a target error's calibration reaches; its counts are summed per facet.
+    let most = cfg.target_error.map_or(cfg.resolution, |_| 4096);
+    let fine = gpu.and_then(|_| crate::raster::refine::for_kernels(s, &b.boundary, most));
+    let mesh = fine.as_ref().map_or(s, |f| &f.surface);
     let mut raster = match gpu {
-        Some(g) => Some((g, crate::raster::Rasterizer::of_surface(g, s, b.boundary)?)),
+        Some(g) => Some((
+            g,
+            crate::raster::Rasterizer::of_surface(g, mesh, b.boundary)?,
+        )),
         None => None,
     };
     let model = match (cfg.target_error, raster.as_mut()) {
@@ -84,9 +92,16 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
         let mut m = c.measurement(g, dir, b.mode, res, seconds);
         m.predicted_error = model.map(|m| m.predicted_error);
         let pixel = c.view.grid.pixel_area();
+        let counts = match &fine {
+            Some(f) => {
+                m.counted_facets = f.parent_facets(m.counted_facets);
+                f.parent_counts(&c.counts)
+            }
+            None => c.counts,
+        };
         out.push(Masked {
             measurement: m,
-            per_facet_visible: c.counts.iter().map(|&k| k as f64 * pixel).collect(),
+            per_facet_visible: counts.iter().map(|&k| k as f64 * pixel).collect(),
         });
     }
     Ok(out)

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::{BoundaryMode, Resolved};
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
-use crate::raster::{Gpu, Rasterizer};
+use crate::raster::{refine, Gpu, Rasterizer};
 use crate::study::grid::directions;
 use crate::study::progress::Progress;
 use crate::study::provenance::RunInfo;
@@ -36,7 +36,8 @@ pub struct StudyRow {
     pub exact_seconds: f64,
 }
 
-/// The fit |ΔG1| ≈ C·R^−p over all rows with a non-zero error, by least squares in log-log.
+/// The fit |ΔG1| ≈ C·R^−p through each resolution's root-mean-square error over the study's
+/// directions, by least squares in log-log ([`rms_points`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StudySummary {
     pub p: Option<f64>,
@@ -125,7 +126,10 @@ pub fn run(
     cfg.validate()?;
     let dirs = directions(&cfg.thetas, &cfg.phis)?;
     let b = cfg.boundary.resolved(s, name)?;
-    let mut r = Rasterizer::of_surface(gpu, s, b.boundary)?;
+    // A coarse grid is drawn refined (`crate::raster::refine`) for the study's largest R.
+    let most = cfg.resolutions.iter().copied().max().unwrap_or(1);
+    let fine = refine::for_kernels(s, &b.boundary, most);
+    let mut r = Rasterizer::of_surface(gpu, fine.as_ref().map_or(s, |f| &f.surface), b.boundary)?;
     progress.begin("study", dirs.len());
     let mut rows = Vec::new();
     let mut exact = crate::exact::Memo::default();
@@ -168,13 +172,31 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Per resolution, (ln R, ln rms) of its rows' errors, where the rms is not 0: what the power
+/// law is fitted through. Fitted through every row instead, a direction that a resolution
+/// happens to count exactly (|ΔG1| of 10⁻¹⁶, where its neighbours err by 10⁻⁵) weighs in
+/// log-log as much as 11 decades, and on coarse grids such rows flattened the fit to R^−0.26
+/// where the rms falls as R^−0.5 to R^−1.3 (`docs/design.md`, "Coarse cells: the counts that
+/// wrapped").
+pub fn rms_points(rows: &[StudyRow]) -> Vec<(f64, f64)> {
+    let mut res: Vec<u32> = rows.iter().map(|r| r.resolution).collect();
+    res.sort_unstable();
+    res.dedup();
+    res.into_iter()
+        .filter_map(|r| {
+            let errs: Vec<f64> = rows
+                .iter()
+                .filter(|x| x.resolution == r)
+                .map(|x| x.abs_error)
+                .collect();
+            let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+            (rms > 0.0).then(|| ((r as f64).ln(), rms.ln()))
+        })
+        .collect()
+}
+
 pub fn summarize(rows: &[StudyRow], resolutions: &[u32], target: Option<f64>) -> StudySummary {
-    let pts: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.abs_error > 0.0)
-        .map(|r| ((r.resolution as f64).ln(), r.abs_error.ln()))
-        .collect();
-    let (p, c) = power_law(&pts).unzip();
+    let (p, c) = power_law(&rms_points(rows)).unzip();
     let mut res: Vec<u32> = resolutions.to_vec();
     res.sort_unstable();
     res.dedup();
@@ -265,5 +287,40 @@ mod tests {
         assert!((s.p.unwrap() - 1.5).abs() < 1e-9 && (s.c.unwrap() - 3.0).abs() < 1e-9);
         // 3·1024^-1.5 = 9.2e-5 ≤ 1e-4 < 3·512^-1.5 = 2.6e-4.
         assert_eq!(s.resolution_for_target, Some(1024));
+    }
+
+    /// A direction counted exactly at one resolution (an error of 10⁻¹⁶ among errors of
+    /// 10⁻⁵) leaves the fit as it was; fitted through every row, it took p from 1.5 to 2.4.
+    #[test]
+    fn a_row_counted_exactly_does_not_bend_the_fit() {
+        let row = |r: u32, k: usize| StudyRow {
+            theta_deg: k as f64,
+            phi_deg: 0.0,
+            resolution: r,
+            g1_raster: 0.0,
+            g1_exact: 0.0,
+            // Errors about the rms 3·R^-1.5, of either size.
+            abs_error: if k == 0 && r == 4096 {
+                1e-16
+            } else {
+                3.0 * (r as f64).powf(-1.5) * [0.5, 1.2, 1.2][k % 3]
+            },
+            exact_g1_bound: 0.0,
+            raster_seconds: 1.0,
+            exact_seconds: 1.0,
+        };
+        let res = [256u32, 512, 1024, 2048, 4096];
+        let rows: Vec<StudyRow> = res
+            .iter()
+            .flat_map(|&r| (0..6).map(move |k| row(r, k)))
+            .collect();
+        let p = summarize(&rows, &res, None).p.unwrap();
+        assert!((p - 1.5).abs() < 0.05, "p {p}");
+        let every_row: Vec<(f64, f64)> = rows
+            .iter()
+            .map(|r| ((r.resolution as f64).ln(), r.abs_error.ln()))
+            .collect();
+        let bent = power_law(&every_row).unwrap().0;
+        assert!(bent > 2.0, "through every row: p {bent}");
     }
 }

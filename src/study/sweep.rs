@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::BoundaryMode;
 use crate::direction::Direction;
 use crate::error::{Error, Param, Result};
-use crate::raster::{Gpu, Rasterizer};
+use crate::raster::{refine, Gpu, Rasterizer};
 use crate::study::error_model::{auto_needs_target, fit, ErrorModel, MethodChoice};
 use crate::study::grid::{directions, Shard};
 use crate::study::model::{Distribution, ModelSet};
@@ -102,8 +102,13 @@ pub fn run(
         return Err(auto_needs_target());
     }
     let gpu = crate::study::raster_gpu(cfg.methods.raster || cfg.auto, gpu)?;
+    // A coarse grid is drawn refined (`crate::raster::refine`), for the resolution given or
+    // the largest a target error's calibration reaches.
+    let most = cfg.target_error.map_or(cfg.resolution, |_| 4096);
+    let fine = gpu.and_then(|_| refine::for_kernels(s, &b.boundary, most));
+    let mesh = fine.as_ref().map_or(s, |f| &f.surface);
     let mut raster = match gpu {
-        Some(g) => Some(Rasterizer::of_surface(g, s, b.boundary)?),
+        Some(g) => Some(Rasterizer::of_surface(g, mesh, b.boundary)?),
         None => None,
     };
     // Exact G1 per direction, shared by the error model's calibration and the exact rows.

@@ -16,6 +16,21 @@ use super::resident::Resident;
 pub struct Coverage {
     pub copies: u64,
     pub covered: u64,
+    /// Whether `covered` is known only modulo 2^32: a 32-bit word summed over tiles, which an
+    /// image of over 2^32 pixels (beyond 65536²) passes. The sums are then compared modulo
+    /// 2^32; a count off by exactly 2^32 pixels is the one error that goes unseen.
+    pub wraps: bool,
+}
+
+impl Coverage {
+    /// The covered pixels counted exactly, or modulo 2^32 where `wraps`.
+    pub fn of(covered: u64, copies: u64, wraps: bool) -> Coverage {
+        Coverage {
+            copies,
+            covered,
+            wraps,
+        }
+    }
 }
 
 /// Holds `counts` (every facet's, the uncounted ones not yet cleared) against `coverage`,
@@ -42,7 +57,12 @@ pub fn check(
         .map(|&c| u64::from(c))
         .sum();
     let counted = summed + coverage.copies;
-    if counted == coverage.covered {
+    let agree = if coverage.wraps {
+        counted as u32 == coverage.covered as u32
+    } else {
+        counted == coverage.covered
+    };
+    if agree {
         return Ok(());
     }
     Err(format!(

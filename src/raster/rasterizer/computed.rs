@@ -148,10 +148,8 @@ impl Computed {
                 let Some(mut c) = raster.run_strips(gpu, pipelines, &v, mesh.check)? else {
                     return Ok(None);
                 };
-                let coverage = Coverage {
-                    copies: c.copies,
-                    covered: c.covered,
-                };
+                // One tile, under 2^32 pixels.
+                let coverage = Coverage::of(c.covered, c.copies, false);
                 if let Err(why) = check(mesh, mode, &mut c.counts, coverage) {
                     return Ok(Some(Err(why)));
                 }
@@ -168,7 +166,7 @@ impl Computed {
                 if too_large {
                     return Ok(None);
                 }
-                let coverage = Coverage { copies: 0, covered };
+                let coverage = Coverage::of(covered, 0, false);
                 if let Err(why) = check(mesh, mode, &mut by_rank[1..], coverage) {
                     return Ok(Some(Err(why)));
                 }

@@ -173,10 +173,7 @@ impl Queries {
         let slot = self.slot as usize / 8;
         gpu.read_mapped(&read, |raw| {
             let passed: &[u64] = bytemuck::cast_slice(raw);
-            let mut c = Coverage {
-                copies: 0,
-                covered: 0,
-            };
+            let mut c = Coverage::of(0, 0, false);
             for (k, tile) in draws.iter().enumerate() {
                 for (i, (s, _)) in tile.iter().enumerate() {
                     let n = passed[k * slot + i];

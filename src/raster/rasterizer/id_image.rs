@@ -62,9 +62,10 @@ impl Strategy for IdImage {
         let t2 = Instant::now();
         let mut counts = mesh.read_all_counts()?;
         seconds[2] = t2.elapsed().as_secs_f64();
-        // The counting pass counted the covered pixels into entry 0, which no facet uses.
+        // The counting pass counted the covered pixels into entry 0, which no facet uses, a
+        // 32-bit word over every tile.
         let covered = u64::from(counts.remove(0));
-        let coverage = Coverage { copies: 0, covered };
+        let coverage = Coverage::of(covered, 0, true);
         if let Err(why) = check(mesh, self.mode(), &mut counts, coverage) {
             return Ok(Outcome::Failed(why));
         }
