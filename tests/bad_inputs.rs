@@ -389,8 +389,11 @@ fn not_enough_memory() {
             "raster",
             "--resolution",
             "4096",
+            "--window",
+            "0.9",
         ],
-        // A flat square's 4402 × 3812 depth target at θ = 30° (16-bit, counted as drawn) is 34 MB.
+        // A flat square's 4402 × 3812 depth target at θ = 30° (16-bit, counted as drawn) is 34 MB;
+        // with a window its cells are drawn as they are (`facetvis::raster::refine`).
         &[("FACETVIS_MEMORY_LIMIT", "20000000")],
         "--resolution 4096",
         "MiB (estimated)",

@@ -56,7 +56,14 @@ pub fn for_kernels(s: &Surface, boundary: &Boundary, resolution: u32) -> Option<
     let cell_pixels = f64::from(resolution) * g.dx.max(g.dy) / extent;
     let k = (cell_pixels / CELL_PIXELS).ceil().max(1.0) as usize;
     let k = k.next_power_of_two();
-    if k == 1 || cells[0] * cells[1] * k * k > MOST_CELLS {
+    let fine_cells = cells[0] * cells[1] * k * k;
+    if k == 1 || fine_cells > MOST_CELLS {
+        return None;
+    }
+    // Heights, positions and triangles of the finer grid; where they do not fit, the grid is
+    // drawn as it is rather than refused.
+    let bytes = (fine_cells as u64 + (cells[0] + cells[1]) as u64 * k as u64 + 1) * (8 + 24 + 24);
+    if crate::memory::ensure_fits("refined grid", bytes).is_err() {
         return None;
     }
     let fine = refine_heights(g, origin.split, k);
