@@ -19,8 +19,10 @@ use crate::surface::Surface;
 use facetvis_oracle::Boundary;
 
 /// The most pixels a cell may span at the largest resolution before its grid is refined: at
-/// 16, every cell is snapped to 1/256 pixel (`compute::subpixel_bits`: 2 · 16 · 256 < 16384).
-pub const CELL_PIXELS: f64 = 16.0;
+/// 64, every cell is snapped to 1/64 pixel or finer (`compute::subpixel_bits`: 2 · 64 · 64 <
+/// 16384). The floor showed from 1/16 pixel on: on `gaussian:n=N` at 4096², unrefined, the
+/// study's p was 1.37 at 64 pixels a cell, 1.51 at 128, 1.20 at 256 and 0.88 at 512.
+pub const CELL_PIXELS: f64 = 64.0;
 
 /// The most cells a refined grid may have (2 M facets): past it the grid is left as it is.
 pub const MOST_CELLS: usize = 1 << 20;
@@ -38,8 +40,9 @@ pub struct Refined {
 
 /// `s` refined for the kernels, where it is a whole grid heightfield (no point missing) split
 /// `anti` or `main`, its boundary is none or periodic (a window counts facets by their
-/// centroids, which the new facets do not share), and a cell would span over [`CELL_PIXELS`]
-/// at `resolution`; `None` where it is measured as it is.
+/// centroids, which the new facets do not share), a cell would span over [`CELL_PIXELS`] at
+/// `resolution`, and the finer grid fits [`MOST_CELLS`] and the memory; `None` where it is
+/// measured as it is.
 pub fn for_kernels(s: &Surface, boundary: &Boundary, resolution: u32) -> Option<Refined> {
     let origin = s.grid.as_ref()?;
     let g = &origin.grid;
@@ -170,7 +173,7 @@ mod tests {
         for split in [Split::Anti, Split::Main] {
             let s = grid(split);
             let f = for_kernels(&s, &Boundary::None, 4096).expect("coarse");
-            assert_eq!(f.k, 128, "{split:?}");
+            assert_eq!(f.k, 32, "{split:?}");
             assert_eq!(f.surface.triangles.len(), s.triangles.len() * f.k * f.k);
             for (theta, phi) in [(0.0, 0.0), (40.0, 30.0), (75.0, 200.0), (85.0, 300.0)] {
                 let omega = crate::direction::Direction::new(theta, phi)
@@ -220,7 +223,7 @@ mod tests {
     #[test]
     fn only_coarse_whole_grids_are_refined() {
         let s = grid(Split::Anti);
-        assert!(for_kernels(&s, &Boundary::None, 32).is_none());
+        assert!(for_kernels(&s, &Boundary::None, 128).is_none());
         let window = Boundary::Window {
             x: [0.0, 1.0],
             y: [0.0, 0.5],

@@ -145,21 +145,29 @@ pub fn elevation_weights(errors: &[Calibrated]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// The weight of a direction at `theta_deg`: that of the nearest calibration elevation, the
-/// larger of two equally near. 1 without weights.
+/// The weight of a direction at `theta_deg`: the larger of the calibration elevations' on
+/// either side of it (its own where it is one; beyond the calibrated ones, the nearest's).
+/// 1 without weights. Not the nearest's alone: a grid seen from θ = 0 errs by nothing but its
+/// outline (weight 10⁻¹⁷ on `gaussian:n=N`), and lent its weight to θ = 5°–20°, the
+/// prediction missed rows there by up to 1.44× (`docs/design.md`, "Coarse cells: the counts
+/// that wrapped").
 pub fn weight_at(theta_deg: f64, weights: &[(f64, f64)]) -> f64 {
     if weights.is_empty() {
         return 1.0;
     }
-    let nearest = weights
+    let below = weights
         .iter()
-        .map(|w| (w.0 - theta_deg).abs())
-        .fold(f64::INFINITY, f64::min);
-    weights
+        .filter(|w| w.0 <= theta_deg)
+        .max_by(|a, b| a.0.total_cmp(&b.0));
+    let above = weights
         .iter()
-        .filter(|w| (w.0 - theta_deg).abs() == nearest)
-        .map(|w| w.1)
-        .fold(0.0, f64::max)
+        .filter(|w| w.0 >= theta_deg)
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match (below, above) {
+        (Some(a), Some(b)) => a.1.max(b.1),
+        (Some(w), None) | (None, Some(w)) => w.1,
+        (None, None) => 1.0,
+    }
 }
 
 /// The pooled prediction of the largest error over the run's other directions: C·R^−q at
@@ -282,8 +290,10 @@ mod tests {
         );
         // 40° was measured only where nothing erred: no evidence, weight 1.
         assert_eq!(w[1], (40.0, 1.0));
-        assert_eq!(weight_at(10.0, &w), 0.4);
-        assert_eq!(weight_at(20.0, &w), 1.0);
+        // Its own at a calibration elevation; between two, the larger; beyond, the nearest's.
+        assert_eq!(weight_at(0.0, &w), 0.4);
+        assert_eq!(weight_at(10.0, &w), 1.0);
+        assert_eq!(weight_at(40.0, &w), 1.0);
         assert_eq!(weight_at(60.0, &w), 1.6);
         assert_eq!(weight_at(85.0, &w), 1.6);
         assert_eq!(weight_at(30.0, &[]), 1.0);
