@@ -79,6 +79,7 @@ fn child(spec: &str) -> ! {
         shard: Shard::WHOLE,
         models: None,
         auto: false,
+        estimate: false,
     };
     let record = sweep::run(&s, "bench", &cfg, gpu.as_ref(), &Silent).unwrap();
     assert_eq!(record.rows.len(), 1);

@@ -18,6 +18,7 @@
 //! resolution = 1024                     # or target_error = 1e-3: picked by a measured model
 //! boundary = "periodic"                 # none | periodic | window
 //! window = 0.5                          # the fraction, with boundary = "window"
+//! estimate = false                      # raster rows' errors estimated (`--estimate`)
 //!
 //! models = "results/gauss-fit/fit.json"  # optional: draw a fit's models (a [[fit]] job's
 //!                                       # record; fits run before sweeps)
@@ -92,6 +93,9 @@ pub struct SweepJob {
     pub window: Option<f64>,
     /// A fit record whose models the sweep draws.
     pub models: Option<PathBuf>,
+    /// Each raster row's error estimated a posteriori too (`--estimate`).
+    #[serde(default)]
+    pub estimate: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -324,6 +328,7 @@ fn sweep_config(job: &SweepJob) -> Result<SweepConfig> {
         shard: Shard::WHOLE,
         models: job.models.as_deref().map(report::read_models).transpose()?,
         auto: job.method == "auto",
+        estimate: job.estimate,
     })
 }
 
@@ -485,6 +490,8 @@ fn same_sweep(r: &SweepRecord, c: &SweepConfig) -> bool {
         && (!c.methods.raster
             || c.target_error.is_some()
             || r.info.resolutions == vec![c.resolution])
+        // A job asking for estimates is not done by a record without them.
+        && (!(c.estimate && c.methods.raster) || r.rows.iter().any(|x| x.estimated_error.is_some()))
 }
 
 fn read_record<T: serde::de::DeserializeOwned>(p: &Path) -> Option<T> {

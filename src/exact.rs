@@ -42,6 +42,7 @@ pub fn measure(
         g1_bound: v.g1_bound(),
         resolution: None,
         predicted_error: None,
+        estimated_error: None,
         adapter: None,
         checked: None,
         boundary: mode.label(),

@@ -28,6 +28,11 @@ pub struct Measurement {
     /// resolution.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub predicted_error: Option<f64>,
+    /// Raster method with `--estimate`: the error estimated a posteriori from a second count
+    /// with the pixel grid moved by half a pixel (`crate::raster::estimate`): an estimate of
+    /// the error's spread, not a bound.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub estimated_error: Option<f64>,
     /// Raster method: the adapter used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adapter: Option<String>,

@@ -2,7 +2,9 @@
 //! 4096 pixels (powers of two) crossed with every counting strategy and kernel (each forced in
 //! turn), single directions and batches, the three splits, square and anisotropic spacing,
 //! the three boundary modes, steep to grazing directions, and grids with equal heights
-//! (plateaus, V-grooves, quantized heights), with holes, and read from OBJ. A seeded sample
+//! (plateaus, V-grooves, quantized heights), with holes, and read from OBJ, with the pixel
+//! grid where it is fitted or moved by half a pixel (the a-posteriori estimate's second
+//! count). A seeded sample
 //! of that product (the seed is printed; `FACETVIS_CELL_SEED` and `FACETVIS_CELL_CASES` set
 //! it and its size), every result within the raster's proven bound of exact. Then the guards:
 //! a count that fails its check, a packed count that would overflow, and a loop limit forced
@@ -14,6 +16,7 @@ use common::bound::{proven_bound, snapping};
 use common::gpu;
 use facetvis::direction::Direction;
 use facetvis::raster::compute::Kernel;
+use facetvis::raster::estimate::MOVED_BY;
 use facetvis::raster::rasterizer::options::Fault;
 use facetvis::raster::view::View;
 use facetvis::raster::{CountMode, RasterOptions, Rasterizer};
@@ -126,6 +129,9 @@ struct Case {
     boundary: &'static str,
     theta: f64,
     phi: f64,
+    /// Counted with the pixel grid moved by half a pixel, as the a-posteriori estimate's
+    /// second count is.
+    moved: bool,
 }
 
 /// Cell sizes from 2^-3 to 2^12 pixels in half powers of two, each with every strategy.
@@ -161,6 +167,7 @@ fn sample(rng: &mut rand_chacha::ChaCha8Rng, k: usize) -> Case {
         boundary,
         theta: [0.0, 45.0, 80.0, 85.0][rng.random_range(0..4)],
         phi: [0.0, 30.0, 90.0, 137.0, 200.0, 315.0][rng.random_range(0..6)],
+        moved: rng.random_range(0..2) == 1,
     }
 }
 
@@ -204,7 +211,14 @@ fn run(case: &Case, dir: &std::path::Path) -> Result<(f64, f64), String> {
         ..Default::default()
     };
     let mut r = Rasterizer::with_options(gpu(), &s, b, options).map_err(|e| e.to_string())?;
-    let c = r.count(omega, case.resolution).map_err(|e| e.to_string())?;
+    let by = if case.moved { MOVED_BY } else { [0.0, 0.0] };
+    let c = r
+        .with_grid_moved(by, |r| r.count(omega, case.resolution))
+        .map_err(|e| e.to_string())?;
+    let unmoved = r.view(omega, case.resolution).map_err(|e| e.to_string())?;
+    if case.moved == (c.view.grid == unmoved.grid) {
+        return Err("the grid was not moved as asked".into());
+    }
     let mut widen = snapping(c.mode, &c.view);
     if let Some(p) = s.period.filter(|_| periodic) {
         widen += copies_widen(&c.view, p);
@@ -219,7 +233,7 @@ fn run(case: &Case, dir: &std::path::Path) -> Result<(f64, f64), String> {
     }
     let g = if case.batched {
         let t = r
-            .count_totals(&[omega], case.resolution)
+            .with_grid_moved(by, |r| r.count_totals(&[omega], case.resolution))
             .map_err(|e| e.to_string())?;
         if !t[0].checked {
             return Err(format!("batched: unchecked by {:?}", t[0].mode));

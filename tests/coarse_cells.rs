@@ -128,3 +128,57 @@ fn study_fits_a_falling_power_law_on_coarse_grids() {
         assert!(p > 0.8, "{spec}: |ΔG1| ∝ R^-{p:.3}");
     }
 }
+
+/// `--target-error 1e-4` with the raster alone on the 144-direction sweep (θ 0:85:5 × φ
+/// 0:315:45): the model alone missed it on `gaussian:n=3` (1.31·10⁻⁴ at 15°/90°, on the
+/// grid's axis, where the pixel rows line up with the cells' edges and err together) and on
+/// `n=4` (1.24·10⁻⁴ at 10°/0°). With `--estimate`, a row whose estimate exceeds the target is
+/// measured again finer, and every row meets it, held here against the exact oracle.
+#[test]
+fn a_raster_only_target_with_estimates_is_met_on_every_row() {
+    use facetvis::study::sweep::SweepRecord;
+    for n in [3, 4] {
+        let spec = format!("gaussian:n={n},alpha=0.5");
+        let d = tempfile::tempdir().unwrap();
+        common::facetvis_ok(&[
+            "sweep",
+            &spec,
+            "--theta",
+            "0:85:5",
+            "--phi",
+            "0:315:45",
+            "--method",
+            "raster",
+            "--target-error",
+            "1e-4",
+            "--estimate",
+            "--out",
+            d.path().to_str().unwrap(),
+        ]);
+        let rec: SweepRecord =
+            serde_json::from_slice(&std::fs::read(d.path().join("sweep.json")).unwrap()).unwrap();
+        let chosen = rec.error_model.as_ref().unwrap().resolution;
+        let s = load(Some(&spec), &LoadOptions::default()).unwrap();
+        let mut refined = 0;
+        for row in &rec.rows {
+            let omega = Direction::new(row.theta_deg, row.phi_deg).unwrap().omega();
+            let exact = visible_areas(&s.positions, &s.triangles, omega, &Boundary::None)
+                .unwrap()
+                .g1()
+                .unwrap();
+            let err = (row.g1.unwrap() - exact).abs();
+            assert!(
+                err <= 1e-4,
+                "{spec} θ {} φ {} at {:?}²: |ΔG1| {err:.3e} (estimated {:?})",
+                row.theta_deg,
+                row.phi_deg,
+                row.resolution,
+                row.estimated_error
+            );
+            assert!(row.estimated_error.is_some_and(|e| e <= 1e-4));
+            refined += usize::from(row.resolution != Some(chosen));
+        }
+        println!("{spec}: R {chosen}, {refined} rows measured again finer");
+        assert!(refined > 0, "{spec}: no row's estimate exceeded the target");
+    }
+}

@@ -35,6 +35,9 @@ class G1Result:
     """Raster: the image side in pixels."""
     predicted_error: Optional[float]
     """Raster with target_error: the error the measured model predicts."""
+    estimated_error: Optional[float]
+    """Raster with estimate=True: the error estimated from a second count with the pixel grid
+    moved by half a pixel; an estimate, not a bound."""
     adapter: Optional[str]
     boundary: str
     counted_facets: int
@@ -92,10 +95,12 @@ class Surface:
         window: Optional[float] = None,
         resolution: int = 4096,
         target_error: Optional[float] = None,
+        estimate: bool = False,
     ) -> G1Result:
         """G1 of direction (theta, phi) in degrees. `window` in (0, 1] measures the central
         fraction; the raster at resolution² pixels, or at the resolution target_error picks;
-        'auto' (with target_error) measures by whichever method its calibration predicts faster."""
+        'auto' (with target_error) measures by whichever method its calibration predicts faster;
+        `estimate` counts the raster twice to give `estimated_error`."""
     def sweep(
         self,
         theta: Sequence[float],
@@ -105,8 +110,10 @@ class Surface:
         window: Optional[float] = None,
         resolution: int = 4096,
         target_error: Optional[float] = None,
+        estimate: bool = False,
     ) -> Columns:
-        """Every (theta, phi) pair: the columns of sweep.csv (pandas.DataFrame(t) works)."""
+        """Every (theta, phi) pair: the columns of sweep.csv (pandas.DataFrame(t) works);
+        `estimate` (on anyway with target_error and no exact rows) gives `estimated_error`."""
     def normals(
         self,
         theta: float,

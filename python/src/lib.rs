@@ -206,6 +206,9 @@ struct G1Result {
     resolution: Option<u32>,
     /// Raster with a target error: the error the measured model predicts.
     predicted_error: Option<f64>,
+    /// Raster with `estimate=True`: the error estimated from a second count with the pixel
+    /// grid moved by half a pixel; an estimate, not a bound.
+    estimated_error: Option<f64>,
     adapter: Option<String>,
     boundary: String,
     counted_facets: usize,
@@ -411,7 +414,7 @@ impl Surface {
     /// G1 of direction (theta, phi), degrees, by `method` ('exact' or 'raster'); `boundary`
     /// 'none' or 'periodic', or a `window` fraction; the raster at `resolution`² or at the
     /// resolution `target_error` picks.
-    #[pyo3(signature = (theta, phi=0.0, method="exact", boundary="none", window=None, resolution=4096, target_error=None))]
+    #[pyo3(signature = (theta, phi=0.0, method="exact", boundary="none", window=None, resolution=4096, target_error=None, estimate=false))]
     #[allow(clippy::too_many_arguments)]
     fn g1(
         &self,
@@ -423,6 +426,7 @@ impl Surface {
         window: Option<f64>,
         resolution: u32,
         target_error: Option<f64>,
+        estimate: bool,
     ) -> PyResult<G1Result> {
         let (methods, auto) = methods_or_auto(method, false)?;
         let cfg = facetvis::study::masking::MaskingConfig {
@@ -432,6 +436,7 @@ impl Surface {
             resolution,
             target_error,
             auto,
+            estimate,
         };
         let gpu = gpu_if(cfg.methods.raster)?;
         let t0 = std::time::Instant::now();
@@ -453,6 +458,7 @@ impl Surface {
             seconds: m.seconds,
             resolution: m.resolution,
             predicted_error: m.predicted_error,
+            estimated_error: m.estimated_error,
             adapter: m.adapter,
             boundary: m.boundary,
             counted_facets: m.counted_facets,
@@ -463,7 +469,7 @@ impl Surface {
 
     /// A sweep over every (theta, phi) pair (degrees): a dict of equal-length columns, those
     /// of `sweep.csv` (`pandas.DataFrame(t)` works).
-    #[pyo3(signature = (theta, phi=vec![0.0], method="both", boundary="none", window=None, resolution=4096, target_error=None))]
+    #[pyo3(signature = (theta, phi=vec![0.0], method="both", boundary="none", window=None, resolution=4096, target_error=None, estimate=false))]
     #[allow(clippy::too_many_arguments)]
     fn sweep<'py>(
         &self,
@@ -475,6 +481,7 @@ impl Surface {
         window: Option<f64>,
         resolution: u32,
         target_error: Option<f64>,
+        estimate: bool,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (methods, auto) = methods_or_auto(method, true)?;
         let cfg = facetvis::study::sweep::SweepConfig {
@@ -487,6 +494,7 @@ impl Surface {
             boundary: self::boundary(boundary, window)?,
             shard: facetvis::study::grid::Shard::WHOLE,
             models: None,
+            estimate,
         };
         let gpu = gpu_if(cfg.methods.raster)?;
         let silent = facetvis::study::progress::Silent;

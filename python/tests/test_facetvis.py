@@ -60,6 +60,18 @@ def test_g1_equals_the_cli_bit_for_bit(method, boundary, window, flags):
         assert r.g1 < 1.0  # facets hide each other here: a wrong surface would show
 
 
+def test_the_estimate_equals_the_cli_and_is_asked_for():
+    s = fv.Surface.generate(SPEC)
+    r = s.g1(theta=60, phi=30, method="raster", resolution=1024, estimate=True)
+    text = cli("masking", SPEC, "--theta", "60", "--phi", "30", "--method", "raster", "--resolution", "1024", "--estimate", "--json")
+    j = json.loads(text.strip().splitlines()[-1])
+    assert r.g1 == j["g1"] and r.estimated_error == j["estimated_error"]
+    assert 0 < r.estimated_error < 1e-3
+    assert s.g1(theta=60, phi=30, method="raster", resolution=1024).estimated_error is None
+    t = s.sweep(theta=[30, 60], method="raster", resolution=1024, estimate=True)
+    assert all(0 <= e < 1e-3 for e in t["estimated_error"])
+
+
 def test_per_facet_visible_sums_to_the_visible_area():
     s = fv.Surface.generate(SPEC)
     for method in ["exact", "raster"]:

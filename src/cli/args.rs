@@ -86,6 +86,10 @@ pub struct MaskingArgs {
     /// One JSON object per line per method.
     #[arg(long)]
     pub json: bool,
+    /// Raster: estimate each count's error a posteriori from a second count with the pixel
+    /// grid moved by half a pixel (twice the raster's time; an estimate, not a bound).
+    #[arg(long)]
+    pub estimate: bool,
 }
 
 /// The arguments of `facetvis sweep`.
@@ -114,6 +118,12 @@ pub struct SweepArgs {
     pub shard: Option<String>,
     #[command(flatten)]
     pub models: ModelsArgs,
+    /// Raster: estimate each count's error a posteriori from a second count with the pixel
+    /// grid moved by half a pixel (twice the raster's time; an estimate, not a bound). With
+    /// --target-error and no exact rows it is on, and a row estimated above the target is
+    /// measured again finer.
+    #[arg(long)]
+    pub estimate: bool,
 }
 
 /// Fitted models to draw instead of the moment-matched ones.

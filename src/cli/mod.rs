@@ -67,6 +67,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         boundary,
         json,
         target_error,
+        estimate,
     } = a;
     let cfg = crate::study::masking::MaskingConfig {
         direction: direction.direction()?,
@@ -75,6 +76,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         resolution: raster.resolution,
         target_error,
         auto: method == Method::Auto,
+        estimate,
     };
     let s = surface.load()?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
@@ -96,6 +98,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         shard,
         target_error,
         models,
+        estimate,
     } = a;
     let models = models.load()?;
     let s = surface.load()?;
@@ -112,6 +115,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         },
         models,
         auto: method == Method::Auto,
+        estimate,
     };
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
     crate::report::atomic::ensure_dir(&dir)?;

@@ -12,6 +12,8 @@
 //!   left-out facets culled;
 //! - [`compute`]: rasterizing a grid heightfield's small facets in a compute shader, by rank
 //!   in that order;
+//! - [`estimate`]: a count's error estimated from a second count, its pixel grid moved;
+//! - [`refine`]: coarse grids drawn as finer ones, where a cell would span too many pixels;
 //! - [`pipelines`]: the GPU programs and layouts, created once per device;
 //! - [`rasterizer`]: the mesh on the GPU, the ID pass, the counting pass (or counting as
 //!   drawn), the readback;
@@ -21,6 +23,7 @@ pub mod binning;
 pub mod compute;
 pub mod corners;
 pub mod device;
+pub mod estimate;
 pub mod gaps;
 pub mod order;
 pub mod pipelines;
@@ -65,4 +68,19 @@ pub fn measure_with(
     let c = r.count(dir.omega(), resolution)?;
     let seconds = t0.elapsed().as_secs_f64();
     Ok(c.measurement(gpu, dir, b.mode, resolution, seconds))
+}
+
+/// The a-posteriori estimate of the error of a count of `dir` at resolution R that gave `g1`
+/// ([`estimate`]): the direction counted again with the pixel grid moved.
+pub fn estimate_with(
+    r: &mut Rasterizer,
+    dir: Direction,
+    resolution: u32,
+    g1: Option<f64>,
+) -> Result<Option<f64>> {
+    let Some(g1) = g1 else {
+        return Ok(None);
+    };
+    let moved = r.with_grid_moved(estimate::MOVED_BY, |r| r.count(dir.omega(), resolution))?;
+    Ok(moved.total(0.0).g1().map(|m| estimate::of_pair(g1, m)))
 }

@@ -39,6 +39,20 @@ impl PixelGrid {
         self.pixel[0] == self.pixel[1]
     }
 
+    /// The grid moved back by `by` pixels (each in [0, 1)) along u and v, a column and a
+    /// row more where it moved, so that it still covers what it covered: pixels of the same
+    /// size whose centres fall elsewhere against every boundary ([`crate::raster::estimate`]).
+    pub fn moved(self, by: [f64; 2]) -> PixelGrid {
+        let more = |b: f64| u32::from(b > 0.0);
+        PixelGrid {
+            u0: self.u0 - by[0] * self.pixel[0],
+            v0: self.v0 - by[1] * self.pixel[1],
+            width: self.width + more(by[0]),
+            height: self.height + more(by[1]),
+            ..self
+        }
+    }
+
     /// R² pixels over the screen box `[lo, hi]`, their sides in the ratio `aspect` (u over v).
     fn over([lo, hi]: [[f64; 2]; 2], resolution: u32, aspect: f64) -> PixelGrid {
         let (wu, wv) = ((hi[0] - lo[0]).max(0.0), (hi[1] - lo[1]).max(0.0));

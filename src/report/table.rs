@@ -72,6 +72,16 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             writeln!(s)
         };
     }
+    let estimated: Vec<f64> = rec.rows.iter().filter_map(|r| r.estimated_error).collect();
+    if !estimated.is_empty() {
+        let rms = (estimated.iter().map(|e| e * e).sum::<f64>() / estimated.len() as f64).sqrt();
+        let _ = writeln!(
+            s,
+            "raster |ΔG1| estimated from the grid moved half a pixel, on {} rows: rms {rms:.1e}, largest {:.1e} (estimates, not bounds)",
+            estimated.len(),
+            estimated.iter().fold(0.0f64, |a, &b| a.max(b))
+        );
+    }
     if let Some(c) = &rec.method_choice {
         let _ = writeln!(
             s,
@@ -105,10 +115,15 @@ pub fn sweep_table(rec: &SweepRecord) -> String {
             .filter(|r| r.resolution.is_some_and(|x| x != m.resolution))
             .count();
         let _ = if measured.is_empty() {
-            // Raster only: the rows carry the prediction, and nothing checked them.
+            // Raster only: the rows carry the prediction, and at most their own estimates.
             writeln!(
                 s,
-                "; the rows are not measured against exact (a run of both methods measures each)"
+                "; the rows are not measured against exact (a run of both methods measures each){}",
+                if rec.rows.iter().any(|r| r.estimated_error.is_some()) {
+                    format!("; {refined} rows estimated above the target measured again finer")
+                } else {
+                    String::new()
+                }
             )
         } else {
             writeln!(
@@ -376,10 +391,13 @@ pub fn measurement_line(m: &crate::measurement::Measurement) -> String {
     let extra = match (m.error_bound, m.resolution) {
         (Some(b), _) => format!("bound {b:.2e}"),
         (_, Some(r)) => format!(
-            "{r}² on {}{}",
+            "{r}² on {}{}{}",
             m.adapter.as_deref().unwrap_or("?"),
             m.predicted_error
-                .map_or(String::new(), |e| format!(" (predicted |ΔG1| {e:.1e})"))
+                .map_or(String::new(), |e| format!(" (predicted |ΔG1| {e:.1e})")),
+            m.estimated_error.map_or(String::new(), |e| format!(
+                " (estimated |ΔG1| {e:.1e}, grid moved half a pixel: not a bound)"
+            ))
         ),
         _ => String::new(),
     };

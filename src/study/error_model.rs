@@ -119,7 +119,9 @@ impl ErrorModel {
 }
 
 /// What `--method auto` chose, and the seconds a direction it predicted for each method (the
-/// exact method counting as error 0, the raster at the target's resolution).
+/// exact method counting as error 0, the raster at the target's resolution, as many counts a
+/// direction as the run makes: two in a sweep, whose raster rows carry their a-posteriori
+/// estimates).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MethodChoice {
     pub chosen: crate::method::Method,
@@ -128,9 +130,11 @@ pub struct MethodChoice {
 }
 
 impl MethodChoice {
-    /// The faster method by the error model's calibration costs (exact on a tie).
-    pub fn of(m: &ErrorModel) -> MethodChoice {
-        let (exact_seconds, raster_seconds) = (m.exact_seconds, m.raster_seconds_at(m.resolution));
+    /// The faster method by the error model's calibration costs (exact on a tie), the raster
+    /// counting each direction `counts` times.
+    pub fn of(m: &ErrorModel, counts: u32) -> MethodChoice {
+        let exact_seconds = m.exact_seconds;
+        let raster_seconds = f64::from(counts) * m.raster_seconds_at(m.resolution);
         MethodChoice {
             chosen: if raster_seconds < exact_seconds {
                 crate::method::Method::Raster
@@ -396,16 +400,20 @@ mod tests {
         };
         // Raster: 1 ms + 1 ms per 512²-pixel block, so 5 ms at 1024².
         let costs = vec![(256, 0.00125), (512, 0.002)];
-        let c = MethodChoice::of(&model(0.004, costs.clone()));
+        let c = MethodChoice::of(&model(0.004, costs.clone()), 1);
         assert_eq!(c.chosen, crate::method::Method::Exact);
         assert!((c.raster_seconds - 0.005).abs() < 1e-12, "{c:?}");
-        let c = MethodChoice::of(&model(0.006, costs.clone()));
+        let c = MethodChoice::of(&model(0.006, costs.clone()), 1);
         assert_eq!(c.chosen, crate::method::Method::Raster);
-        let tie = MethodChoice::of(&model(0.005, vec![(512, 0.005), (1024, 0.005)]));
+        // Counted twice (a sweep's estimates), the raster costs 10 ms.
+        let c = MethodChoice::of(&model(0.006, costs.clone()), 2);
+        assert_eq!(c.chosen, crate::method::Method::Exact);
+        assert!((c.raster_seconds - 0.010).abs() < 1e-12, "{c:?}");
+        let tie = MethodChoice::of(&model(0.005, vec![(512, 0.005), (1024, 0.005)]), 1);
         assert_eq!(tie.chosen, crate::method::Method::Exact);
         // Without raster costs the raster is never predicted faster.
         assert_eq!(
-            MethodChoice::of(&model(10.0, vec![])).chosen,
+            MethodChoice::of(&model(10.0, vec![]), 1).chosen,
             crate::method::Method::Exact
         );
     }

@@ -270,6 +270,7 @@ pub fn run(
                 shard: crate::study::grid::Shard::WHOLE,
                 models: None,
                 auto: false,
+                estimate: false,
             },
             gpu,
             progress,

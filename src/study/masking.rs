@@ -24,6 +24,9 @@ pub struct MaskingConfig {
     /// `--method auto`: measure by whichever method the target error's calibration predicts
     /// faster (`methods` is then ignored).
     pub auto: bool,
+    /// The raster's error estimated a posteriori too ([`crate::raster::estimate`]): the
+    /// direction counted a second time.
+    pub estimate: bool,
 }
 
 /// One method's measurement, with each facet's visible area (0 for facets not counted).
@@ -80,7 +83,7 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
         _ => None,
     };
     let methods = match model.as_ref().filter(|_| cfg.auto) {
-        Some(m) => Methods::only(MethodChoice::of(m).chosen),
+        Some(m) => Methods::only(MethodChoice::of(m, 1 + u32::from(cfg.estimate)).chosen),
         None => cfg.methods,
     };
     let mut out: Vec<Masked> = exact.filter(|_| methods.exact).into_iter().collect();
@@ -91,6 +94,11 @@ pub fn run(s: &Surface, name: &str, cfg: &MaskingConfig, gpu: Option<&Gpu>) -> R
         let seconds = t0.elapsed().as_secs_f64();
         let mut m = c.measurement(g, dir, b.mode, res, seconds);
         m.predicted_error = model.map(|m| m.predicted_error);
+        if cfg.estimate {
+            let t0 = std::time::Instant::now();
+            m.estimated_error = crate::raster::estimate_with(r, dir, res, m.g1)?;
+            m.seconds += t0.elapsed().as_secs_f64();
+        }
         let pixel = c.view.grid.pixel_area();
         let counts = match &fine {
             Some(f) => {

@@ -1,5 +1,6 @@
 //! A sweep: G1 over a grid of directions with the chosen methods, and the Smith predictions.
 
+use crate::raster::estimate::{of_pair, MOVED_BY};
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::BoundaryMode;
@@ -31,6 +32,10 @@ pub struct SweepConfig {
     /// `--method auto`: measure each direction by whichever method the target error's
     /// calibration predicts faster ([`MethodChoice`]); `methods` is then ignored.
     pub auto: bool,
+    /// Each raster row's error estimated a posteriori too ([`crate::raster::estimate`]):
+    /// every direction counted a second time. Under a target error it is so anyway where the
+    /// run has no exact rows.
+    pub estimate: bool,
 }
 
 /// One direction measured by one method, with the Smith predictions for that direction.
@@ -53,6 +58,10 @@ pub struct SweepRow {
     /// row's own error (a posteriori), beside the predicted one.
     #[serde(default)]
     pub measured_error: Option<f64>,
+    /// Raster with `--estimate`: the error estimated from a second count with the pixel grid
+    /// moved by half a pixel ([`crate::raster::estimate`]); an estimate, not a bound.
+    #[serde(default)]
+    pub estimated_error: Option<f64>,
     pub seconds: f64,
     pub smith_mesh: f64,
     pub smith_beckmann: f64,
@@ -124,7 +133,11 @@ pub fn run(
         }
         _ => None,
     };
-    let method_choice = model.as_ref().filter(|_| cfg.auto).map(MethodChoice::of);
+    // A raster row that no exact row vouches for carries its estimate under a target error.
+    let method_choice = model
+        .as_ref()
+        .filter(|_| cfg.auto)
+        .map(|m| MethodChoice::of(m, 2));
     let methods = match method_choice {
         Some(c) => Methods::only(c.chosen),
         None => cfg.methods,
@@ -133,6 +146,11 @@ pub fn run(
         raster = None;
     }
     let gpu = gpu.filter(|_| methods.raster);
+    // Under a target error, raster rows that no exact row vouches for are estimated a
+    // posteriori, and measured again finer where the estimate exceeds the target: the model
+    // alone missed 1e-4 on coarse grids, on the grid's axes (`docs/design.md`, "An
+    // a-posteriori estimate for raster-only rows").
+    let estimate = cfg.estimate || (cfg.target_error.is_some() && !methods.exact);
     let resolution = model.as_ref().map_or(cfg.resolution, |m| m.resolution);
     let predicted = model.as_ref().map(|m| m.predicted_error);
     let counted = crate::boundary::counted_facets(s, &b.boundary);
@@ -163,6 +181,14 @@ pub fn run(
             }
             None => vec![],
         };
+        // The same directions with the pixel grid moved, for the a-posteriori estimate.
+        let moved = match raster.as_mut().filter(|_| estimate) {
+            Some(r) => {
+                let omegas: Vec<[f64; 3]> = batch.iter().map(|(_, d)| d.omega()).collect();
+                r.with_grid_moved(MOVED_BY, |r| r.count_totals(&omegas, resolution))?
+            }
+            None => vec![],
+        };
         for (j, (&(k, d), sm)) in batch.iter().zip(smith).enumerate() {
             let fits = [
                 fitted(Distribution::Beckmann, d),
@@ -178,6 +204,10 @@ pub fn run(
                 let m = t.measurement(g, d, cfg.boundary, resolution);
                 let mut row = sweep_row(k, m, sm, fits, predicted);
                 row.measured_error = row.g1.zip(exact_g1).map(|(r, e)| (r - e).abs());
+                if let Some(t) = moved.get(j) {
+                    row.estimated_error = t.g1().zip(row.g1).map(|(m, g)| of_pair(g, m));
+                    row.seconds += t.seconds;
+                }
                 if let (Some(target), Some(r)) = (cfg.target_error, raster.as_mut()) {
                     refine(&mut row, exact_g1, target, r, g, &b)?;
                 }
@@ -202,11 +232,22 @@ pub fn run(
 /// The finest resolution a raster row is measured again at to meet a target error.
 pub const MOST_REFINED: u32 = 16384;
 
+/// Whether a raster row's own error exceeds the target: its error against exact where the
+/// run measures its direction exactly too, else its a-posteriori estimate where it has one.
+fn over_target(row: &SweepRow, target: f64) -> bool {
+    match (row.measured_error, row.estimated_error) {
+        (Some(m), _) => m > target,
+        (None, Some(e)) => e > target,
+        (None, None) => false,
+    }
+}
+
 /// A raster row whose own error, known because the run measures its direction exactly too,
-/// exceeds the target: measured again at half-octave steps of resolution until its error meets
-/// the target (or at [`MOST_REFINED`]), so that the target the run promises is kept row by row
-/// rather than predicted. The row then reports the resolution it was measured at, its own
-/// error, no predicted one, and the seconds of every measurement it took.
+/// or estimated a posteriori (`--estimate`), exceeds the target: measured again at
+/// half-octave steps of resolution until its error meets the target (or at
+/// [`MOST_REFINED`]), so that the target the run promises is kept row by row rather than
+/// only predicted. The row then reports the resolution it was measured at, its own error,
+/// no predicted one, and the seconds of every measurement it took.
 fn refine(
     row: &mut SweepRow,
     exact_g1: Option<f64>,
@@ -215,18 +256,23 @@ fn refine(
     gpu: &Gpu,
     b: &crate::boundary::Resolved,
 ) -> Result<()> {
-    let (Some(e), Some(mut res)) = (exact_g1, row.resolution) else {
+    let Some(mut res) = row.resolution else {
         return Ok(());
     };
     let d = Direction::new(row.theta_deg, row.phi_deg)?;
-    while row.measured_error.is_some_and(|m| m > target) && res < MOST_REFINED {
+    while over_target(row, target) && res < MOST_REFINED {
         res = ((res as f64 * std::f64::consts::SQRT_2).round() as u32).min(MOST_REFINED);
         let m = crate::raster::measure_with(r, gpu, d, b, res)?;
         row.g1 = m.g1;
         row.visible_area = m.visible_area;
         row.resolution = Some(res);
         row.predicted_error = None;
-        row.measured_error = m.g1.map(|g| (g - e).abs());
+        row.measured_error = m.g1.zip(exact_g1).map(|(g, e)| (g - e).abs());
+        if row.estimated_error.is_some() {
+            let t0 = std::time::Instant::now();
+            row.estimated_error = crate::raster::estimate_with(r, d, res, m.g1)?;
+            row.seconds += t0.elapsed().as_secs_f64();
+        }
         row.seconds += m.seconds;
     }
     Ok(())
@@ -253,6 +299,7 @@ fn sweep_row(
         resolution: m.resolution,
         predicted_error: m.resolution.and(predicted),
         measured_error: None,
+        estimated_error: m.estimated_error,
         seconds: m.seconds,
         smith_mesh: sm.mesh,
         smith_beckmann: sm.beckmann,

@@ -141,6 +141,11 @@ impl RasterTotal {
         self.pixels as f64 * self.pixel_area
     }
 
+    /// Σ visible / Σ projected area; `None` where nothing counted faces the viewer.
+    pub fn g1(&self) -> Option<f64> {
+        (self.projected_area > 0.0).then(|| self.visible_area() / self.projected_area)
+    }
+
     /// The G1 measurement of this direction (the denominator is the view's analytic one).
     pub fn measurement(
         &self,
@@ -155,7 +160,7 @@ impl RasterTotal {
             method: crate::method::Method::Raster,
             theta_deg: dir.theta_deg,
             phi_deg: dir.phi_deg,
-            g1: (projected > 0.0).then(|| visible / projected),
+            g1: self.g1(),
             visible_area: visible,
             projected_area: projected,
             seconds: self.seconds,
@@ -163,6 +168,7 @@ impl RasterTotal {
             g1_bound: None,
             resolution: Some(resolution),
             predicted_error: None,
+            estimated_error: None,
             adapter: Some(gpu.adapter_name.clone()),
             checked: Some(self.checked),
             boundary: mode.label(),

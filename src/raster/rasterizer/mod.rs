@@ -103,6 +103,8 @@ pub struct Rasterizer<'g> {
     first: CountMode,
     /// Why the last direction's counts failed their check in a strategy, where they did.
     failed: Option<String>,
+    /// Pixels every view's grid is moved by ([`Rasterizer::with_grid_moved`]).
+    moved: [f64; 2],
 }
 
 impl Rasterizer<'_> {
@@ -178,6 +180,7 @@ impl<'g> Rasterizer<'g> {
             },
             first,
             failed: None,
+            moved: [0.0, 0.0],
         })
     }
 
@@ -245,7 +248,25 @@ impl<'g> Rasterizer<'g> {
 
     /// The view for a direction (CPU only).
     pub fn view(&self, omega: [f64; 3], resolution: u32) -> Result<View> {
-        self.mesh.view(omega, resolution)
+        let mut view = self.mesh.view(omega, resolution)?;
+        if self.moved != [0.0, 0.0] {
+            view.grid = view.grid.moved(self.moved);
+        }
+        Ok(view)
+    }
+
+    /// Runs `f` with every view's pixel grid moved by `by` pixels
+    /// ([`crate::raster::view::PixelGrid::moved`]): the second count of an a-posteriori
+    /// estimate ([`crate::raster::estimate`]).
+    pub fn with_grid_moved<T>(
+        &mut self,
+        by: [f64; 2],
+        f: impl FnOnce(&mut Self) -> Result<T>,
+    ) -> Result<T> {
+        let before = std::mem::replace(&mut self.moved, by);
+        let out = f(self);
+        self.moved = before;
+        out
     }
 
     /// How many parts the counts are bound in (one counting pass over the image each).
