@@ -11,7 +11,15 @@ z[j, i] at (i*dx, j*dy), shape (ny, nx). Every computation runs in the Rust libr
 GIL released; errors are ValueError, OSError or RuntimeError with the CLI's one-line message.
 """
 
-from ._facetvis import G1Result, Surface, smith_g1, version
+import os as _os
+
+# Mesa's device-select Vulkan layer prints "error: XDG_RUNTIME_DIR is invalid or not set" on
+# stderr at every adapter query (twice a raster call) wherever that variable is missing:
+# headless nodes, containers, cron. The layer only reorders the adapters, which facetvis
+# picks itself, so it is switched off before the library first asks for one, as the CLI does.
+_os.environ.setdefault("NODEVICE_SELECT", "1")
+
+from ._facetvis import G1Result, Surface, smith_g1, version  # noqa: E402
 
 __version__ = version()
 __all__ = ["Surface", "G1Result", "smith_g1", "__version__"]

@@ -65,20 +65,20 @@ class Surface:
         for one that is not a surface."""
     @staticmethod
     def from_heights(
-        z: npt.NDArray[np.float64],
+        z: npt.NDArray[Union[np.floating[Any], np.integer[Any]]],
         dx: float,
         dy: Optional[float] = None,
         split: Literal["anti", "main", "centre"] = "anti",
         fill_missing: bool = False,
         name: str = "heights",
     ) -> "Surface":
-        """A grid heightfield: z[j, i] at (i*dx, j*dy), shape (ny, nx), float64, NaN missing
-        (dy defaults to dx)."""
+        """A grid heightfield: z[j, i] at (i*dx, j*dy), shape (ny, nx), any real dtype (read as
+        float64; complex or object arrays raise ValueError), NaN missing (dy defaults to dx)."""
     @staticmethod
     def from_mesh(
-        vertices: npt.NDArray[np.float64], triangles: npt.NDArray[np.integer[Any]], name: str = "mesh"
+        vertices: npt.NDArray[Union[np.floating[Any], np.integer[Any]]], triangles: npt.NDArray[np.integer[Any]], name: str = "mesh"
     ) -> "Surface":
-        """vertices (N, 3) float64, triangles (M, 3) integer indices, counter-clockwise."""
+        """vertices (N, 3) of any real dtype, triangles (M, 3) integer indices, counter-clockwise."""
     @staticmethod
     def generate(spec: str) -> "Surface":
         """A generator spec: 'gaussian:n=256,alpha=0.5', 'flat:n=16', 'vgroove:slope=30,periods=4', …"""

@@ -67,6 +67,30 @@ fn keyword(p: Param) -> &'static str {
     }
 }
 
+/// `a` as a 2-D float64 array: any real dtype (floating, signed or unsigned integers) is
+/// converted, copying only where it is not float64 already; complex, boolean, object or text
+/// arrays are refused by their dtype, as are arrays of another rank.
+fn real_2d<'py>(what: &str, a: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    let np = a.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (a,))?;
+    let dtype = arr.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "f" | "i" | "u") {
+        return Err(value_err(
+            what,
+            format!(
+                "dtype {}: expected real numbers (a float or integer array)",
+                dtype.str()?
+            ),
+        ));
+    }
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 2 {
+        return Err(value_err(what, format!("{ndim} dimensions: expected 2")));
+    }
+    np.call_method1("asarray", (arr, "float64"))?.extract()
+}
+
 fn value_err(what: &str, problem: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{what}: {problem}"))
 }
@@ -293,19 +317,20 @@ impl Surface {
         Ok(Surface::of(mesh, name))
     }
 
-    /// A grid heightfield from heights `z[j, i]` at (i·dx, j·dy): shape (ny, nx), float64,
-    /// NaN where a point is missing (as X3P stores them).
+    /// A grid heightfield from heights `z[j, i]` at (i·dx, j·dy): shape (ny, nx), any real
+    /// dtype (converted to float64), NaN where a point is missing (as X3P stores them).
     #[staticmethod]
     #[pyo3(signature = (z, dx, dy=None, split="anti", fill_missing=false, name="heights"))]
     fn from_heights(
         py: Python<'_>,
-        z: PyReadonlyArray2<'_, f64>,
+        z: &Bound<'_, PyAny>,
         dx: f64,
         dy: Option<f64>,
         split: &str,
         fill_missing: bool,
         name: &str,
     ) -> PyResult<Surface> {
+        let z = real_2d("z", z)?;
         let shape = z.shape();
         let (ny, nx) = (shape[0], shape[1]);
         let heights: Vec<f64> = match z.as_slice() {
@@ -332,10 +357,11 @@ impl Surface {
     #[staticmethod]
     #[pyo3(signature = (vertices, triangles, name="mesh"))]
     fn from_mesh(
-        vertices: PyReadonlyArray2<'_, f64>,
+        vertices: &Bound<'_, PyAny>,
         triangles: &Bound<'_, PyAny>,
         name: &str,
     ) -> PyResult<Surface> {
+        let vertices = real_2d("vertices", vertices)?;
         if vertices.shape()[1] != 3 {
             return Err(value_err(
                 "vertices",

@@ -9,6 +9,7 @@ import math
 import os
 import struct
 import subprocess
+import sys
 import threading
 import time
 import zipfile
@@ -303,3 +304,37 @@ def test_the_gil_is_released_while_facetvis_computes():
     alone = count_until(stop)
     print(f"GIL: {n} iterations beside the measurement, {alone} alone in {busy:.2f} s")
     assert n >= alone / 5, (n, alone, busy)
+
+
+def test_numpy_users_get_real_dtypes_read_and_clear_errors():
+    z = np.random.default_rng(3).normal(size=(24, 20))
+
+    def g1(heights):
+        return fv.Surface.from_heights(heights, dx=1.0).g1(theta=60, phi=30).g1
+
+    # Any real dtype is read, as its values in float64: the same G1 as the float64 array.
+    for dtype in [np.float32, np.int16, np.uint8]:
+        a = (10 * np.abs(z)).astype(dtype)
+        assert g1(a) == g1(a.astype(np.float64)) < 1.0, dtype
+    for bad, word in [(z.astype(np.complex128), "complex128"), (z.astype(object), "object"), (z[0], "1 dimensions")]:
+        with pytest.raises(ValueError, match=word):
+            fv.Surface.from_heights(bad, dx=1.0)
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], dtype=np.float32)
+    assert fv.Surface.from_mesh(v, np.array([[0, 1, 2]])).facets == 1
+    # An empty direction list is refused, not answered with nothing.
+    s = fv.Surface.generate("flat:n=4")
+    with pytest.raises(ValueError, match="no θ given"):
+        s.sweep(theta=[], phi=[0])
+    # A fit says why it stopped in one documented word.
+    words = {"ftol", "xtol", "ftol+xtol", "gtol", "residuals-zero", "evaluations", "no-improvement", "numerical", "degenerate", "moment-match"}
+    fits = fv.Surface.generate(SPEC).fit(theta=list(range(0, 81, 10)), phi=[0, 90, 45], forms="iso")
+    assert all(f["stop"] in words for f in fits), [f["stop"] for f in fits]
+
+
+def test_a_raster_call_is_silent_without_xdg_runtime_dir():
+    env = {k: v for k, v in os.environ.items() if k not in ("XDG_RUNTIME_DIR", "NODEVICE_SELECT")}
+    code = "import facetvis as fv; print(fv.Surface.generate('flat:n=4').g1(theta=30, method='raster', resolution=64).g1)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stderr == "", out.stderr
+    assert 0.99 < float(out.stdout) < 1.01

@@ -172,7 +172,9 @@ pub struct ModelFit {
     pub converged: bool,
     /// Its evaluations of the residuals from that start.
     pub iterations: usize,
-    /// Why it stopped.
+    /// Why it stopped, one word ([`stop_word`]): `ftol`, `xtol`, `ftol+xtol`, `gtol`,
+    /// `residuals-zero` (converged); `evaluations`, `no-improvement`, `numerical`,
+    /// `degenerate` (not converged); `moment-match` where no start improved on it.
     pub stop: String,
     pub moment_matched: Start,
 }
@@ -709,7 +711,7 @@ fn fit_model(data: &Data, model: Distribution, form: Form, start: Roughness) -> 
                 p,
                 report.termination.was_successful(),
                 report.number_of_evaluations,
-                format!("{:?}", report.termination),
+                stop_word(&report.termination).to_string(),
             ));
         }
     }
@@ -717,12 +719,7 @@ fn fit_model(data: &Data, model: Distribution, form: Form, start: Roughness) -> 
     let start_cost = cost(&start_res);
     let (p, converged, iterations, stop) = match best {
         Some((c, p, conv, it, stop)) if c <= start_cost => (p, conv, it, stop),
-        _ => (
-            parameters(form, &start),
-            false,
-            0,
-            "no start improved on the moment match".into(),
-        ),
+        _ => (parameters(form, &start), false, 0, "moment-match".into()),
     };
     let r = roughness(form, &p);
     let res = data.residuals(model, &r);
@@ -783,6 +780,25 @@ fn standard_errors(
         + (data.predicted * data.w_g1).powi(2);
     let se: Vec<f64> = (0..n).map(|k| (s2 * cov[(k, k)]).sqrt()).collect();
     se.iter().all(|x| x.is_finite()).then_some(se)
+}
+
+/// Levenberg–Marquardt's reason to stop, as the word a fit record gives ([`ModelFit::stop`]).
+pub fn stop_word(t: &levenberg_marquardt::TerminationReason) -> &'static str {
+    use levenberg_marquardt::TerminationReason as T;
+    match t {
+        T::Converged {
+            ftol: true,
+            xtol: true,
+        } => "ftol+xtol",
+        T::Converged { ftol: true, .. } => "ftol",
+        T::Converged { .. } => "xtol",
+        T::Orthogonal => "gtol",
+        T::ResidualsZero => "residuals-zero",
+        T::LostPatience => "evaluations",
+        T::NoImprovementPossible(_) => "no-improvement",
+        T::User(_) | T::Numerical(_) => "numerical",
+        T::NoParameters | T::NoResiduals | T::WrongDimensions(_) => "degenerate",
+    }
 }
 
 #[cfg(test)]

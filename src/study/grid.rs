@@ -48,6 +48,18 @@ pub fn parse_angles(param: Param, s: &str) -> Result<Vec<f64>> {
 
 /// The directions of a sweep: φ-major (all θ for the first φ, then the next), each validated.
 pub fn directions(thetas: &[f64], phis: &[f64]) -> Result<Vec<Direction>> {
+    if thetas.is_empty() || phis.is_empty() {
+        let (p, which) = if thetas.is_empty() {
+            (Param::Thetas, "θ")
+        } else {
+            (Param::Phis, "φ")
+        };
+        return Err(Error::param(
+            p,
+            "",
+            format!("no {which} given: a run needs a direction"),
+        ));
+    }
     let mut out = Vec::with_capacity(thetas.len() * phis.len());
     for &p in phis {
         for &t in thetas {
