@@ -84,6 +84,18 @@ fn garbage_bytes() {
     assert_bad(&["info", &p], &p, "not a readable OBJ");
     let t = file(d.path(), "text.obj", b"hello world\nthis is not a mesh\n");
     assert_bad(&["info", &t], &t, "no faces");
+    // Named as no format, and no OBJ text: no reader recognises it, and every format is named.
+    let bin = file(
+        d.path(),
+        "garbage.bin",
+        &[0xff, 0xfe, 0x00, 0x9c, 0x42, 0x13, 0x37, 0x0a, 0xff],
+    );
+    assert_bad(
+        &["info", &bin],
+        &bin,
+        "no reader recognises this file; facetvis reads X3P, Digital Surf SUR, Sensofar PLU, \
+         Wyko OPD, Zygo MetroPro DAT, Alicona AL3D, ISO 25178-71 SDF, PNG or TIFF heightmap, OBJ",
+    );
     let png = file(d.path(), "bad.png", b"\x89PNG\r\n\x1a\nnot really");
     assert_bad(&["info", &png], &png, "heightmap");
     // A .png that is no image at all is still judged as a heightmap, by its name.
@@ -676,6 +688,27 @@ fn corrupted_or_unsupported_instrument_files() {
                 put(b, 17 + 52 * 6 + 20, b"0\0\0\0")
             }),
             "DepthImageOffset is 0: the file holds no depth image",
+        ),
+        // SDF.
+        (
+            edited(p, "sdf-1.sdf", "short.sdf", |b| b.truncate(240)),
+            "truncated: NumPoints 7 × NumProfiles 4 is 28 points, but the points' 18 bytes",
+        ),
+        (
+            edited(p, "sdf-1.sdf", "magic.sdf", |b| put(b, 0, b"cISO")),
+            "the extension says ISO 25178-71 SDF, but the content does not start with its magic",
+        ),
+        (
+            edited(p, "sdf-1.sdf", "big.sdf", |b| put(b, 107, b"9")),
+            "28 points for NumPoints 7 × NumProfiles 9",
+        ),
+        (
+            edited(p, "sdf-1.sdf", "packed.sdf", |b| put(b, 192, b"1")),
+            "Compression 1: compressed SDF files are not read",
+        ),
+        (
+            edited(p, "sdf-1.sdf", "scale.sdf", |b| put(b, 118, b"0")),
+            "Xscale 0e0, Yscale 1e-6: the spacing must be positive metres",
         ),
     ];
     for (path, problem) in &cases {

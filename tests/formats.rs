@@ -1,5 +1,5 @@
 //! The instruments' own formats (Digital Surf SUR, Sensofar PLU, Wyko OPD, Zygo MetroPro,
-//! Alicona AL3D), read from `../shared/scans/formats/`: each reader against a decoding by hand
+//! Alicona AL3D, ISO 25178-71 SDF), read from `../shared/scans/formats/`: each reader against a decoding by hand
 //! of the same file from its documented layout (a few header fields and heights, without the
 //! reader) and against values checked once against SurfaceTopography; both methods on every
 //! file; the export round trip; format detection.
@@ -31,7 +31,7 @@ struct Expected {
     max: f64,
 }
 
-const FILES: [Expected; 5] = [
+const FILES: [Expected; 6] = [
     Expected {
         file: "sur-2.sur",
         nx: 563,
@@ -91,6 +91,19 @@ const FILES: [Expected; 5] = [
         last: 0.07632320374250412,
         min: 0.07632320374250412,
         max: 0.07635815441608429,
+    },
+    // The standard's own example (ISO 25178-71, S2 Softgauges): ASCII, 7 × 4, Zscale 1 µm.
+    Expected {
+        file: "sdf-1.sdf",
+        nx: 7,
+        ny: 4,
+        dx: 1e-6,
+        dy: 1e-6,
+        missing: 0,
+        first: 1.0 * 1e-6,
+        last: 0.97986 * 1e-6,
+        min: 0.94907 * 1e-6,
+        max: 1.0 * 1e-6,
     },
 ];
 
@@ -238,6 +251,32 @@ fn by_hand(file: &str) -> ((usize, usize), f64, f64, f64) {
             let dx: f64 = tag("PixelSizeXMeter").parse().unwrap();
             ((nx, ny), dx, h(0, 0), h(nx - 1, ny - 1))
         }
+        // SDF (ASCII): `Key = value` lines up to a `*` line, then the points as text, x
+        // fastest, each times Zscale.
+        "sdf-1.sdf" => {
+            let text = String::from_utf8(b).unwrap();
+            assert!(text.starts_with("aISO-1.0"));
+            let (head, rest) = text.split_once("\n*").unwrap();
+            let value = |key: &str| -> String {
+                let line = head.lines().find(|l| l.starts_with(key)).unwrap();
+                line.split('=').nth(1).unwrap().trim().to_string()
+            };
+            let (nx, ny): (usize, usize) = (
+                value("NumPoints").parse().unwrap(),
+                value("NumProfiles").parse().unwrap(),
+            );
+            let z: f64 = value("Zscale").parse().unwrap();
+            let points: Vec<f64> = rest
+                .split('*')
+                .next()
+                .unwrap()
+                .split_whitespace()
+                .map(|t| t.parse::<f64>().unwrap() * z)
+                .collect();
+            assert_eq!(points.len(), nx * ny);
+            let dx: f64 = value("Xscale").parse().unwrap();
+            ((nx, ny), dx, points[0], points[nx * ny - 1])
+        }
         _ => unreachable!(),
     }
 }
@@ -315,6 +354,16 @@ fn info_reports_the_headers_metadata() {
             "al3d-1.al3d",
             "Alicona AL3D",
             vec!["Alicona Imaging (MeasureSuite 5.3.6)"],
+        ),
+        (
+            "sdf-1.sdf",
+            "ISO 25178-71 SDF",
+            vec![
+                "ISOTC213",
+                "2010-01-04T08:53:00",
+                "Tom Jones",
+                "S2 Softgauges Example",
+            ],
         ),
     ];
     for (file, format, fields) in expect {

@@ -71,15 +71,16 @@ fn readers_never_panic_on_mutated_files() {
 /// many heights as its grid, and finite positive spacing.
 #[test]
 fn the_instrument_readers_never_panic_on_mutated_files() {
-    use facetvis::surface::{al3d, metropro, opd, plu, sur};
+    use facetvis::surface::{al3d, metropro, opd, plu, sdf, sur};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats");
     type Reader = fn(&str, &[u8]) -> facetvis::error::Result<facetvis::surface::scan::Scan>;
-    let readers: [(&str, Reader); 5] = [
+    let readers: [(&str, Reader); 6] = [
         ("sur-2.sur", sur::read_sur),
         ("plu-1.plu", plu::read_plu),
         ("opd-1.opd", opd::read_opd),
         ("metropro-1.dat", metropro::read_metropro),
         ("al3d-1.al3d", al3d::read_al3d),
+        ("sdf-1.sdf", sdf::read_sdf),
     ];
     for (file, read) in readers {
         let real = std::fs::read(dir.join(file)).unwrap();

@@ -3,7 +3,7 @@
 //! refused with both named, rather than handed to a reader that would decode it wrongly.
 
 use crate::error::{Error, Result};
-use crate::surface::{al3d, metropro, opd, sur};
+use crate::surface::{al3d, metropro, opd, sdf, sur};
 
 /// The kinds of surface file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,12 +14,27 @@ pub enum Format {
     Opd,
     MetroPro,
     Al3d,
+    /// ISO 25178-71 SDF, ASCII or binary.
+    Sdf,
     /// A PNG or TIFF heightmap.
     Image,
     Obj,
 }
 
 impl Format {
+    /// Every format read, in the order messages list them.
+    pub const ALL: [Format; 9] = [
+        Format::X3p,
+        Format::Sur,
+        Format::Plu,
+        Format::Opd,
+        Format::MetroPro,
+        Format::Al3d,
+        Format::Sdf,
+        Format::Image,
+        Format::Obj,
+    ];
+
     /// The format's name, for messages.
     pub fn name(self) -> &'static str {
         match self {
@@ -29,6 +44,7 @@ impl Format {
             Format::Opd => "Wyko OPD",
             Format::MetroPro => "Zygo MetroPro DAT",
             Format::Al3d => "Alicona AL3D",
+            Format::Sdf => "ISO 25178-71 SDF",
             Format::Image => "PNG or TIFF heightmap",
             Format::Obj => "OBJ",
         }
@@ -43,6 +59,7 @@ impl Format {
             Format::Opd => "Directory at byte 2",
             Format::MetroPro => "0x881B036F at byte 0",
             Format::Al3d => "AliconaImaging at byte 0",
+            Format::Sdf => "aISO-1.0 or bISO-1.0 at byte 0",
             // The image decoders judge their own files (and name the problem better).
             Format::Image | Format::Plu | Format::Obj => return None,
         })
@@ -59,6 +76,7 @@ impl Format {
             "opd" => Format::Opd,
             "dat" => Format::MetroPro,
             "al3d" => Format::Al3d,
+            "sdf" => Format::Sdf,
             "png" | "tif" | "tiff" => Format::Image,
             "obj" => Format::Obj,
             _ => return None,
@@ -77,12 +95,27 @@ impl Format {
             Format::MetroPro
         } else if b.starts_with(al3d::MAGIC) {
             Format::Al3d
+        } else if sdf::MAGICS.iter().any(|m| b.starts_with(m)) {
+            Format::Sdf
         } else if b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*") {
             Format::Image
         } else {
             return None;
         })
     }
+}
+
+/// The refusal of a file that no reader recognises (no magic, no extension of a format, and
+/// not OBJ text): every format read, named.
+pub fn unrecognised(name: &str) -> Error {
+    let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+    Error::new(
+        name,
+        format!(
+            "no reader recognises this file; facetvis reads {} (by the extension .obj, or text that parses as OBJ)",
+            names.join(", ")
+        ),
+    )
 }
 
 /// The format of file `name` with these bytes: the content's where it has a magic, else the

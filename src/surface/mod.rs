@@ -2,7 +2,8 @@
 //!
 //! f64 vertex positions, u32 triangles (counter-clockwise seen from above/outside) and an
 //! optional periodic extent. Normals and areas are derived on demand, never stored.
-//! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ or heightmap).
+//! Surfaces come from [`spec::load`]: a built-in generator spec or a file (OBJ, a heightmap
+//! image, X3P or an instrument's own format, [`format`]).
 
 pub mod al3d;
 pub mod binary;
@@ -19,6 +20,7 @@ pub mod opd;
 pub mod plu;
 pub mod scan;
 pub mod scan_info;
+pub mod sdf;
 pub mod spec;
 pub mod stats;
 pub mod sur;

@@ -15,6 +15,7 @@ use crate::surface::obj::{read_obj_bytes, Up};
 use crate::surface::opd::read_opd;
 use crate::surface::plu::read_plu;
 use crate::surface::scan_info::ScanInfo;
+use crate::surface::sdf::read_sdf;
 use crate::surface::sur::read_sur;
 use crate::surface::x3p::read_x3p_bytes;
 use crate::surface::Surface;
@@ -237,11 +238,19 @@ pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surfac
         Format::Opd => read_opd(name, bytes)?,
         Format::MetroPro => read_metropro(name, bytes)?,
         Format::Al3d => read_al3d(name, bytes)?,
+        Format::Sdf => read_sdf(name, bytes)?,
         Format::Image => {
             let grid = heightmap_grid(name, bytes, opts.heightmap)?;
             return grid_surface(name, grid, opts, None);
         }
-        Format::Obj => return Ok(as_grid(name, read_obj_bytes(name, bytes, opts.up)?)),
+        // Read as OBJ where it says so, or where its text parses as OBJ; else no reader knows it.
+        Format::Obj => {
+            return match read_obj_bytes(name, bytes, opts.up) {
+                Ok(m) => Ok(as_grid(name, m)),
+                Err(e) if Format::of_extension(name) == Some(Format::Obj) => Err(e),
+                Err(_) => Err(super::format::unrecognised(name)),
+            }
+        }
     };
     grid_surface(name, scan.grid, opts, Some(scan.info))
 }
