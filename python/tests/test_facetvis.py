@@ -229,8 +229,10 @@ def test_render_is_the_cli_picture(tmp_path):
 
 def test_bad_input_raises_the_right_exception(tmp_path):
     s = fv.Surface.generate("flat:n=4")
-    with pytest.raises(TypeError):
-        fv.Surface.from_heights(np.zeros((4, 4), np.int32), dx=1.0)
+    # Integer heights are read (as float64); complex ones are refused by their dtype.
+    assert fv.Surface.from_heights(np.zeros((4, 4), np.int32), dx=1.0).facets == 18
+    with pytest.raises(ValueError, match="dtype complex64"):
+        fv.Surface.from_heights(np.zeros((4, 4), np.complex64), dx=1.0)
     with pytest.raises((TypeError, ValueError)):
         fv.Surface.from_heights(np.zeros(16), dx=1.0)
     with pytest.raises(ValueError, match="at least 2 × 2"):
@@ -268,7 +270,8 @@ def test_instrument_formats_open_and_measure():
     for name in ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "sdf-1.sdf"]:
         s = fv.Surface.open(SCANS / "formats" / name)
         assert s.info()["scan"]["format"] != "X3P"
-        assert 0.5 < s.g1(theta=60, phi=30).g1 <= 1.0
+        g = s.g1(theta=60, phi=30)
+        assert 0.5 < g.g1 <= 1.0 + g.g1_bound  # the nearly flat SDF example reads 1 + 2e-16
 
 
 def count_until(event):
