@@ -94,7 +94,8 @@ fn garbage_bytes() {
         &["info", &bin],
         &bin,
         "no reader recognises this file; facetvis reads X3P, Digital Surf SUR, Sensofar PLU, \
-         Wyko OPD, Zygo MetroPro DAT, Alicona AL3D, ISO 25178-71 SDF, PNG or TIFF heightmap, OBJ",
+         Wyko OPD, Zygo MetroPro DAT, Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD, PNG or TIFF \
+         heightmap, OBJ",
     );
     let png = file(d.path(), "bad.png", b"\x89PNG\r\n\x1a\nnot really");
     assert_bad(&["info", &png], &png, "heightmap");
@@ -563,7 +564,8 @@ fn put(b: &mut [u8], at: usize, v: &[u8]) {
 fn corrupted_or_unsupported_instrument_files() {
     let d = tempfile::tempdir().unwrap();
     let p = d.path();
-    let cases: Vec<(String, &str)> = vec![
+    let cases: Vec<(String, &str)> =
+        vec![
         // SUR.
         (
             edited(p, "sur-2.sur", "short.sur", |b| b.truncate(300)),
@@ -709,6 +711,23 @@ fn corrupted_or_unsupported_instrument_files() {
         (
             edited(p, "sdf-1.sdf", "scale.sdf", |b| put(b, 118, b"0")),
             "Xscale 0e0, Yscale 1e-6: the spacing must be positive metres",
+        ),
+        // TMD.
+        (
+            edited(p, "tmd-1.tmd", "short.tmd", |b| b.truncate(60)),
+            "truncated: the header would end at byte 80, past the file's 60 bytes",
+        ),
+        (
+            edited(p, "tmd-1.tmd", "version.tmd", |b| put(b, 26, b"1")),
+            "TMD version 'v1.0': only version 2.0 is read",
+        ),
+        (
+            edited(p, "tmd-1.tmd", "big.tmd", |b| put(b, 60, &3000u32.to_le_bytes())),
+            "truncated: the heights (300 × 3000 points of 4 bytes) would end at byte",
+        ),
+        (
+            edited(p, "tmd-1.tmd", "length.tmd", |b| put(b, 64, &0f32.to_le_bytes())),
+            "length along x 0 mm is not positive",
         ),
     ];
     for (path, problem) in &cases {

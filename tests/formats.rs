@@ -1,5 +1,5 @@
 //! The instruments' own formats (Digital Surf SUR, Sensofar PLU, Wyko OPD, Zygo MetroPro,
-//! Alicona AL3D, ISO 25178-71 SDF), read from `../shared/scans/formats/`: each reader against a decoding by hand
+//! Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD), read from `../shared/scans/formats/`: each reader against a decoding by hand
 //! of the same file from its documented layout (a few header fields and heights, without the
 //! reader) and against values checked once against SurfaceTopography; both methods on every
 //! file; the export round trip; format detection.
@@ -31,7 +31,7 @@ struct Expected {
     max: f64,
 }
 
-const FILES: [Expected; 6] = [
+const FILES: [Expected; 7] = [
     Expected {
         file: "sur-2.sur",
         nx: 563,
@@ -104,6 +104,18 @@ const FILES: [Expected; 6] = [
         last: 0.97986 * 1e-6,
         min: 0.94907 * 1e-6,
         max: 1.0 * 1e-6,
+    },
+    Expected {
+        file: "tmd-1.tmd",
+        nx: 300,
+        ny: 300,
+        dx: 6.318866729736329e-05,
+        dy: 6.318866729736329e-05,
+        missing: 0,
+        first: 0.00022351792454719543,
+        last: 0.0002305408865213394,
+        min: 0.0,
+        max: 0.0003509870171546936,
     },
 ];
 
@@ -277,6 +289,16 @@ fn by_hand(file: &str) -> ((usize, usize), f64, f64, f64) {
             let dx: f64 = value("Xscale").parse().unwrap();
             ((nx, ny), dx, points[0], points[nx * ny - 1])
         }
+        // TMD: the 32-byte magic line, a 24-byte comment, u32 nx and ny, f32 lengths (mm),
+        // then f32 heights (mm) from byte 80, x fastest; the spacing is length / points.
+        "tmd-1.tmd" => {
+            assert!(b.starts_with(b"Binary TrueMap Data File v2.0\r\n\0"));
+            let (nx, ny) = (le_u32(&b, 56) as usize, le_u32(&b, 60) as usize);
+            assert_eq!(b.len(), 80 + 4 * nx * ny);
+            let h = |k: usize| le_f32(&b, 80 + 4 * k) as f64 * 1e-3;
+            let dx = le_f32(&b, 64) as f64 * 1e-3 / nx as f64;
+            ((nx, ny), dx, h(0), h(nx * ny - 1))
+        }
         _ => unreachable!(),
     }
 }
@@ -365,6 +387,7 @@ fn info_reports_the_headers_metadata() {
                 "S2 Softgauges Example",
             ],
         ),
+        ("tmd-1.tmd", "TrueMap TMD", vec!["TrueMap v6"]),
     ];
     for (file, format, fields) in expect {
         let o = common::facetvis_ok(&["info", &path(file), "--json"]);

@@ -71,16 +71,17 @@ fn readers_never_panic_on_mutated_files() {
 /// many heights as its grid, and finite positive spacing.
 #[test]
 fn the_instrument_readers_never_panic_on_mutated_files() {
-    use facetvis::surface::{al3d, metropro, opd, plu, sdf, sur};
+    use facetvis::surface::{al3d, metropro, opd, plu, sdf, sur, tmd};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats");
     type Reader = fn(&str, &[u8]) -> facetvis::error::Result<facetvis::surface::scan::Scan>;
-    let readers: [(&str, Reader); 6] = [
+    let readers: [(&str, Reader); 7] = [
         ("sur-2.sur", sur::read_sur),
         ("plu-1.plu", plu::read_plu),
         ("opd-1.opd", opd::read_opd),
         ("metropro-1.dat", metropro::read_metropro),
         ("al3d-1.al3d", al3d::read_al3d),
         ("sdf-1.sdf", sdf::read_sdf),
+        ("tmd-1.tmd", tmd::read_tmd),
     ];
     for (file, read) in readers {
         let real = std::fs::read(dir.join(file)).unwrap();

@@ -3,7 +3,7 @@
 //! refused with both named, rather than handed to a reader that would decode it wrongly.
 
 use crate::error::{Error, Result};
-use crate::surface::{al3d, metropro, opd, sdf, sur};
+use crate::surface::{al3d, metropro, opd, sdf, sur, tmd};
 
 /// The kinds of surface file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -16,6 +16,8 @@ pub enum Format {
     Al3d,
     /// ISO 25178-71 SDF, ASCII or binary.
     Sdf,
+    /// TrueMap TMD (version 2.0).
+    Tmd,
     /// A PNG or TIFF heightmap.
     Image,
     Obj,
@@ -23,7 +25,7 @@ pub enum Format {
 
 impl Format {
     /// Every format read, in the order messages list them.
-    pub const ALL: [Format; 9] = [
+    pub const ALL: [Format; 10] = [
         Format::X3p,
         Format::Sur,
         Format::Plu,
@@ -31,6 +33,7 @@ impl Format {
         Format::MetroPro,
         Format::Al3d,
         Format::Sdf,
+        Format::Tmd,
         Format::Image,
         Format::Obj,
     ];
@@ -45,6 +48,7 @@ impl Format {
             Format::MetroPro => "Zygo MetroPro DAT",
             Format::Al3d => "Alicona AL3D",
             Format::Sdf => "ISO 25178-71 SDF",
+            Format::Tmd => "TrueMap TMD",
             Format::Image => "PNG or TIFF heightmap",
             Format::Obj => "OBJ",
         }
@@ -60,6 +64,7 @@ impl Format {
             Format::MetroPro => "0x881B036F at byte 0",
             Format::Al3d => "AliconaImaging at byte 0",
             Format::Sdf => "aISO-1.0 or bISO-1.0 at byte 0",
+            Format::Tmd => "Binary TrueMap Data File at byte 0",
             // The image decoders judge their own files (and name the problem better).
             Format::Image | Format::Plu | Format::Obj => return None,
         })
@@ -77,6 +82,7 @@ impl Format {
             "dat" => Format::MetroPro,
             "al3d" => Format::Al3d,
             "sdf" => Format::Sdf,
+            "tmd" => Format::Tmd,
             "png" | "tif" | "tiff" => Format::Image,
             "obj" => Format::Obj,
             _ => return None,
@@ -97,6 +103,8 @@ impl Format {
             Format::Al3d
         } else if sdf::MAGICS.iter().any(|m| b.starts_with(m)) {
             Format::Sdf
+        } else if b.starts_with(tmd::MAGIC) {
+            Format::Tmd
         } else if b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*") {
             Format::Image
         } else {

@@ -24,6 +24,7 @@ pub mod sdf;
 pub mod spec;
 pub mod stats;
 pub mod sur;
+pub mod tmd;
 pub mod x3p;
 
 use std::sync::Arc;

@@ -17,6 +17,7 @@ use crate::surface::plu::read_plu;
 use crate::surface::scan_info::ScanInfo;
 use crate::surface::sdf::read_sdf;
 use crate::surface::sur::read_sur;
+use crate::surface::tmd::read_tmd;
 use crate::surface::x3p::read_x3p_bytes;
 use crate::surface::Surface;
 
@@ -239,6 +240,7 @@ pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surfac
         Format::MetroPro => read_metropro(name, bytes)?,
         Format::Al3d => read_al3d(name, bytes)?,
         Format::Sdf => read_sdf(name, bytes)?,
+        Format::Tmd => read_tmd(name, bytes)?,
         Format::Image => {
             let grid = heightmap_grid(name, bytes, opts.heightmap)?;
             return grid_surface(name, grid, opts, None);
