@@ -174,19 +174,14 @@ pub fn run(
         .chunks(DIRECTIONS_A_BATCH)
         .zip(smith.chunks(DIRECTIONS_A_BATCH))
     {
+        let omegas: Vec<[f64; 3]> = batch.iter().map(|(_, d)| d.omega()).collect();
         let totals = match raster.as_mut() {
-            Some(r) => {
-                let omegas: Vec<[f64; 3]> = batch.iter().map(|(_, d)| d.omega()).collect();
-                r.count_totals(&omegas, resolution)?
-            }
+            Some(r) => r.count_totals(&omegas, resolution)?,
             None => vec![],
         };
         // The same directions with the pixel grid moved, for the a-posteriori estimate.
         let moved = match raster.as_mut().filter(|_| estimate) {
-            Some(r) => {
-                let omegas: Vec<[f64; 3]> = batch.iter().map(|(_, d)| d.omega()).collect();
-                r.with_grid_moved(MOVED_BY, |r| r.count_totals(&omegas, resolution))?
-            }
+            Some(r) => r.with_grid_moved(MOVED_BY, |r| r.count_totals(&omegas, resolution))?,
             None => vec![],
         };
         for (j, (&(k, d), sm)) in batch.iter().zip(smith).enumerate() {

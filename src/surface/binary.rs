@@ -87,6 +87,15 @@ impl<'a> Fields<'a> {
         Ok(f32::from_bits(self.u32(at, what)?))
     }
 
+    pub fn f64(&self, at: usize, what: &str) -> Result<f64> {
+        let b = self.array(at, what)?;
+        Ok(f64::from_bits(if self.big {
+            u64::from_be_bytes(b)
+        } else {
+            u64::from_le_bytes(b)
+        }))
+    }
+
     /// Text of at most `len` bytes at `at`, up to its first NUL, as Latin-1 (the instruments'
     /// code page), trimmed.
     pub fn text(&self, at: usize, len: usize, what: &str) -> Result<String> {

@@ -144,11 +144,6 @@ fn checked(f: &Fields, h: Header) -> Result<Header> {
 fn read_binary(f: &Fields) -> Result<Read> {
     let what = "the header";
     f.slice(0, BINARY_HEADER, what)?;
-    let f64_at = |at: usize| -> Result<f64> {
-        let lo = f.u32(at, what)? as u64;
-        let hi = f.u32(at + 4, what)? as u64;
-        Ok(f64::from_bits(lo | hi << 32))
-    };
     let h = checked(
         f,
         Header {
@@ -156,7 +151,7 @@ fn read_binary(f: &Fields) -> Result<Read> {
             created: f.text(18, 12, what)?,
             nx: f.u16(42, what)? as usize,
             ny: f.u16(44, what)? as usize,
-            scale: [f64_at(46)?, f64_at(54)?, f64_at(62)?],
+            scale: [f.f64(46, what)?, f.f64(54, what)?, f.f64(62, what)?],
             compression: f.u8(78, what)? as u64,
             data_type: f.u8(79, what)? as u64,
             check_type: f.u8(80, what)? as u64,
