@@ -48,7 +48,7 @@ fn read_and_mesh(bencher: Bencher, n: usize) {
 /// The instruments' formats: each real file of `../shared/scans/formats/` loaded from disk as
 /// `read_and_mesh` loads an X3P (read, detect, decode, mesh, hash), in points a second.
 #[divan::bench(
-    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "tmd-1.tmd"],
+    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "tmd-1.tmd", "frt-1.frt", "mnt-1.mnt"],
     sample_count = 5,
     sample_size = 1
 )]
@@ -66,12 +66,12 @@ fn load_instrument_file(bencher: Bencher, file: &str) {
 
 /// The instruments' readers alone, from bytes in memory (no meshing), in points a second.
 #[divan::bench(
-    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "tmd-1.tmd"],
+    args = ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "tmd-1.tmd", "frt-1.frt", "mnt-1.mnt"],
     sample_count = 5,
     sample_size = 1
 )]
 fn decode_instrument_file(bencher: Bencher, file: &str) {
-    use facetvis::surface::{al3d, metropro, opd, plu, sur, tmd};
+    use facetvis::surface::{al3d, frt, metropro, mnt, opd, plu, sur, tmd};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../shared/scans/formats")
         .join(file);
@@ -82,6 +82,8 @@ fn decode_instrument_file(bencher: Bencher, file: &str) {
         "opd" => opd::read_opd,
         "dat" => metropro::read_metropro,
         "tmd" => tmd::read_tmd,
+        "frt" => frt::read_frt,
+        "mnt" => mnt::read_mnt,
         _ => al3d::read_al3d,
     };
     let g = read(file, &bytes).unwrap().grid;

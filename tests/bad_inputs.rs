@@ -1,6 +1,8 @@
 //! One test per row of the README's bad-input table: a one-line error naming the input and the
 //! problem with exit code 2 (or the documented warning), never a panic, never a partial output.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -94,8 +96,8 @@ fn garbage_bytes() {
         &["info", &bin],
         &bin,
         "no reader recognises this file; facetvis reads X3P, Digital Surf SUR, Sensofar PLU, \
-         Wyko OPD, Zygo MetroPro DAT, Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD, PNG or TIFF \
-         heightmap, OBJ",
+         Wyko OPD, Zygo MetroPro DAT, Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD, FRT \
+         MicroProf, Digital Surf Mountains MNT, PNG or TIFF heightmap, OBJ",
     );
     let png = file(d.path(), "bad.png", b"\x89PNG\r\n\x1a\nnot really");
     assert_bad(&["info", &png], &png, "heightmap");
@@ -554,6 +556,18 @@ fn edited(dir: &Path, file: &str, name: &str, edit: impl FnOnce(&mut Vec<u8>)) -
     self::file(dir, name, &b)
 }
 
+/// The real Mountains document with its ScopedContents stream edited, in a new compound
+/// document, written to `name`.
+fn mnt_edited(dir: &Path, name: &str, edit: impl FnOnce(&mut Vec<u8>)) -> String {
+    let real = std::fs::read(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats/mnt-1.mnt"),
+    )
+    .unwrap();
+    let mut c = common::mnt::contents(&real);
+    edit(&mut c);
+    file(dir, name, &common::mnt::with_contents(&real, &c))
+}
+
 fn put(b: &mut [u8], at: usize, v: &[u8]) {
     b[at..at + v.len()].copy_from_slice(v);
 }
@@ -728,6 +742,51 @@ fn corrupted_or_unsupported_instrument_files() {
         (
             edited(p, "tmd-1.tmd", "length.tmd", |b| put(b, 64, &0f32.to_le_bytes())),
             "length along x 0 mm is not positive",
+        ),
+        // FRT: block 0x006c (the height scale) at 106, 0x000b at 124; the buffers (0x007d)
+        // at 502530, the first buffer's header 8 bytes in.
+        (
+            edited(p, "frt-1.frt", "short.frt", |b| b.truncate(300_000)),
+            "truncated: block 6 of 58 (type 0x000b, 500000 bytes) would end at byte 500124",
+        ),
+        (
+            edited(p, "frt-1.frt", "version.frt", |b| put(b, 12, b"3.10")),
+            "FRT version '3.10': only versions 1.00 and 1.01 are read",
+        ),
+        (
+            edited(p, "frt-1.frt", "bits.frt", |b| put(b, 502538 + 12, &8u32.to_le_bytes())),
+            "8 bits a point: only 16 and 32 are read",
+        ),
+        (
+            edited(p, "frt-1.frt", "big.frt", |b| put(b, 502538 + 8, &5000u32.to_le_bytes())),
+            "truncated: the points (500 × 5000 points of 2 bytes) would end at byte",
+        ),
+        (
+            edited(p, "frt-1.frt", "scale.frt", |b| put(b, 110, &(-1f64).to_le_bytes())),
+            "height scale -1 m a count is not positive",
+        ),
+        // MNT: the compound document cut short; inside an intact one, ScopedContents edited:
+        // X's points (u32) at 4792, the data's points at 5119, its first zlib stream at 5157,
+        // the Z axis's largest count at 1430772.
+        (
+            edited(p, "mnt-1.mnt", "short.mnt", |b| b.truncate(1_000_000)),
+            "not a readable compound document (",
+        ),
+        (
+            mnt_edited(p, "points.mnt", |c| put(c, 5119, &576_001u32.to_le_bytes())),
+            "the data says 576001 points for a 960 × 600 grid",
+        ),
+        (
+            mnt_edited(p, "nx.mnt", |c| put(c, 4792, &961u32.to_le_bytes())),
+            "the data says 576000 points for a 961 × 600 grid",
+        ),
+        (
+            mnt_edited(p, "zlib.mnt", |c| put(c, 5157, &[0, 0, 0, 0])),
+            "a block of the data does not decompress (",
+        ),
+        (
+            mnt_edited(p, "range.mnt", |c| put(c, 1430772, &9_608_234i32.to_le_bytes())),
+            "count 9608235 outside the Z axis's range [-12629352, 9608234]",
         ),
     ];
     for (path, problem) in &cases {

@@ -1,5 +1,5 @@
 //! The instruments' own formats (Digital Surf SUR, Sensofar PLU, Wyko OPD, Zygo MetroPro,
-//! Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD), read from `../shared/scans/formats/`: each reader against a decoding by hand
+//! Alicona AL3D, ISO 25178-71 SDF, TrueMap TMD, FRT MicroProf, Digital Surf Mountains MNT), read from `../shared/scans/formats/`: each reader against a decoding by hand
 //! of the same file from its documented layout (a few header fields and heights, without the
 //! reader) and against values checked once against SurfaceTopography; both methods on every
 //! file; the export round trip; format detection.
@@ -31,7 +31,7 @@ struct Expected {
     max: f64,
 }
 
-const FILES: [Expected; 7] = [
+const FILES: [Expected; 9] = [
     Expected {
         file: "sur-2.sur",
         nx: 563,
@@ -116,6 +116,30 @@ const FILES: [Expected; 7] = [
         last: 0.0002305408865213394,
         min: 0.0,
         max: 0.0003509870171546936,
+    },
+    Expected {
+        file: "frt-1.frt",
+        nx: 500,
+        ny: 500,
+        dx: 2.4e-05,
+        dy: 2.4e-05,
+        missing: 76456,
+        first: f64::NAN,
+        last: 0.0,
+        min: 0.0,
+        max: 0.0003052143925290689,
+    },
+    Expected {
+        file: "mnt-1.mnt",
+        nx: 960,
+        ny: 600,
+        dx: 1.853393117831074e-06,
+        dy: 1.8545542570951586e-06,
+        missing: 0,
+        first: -3.1733000000000006e-09,
+        last: -4.0854900000000005e-08,
+        min: -1.2629352000000002e-06,
+        max: 9.608235e-07,
     },
 ];
 
@@ -299,6 +323,79 @@ fn by_hand(file: &str) -> ((usize, usize), f64, f64, f64) {
             let dx = le_f32(&b, 64) as f64 * 1e-3 / nx as f64;
             ((nx, ny), dx, h(0), h(nx * ny - 1))
         }
+        // FRT: after the magic, version and a u16 count, blocks of a u16 type and a u32 size;
+        // lengths (f64 m) in 0x0067, the height scale (f64) at 4 in 0x006c, and in 0x007d,
+        // after 8 bytes, buffers of type, nx, ny, bits (u32) and u16 counts (1: missing).
+        "frt-1.frt" => {
+            assert!(b.starts_with(b"FRTM_GLIDERV1.00"));
+            let mut at = 18;
+            let mut block = std::collections::HashMap::new();
+            for _ in 0..le_u16(&b, 16) {
+                let len = le_u32(&b, at + 2) as usize;
+                block.insert(le_u16(&b, at), at + 6);
+                at += 6 + len;
+            }
+            assert_eq!(at, b.len());
+            let f64_at = |at: usize| f64::from_le_bytes(b[at..at + 8].try_into().unwrap());
+            let buffer = block[&0x007d] + 8;
+            assert_eq!(le_u32(&b, buffer), 4, "the first buffer is the topography");
+            let (nx, ny) = (
+                le_u32(&b, buffer + 4) as usize,
+                le_u32(&b, buffer + 8) as usize,
+            );
+            assert_eq!(le_u32(&b, buffer + 12), 16);
+            let scale = f64_at(block[&0x006c] + 4);
+            let h = |k: usize| match le_u16(&b, buffer + 16 + 2 * k) {
+                1 => f64::NAN,
+                c => c as f64 * scale,
+            };
+            let dx = f64_at(block[&0x0067]) / nx as f64;
+            ((nx, ny), dx, h(0), h(nx * ny - 1))
+        }
+        // MNT: the compound document's ScopedContents stream (opened with cfb). Found by
+        // their bytes rather than by walking the entries: the X and Z axes (a u16 tag and a u64
+        // size per entry; the name, then the step f64, its unit, the display unit, the ratio,
+        // the offset, a u32, then X's points), and the data: a u64 of 4 bytes a point, then
+        // blocks of a u64 first point, u32 points, u32 length and zlib i32 counts.
+        "mnt-1.mnt" => {
+            use std::io::Read;
+            let mut doc = cfb::CompoundFile::open(std::io::Cursor::new(&b)).unwrap();
+            let mut s = vec![];
+            doc.open_stream("ScopedContents")
+                .unwrap()
+                .read_to_end(&mut s)
+                .unwrap();
+            let find = |pat: &[u8]| s.windows(pat.len()).position(|w| w == pat).unwrap();
+            let f64_at = |at: usize| f64::from_le_bytes(s[at..at + 8].try_into().unwrap());
+            let axis = |name: u8| find(&[2, 0, 3, 0, 0, 0, 0, 0, 0, 0, 4, name, 0]) + 13;
+            let (x, y, z) = (axis(b'X'), axis(b'Y'), axis(b'Z'));
+            // 'µm' and 'nm' as a byte 4 then UTF-16LE.
+            assert_eq!(&s[x + 28..x + 33], &[4, 0xb5, 0, b'm', 0]);
+            assert_eq!(&s[z + 28..z + 33], &[4, b'n', 0, b'm', 0]);
+            let dx = f64_at(x + 10) * 1e-6;
+            let step = f64_at(z + 10) * 1e-9;
+            let points = |a: usize| le_u32(&s, a + 18 + 15 + 15 + 18 + 18 + 14 + 10) as usize;
+            let (nx, ny) = (points(x), points(y));
+            let mut at = find(&((4 * nx * ny) as u64).to_le_bytes()) + 8;
+            let mut counts = vec![0i32; nx * ny];
+            while at + 16 <= s.len() {
+                let first = u64::from_le_bytes(s[at..at + 8].try_into().unwrap()) as usize;
+                let (n, len) = (le_u32(&s, at + 8) as usize, le_u32(&s, at + 12) as usize);
+                if first + n > nx * ny || n == 0 {
+                    break;
+                }
+                let mut raw = vec![];
+                flate2::read::ZlibDecoder::new(&s[at + 16..at + 16 + len])
+                    .read_to_end(&mut raw)
+                    .unwrap();
+                for (k, c) in raw.chunks_exact(4).enumerate() {
+                    counts[first + k] = i32::from_le_bytes(c.try_into().unwrap());
+                }
+                at += 16 + len;
+            }
+            let h = |k: usize| counts[k] as f64 * step;
+            ((nx, ny), dx, h(0), h(nx * ny - 1))
+        }
         _ => unreachable!(),
     }
 }
@@ -388,6 +485,20 @@ fn info_reports_the_headers_metadata() {
             ],
         ),
         ("tmd-1.tmd", "TrueMap TMD", vec!["TrueMap v6"]),
+        (
+            "frt-1.frt",
+            "FRT MicroProf",
+            vec![
+                "FRT MicroProf, sensor SN_1036",
+                "2023-03-10T15:57:20Z",
+                "u16",
+            ],
+        ),
+        (
+            "mnt-1.mnt",
+            "Digital Surf Mountains MNT",
+            vec!["MountainsMap® Imaging Topography 9.2.0.9994", "A48_10x_P1"],
+        ),
     ];
     for (file, format, fields) in expect {
         let o = common::facetvis_ok(&["info", &path(file), "--json"]);
@@ -621,4 +732,236 @@ fn a_plu_file_of_several_layers_reads_the_first() {
     let s = facetvis::surface::plu::read_plu("two.plu", &b).unwrap();
     assert_eq!(s.info.notes, ["the file holds 2 layers; the first is read"]);
     assert_eq!((s.grid.nx, s.grid.ny), (768, 576));
+}
+
+/// An FRT file of `version` from `blocks` (type, bytes), block sizes u32 (1.00) or u64 (1.01).
+fn frt_file(version: &str, blocks: &[(u16, Vec<u8>)]) -> Vec<u8> {
+    let mut b = format!("FRTM_GLIDERV{version}").into_bytes();
+    b.extend((blocks.len() as u16).to_le_bytes());
+    for (kind, bytes) in blocks {
+        b.extend(kind.to_le_bytes());
+        if version == "1.00" {
+            b.extend((bytes.len() as u32).to_le_bytes());
+        } else {
+            b.extend((bytes.len() as u64).to_le_bytes());
+        }
+        b.extend(bytes);
+    }
+    b
+}
+
+/// Little-endian bytes of u32s, f64s and i32s, in that order, for the blocks above.
+fn le(u: &[u32], d: &[f64], i: &[i32]) -> Vec<u8> {
+    let mut b: Vec<u8> = u.iter().flat_map(|v| v.to_le_bytes()).collect();
+    b.extend(d.iter().flat_map(|v| v.to_le_bytes()));
+    b.extend(i.iter().flat_map(|v| v.to_le_bytes()));
+    b
+}
+
+/// FRT's variants: 32-bit counts in block 0x000b alone, with 32-bit (1.00) and 64-bit (1.01)
+/// block sizes; buffers whose topography is not the first, the others named; refused by name:
+/// no topography, another version, a block past the end.
+#[test]
+fn frt_variants_are_read_or_refused_by_name() {
+    use facetvis::surface::frt::read_frt;
+    let counts = [7, -3, 1, 20, 0, 65536];
+    let scale = 2.5e-9;
+    let want: Vec<f64> = counts
+        .iter()
+        .map(|&c| if c == 1 { f64::NAN } else { c as f64 * scale })
+        .collect();
+    let head = |bits: u32| {
+        vec![
+            (0x0066, le(&[3, 2, bits], &[], &[])),
+            (0x0067, le(&[], &[3e-6, 4e-6, 1e-3, 2e-3, 1.0], &[])),
+            (0x006c, le(&[5], &[scale], &[])),
+        ]
+    };
+    for version in ["1.00", "1.01"] {
+        let mut blocks = head(32);
+        blocks.push((0x000b, le(&[], &[], &counts)));
+        let s = read_frt("single.frt", &frt_file(version, &blocks)).unwrap();
+        assert!(
+            s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+            "{version}: {:?}",
+            s.grid.z
+        );
+        assert_eq!((s.grid.dx, s.grid.dy), (1e-6, 2e-6));
+        assert_eq!(s.grid.missing(), 1);
+        assert_eq!(s.info.data_type, "i32");
+        assert_eq!(s.info.offset, [1e-3, 2e-3, 0.0]);
+        assert!(s.info.notes.is_empty());
+    }
+    // Buffers: an intensity image, then the bottom sensor's topography (counter 2, filtered).
+    let mut images = vec![0u8; 8];
+    images.extend(le(&[0x0000_0002, 3, 2, 16], &[], &[]));
+    images.extend([9u8; 12]);
+    images.extend(le(&[0x1100_0024, 3, 2, 32], &[], &counts));
+    let mut blocks = head(16);
+    blocks.push((0x007d, images.clone()));
+    let s = read_frt("buffers.frt", &frt_file("1.00", &blocks)).unwrap();
+    assert!(s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)));
+    assert_eq!(
+        s.info.notes,
+        ["also holds Intensity (top sensor) 1, not read"]
+    );
+    // Refusals.
+    let mut blocks = head(16);
+    blocks.push((0x007d, images[..8 + 16 + 12].to_vec()));
+    let cases = [
+        (
+            frt_file("1.00", &blocks),
+            "no topography: the file holds Intensity (top sensor) 1",
+        ),
+        (
+            frt_file("2.00", &head(16)),
+            "FRT version '2.00': only versions 1.00 and 1.01 are read",
+        ),
+        (
+            frt_file("1.00", &head(16))[..60].to_vec(),
+            "truncated: block 2 of 3 (type 0x0067, 40 bytes) would end at byte 82",
+        ),
+        (
+            frt_file("1.00", &head(16)),
+            "no topography: the file holds no image",
+        ),
+    ];
+    for (file, problem) in cases {
+        let err = read_frt("bad.frt", &file).unwrap_err().to_string();
+        assert!(err.contains(problem), "{err}");
+    }
+}
+
+/// A Mountains entry: u16 tag, u64 size, bytes.
+fn mnt_entry(tag: u16, data: &[u8]) -> Vec<u8> {
+    let mut b = tag.to_le_bytes().to_vec();
+    b.extend((data.len() as u64).to_le_bytes());
+    b.extend(data);
+    b
+}
+
+/// Mountains text: a byte 4, then UTF-16LE.
+fn mnt_text(s: &str) -> Vec<u8> {
+    let mut b = vec![4];
+    b.extend(s.encode_utf16().flat_map(|u| u.to_le_bytes()));
+    b
+}
+
+/// A Mountains object of `kind` with `fields` (a head 0x0001 holding the type, then 0x0002).
+fn mnt_object(kind: u32, fields: &[u8]) -> Vec<u8> {
+    let head = mnt_entry(1, &kind.to_le_bytes());
+    [mnt_entry(1, &head), mnt_entry(2, fields)].concat()
+}
+
+/// A Mountains axis: id, name, step in `unit`, offset in mm, then the points or count range.
+fn mnt_axis(id: u32, name: &str, step: f64, unit: &str, tail: &[i32]) -> Vec<u8> {
+    let mut b = [
+        mnt_entry(1, &id.to_le_bytes()),
+        mnt_entry(2, &mnt_text(name)),
+        mnt_entry(1, &step.to_le_bytes()),
+        mnt_entry(2, &mnt_text(unit)),
+        mnt_entry(3, &mnt_text("mm")),
+        mnt_entry(4, &1000f64.to_le_bytes()),
+        mnt_entry(5, &2f64.to_le_bytes()),
+        mnt_entry(6, &1u32.to_le_bytes()),
+    ]
+    .concat();
+    for (k, v) in tail.iter().enumerate() {
+        b.extend(mnt_entry(k as u16 + 1, &v.to_le_bytes()));
+    }
+    b
+}
+
+/// A 3 × 2 Mountains surface named `name` of `counts` (in two zlib blocks, the second
+/// first), Z step 0.5 nm and count range `range`, with `layers` data objects.
+fn mnt_surface(name: &str, counts: &[i32; 6], range: [i32; 2], layers: usize) -> Vec<u8> {
+    use std::io::Write;
+    let mut blocks = (24u64).to_le_bytes().to_vec();
+    for first in [3usize, 0] {
+        let mut z = flate2::write::ZlibEncoder::new(vec![], flate2::Compression::default());
+        for c in &counts[first..first + 3] {
+            z.write_all(&c.to_le_bytes()).unwrap();
+        }
+        let z = z.finish().unwrap();
+        blocks.extend((first as u64).to_le_bytes());
+        blocks.extend(3u32.to_le_bytes());
+        blocks.extend((z.len() as u32).to_le_bytes());
+        blocks.extend(z);
+    }
+    let data = mnt_object(
+        9049,
+        &[mnt_entry(1, &6u32.to_le_bytes()), mnt_entry(2, &blocks)].concat(),
+    );
+    let mut fields = mnt_entry(1, &mnt_text(name));
+    fields.extend(mnt_entry(1, &mnt_axis(1, "X", 2.0, "µm", &[3, 0, 2])));
+    fields.extend(mnt_entry(2, &mnt_axis(2, "Y", 3.0, "µm", &[2, 0, 1])));
+    for _ in 0..layers {
+        fields.extend(mnt_entry(1, &data));
+    }
+    fields.extend(mnt_entry(2, &mnt_axis(3, "Z", 0.5, "nm", &range)));
+    mnt_object(9062, &fields)
+}
+
+/// A Mountains document's ScopedContents of one studiable per surface (a 0xFFFF marker
+/// before each object's fields, as the software writes them).
+fn mnt_contents(surfaces: &[Vec<u8>]) -> Vec<u8> {
+    let mut list = vec![];
+    for s in surfaces {
+        let fields = [mnt_entry(0xffff, &[])[..10].to_vec(), mnt_entry(1, s)].concat();
+        let o = mnt_object(9012, &fields);
+        list.extend((o.len() as u64 + 10).to_le_bytes());
+        list.extend(mnt_entry(1, &o));
+    }
+    let store = [mnt_entry(1, &[0x27]), mnt_entry(2, &mnt_entry(1, &list))].concat();
+    let doc = mnt_entry(1, &mnt_entry(0x02bd, &store));
+    let body = [mnt_entry(3, &[1]), doc].concat();
+    [(body.len() as u64).to_le_bytes().to_vec(), body].concat()
+}
+
+/// MNT's variants, on documents built from the layout in a real document's container: blocks
+/// in any order; a second surface named in a warning; refused by name: a count outside the Z
+/// axis's range (an unknown missing-point marker), several layers, no surface.
+#[test]
+fn mnt_variants_are_read_or_refused_by_name() {
+    use facetvis::surface::mnt::read_mnt;
+    let real = bytes("mnt-1.mnt");
+    let counts = [5, -7, 0, 11, 2, -3];
+    let doc = |surfaces: &[Vec<u8>]| common::mnt::with_contents(&real, &mnt_contents(surfaces));
+    let s = read_mnt(
+        "two.mnt",
+        &doc(&[
+            mnt_surface("first", &counts, [-7, 11], 1),
+            mnt_surface("second", &counts, [-7, 11], 1),
+        ]),
+    )
+    .unwrap();
+    let want: Vec<f64> = counts.iter().map(|&c| c as f64 * (0.5 * 1e-9)).collect();
+    assert!(
+        s.grid.z.iter().zip(&want).all(|(a, b)| same(*a, *b)),
+        "{:?}",
+        s.grid.z
+    );
+    assert_eq!((s.grid.nx, s.grid.ny), (3, 2));
+    assert!(same(s.grid.dx, 2.0 * 1e-6) && same(s.grid.dy, 3.0 * 1e-6));
+    assert_eq!(s.info.offset, [2e-3, 2e-3, 2e-3]);
+    assert_eq!(s.info.comment.as_deref(), Some("first"));
+    assert_eq!(s.info.notes, ["also holds the surface 'second', not read"]);
+    let cases = [
+        (
+            doc(&[mnt_surface("s", &counts, [-7, 10], 1)]),
+            "count 11 outside the Z axis's range [-7, 10]: a marker for missing points this reader does not know",
+        ),
+        (
+            doc(&[mnt_surface("s", &counts, [-7, 11], 2)]),
+            "the surface holds 2 data objects (layers): only single-layer surfaces are read",
+        ),
+        (
+            doc(&[]),
+            "no surface: the document's studiables hold no surface object",
+        ),
+    ];
+    for (file, problem) in cases {
+        let err = read_mnt("bad.mnt", &file).unwrap_err().to_string();
+        assert!(err.contains(problem), "{err}");
+    }
 }

@@ -471,3 +471,56 @@ fn every_cited_design_section_exists() {
         "{cited} citations found: the search itself is broken"
     );
 }
+
+/// Every source file of `src/` is named in the README's layout: a folder's `mod.rs` by the
+/// folder, any other file by its name with `.rs`, as a whole word.
+#[test]
+fn every_source_file_is_in_the_readme_layout() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let layout = readme.split("## Layout").nth(1).expect("a Layout section");
+    let layout = layout.split("\n## ").next().unwrap();
+    let word = |w: &str| {
+        layout.match_indices(w).any(|(at, _)| {
+            let before = layout[..at].chars().next_back();
+            let after = layout[at + w.len()..].chars().next();
+            let part = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+            !part(before) && !part(after)
+        })
+    };
+    let mut files = vec![];
+    rust_files(&root().join("src"), &mut files);
+    let missing: Vec<String> = files
+        .iter()
+        .filter(|f| {
+            let stem = f.file_stem().unwrap().to_str().unwrap();
+            if stem == "mod" {
+                let dir = f.parent().unwrap().file_name().unwrap().to_str().unwrap();
+                !layout.contains(&format!("{dir}/"))
+            } else {
+                !word(&format!("{stem}.rs"))
+            }
+        })
+        .map(|f| f.strip_prefix(root()).unwrap().display().to_string())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "not in the README's layout: {missing:?}"
+    );
+}
+
+/// `--help` names every format read, by its usual extension.
+#[test]
+fn the_help_names_every_format() {
+    use facetvis::surface::format::Format;
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_facetvis"))
+        .args(["masking", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8(out.stdout).unwrap();
+    let missing: Vec<&str> = Format::ALL
+        .iter()
+        .map(|f| f.extensions()[0])
+        .filter(|e| !help.contains(&format!(".{e}")))
+        .collect();
+    assert!(missing.is_empty(), "--help names no .{missing:?} files");
+}

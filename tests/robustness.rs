@@ -2,6 +2,8 @@
 //! on random lattice meshes, raster agrees with the oracle on random surfaces, and runs are
 //! bit-identical. A failure prints its seed; rerun it with `FACETVIS_SEED=<seed>`.
 
+mod common;
+
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use facetvis::direction::Direction;
@@ -65,16 +67,38 @@ fn readers_never_panic_on_mutated_files() {
     }
 }
 
+/// Whether a mutated `file` was read (true) or refused in one line (false); a panic, a scan
+/// whose heights are not its grid's, or a spacing that is not finite and positive fails.
+fn read_or_refused(
+    file: &str,
+    seed: u64,
+    read: impl FnOnce() -> facetvis::error::Result<facetvis::surface::scan::Scan>,
+) -> bool {
+    let r = catch_unwind(AssertUnwindSafe(|| match read() {
+        Ok(s) => {
+            let g = &s.grid;
+            assert_eq!(g.z.len(), g.nx * g.ny);
+            assert!(g.dx > 0.0 && g.dx.is_finite() && g.dy > 0.0 && g.dy.is_finite());
+            true
+        }
+        Err(e) => {
+            assert!(!e.to_string().contains('\n'), "{file}: {e}");
+            false
+        }
+    }));
+    r.unwrap_or_else(|_| panic!("{file}, seed {seed}: the reader panicked"))
+}
+
 /// The instruments' formats: each real file of `../shared/scans/formats/` with its header
 /// mutated (bytes overwritten with random ones or with extreme sizes, the file cut short or
 /// grown), read by its reader: a scan or a one-line error, never a panic; a scan read has as
 /// many heights as its grid, and finite positive spacing.
 #[test]
 fn the_instrument_readers_never_panic_on_mutated_files() {
-    use facetvis::surface::{al3d, metropro, opd, plu, sdf, sur, tmd};
+    use facetvis::surface::{al3d, frt, metropro, mnt, opd, plu, sdf, sur, tmd};
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats");
     type Reader = fn(&str, &[u8]) -> facetvis::error::Result<facetvis::surface::scan::Scan>;
-    let readers: [(&str, Reader); 7] = [
+    let readers: [(&str, Reader); 9] = [
         ("sur-2.sur", sur::read_sur),
         ("plu-1.plu", plu::read_plu),
         ("opd-1.opd", opd::read_opd),
@@ -82,6 +106,8 @@ fn the_instrument_readers_never_panic_on_mutated_files() {
         ("al3d-1.al3d", al3d::read_al3d),
         ("sdf-1.sdf", sdf::read_sdf),
         ("tmd-1.tmd", tmd::read_tmd),
+        ("frt-1.frt", frt::read_frt),
+        ("mnt-1.mnt", mnt::read_mnt),
     ];
     for (file, read) in readers {
         let real = std::fs::read(dir.join(file)).unwrap();
@@ -105,22 +131,10 @@ fn the_instrument_readers_never_panic_on_mutated_files() {
                 1 => b.extend((0..rng.random_range(1..64)).map(|_| rng.random::<u8>())),
                 _ => {}
             }
-            let r = catch_unwind(AssertUnwindSafe(|| match read(file, &b) {
-                Ok(s) => {
-                    let g = &s.grid;
-                    assert_eq!(g.z.len(), g.nx * g.ny);
-                    assert!(g.dx > 0.0 && g.dx.is_finite() && g.dy > 0.0 && g.dy.is_finite());
-                    true
-                }
-                Err(e) => {
-                    assert!(!e.to_string().contains('\n'), "{file}: {e}");
-                    false
-                }
-            }));
-            match r {
-                Ok(true) => read_ok += 1,
-                Ok(false) => refused += 1,
-                Err(_) => panic!("{file}, seed {seed}: the reader panicked"),
+            if read_or_refused(file, seed, || read(file, &b)) {
+                read_ok += 1;
+            } else {
+                refused += 1;
             }
         }
         // Both outcomes occur, so the mutations reach the checks.
@@ -129,6 +143,45 @@ fn the_instrument_readers_never_panic_on_mutated_files() {
             "{file}: {read_ok} read, {refused} refused"
         );
     }
+}
+
+/// Mountains documents: the `ScopedContents` stream mutated inside an intact compound document
+/// (the stream's head with the document's entries and the surface's name, and the Z axis and
+/// the data's first block header), read: a scan or a one-line error, never a panic.
+#[test]
+fn the_mnt_reader_never_panics_on_mutated_contents() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/scans/formats/mnt-1.mnt");
+    let real = std::fs::read(path).unwrap();
+    let contents = common::mnt::contents(&real);
+    let z = contents.windows(3).position(|w| w == [4, b'Z', 0]).unwrap();
+    let spots = [0..5200, z - 200..z + 200];
+    let (mut read_ok, mut refused) = (0, 0);
+    for seed in seeds(0..40) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut b = contents.clone();
+        for _ in 0..rng.random_range(1..4) {
+            let spot = &spots[rng.random_range(0..spots.len())];
+            let at = rng.random_range(spot.clone());
+            match rng.random_range(0..3) {
+                0 => b[at] = rng.random(),
+                1 => b[at..at + 4].copy_from_slice(&u32::MAX.to_le_bytes()),
+                _ => b[at..at + 2].copy_from_slice(&[0, 0]),
+            }
+        }
+        let file = common::mnt::with_contents(&real, &b);
+        if read_or_refused("mnt-1.mnt", seed, || {
+            facetvis::surface::mnt::read_mnt("m.mnt", &file)
+        }) {
+            read_ok += 1;
+        } else {
+            refused += 1;
+        }
+    }
+    assert!(
+        read_ok > 0 && refused > 0,
+        "{read_ok} read, {refused} refused"
+    );
 }
 
 /// X3P: mutated archive bytes, and archives whose main.xml and point data are mutated inside an

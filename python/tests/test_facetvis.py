@@ -267,7 +267,7 @@ def test_bad_input_raises_the_right_exception(tmp_path):
 
 
 def test_instrument_formats_open_and_measure():
-    for name in ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "sdf-1.sdf", "tmd-1.tmd"]:
+    for name in ["sur-2.sur", "plu-1.plu", "opd-1.opd", "metropro-1.dat", "al3d-1.al3d", "sdf-1.sdf", "tmd-1.tmd", "frt-1.frt", "mnt-1.mnt"]:
         s = fv.Surface.open(SCANS / "formats" / name)
         assert s.info()["scan"]["format"] != "X3P"
         g = s.g1(theta=60, phi=30)

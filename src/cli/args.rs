@@ -442,7 +442,8 @@ pub struct SurfaceArgs {
     /// A generator spec (flat:n=N, vgroove:slope=DEG,periods=K[,angle=DEG],
     /// sinusoid:amplitude=A,wavelength=W,n=N, gaussian:n=N,alpha=A,corr=C,seed=S) or a file
     /// (.obj, a .png/.tif heightmap, an .x3p scan, or an instrument's .sur, .plu, .opd, .dat
-    /// (MetroPro), .al3d, .sdf or .tmd file). Default: the built-in Gaussian surface.
+    /// (MetroPro), .al3d, .sdf, .tmd, .frt or .mnt file). Default: the built-in Gaussian
+    /// surface.
     pub surface: Option<String>,
     /// OBJ files: which axis is up.
     #[arg(long, value_enum, default_value_t = UpArg::Z)]

@@ -16,6 +16,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::ScanInfo;
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "Alicona AL3D";
+
 /// The magic at byte 0.
 pub const MAGIC: &[u8] = b"AliconaImaging\x00\r\n";
 const TAG: usize = 52;
@@ -67,21 +70,17 @@ pub fn read_al3d(name: &str, bytes: &[u8]) -> Result<Scan> {
     };
     let mut z = Vec::with_capacity(nx * ny);
     for j in 0..ny {
-        let line = &bytes[at + j * row..at + j * row + 4 * nx];
-        z.extend(line.chunks_exact(4).map(|c| {
-            let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        z.extend(f.heights(at + j * row, nx, "the depth image", |v: f32| {
             if missing(v) {
                 f64::NAN
             } else {
                 v as f64
             }
-        }));
+        })?);
     }
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
     let comment_at = MAGIC.len() + TAG * (2 + tags.len());
     let info = ScanInfo {
-        format: "Alicona AL3D".into(),
-        data_type: "f32".into(),
         instrument: Some(match tags.get("CreatingApplication") {
             Some(a) => format!("Alicona Imaging ({a})"),
             None => "Alicona Imaging".into(),
@@ -90,8 +89,7 @@ pub fn read_al3d(name: &str, bytes: &[u8]) -> Result<Scan> {
             .slice(comment_at, 256, "the comment")
             .ok()
             .and_then(|c| some(latin1(c))),
-        checksum: "none in the format".into(),
-        ..Default::default()
+        ..ScanInfo::of(NAME, "f32")
     };
     Ok(Scan { grid, info })
 }

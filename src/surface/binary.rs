@@ -96,12 +96,56 @@ impl<'a> Fields<'a> {
         }))
     }
 
+    /// `n` stored numbers of type `T` from byte `at`, in the order stored, each made a height
+    /// by `height` (the format's scale, and NaN for its missing-point marker); refused where
+    /// they run past the end. The one decode loop of the fixed-layout readers.
+    pub fn heights<T: Sample>(
+        &self,
+        at: usize,
+        n: usize,
+        what: &str,
+        height: impl Fn(T) -> f64,
+    ) -> Result<Vec<f64>> {
+        let len = n.saturating_mul(T::WIDTH);
+        let raw = self.slice(at, len, what)?;
+        let chunks = raw.chunks_exact(T::WIDTH);
+        Ok(if self.big {
+            chunks.map(|c| height(T::be(c))).collect()
+        } else {
+            chunks.map(|c| height(T::le(c))).collect()
+        })
+    }
+
     /// Text of at most `len` bytes at `at`, up to its first NUL, as Latin-1 (the instruments'
     /// code page), trimmed.
     pub fn text(&self, at: usize, len: usize, what: &str) -> Result<String> {
         Ok(latin1(self.slice(at, len, what)?))
     }
 }
+
+/// A number type the instruments store heights as: its width, read from exactly that many
+/// bytes in either order, and widened to f64 without loss.
+pub trait Sample: Copy + Into<f64> {
+    const WIDTH: usize;
+    fn le(b: &[u8]) -> Self;
+    fn be(b: &[u8]) -> Self;
+}
+
+macro_rules! sample {
+    ($($t:ty),*) => {$(
+        impl Sample for $t {
+            const WIDTH: usize = std::mem::size_of::<$t>();
+            fn le(b: &[u8]) -> Self {
+                <$t>::from_le_bytes(b.try_into().expect("WIDTH bytes"))
+            }
+            fn be(b: &[u8]) -> Self {
+                <$t>::from_be_bytes(b.try_into().expect("WIDTH bytes"))
+            }
+        }
+    )*};
+}
+
+sample!(u8, i8, u16, i16, u32, i32, f32, f64);
 
 /// Bytes up to the first NUL as Latin-1 text, trimmed of spaces and control characters.
 pub fn latin1(b: &[u8]) -> String {

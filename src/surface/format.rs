@@ -3,7 +3,7 @@
 //! refused with both named, rather than handed to a reader that would decode it wrongly.
 
 use crate::error::{Error, Result};
-use crate::surface::{al3d, metropro, opd, sdf, sur, tmd};
+use crate::surface::{al3d, frt, metropro, mnt, opd, plu, sdf, sur, tmd};
 
 /// The kinds of surface file.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -18,6 +18,10 @@ pub enum Format {
     Sdf,
     /// TrueMap TMD (version 2.0).
     Tmd,
+    /// FRT MicroProf (versions 1.00, 1.01).
+    Frt,
+    /// Digital Surf Mountains documents (a compound document).
+    Mnt,
     /// A PNG or TIFF heightmap.
     Image,
     Obj,
@@ -25,7 +29,7 @@ pub enum Format {
 
 impl Format {
     /// Every format read, in the order messages list them.
-    pub const ALL: [Format; 10] = [
+    pub const ALL: [Format; 12] = [
         Format::X3p,
         Format::Sur,
         Format::Plu,
@@ -34,6 +38,8 @@ impl Format {
         Format::Al3d,
         Format::Sdf,
         Format::Tmd,
+        Format::Frt,
+        Format::Mnt,
         Format::Image,
         Format::Obj,
     ];
@@ -42,13 +48,15 @@ impl Format {
     pub fn name(self) -> &'static str {
         match self {
             Format::X3p => "X3P",
-            Format::Sur => "Digital Surf SUR",
-            Format::Plu => "Sensofar PLU",
-            Format::Opd => "Wyko OPD",
-            Format::MetroPro => "Zygo MetroPro DAT",
-            Format::Al3d => "Alicona AL3D",
-            Format::Sdf => "ISO 25178-71 SDF",
-            Format::Tmd => "TrueMap TMD",
+            Format::Sur => sur::NAME,
+            Format::Plu => plu::NAME,
+            Format::Opd => opd::NAME,
+            Format::MetroPro => metropro::NAME,
+            Format::Al3d => al3d::NAME,
+            Format::Sdf => sdf::NAME,
+            Format::Tmd => tmd::NAME,
+            Format::Frt => frt::NAME,
+            Format::Mnt => mnt::NAME,
             Format::Image => "PNG or TIFF heightmap",
             Format::Obj => "OBJ",
         }
@@ -65,28 +73,38 @@ impl Format {
             Format::Al3d => "AliconaImaging at byte 0",
             Format::Sdf => "aISO-1.0 or bISO-1.0 at byte 0",
             Format::Tmd => "Binary TrueMap Data File at byte 0",
+            Format::Frt => "FRTM_GLIDERV at byte 0",
+            Format::Mnt => "a compound document's D0 CF 11 E0 at byte 0",
             // The image decoders judge their own files (and name the problem better).
             Format::Image | Format::Plu | Format::Obj => return None,
         })
+    }
+
+    /// The extensions of this format's files, lower case, the usual one first.
+    pub fn extensions(self) -> &'static [&'static str] {
+        match self {
+            Format::X3p => &["x3p"],
+            Format::Sur => &["sur"],
+            Format::Plu => &["plu", "apx"],
+            Format::Opd => &["opd"],
+            Format::MetroPro => &["dat"],
+            Format::Al3d => &["al3d"],
+            Format::Sdf => &["sdf"],
+            Format::Tmd => &["tmd"],
+            Format::Frt => &["frt"],
+            Format::Mnt => &["mnt"],
+            Format::Image => &["png", "tif", "tiff"],
+            Format::Obj => &["obj"],
+        }
     }
 
     /// The format an extension names (case-insensitive), if any.
     pub fn of_extension(name: &str) -> Option<Format> {
         let lower = name.to_ascii_lowercase();
         let ext = lower.rsplit_once('.').map(|(_, e)| e)?;
-        Some(match ext {
-            "x3p" => Format::X3p,
-            "sur" => Format::Sur,
-            "plu" | "apx" => Format::Plu,
-            "opd" => Format::Opd,
-            "dat" => Format::MetroPro,
-            "al3d" => Format::Al3d,
-            "sdf" => Format::Sdf,
-            "tmd" => Format::Tmd,
-            "png" | "tif" | "tiff" => Format::Image,
-            "obj" => Format::Obj,
-            _ => return None,
-        })
+        Format::ALL
+            .into_iter()
+            .find(|f| f.extensions().contains(&ext))
     }
 
     /// The format a file's first bytes show, among those with a magic.
@@ -105,6 +123,10 @@ impl Format {
             Format::Sdf
         } else if b.starts_with(tmd::MAGIC) {
             Format::Tmd
+        } else if b.starts_with(frt::MAGIC) {
+            Format::Frt
+        } else if b.starts_with(mnt::MAGIC) {
+            Format::Mnt
         } else if b.starts_with(b"\x89PNG") || b.starts_with(b"II*\0") || b.starts_with(b"MM\0*") {
             Format::Image
         } else {

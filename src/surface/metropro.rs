@@ -23,7 +23,10 @@ use crate::error::Result;
 use crate::surface::binary::{grid_points, some, Fields};
 use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
-use crate::surface::scan_info::{iso_date, ScanInfo};
+use crate::surface::scan_info::{iso_from_unix, ScanInfo};
+
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "Zygo MetroPro DAT";
 
 /// The three header formats' magic numbers.
 pub const MAGICS: [[u8; 4]; 3] = [
@@ -85,41 +88,20 @@ pub fn read_metropro(name: &str, bytes: &[u8]) -> Result<Scan> {
             "lateral resolution {lateral} m: the spacing is unknown"
         )));
     }
-    let z = bytes[at..at + 4 * points]
-        .chunks_exact(4)
-        .map(|c| {
-            let v = i32::from_be_bytes([c[0], c[1], c[2], c[3]]);
-            if v >= INVALID {
-                f64::NAN
-            } else {
-                v as f64 * scale
-            }
-        })
-        .collect();
+    let z = f.heights(at, points, "the phase", |v: i32| {
+        if v >= INVALID {
+            f64::NAN
+        } else {
+            v as f64 * scale
+        }
+    })?;
     let grid = HeightGrid::new(name, w, h, lateral, lateral, z)?;
     let info = ScanInfo {
-        format: "Zygo MetroPro DAT".into(),
-        data_type: "i32".into(),
-        date: date(f.i32(76, what)?),
+        date: iso_from_unix(f.i32(76, what)? as i64),
         instrument: Some(format!("Zygo, serial {}", f.u16(242, what)?)),
         probing_system: some(f.text(246, 12, what)?),
         comment: some(f.text(80, 82, what)?),
-        checksum: "none in the format".into(),
-        ..Default::default()
+        ..ScanInfo::of(NAME, "i32")
     };
     Ok(Scan { grid, info })
-}
-
-/// A Unix time stamp as a UTC date (0: none).
-fn date(stamp: i32) -> Option<String> {
-    let t = time::OffsetDateTime::from_unix_timestamp(stamp as i64).ok()?;
-    let fields = [
-        t.year() as u32,
-        u8::from(t.month()) as u32,
-        t.day() as u32,
-        t.hour() as u32,
-        t.minute() as u32,
-        t.second() as u32,
-    ];
-    (stamp > 0).then(|| iso_date(fields) + "Z")
 }

@@ -21,6 +21,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::{iso_date, ScanInfo};
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "Wyko OPD";
+
 /// The magic at byte 2.
 pub const MAGIC: &[u8] = b"Directory";
 const ENTRY: usize = 24;
@@ -91,8 +94,6 @@ pub fn read_opd(name: &str, bytes: &[u8]) -> Result<Scan> {
         ));
     }
     let info = ScanInfo {
-        format: "Wyko OPD".into(),
-        data_type: if width == 4 { "f32" } else { "i16" }.into(),
         date,
         instrument: Some(match text("MeasMode") {
             Some(m) => format!("Wyko/Veeco interferometer ({m} mode)"),
@@ -100,9 +101,8 @@ pub fn read_opd(name: &str, bytes: &[u8]) -> Result<Scan> {
         }),
         probing_system: number("Magnification").map(|m| format!("{}× objective", m as f32)),
         comment: text("DataSetName"),
-        checksum: "none in the format".into(),
         notes,
-        ..Default::default()
+        ..ScanInfo::of(NAME, if width == 4 { "f32" } else { "i16" })
     };
     Ok(Scan { grid, info })
 }
@@ -198,27 +198,29 @@ fn array(f: &Fields, b: &Block, scale: f64) -> Result<(usize, usize, usize, Vec<
             b.len
         )));
     }
-    let raw = &f.bytes[at..at + points * width];
-    let value = |k: usize| -> f64 {
-        let c = &raw[k * width..(k + 1) * width];
-        if width == 4 {
-            let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+    let what = format!("array '{}'", b.name);
+    let stored = if width == 4 {
+        f.heights(at, points, &what, |v: f32| {
             if !v.is_finite() || v >= 1e38 {
-                return f64::NAN;
+                f64::NAN
+            } else {
+                v as f64 * scale
             }
-            v as f64 * scale
-        } else {
-            let v = i16::from_le_bytes([c[0], c[1]]);
+        })?
+    } else {
+        f.heights(at, points, &what, |v: i16| {
             if v >= 32766 {
-                return f64::NAN;
+                f64::NAN
+            } else {
+                v as f64 * scale
             }
-            v as f64 * scale
-        }
+        })?
     };
+    // Stored y fastest from the top row: point (i, j) is entry i·ny + (ny − 1 − j).
     let mut z = vec![0.0; points];
     for (j, row) in z.chunks_exact_mut(nx).enumerate() {
         for (i, h) in row.iter_mut().enumerate() {
-            *h = value(i * ny + (ny - 1 - j));
+            *h = stored[i * ny + (ny - 1 - j)];
         }
     }
     Ok((nx, ny, width, z))

@@ -23,6 +23,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::{iso_from_ctime, ScanInfo};
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "Sensofar PLU";
+
 /// The value of a point not measured.
 pub const NOT_MEASURED: f32 = 1_000_001.0;
 const LAYER: usize = 500;
@@ -77,17 +80,13 @@ pub fn read_plu(name: &str, bytes: &[u8]) -> Result<Scan> {
         }
     };
     let (dx, dy) = (um(404)?, um(408)?);
-    let z = bytes[at..at + 4 * points]
-        .chunks_exact(4)
-        .map(|c| {
-            let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-            if v == NOT_MEASURED {
-                f64::NAN
-            } else {
-                v as f64 * 1e-6
-            }
-        })
-        .collect();
+    let z = f.heights(at, points, "the heights", |v: f32| {
+        if v == NOT_MEASURED {
+            f64::NAN
+        } else {
+            v as f64 * 1e-6
+        }
+    })?;
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
     let hardware = f.u8(491, what)? as usize;
     let version = f.u8(490, what)?;
@@ -95,8 +94,6 @@ pub fn read_plu(name: &str, bytes: &[u8]) -> Result<Scan> {
         .then(|| HARDWARE.get(hardware))
         .flatten();
     let info = ScanInfo {
-        format: "Sensofar PLU".into(),
-        data_type: "f32".into(),
         date: iso_from_ctime(&date).or(some(date)),
         instrument: Some(match model {
             Some(m) => format!("Sensofar {m}"),
@@ -104,13 +101,12 @@ pub fn read_plu(name: &str, bytes: &[u8]) -> Result<Scan> {
         }),
         probing_system: Some(format!("objective code {}", f.u32(440, what)?)),
         comment: some(f.text(132, 256, what)?).filter(|c| c != "(None)"),
-        checksum: "none in the format".into(),
         notes: if layers > 1 {
             vec![format!("the file holds {layers} layers; the first is read")]
         } else {
             vec![]
         },
-        ..Default::default()
+        ..ScanInfo::of(NAME, "f32")
     };
     Ok(Scan { grid, info })
 }

@@ -33,6 +33,19 @@ pub struct ScanInfo {
     pub notes: Vec<String>,
 }
 
+impl ScanInfo {
+    /// The description of a scan in `format` whose files carry no checksum (every format but
+    /// X3P), its heights stored as `data_type`; the reader fills in the rest.
+    pub fn of(format: &str, data_type: &str) -> Self {
+        ScanInfo {
+            format: format.into(),
+            data_type: data_type.into(),
+            checksum: "none in the format".into(),
+            ..Default::default()
+        }
+    }
+}
+
 /// A `Mask` record: its background colour, annotations, and the mask image in the archive.
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct MaskInfo {
@@ -44,6 +57,21 @@ pub struct MaskInfo {
 /// A date and time as ISO 8601 (what X3P's `Date` holds), from its fields.
 pub fn iso_date([y, mo, d, h, mi, s]: [u32; 6]) -> String {
     format!("{y:04}-{mo:02}-{d:02}T{h:02}:{mi:02}:{s:02}")
+}
+
+/// A Unix time stamp (seconds) as a UTC date in ISO 8601; `None` for 0 or less (no date) and
+/// for stamps past the calendar.
+pub fn iso_from_unix(stamp: i64) -> Option<String> {
+    let t = time::OffsetDateTime::from_unix_timestamp(stamp).ok()?;
+    let fields = [
+        t.year() as u32,
+        u8::from(t.month()) as u32,
+        t.day() as u32,
+        t.hour() as u32,
+        t.minute() as u32,
+        t.second() as u32,
+    ];
+    (stamp > 0).then(|| iso_date(fields) + "Z")
 }
 
 /// A C `ctime` date (`Fri Mar 10 16:35:59 2023`) as ISO 8601; `None` where it is not one.

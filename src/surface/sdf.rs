@@ -25,6 +25,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::{iso_date, ScanInfo};
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "ISO 25178-71 SDF";
+
 /// The versions read, ASCII (`a…`) and binary (`b…`), at byte 0.
 pub const MAGICS: [&[u8]; 4] = [b"aISO-1.0", b"aBCR-1.0", b"bISO-1.0", b"bBCR-1.0"];
 
@@ -86,8 +89,6 @@ pub fn read_sdf(name: &str, bytes: &[u8]) -> Result<Scan> {
     let data_type = TYPES[h.data_type as usize].0;
     // A DataType names the numbers' type in ASCII files too; the text is what is read.
     let info = ScanInfo {
-        format: "ISO 25178-71 SDF".into(),
-        data_type: if ascii { "ASCII" } else { data_type }.into(),
         date: date(&h.created),
         creator: trailer
             .iter()
@@ -103,7 +104,7 @@ pub fn read_sdf(name: &str, bytes: &[u8]) -> Result<Scan> {
                 .join("; "),
         ),
         checksum: "none in the file (CheckType 0)".into(),
-        ..Default::default()
+        ..ScanInfo::of(NAME, if ascii { "ASCII" } else { data_type })
     };
     Ok(Scan { grid, info })
 }
@@ -159,8 +160,7 @@ fn read_binary(f: &Fields) -> Result<Read> {
     )?;
     let (kind, width) = TYPES[h.data_type as usize];
     let n = grid_points(f, (h.nx, h.ny), BINARY_HEADER, width, "the points")?;
-    let data = &f.bytes[BINARY_HEADER..BINARY_HEADER + n * width];
-    let z = decode(data, kind, width);
+    let z = decode(f, BINARY_HEADER, n, kind)?;
     Ok(Read {
         header: h,
         values: z,
@@ -168,27 +168,28 @@ fn read_binary(f: &Fields) -> Result<Read> {
     })
 }
 
-/// Little-endian points of one of the standard's types, as f64 (non-finite floats as NaN).
-fn decode(data: &[u8], kind: &str, width: usize) -> Vec<f64> {
-    data.chunks_exact(width)
-        .map(|c| {
-            let v = match kind {
-                "u8" => c[0] as f64,
-                "i8" => c[0] as i8 as f64,
-                "u16" => u16::from_le_bytes([c[0], c[1]]) as f64,
-                "i16" => i16::from_le_bytes([c[0], c[1]]) as f64,
-                "u32" => u32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                "i32" => i32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                "f32" => f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64,
-                _ => f64::from_le_bytes(c.try_into().expect("8 bytes")),
-            };
-            if v.is_finite() {
-                v
-            } else {
-                f64::NAN
-            }
-        })
-        .collect()
+/// `n` little-endian points at `at` of one of the standard's types, as f64 (non-finite
+/// floats as NaN).
+fn decode(f: &Fields, at: usize, n: usize, kind: &str) -> Result<Vec<f64>> {
+    fn finite<T: Into<f64>>(v: T) -> f64 {
+        let v = v.into();
+        if v.is_finite() {
+            v
+        } else {
+            f64::NAN
+        }
+    }
+    let what = "the points";
+    match kind {
+        "u8" => f.heights(at, n, what, finite::<u8>),
+        "i8" => f.heights(at, n, what, finite::<i8>),
+        "u16" => f.heights(at, n, what, finite::<u16>),
+        "i16" => f.heights(at, n, what, finite::<i16>),
+        "u32" => f.heights(at, n, what, finite::<u32>),
+        "i32" => f.heights(at, n, what, finite::<i32>),
+        "f32" => f.heights(at, n, what, finite::<f32>),
+        _ => f.heights(at, n, what, finite::<f64>),
+    }
 }
 
 /// The ASCII variant: header lines, the points up to the next `*`, the trailer's entries.

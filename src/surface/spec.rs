@@ -6,11 +6,13 @@ use std::path::Path;
 use crate::error::{Error, Result};
 use crate::surface::al3d::read_al3d;
 use crate::surface::format::{detect, Format};
+use crate::surface::frt::read_frt;
 use crate::surface::generate::{Flat, Gaussian, Sinusoid, VGroove};
 use crate::surface::height_grid::{HeightGrid, Split};
 use crate::surface::heightmap::{heightmap_grid, HeightmapScale};
 use crate::surface::lattice::as_grid;
 use crate::surface::metropro::read_metropro;
+use crate::surface::mnt::read_mnt;
 use crate::surface::obj::{read_obj_bytes, Up};
 use crate::surface::opd::read_opd;
 use crate::surface::plu::read_plu;
@@ -241,6 +243,8 @@ pub fn parse_file(name: &str, bytes: &[u8], opts: &LoadOptions) -> Result<Surfac
         Format::Al3d => read_al3d(name, bytes)?,
         Format::Sdf => read_sdf(name, bytes)?,
         Format::Tmd => read_tmd(name, bytes)?,
+        Format::Frt => read_frt(name, bytes)?,
+        Format::Mnt => read_mnt(name, bytes)?,
         Format::Image => {
             let grid = heightmap_grid(name, bytes, opts.heightmap)?;
             return grid_surface(name, grid, opts, None);

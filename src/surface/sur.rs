@@ -28,6 +28,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::{iso_date, ScanInfo};
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "Digital Surf SUR";
+
 /// The magic at byte 0.
 pub const MAGIC: &[u8] = b"DIGITAL SURF";
 const HEADER: usize = 512;
@@ -92,14 +95,12 @@ pub fn read_sur(name: &str, bytes: &[u8]) -> Result<Scan> {
     }
     let sign = if inversion == 0 { 1.0 } else { -1.0 };
     let scale = sign * (f.f32(128, "the header")? as f64 * uz);
-    let raw = &bytes[o.data..o.data + points * width];
+
     let missing = o.special.then(|| o.zmin.wrapping_sub(2));
-    let mut z = decode(raw, width, scale, missing);
+    let mut z = decode(&f, o.data, points, width, scale, missing)?;
     mirror(&mut z, (o.nx, o.ny), inversion);
     let grid = HeightGrid::new(name, o.nx, o.ny, dx, dy, z)?;
     let info = ScanInfo {
-        format: "Digital Surf SUR".into(),
-        data_type: format!("i{}", o.bits),
         offset: [
             f.f32(466, "the header")? as f64 * ux,
             f.f32(470, "the header")? as f64 * uy,
@@ -108,9 +109,8 @@ pub fn read_sur(name: &str, bytes: &[u8]) -> Result<Scan> {
         date: date(&f)?,
         instrument: some(o.instrument.clone()).map(|i| format!("{i} (Digital Surf SUR)")),
         comment: comment(&f, &o)?,
-        checksum: "none in the format".into(),
         notes: others(&f, &o)?,
-        ..Default::default()
+        ..ScanInfo::of(NAME, &format!("i{}", o.bits))
     };
     Ok(Scan { grid, info })
 }
@@ -162,8 +162,16 @@ fn kind_name(kind: u16) -> &'static str {
     }
 }
 
-/// Counts as heights: `scale` metres a count, `missing` as NaN.
-fn decode(raw: &[u8], width: usize, scale: f64, missing: Option<i32>) -> Vec<f64> {
+/// The `points` counts at `at`, of `width` bytes, as heights: `scale` metres a count,
+/// `missing` as NaN.
+fn decode(
+    f: &Fields,
+    at: usize,
+    points: usize,
+    width: usize,
+    scale: f64,
+    missing: Option<i32>,
+) -> Result<Vec<f64>> {
     let h = |v: i32| {
         if Some(v) == missing {
             f64::NAN
@@ -172,13 +180,9 @@ fn decode(raw: &[u8], width: usize, scale: f64, missing: Option<i32>) -> Vec<f64
         }
     };
     if width == 2 {
-        raw.chunks_exact(2)
-            .map(|c| h(i16::from_le_bytes([c[0], c[1]]) as i32))
-            .collect()
+        f.heights(at, points, "the points", |v: i16| h(v as i32))
     } else {
-        raw.chunks_exact(4)
-            .map(|c| h(i32::from_le_bytes([c[0], c[1], c[2], c[3]])))
-            .collect()
+        f.heights(at, points, "the points", h)
     }
 }
 

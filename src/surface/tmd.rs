@@ -19,6 +19,9 @@ use crate::surface::height_grid::HeightGrid;
 use crate::surface::scan::Scan;
 use crate::surface::scan_info::ScanInfo;
 
+/// The format's name, in messages and `info`.
+pub const NAME: &str = "TrueMap TMD";
+
 /// What every TMD file starts with; the version read follows it.
 pub const MAGIC: &[u8] = b"Binary TrueMap Data File";
 const VERSION: &[u8] = b" v2.0";
@@ -53,30 +56,23 @@ pub fn read_tmd(name: &str, bytes: &[u8]) -> Result<Scan> {
         f.f32(72, what)? as f64 * 1e-3,
         f.f32(76, what)? as f64 * 1e-3,
     ];
-    let z: Vec<f64> = bytes[HEADER..HEADER + 4 * n]
-        .chunks_exact(4)
-        .map(|c| {
-            let v = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-            if v.is_finite() {
-                v as f64 * 1e-3
-            } else {
-                f64::NAN
-            }
-        })
-        .collect();
+    let z = f.heights(HEADER, n, "the heights", |v: f32| {
+        if v.is_finite() {
+            v as f64 * 1e-3
+        } else {
+            f64::NAN
+        }
+    })?;
     let grid = HeightGrid::new(name, nx, ny, dx, dy, z)?;
     let comment = f.text(32, 24, what)?;
     let info = ScanInfo {
-        format: "TrueMap TMD".into(),
-        data_type: "f32".into(),
         offset: [offset[0], offset[1], 0.0],
         instrument: comment
             .strip_prefix("Created by ")
             .map(str::to_string)
             .or_else(|| Some("TrueMap".into())),
         comment: some(comment),
-        checksum: "none in the format".into(),
-        ..Default::default()
+        ..ScanInfo::of(NAME, "f32")
     };
     Ok(Scan { grid, info })
 }

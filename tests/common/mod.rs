@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 pub mod bound;
+pub mod mnt;
 pub mod stretch;
 
 use std::path::PathBuf;
