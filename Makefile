@@ -10,7 +10,7 @@ vulkan:
 # The demo fits Beckmann and GGX to the surface's exact G1 first, so that its sweep table shows
 # the fitted models beside the moment-matched ones: the fair comparison.
 demo: vulkan
-	cargo run --release --quiet -- fit --periodic --out facetvis-out/demo/fit
+	cargo run --release --quiet -- fit --periodic --out facetvis-out/demo/fit --export mitsuba,gltf
 	cargo run --release --quiet -- sweep --theta 0:80:10 --phi 0,45 --method both --resolution 4096 --periodic --models facetvis-out/demo/fit/fit.json --out facetvis-out/demo
 
 test: vulkan

@@ -37,6 +37,8 @@ pub enum Param {
     Models,
     /// What a fit is fitted to (G1, the normal distribution, or both).
     FitTarget,
+    /// A renderer to give a fit's parameters for.
+    Renderer,
 }
 
 impl Param {
@@ -59,6 +61,7 @@ impl Param {
             Param::Method => "method",
             Param::Models => "models",
             Param::FitTarget => "fit target",
+            Param::Renderer => "renderer",
         }
     }
 }

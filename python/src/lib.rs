@@ -64,6 +64,7 @@ fn keyword(p: Param) -> &'static str {
         Param::Method => "method",
         Param::Models => "models",
         Param::FitTarget => "target",
+        Param::Renderer => "export",
     }
 }
 

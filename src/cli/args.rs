@@ -190,6 +190,10 @@ pub struct FitArgs {
     /// Print the fits as JSON on stdout (fit.json's "fits") instead of the table.
     #[arg(long)]
     pub json: bool,
+    /// Also write the best fit as a ready snippet for each renderer named, comma-separated
+    /// (mitsuba, pbrt, blender, gltf, filament), into the output folder, and print it.
+    #[arg(long, value_name = "RENDERERS")]
+    pub export: Option<String>,
 }
 
 /// The arguments of `facetvis merge`.

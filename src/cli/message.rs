@@ -43,5 +43,6 @@ fn flag(p: Param) -> &'static str {
         Param::Method => "--method",
         Param::Models => "--models",
         Param::FitTarget => "--target",
+        Param::Renderer => "--export",
     }
 }

@@ -285,7 +285,18 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
         bins_phi,
         out: dir,
         json,
+        export,
     } = a;
+    let export: Vec<crate::study::renderer::Renderer> = export
+        .iter()
+        .flat_map(|e| e.split(','))
+        .map(|e| {
+            e.parse()
+                .map_err(|u: crate::study::renderer::UnknownRenderer| {
+                    Error::param(Param::Renderer, e, u.to_string())
+                })
+        })
+        .collect::<Result<_>>()?;
     let method = match method {
         Method::Exact => crate::method::Method::Exact,
         Method::Raster => crate::method::Method::Raster,
@@ -312,13 +323,25 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
         },
     };
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+    for r in &export {
+        r.needs(&cfg.models)?;
+    }
     let s = surface.load()?;
     crate::report::atomic::ensure_dir(&dir)?;
     let gpu = raster.device.acquire(
         cfg.method == crate::method::Method::Raster && cfg.target != crate::study::fit::Target::Ndf,
     )?;
     let rec = crate::study::fit::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
-    let files = crate::report::write_fit(&dir, &rec)?;
+    let mut files = crate::report::write_fit(&dir, &rec)?;
+    let mut snippet = String::new();
+    for r in export {
+        let (f, rf) = rec.for_renderer(r)?;
+        for (name, text) in crate::report::snippet::snippet(f, rf) {
+            crate::report::atomic::write(&dir.join(&name), text.as_bytes())?;
+            files.push(name);
+            snippet.push_str(&text);
+        }
+    }
     if json {
         writeln!(
             out,
@@ -328,6 +351,7 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
         .map_err(io)?;
     } else {
         write!(out, "{}", crate::report::table::fit_table(&rec)).map_err(io)?;
+        write!(out, "{snippet}").map_err(io)?;
         writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     }
     Ok(())

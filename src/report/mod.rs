@@ -4,6 +4,7 @@ pub mod atomic;
 pub mod plot;
 pub mod progress;
 pub mod render;
+pub mod snippet;
 pub mod table;
 
 use std::path::Path;

@@ -21,6 +21,8 @@
 //!   which residuals of a smooth model need not show). Standard errors map through the
 //!   parametrisation: se(α) = α·se(ln α).
 
+use std::collections::BTreeMap;
+
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, DVector, Dyn, Owned};
 use serde::{Deserialize, Serialize};
@@ -33,6 +35,7 @@ use crate::study::model::{Distribution, Form, Roughness};
 use crate::study::normals::NormalBins;
 use crate::study::progress::Progress;
 use crate::study::provenance::RunInfo;
+use crate::study::renderer::{express, Expressed, G2Form, Renderer};
 use crate::study::smith::MeshSlopes;
 use crate::study::sweep::{SweepConfig, SweepRecord};
 use crate::study::{Method, Methods};
@@ -177,6 +180,34 @@ pub struct ModelFit {
     /// `degenerate` (not converged); `moment-match` where no start improved on it.
     pub stop: String,
     pub moment_matched: Start,
+    /// This fit in each renderer's parameters ([`crate::study::renderer`]).
+    #[serde(default)]
+    pub renderers: Vec<RendererFit>,
+}
+
+/// A fit in one renderer's parameters: exact, or the nearest the renderer can express with
+/// the misfit of what it gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RendererFit {
+    pub renderer: Renderer,
+    pub label: String,
+    /// The G2 form the renderer pairs the G1 with.
+    pub g2: G2Form,
+    /// How the renderer's tangent frame meets ψ.
+    pub frame: String,
+    /// The model the parameters are of: the fit's, or GGX where the renderer lacks the fit's.
+    pub model: Distribution,
+    /// The renderer's parameters by their names in it; empty where it can express nothing
+    /// this run fitted.
+    pub parameters: BTreeMap<String, f64>,
+    /// Whether the parameters give this fit exactly.
+    pub exact: bool,
+    /// Where they do not: why, in one line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+    /// Where they do not: the misfit of what they give, against the same target.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub misfit: Option<Misfit>,
 }
 
 impl ModelFit {
@@ -230,6 +261,32 @@ pub struct FitRecord {
 }
 
 impl FitRecord {
+    /// The fit to give renderer `r`: among the fits of a model `r` offers, an exact one before
+    /// one `r` can only approach, then the lowest RMSE; an error naming what to fit where this
+    /// run fitted no model `r` offers.
+    pub fn for_renderer(&self, r: Renderer) -> Result<(&ModelFit, &RendererFit)> {
+        let models: Vec<Distribution> = self.fits.iter().map(|f| f.model).collect();
+        r.needs(&models)?;
+        let rmse =
+            |f: &ModelFit, rf: &RendererFit| rf.misfit.as_ref().map_or(f.misfit.rmse, |m| m.rmse);
+        self.fits
+            .iter()
+            .filter(|f| r.models().contains(&f.model))
+            .filter_map(|f| Some((f, f.renderers.iter().find(|x| x.renderer == r)?)))
+            .min_by(|(fa, a), (fb, b)| {
+                (!a.exact, rmse(fa, a))
+                    .partial_cmp(&(!b.exact, rmse(fb, b)))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            })
+            .ok_or_else(|| {
+                Error::param(
+                    Param::Renderer,
+                    r.name(),
+                    "the fit record holds no parameters for it",
+                )
+            })
+    }
+
     /// The best fit (lowest RMSE) of each distribution, as other commands draw them.
     pub fn best(&self, d: Distribution) -> Option<&ModelFit> {
         self.fits
@@ -314,6 +371,17 @@ pub fn run(
             fits.push(fit_model(&data, model, form, start));
         }
     }
+    let renderers: Vec<Vec<RendererFit>> = fits
+        .iter()
+        .map(|f| {
+            Renderer::ALL
+                .map(|r| renderer_fit(&data, &fits, f, r))
+                .to_vec()
+        })
+        .collect();
+    for (f, r) in fits.iter_mut().zip(renderers) {
+        f.renderers = r;
+    }
     Ok(FitRecord {
         info,
         target: cfg.target,
@@ -324,6 +392,51 @@ pub fn run(
         ndf,
         fits,
     })
+}
+
+/// Fit `f` in renderer `r`'s parameters ([`express`]); where `r` lacks the fit's model, this
+/// run's GGX fit of the same form, if there is one.
+fn renderer_fit(data: &Data, fits: &[ModelFit], f: &ModelFit, r: Renderer) -> RendererFit {
+    let misfit_of = |model: Distribution, e: &Expressed| {
+        e.limit
+            .as_ref()
+            .map(|_| data.misfit(&data.residuals(model, &e.gives)))
+    };
+    let out = |model, parameters, note: Option<String>, misfit| RendererFit {
+        renderer: r,
+        label: r.label().into(),
+        g2: r.g2(),
+        frame: r.frame().into(),
+        model,
+        parameters,
+        exact: note.is_none(),
+        note,
+        misfit,
+    };
+    if let Some(e) = express(r, f.model, &f.roughness()) {
+        let misfit = misfit_of(f.model, &e);
+        return out(f.model, e.parameters, e.limit, misfit);
+    }
+    let lacks = format!("{} has no {} distribution", r.label(), f.model.label());
+    let ggx = fits
+        .iter()
+        .find(|g| g.model == Distribution::Ggx && g.form == f.form);
+    match ggx.and_then(|g| Some((g, express(r, Distribution::Ggx, &g.roughness())?))) {
+        Some((g, e)) => {
+            let misfit = misfit_of(Distribution::Ggx, &e).unwrap_or_else(|| g.misfit.clone());
+            let why = match &e.limit {
+                Some(l) => format!("{lacks}: this run's {} fit; {l}", g.label()),
+                None => format!("{lacks}: this run's {} fit", g.label()),
+            };
+            out(Distribution::Ggx, e.parameters, Some(why), Some(misfit))
+        }
+        None => out(
+            f.model,
+            BTreeMap::new(),
+            Some(format!("{lacks}: fit GGX too for its nearest")),
+            None,
+        ),
+    }
 }
 
 /// The forms fitted, by name: "iso", "aniso" or "both" (isotropic first); `None` for any other
@@ -752,6 +865,7 @@ fn fit_model(data: &Data, model: Distribution, form: Form, start: Roughness) -> 
             params: Params::of(&start, form),
             misfit: data.misfit(&start_res),
         },
+        renderers: vec![],
     }
 }
 

@@ -12,6 +12,7 @@ pub mod normals;
 pub mod picture;
 pub mod progress;
 pub mod provenance;
+pub mod renderer;
 pub mod resolution;
 pub mod run_error;
 pub mod shadow_rays;
