@@ -519,3 +519,91 @@ fn g2_and_normals_commands_write_their_outputs() {
         assert_eq!((img.width(), img.height()), facetvis::report::plot::SIZE);
     }
 }
+
+/// At ωi = ωo (the light-facing share is 1, the azimuths' difference 0) the three Smith forms
+/// with the mesh's own Λ are G1², 1/(1 + 2Λ) and G1, where on a periodic heightfield the mesh's
+/// own Smith G1 = 1/(1 + Λ) is the measured G1: checked to 1e-12 from normal incidence to 85°.
+#[test]
+fn the_g2_forms_at_one_direction_are_g1_squared_correlated_and_g1() {
+    use facetvis::study::g2::{azimuth_correlation, forms};
+    let s = load(Some(GAUSS), &LoadOptions::default()).unwrap();
+    for w in [d(0.0, 0.0), d(30.0, 20.0), d(60.0, 135.0), d(85.0, -60.0)] {
+        let (r, _) = exact(&s, GAUSS, w, w, BoundaryMode::Periodic).unwrap();
+        let g1 = r.g1_view.unwrap();
+        let lambda = 1.0 / g1 - 1.0;
+        assert_eq!(r.light_facing, 1.0, "{w:?}");
+        assert!((r.smith_separable - g1 * g1).abs() < 1e-12, "{w:?}: {r:?}");
+        assert!(
+            (r.smith_correlated - 1.0 / (1.0 + 2.0 * lambda)).abs() < 1e-12,
+            "{w:?}"
+        );
+        assert!((r.smith_direction_correlated - g1).abs() < 1e-12, "{w:?}");
+    }
+    // λ(φ): 0 for the same azimuth, 4.41π/(4.41π + 1) for opposite ones, symmetric, and the
+    // direction-correlated form between the fully correlated and the height-correlated.
+    assert_eq!(azimuth_correlation(d(40.0, 10.0), d(70.0, 10.0)), 0.0);
+    let pi = std::f64::consts::PI;
+    let opposite = azimuth_correlation(d(40.0, 10.0), d(70.0, 190.0));
+    assert!((opposite - 4.41 * pi / (4.41 * pi + 1.0)).abs() < 1e-15);
+    assert_eq!(
+        azimuth_correlation(d(40.0, 350.0), d(70.0, 80.0)),
+        azimuth_correlation(d(40.0, 80.0), d(70.0, -10.0))
+    );
+    let [sep, cor, dir] = forms(0.8, 0.3, 0.5, opposite);
+    assert!(sep < cor && cor < dir && dir < 0.8 / 1.5);
+}
+
+/// On the default periodic Gaussian, seen from 75° with lights over θ 0–85° on the same side,
+/// across and opposite: the height-correlated form beats the separable one and the
+/// direction-and-height-correlated beats both (as Heitz 2014 finds for Gaussian surfaces), and
+/// a fitted GGX gives each renderer its own line.
+#[test]
+fn correlated_forms_beat_the_separable_one_on_a_gaussian() {
+    use facetvis::method::Methods;
+    use facetvis::study::g2::{run, G2Config};
+    use facetvis::study::model::{ModelSet, Roughness};
+    use facetvis::study::progress::Silent;
+    let s = load(None, &LoadOptions::default()).unwrap();
+    let lights: Vec<Direction> = (0..=17)
+        .flat_map(|t| [45.0, 135.0, 225.0].map(|p| d(5.0 * t as f64, p)))
+        .collect();
+    let cfg = G2Config {
+        view: d(75.0, 45.0),
+        lights,
+        methods: Methods::EXACT,
+        boundary: BoundaryMode::Periodic,
+        resolution: 512,
+        models: Some(ModelSet {
+            source: "test".into(),
+            beckmann: None,
+            ggx: Some(Roughness::isotropic(0.24)),
+        }),
+    };
+    let rec = run(&s, "default", &cfg, None, &Silent).unwrap();
+    let rmse = |form: &str| {
+        rec.forms
+            .iter()
+            .find(|f| f.form == form && f.lambda == "mesh")
+            .unwrap()
+            .rmse
+    };
+    let (sep, cor, dir) = (
+        rmse("separable"),
+        rmse("height-correlated"),
+        rmse("direction-height-correlated"),
+    );
+    println!("RMSE over 54 pairs: separable {sep:.4e}, height-correlated {cor:.4e}, direction-and-height-correlated {dir:.4e}");
+    assert!(cor < sep && dir < cor, "{sep} {cor} {dir}");
+    let lines: Vec<&str> = rec
+        .forms
+        .iter()
+        .filter_map(|f| f.renderer.as_deref())
+        .collect();
+    assert_eq!(lines.len(), 5, "{lines:?}");
+    let mitsuba = rec
+        .forms
+        .iter()
+        .find(|f| f.renderer.as_deref() == Some("Mitsuba 3"))
+        .unwrap();
+    assert_eq!((mitsuba.form.as_str(), mitsuba.pairs), ("separable", 54));
+}

@@ -262,6 +262,7 @@ fn g2(a: G2Args, out: &mut dyn Write) -> Result<()> {
         }
     } else {
         let files = crate::report::write_g2(&dir, &rec)?;
+        write!(out, "{}", crate::report::table::g2_forms_text(&rec)).map_err(io)?;
         writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     }
     Ok(())

@@ -382,6 +382,30 @@ pub fn g2_line(r: &crate::study::g2::G2Row) -> String {
     )
 }
 
+/// Each G2 form's misfit on one line, then each renderer's (its form with the fitted GGX Λ).
+pub fn g2_forms_text(rec: &crate::study::g2::G2Record) -> String {
+    let mut s = String::new();
+    for f in &rec.forms {
+        let who = match &f.renderer {
+            Some(r) => format!("{r} ({}, {} Λ)", f.form, f.lambda),
+            None => format!("{} ({} Λ)", f.form, f.lambda),
+        };
+        let _ = writeln!(
+            s,
+            "{:<6} {who}: RMSE {:.3e} over {} pairs, worst {:.3e} at view ({}°, {}°), light ({}°, {}°)",
+            f.method,
+            f.rmse,
+            f.pairs,
+            f.max_abs_error,
+            f.max_at_view.theta_deg,
+            f.max_at_view.phi_deg,
+            f.max_at_light.theta_deg,
+            f.max_at_light.phi_deg
+        );
+    }
+    s
+}
+
 /// One measurement on one line.
 pub fn measurement_line(m: &crate::measurement::Measurement) -> String {
     let g1 =

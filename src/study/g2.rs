@@ -16,9 +16,15 @@
 //!   view's sampling alone (why not the light's ID image: `docs/design.md`, "G2's raster
 //!   test").
 //!
-//! Smith's Λ models masking only, not a facet facing away from the light, so both Smith forms
-//! are multiplied by F, the share of the viewer's projected area that faces the light:
-//! separable F·G1(ωi)·G1(ωo), height-correlated F/(1 + Λ(ωi) + Λ(ωo)), with the mesh's own Λ.
+//! Smith's Λ models masking only, not a facet facing away from the light, so every Smith form
+//! is multiplied by F, the share of the viewer's projected area that faces the light:
+//! separable F·G1(ωi)·G1(ωo), height-correlated F/(1 + Λ(ωi) + Λ(ωo)), and direction-and-
+//! height-correlated F/(1 + max(Λi, Λo) + λ(φ)·min(Λi, Λo)) with λ(φ) = 4.41φ/(4.41φ + 1),
+//! φ ∈ [0, π] the azimuths' difference (Ross, Dion and Potvin 2005, as Heitz 2014 gives it in
+//! "Understanding the Masking-Shadowing Function", section 6), with the mesh's own Λ. At
+//! ωi = ωo (F = 1, φ = 0) they are G1², 1/(1 + 2Λ) and G1. Each run reports each form's
+//! misfit against the measured G2 ([`FormMisfit`]), and with fitted models, each renderer's:
+//! its own form with the fitted GGX Λ.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -62,6 +68,9 @@ pub struct G2Row {
     pub light_facing: f64,
     pub smith_separable: f64,
     pub smith_correlated: f64,
+    /// The direction-and-height-correlated form, with the mesh's own Λ.
+    #[serde(default)]
+    pub smith_direction_correlated: f64,
     /// With fitted models: their height-correlated F/(1 + Λ(ωi) + Λ(ωo)).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fit_beckmann_correlated: Option<f64>,
@@ -76,7 +85,25 @@ pub struct G2Row {
 /// Per facet, the fraction of its area that is visible from ωo and lit from ωi (exact method).
 pub type FacetFractions = Vec<f64>;
 
-fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f64, f64, f64) {
+/// λ(φ) of the direction-and-height-correlated form: 4.41φ/(4.41φ + 1), φ ∈ [0, π] the
+/// difference of the two directions' azimuths.
+pub fn azimuth_correlation(view: Direction, light: Direction) -> f64 {
+    let d = (view.phi_deg - light.phi_deg).rem_euclid(360.0);
+    let phi = d.min(360.0 - d).to_radians();
+    4.41 * phi / (4.41 * phi + 1.0)
+}
+
+/// The three Smith forms of G2 (separable, height-correlated, direction-and-height-correlated)
+/// from the light-facing share `f`, Λ(ωo), Λ(ωi) and λ(φ).
+pub fn forms(f: f64, lo: f64, li: f64, lambda: f64) -> [f64; 3] {
+    [
+        f / ((1.0 + lo) * (1.0 + li)),
+        f / (1.0 + lo + li),
+        f / (1.0 + lo.max(li) + lambda * lo.min(li)),
+    ]
+}
+
+fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f64, [f64; 3]) {
     let (wo, wi) = (view.omega(), light.omega());
     let (mut all, mut both) = (0.0, 0.0);
     for f in 0..s.facet_count() {
@@ -95,8 +122,7 @@ fn smith(s: &Surface, view: Direction, light: Direction, counted: &[bool]) -> (f
     let f = if all > 0.0 { both / all } else { 0.0 };
     let m = MeshSlopes::new(s, counted);
     let l = m.lambdas(&[view, light]);
-    let (lo, li) = (l[0], l[1]);
-    (f, f / ((1.0 + lo) * (1.0 + li)), f / (1.0 + lo + li))
+    (f, forms(f, l[0], l[1], azimuth_correlation(view, light)))
 }
 
 /// G2 by the exact method, with each facet's visible-and-lit fraction.
@@ -129,7 +155,7 @@ pub fn exact(
         .collect();
     let lit = r.visible_lit_area;
     let seconds = t0.elapsed().as_secs_f64();
-    let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, &b));
+    let (light_facing, [sep, cor, dir]) = smith(s, view, light, &counted_facets(s, &b));
     let row = G2Row {
         method: Method::Exact,
         view_theta_deg: view.theta_deg,
@@ -146,6 +172,7 @@ pub fn exact(
         light_facing,
         smith_separable: sep,
         smith_correlated: cor,
+        smith_direction_correlated: dir,
         fit_beckmann_correlated: None,
         fit_ggx_correlated: None,
         resolution: None,
@@ -237,7 +264,7 @@ pub fn raster_with(
         .reduce(|| [0; 4], |a, b| [0, 1, 2, 3].map(|k| a[k] + b[k]));
     let lit: u64 = phases.iter().sum();
     let seconds = t0.elapsed().as_secs_f64();
-    let (light_facing, sep, cor) = smith(s, view, light, &counted_facets(s, boundary));
+    let (light_facing, [sep, cor, dir]) = smith(s, view, light, &counted_facets(s, boundary));
     let num = lit as f64 * go.pixel_area();
     let (po, pi) = (vo.projected_area, ci.view.projected_area);
     let g2 = (po > 0.0).then(|| num / po);
@@ -264,6 +291,7 @@ pub fn raster_with(
         light_facing,
         smith_separable: sep,
         smith_correlated: cor,
+        smith_direction_correlated: dir,
         fit_beckmann_correlated: None,
         fit_ggx_correlated: None,
         resolution: Some(resolution),
@@ -301,6 +329,130 @@ pub struct G2Record {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub models: Option<crate::study::model::ModelSet>,
     pub rows: Vec<G2Row>,
+    /// Each Smith form's misfit against the measured G2, per method; with fitted models, each
+    /// renderer's form with the fitted GGX Λ.
+    #[serde(default)]
+    pub forms: Vec<FormMisfit>,
+}
+
+/// How far one form of G2 is from the measured one over a run's (view, light) pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FormMisfit {
+    /// `separable`, `height-correlated` or `direction-height-correlated`.
+    pub form: String,
+    /// Whose Λ: `mesh` (the surface's own slopes) or the fitted model's (`ggx fit`).
+    pub lambda: String,
+    /// The renderer that pairs this form with the fitted model, if it is a renderer's line.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub renderer: Option<String>,
+    /// The method whose G2 it is measured against.
+    pub method: Method,
+    pub pairs: usize,
+    pub rmse: f64,
+    pub max_abs_error: f64,
+    pub max_at_view: Direction,
+    pub max_at_light: Direction,
+}
+
+/// The names of the three forms, in [`forms`]'s order.
+pub const FORMS: [&str; 3] = [
+    "separable",
+    "height-correlated",
+    "direction-height-correlated",
+];
+
+/// Each form's misfit over `rows` with a G2, per method, with the mesh's Λ; with `models`'
+/// GGX fit, each renderer's own form with its Λ.
+fn misfits(
+    rows: &[G2Row],
+    models: Option<&crate::study::model::ModelSet>,
+) -> Result<Vec<FormMisfit>> {
+    use crate::study::renderer::{G2Form, Renderer};
+    let mut out = vec![];
+    for method in [Method::Exact, Method::Raster] {
+        let mine: Vec<&G2Row> = rows
+            .iter()
+            .filter(|r| r.method == method && r.g2.is_some())
+            .collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let dirs = |r: &G2Row| -> Result<(Direction, Direction)> {
+            Ok((
+                Direction::new(r.view_theta_deg, r.view_phi_deg)?,
+                Direction::new(r.light_theta_deg, r.light_phi_deg)?,
+            ))
+        };
+        let mut values: Vec<(String, String, Option<String>, Vec<f64>)> = FORMS
+            .iter()
+            .enumerate()
+            .map(|(k, name)| {
+                let v = mine
+                    .iter()
+                    .map(|r| {
+                        [
+                            r.smith_separable,
+                            r.smith_correlated,
+                            r.smith_direction_correlated,
+                        ][k]
+                    })
+                    .collect();
+                (name.to_string(), "mesh".to_string(), None, v)
+            })
+            .collect();
+        if let Some(ggx) = models.and_then(|m| m.ggx) {
+            let d = Distribution::Ggx;
+            let mut fitted = [vec![], vec![], vec![]];
+            for r in &mine {
+                let (v, l) = dirs(r)?;
+                let lam = |x: Direction| d.lambda(ggx.alpha(x.phi_deg), x.theta_deg);
+                let f = forms(r.light_facing, lam(v), lam(l), azimuth_correlation(v, l));
+                for k in 0..3 {
+                    fitted[k].push(f[k]);
+                }
+            }
+            for rd in Renderer::ALL {
+                let k = match rd.g2() {
+                    G2Form::Separable => 0,
+                    G2Form::HeightCorrelated => 1,
+                };
+                values.push((
+                    FORMS[k].to_string(),
+                    "ggx fit".to_string(),
+                    Some(rd.label().to_string()),
+                    fitted[k].clone(),
+                ));
+            }
+        }
+        for (form, lambda, renderer, v) in values {
+            let errors: Vec<f64> = mine
+                .iter()
+                .zip(&v)
+                .map(|(r, m)| m - r.g2.expect("rows with a G2"))
+                .collect();
+            let (k, max) = errors.iter().enumerate().fold((0, 0.0), |a, (k, e)| {
+                if e.abs() > a.1 {
+                    (k, e.abs())
+                } else {
+                    a
+                }
+            });
+            let rmse = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+            let (at_view, at_light) = dirs(mine[k])?;
+            out.push(FormMisfit {
+                form,
+                lambda,
+                renderer,
+                method,
+                pairs: mine.len(),
+                rmse,
+                max_abs_error: max,
+                max_at_view: at_view,
+                max_at_light: at_light,
+            });
+        }
+    }
+    Ok(out)
 }
 
 /// What a `g2` run measures: one view, one or more lights.
@@ -379,10 +531,12 @@ pub fn run(
                 lights.iter().map(|d| d.theta_deg).collect(),
                 lights.iter().map(|d| d.phi_deg).collect(),
             );
+    let forms = misfits(&rows, cfg.models.as_ref())?;
     Ok(G2Record {
         info,
         view,
         models: cfg.models.clone(),
         rows,
+        forms,
     })
 }
