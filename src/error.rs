@@ -80,10 +80,13 @@ pub enum Error {
         value: String,
         problem: String,
     },
-    /// A file or folder that cannot be read or written: missing, a directory, unreadable,
-    /// not writable (drivers may say it as their I/O error).
+    /// A file or folder that cannot be read or written: a directory, unreadable, not
+    /// writable (drivers may say it as their I/O error).
     #[error("{input}: {}", one_line(.problem))]
     File { input: String, problem: String },
+    /// A file that does not exist (drivers say it as theirs: Python's FileNotFoundError).
+    #[error("{input}: no such file")]
+    Missing { input: String },
     /// The GPU device or its driver failed, or there is none.
     #[error("{input}: {}", one_line(.problem))]
     Device { input: String, problem: String },
@@ -116,6 +119,13 @@ impl Error {
         }
     }
 
+    /// A file that does not exist.
+    pub fn missing(input: impl Into<String>) -> Error {
+        Error::Missing {
+            input: input.into(),
+        }
+    }
+
     /// A device failure, and what failed.
     pub fn device(input: impl Into<String>, problem: impl Into<String>) -> Error {
         Error::Device {
@@ -140,6 +150,7 @@ impl Error {
             | Error::File { problem, .. }
             | Error::Device { problem, .. }
             | Error::Param { problem, .. } => one_line(problem),
+            Error::Missing { .. } => "no such file".into(),
             Error::Checksum { .. } => {
                 let s = self.to_string();
                 let (_, p) = s.split_once(": checksum").expect("the checksum message");

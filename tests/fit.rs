@@ -204,6 +204,9 @@ fn the_command_writes_its_files_and_other_commands_draw_its_models() {
     for f in ["fit.csv", "fit.json", "fit.png"] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // fit.png: a row of panels (curves, heat map) per model, 420 pixels each.
+    let png = image::open(out.join("fit.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (1600, 4 * 420));
     let rec: FitRecord =
         serde_json::from_slice(&std::fs::read(out.join("fit.json")).unwrap()).unwrap();
     assert_eq!(rec.info.command, "fit");

@@ -38,9 +38,7 @@ fn py_err(e: Error) -> PyErr {
             };
             PyValueError::new_err(msg)
         }
-        Error::File { problem, .. } if problem == "no such file" => {
-            PyFileNotFoundError::new_err(e.to_string())
-        }
+        Error::Missing { .. } => PyFileNotFoundError::new_err(e.to_string()),
         Error::File { .. } => PyOSError::new_err(e.to_string()),
         Error::Device { .. } => PyRuntimeError::new_err(e.to_string()),
         Error::Input { .. } | Error::Checksum { .. } => PyValueError::new_err(e.to_string()),

@@ -22,7 +22,9 @@ pub fn message(e: &Error) -> String {
             "{}; --no-checksum reads it anyway)",
             e.to_string().trim_end_matches(')')
         ),
-        Error::Input { .. } | Error::File { .. } | Error::Device { .. } => e.to_string(),
+        Error::Input { .. } | Error::File { .. } | Error::Missing { .. } | Error::Device { .. } => {
+            e.to_string()
+        }
     }
 }
 

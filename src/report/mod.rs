@@ -269,7 +269,7 @@ pub fn read_models(path: &Path) -> Result<crate::study::model::ModelSet> {
     use crate::study::model::Distribution;
     let name = path.display().to_string();
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => Error::new(&name, "no such file"),
+        std::io::ErrorKind::NotFound => Error::missing(&name),
         _ => Error::new(&name, format!("cannot read ({e})")),
     })?;
     let rec: crate::study::fit::FitRecord = serde_json::from_slice(&bytes)

@@ -34,18 +34,27 @@ fn canvas(
     what: &str,
     draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
 ) -> Result<Vec<u8>> {
-    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    canvas_of(what, SIZE, draw)
+}
+
+/// Draws on a white canvas of `size` pixels and returns it encoded as PNG.
+fn canvas_of(
+    what: &str,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> Result<()>,
+) -> Result<Vec<u8>> {
+    let mut buf = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut buf, size).into_drawing_area();
         root.fill(&WHITE).map_err(err(what))?;
         draw(&root)?;
         root.present().map_err(err(what))?;
     }
-    encode(buf, what)
+    encode(buf, size, what)
 }
 
-fn encode(buf: Vec<u8>, what: &str) -> Result<Vec<u8>> {
-    let img = image::RgbImage::from_raw(SIZE.0, SIZE.1, buf)
+fn encode(buf: Vec<u8>, size: (u32, u32), what: &str) -> Result<Vec<u8>> {
+    let img = image::RgbImage::from_raw(size.0, size.1, buf)
         .ok_or_else(|| Error::new(what, "plot buffer of the wrong size"))?;
     let mut out = std::io::Cursor::new(Vec::new());
     img.write_to(&mut out, image::ImageFormat::Png)
@@ -821,145 +830,197 @@ pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> 
     Ok(png)
 }
 
-/// One series of a fit's difference panel: φ index, model index, (θ, pp) points.
-type FitDifference = (usize, usize, Vec<(f64, f64)>);
+/// The fit picture's size: a row of two panels for each fitted model.
+const FIT_ROW: (u32, u32) = (1600, 420);
 
-/// Dash patterns (dash, gap) of a fit's models, in the order of its fits.
-const FIT_DASHES: [(u32, u32); 4] = [(14, 6), (6, 5), (2, 4), (10, 3)];
+/// At most this many azimuths drawn as curves in a fit's panels (spread over those measured).
+const FIT_CURVES: usize = 4;
 
-/// A fit: measured G1 against θ per φ (markers) with each fitted model (dashed), and under it
-/// model − measured in percentage points, in the style of `sweep.png`.
+/// A fit, a row per model (small multiples): on the left measured G1 (markers) and the model
+/// (lines) against θ for a few azimuths; on the right model − measured over θ × φ, in
+/// percentage points on a diverging scale centred on 0 and shared by every row, the RMSE in
+/// the row's title. The axes end where the measured directions end.
 pub fn fit_png(rec: &crate::study::fit::FitRecord) -> Result<Vec<u8>> {
     fonts();
     let what = "fit.png";
-    let mut phis: Vec<f64> = rec.directions.iter().map(|r| r.phi_deg).collect();
+    let rows = &rec.directions;
+    let mut phis: Vec<f64> = rows.iter().map(|r| r.phi_deg).collect();
     phis.sort_by(f64::total_cmp);
     phis.dedup();
-    let every = phis.len().div_ceil(MAX_PHI_LABELS);
-    let models: Vec<(String, Roughness, crate::study::model::Distribution)> = rec
+    let mut thetas: Vec<f64> = rows.iter().map(|r| r.theta_deg).collect();
+    thetas.sort_by(f64::total_cmp);
+    thetas.dedup();
+    let step = phis.len().div_ceil(FIT_CURVES).max(1);
+    let shown: Vec<f64> = phis.iter().step_by(step).copied().collect();
+    let tmax = thetas.last().copied().unwrap_or(90.0).max(1.0);
+    let diff = |f: &crate::study::fit::ModelFit, r: &crate::study::fit::FitRow| {
+        let dir = crate::direction::Direction {
+            theta_deg: r.theta_deg,
+            phi_deg: r.phi_deg,
+        };
+        100.0 * (f.model.g1(&f.roughness(), dir) - r.g1)
+    };
+    let span = rec
         .fits
         .iter()
-        .map(|f| {
-            let r = f.roughness();
-            (
-                format!("{}: {}", f.label(), short_params(&r, f.form)),
-                r,
-                f.model,
-            )
-        })
-        .collect();
-    canvas(what, |root| {
-        let (top, bottom) = root.split_vertically(SIZE.1 * 68 / 100);
-        let caption = format!("Fits to G1 of {}", rec.info.surface.surface);
-        let lowest = rec.directions.iter().map(|r| r.g1).fold(1.0f64, f64::min);
-        let mut chart = g1_panel(&top, what, &caption, lowest)?;
-        // (φ index, model index, (θ, pp) points).
-        let mut diffs: Vec<FitDifference> = vec![];
-        for (i, &phi) in phis.iter().enumerate() {
-            diffs.extend(fit_phi(&mut chart, rec, &models, (i, phi), i % every == 0)?);
+        .flat_map(|f| rows.iter().map(move |r| diff(f, r).abs()))
+        .fold(0.0f64, f64::max)
+        .max(1e-3);
+    let size = (FIT_ROW.0, FIT_ROW.1 * rec.fits.len().max(1) as u32);
+    canvas_of(what, size, |root| {
+        let panels = root.split_evenly((rec.fits.len().max(1), 1));
+        for (f, area) in rec.fits.iter().zip(&panels) {
+            let (left, right) = area.split_horizontally(FIT_ROW.0 * 55 / 100);
+            let title = format!(
+                "{}: {} (RMSE {:.2} pp, max {:.2} pp)",
+                f.label(),
+                short_params(&f.roughness(), f.form),
+                100.0 * f.misfit.rmse,
+                100.0 * f.misfit.max_abs_error
+            );
+            fit_curves(&left, what, rec, f, &shown, tmax, &title)?;
+            fit_heat(&right, what, rec, f, (&thetas, &phis), span, &diff)?;
         }
-        let ink = BLACK.to_rgba();
-        legend_entry(&mut chart, what, "measured", move |(x, y)| {
-            Circle::new((x + 12, y), 4, ink.stroke_width(2))
-        })?;
-        for (k, (label, _, _)) in models.iter().enumerate() {
-            let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
-            legend_entry(&mut chart, what, label.clone(), move |(x, y)| {
-                DashedPathElement::new(vec![(x, y), (x + 24, y)], dash, gap, ink.stroke_width(2))
-            })?;
-        }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .label_font(("sans-serif", 15))
-            .legend_area_size(36)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.4))
-            .draw()
-            .map_err(err(what))?;
-        fit_differences(&bottom, what, diffs)
+        Ok(())
     })
 }
 
-/// One φ's series on a fit's chart: the measured G1 (markers) and each model's curve, in the
-/// φ's colour, with its legend entry where `named`; returns the models' differences.
-fn fit_phi(
-    chart: &mut SweepChart<'_>,
+/// A fit row's left panel: measured G1 (markers) and the model (line) against θ, one colour
+/// per azimuth in `shown`.
+fn fit_curves(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    what: &str,
     rec: &crate::study::fit::FitRecord,
-    models: &[(String, Roughness, crate::study::model::Distribution)],
-    (i, phi): (usize, f64),
-    named: bool,
-) -> Result<Vec<FitDifference>> {
+    f: &crate::study::fit::ModelFit,
+    shown: &[f64],
+    tmax: f64,
+    title: &str,
+) -> Result<()> {
     use crate::direction::Direction;
-    let what = "fit.png";
-    let mut diffs = vec![];
-    let c = Palette99::pick(i).to_rgba();
-    let rows: Vec<_> = rec.directions.iter().filter(|r| r.phi_deg == phi).collect();
-    chart
-        .draw_series(
-            rows.iter()
-                .map(|r| Circle::new((r.theta_deg, r.g1), 4, c.stroke_width(2))),
-        )
+    let lowest = rec.directions.iter().map(|r| r.g1).fold(1.0f64, f64::min);
+    let ylo = (lowest - 0.05 * (1.0 - lowest)).max(0.0);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 19))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..tmax, ylo..1.005f64)
         .map_err(err(what))?;
-    if named {
-        legend_entry(chart, what, format!("φ = {phi}°"), move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 24, y)], c.stroke_width(5))
-        })?;
-    }
-    for (k, (_, r, m)) in models.iter().enumerate() {
-        let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
-        let pts: Vec<(f64, f64)> = (0..=178)
-            .map(|t| {
-                let t = 0.5 * t as f64;
-                (
-                    t,
-                    m.g1(
-                        r,
-                        Direction {
-                            theta_deg: t,
-                            phi_deg: phi,
-                        },
-                    ),
-                )
-            })
-            .collect();
+    chart
+        .configure_mesh()
+        .light_line_style(NO_LINES)
+        .bold_line_style(GRID)
+        .label_style(("sans-serif", 15))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .x_desc("θ (degrees)")
+        .y_desc("G1")
+        .draw()
+        .map_err(err(what))?;
+    let r = f.roughness();
+    for (i, &phi) in shown.iter().enumerate() {
+        let c = Palette99::pick(i).to_rgba();
+        let measured = rec.directions.iter().filter(|d| d.phi_deg == phi);
         chart
-            .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+            .draw_series(measured.map(|d| Circle::new((d.theta_deg, d.g1), 4, c.stroke_width(2))))
+            .map_err(err(what))?
+            .label(format!("φ = {phi}°"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(4)));
+        let n = 200;
+        let model = (0..=n).map(|k| {
+            let t = tmax * k as f64 / n as f64;
+            let dir = Direction {
+                theta_deg: t,
+                phi_deg: phi,
+            };
+            (t, f.model.g1(&r, dir))
+        });
+        chart
+            .draw_series(LineSeries::new(model, c.stroke_width(2)))
             .map_err(err(what))?;
-        let d = rows
-            .iter()
-            .map(|row| {
-                let dir = Direction {
-                    theta_deg: row.theta_deg,
-                    phi_deg: phi,
-                };
-                (row.theta_deg, 100.0 * (m.g1(r, dir) - row.g1))
-            })
-            .collect();
-        diffs.push((i, k, d));
     }
-    Ok(diffs)
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerLeft)
+        .label_font(("sans-serif", 14))
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK.mix(0.4))
+        .draw()
+        .map_err(err(what))?;
+    Ok(())
 }
 
-/// A fit's lower panel: model − measured in percentage points against θ, per φ (colour) and
-/// model (dash pattern).
-fn fit_differences(
-    bottom: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+/// A fit row's right panel: model − measured (pp) over θ × φ, each measured direction a cell,
+/// on a diverging scale from −`span` to `span`, with its colour bar.
+fn fit_heat(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
     what: &str,
-    diffs: Vec<FitDifference>,
+    rec: &crate::study::fit::FitRecord,
+    f: &crate::study::fit::ModelFit,
+    (thetas, phis): (&[f64], &[f64]),
+    span: f64,
+    diff: &dyn Fn(&crate::study::fit::ModelFit, &crate::study::fit::FitRow) -> f64,
 ) -> Result<()> {
-    let span = diffs
-        .iter()
-        .flat_map(|d| d.2.iter().map(|p| p.1.abs()))
-        .fold(0.0f64, f64::max)
-        .max(1e-3)
-        * 1.1;
-    let mut lower = difference_panel(bottom, what, span, "model − measured (pp)")?;
-    for (i, k, pts) in diffs {
-        let c = Palette99::pick(i).to_rgba();
-        let (dash, gap) = FIT_DASHES[k % FIT_DASHES.len()];
-        lower
-            .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
+    let (w, _) = area.dim_in_pixel();
+    let (map, bar) = area.split_horizontally(w - 110);
+    // Cell edges halfway between the measured values, the outer ones a half step out.
+    let edges = |v: &[f64]| -> Vec<f64> {
+        let mut e = vec![];
+        for k in 0..=v.len() {
+            e.push(match (k.checked_sub(1).map(|j| v[j]), v.get(k)) {
+                (Some(a), Some(&b)) => 0.5 * (a + b),
+                (None, Some(&b)) => b - 0.5 * v.get(1).map_or(1.0, |c| c - b),
+                (Some(a), None) => a + 0.5 * (a - v[v.len().saturating_sub(2)]).max(1e-9),
+                (None, None) => 0.0,
+            });
+        }
+        e
+    };
+    let (te, pe) = (edges(thetas), edges(phis));
+    let (x0, x1) = (pe[0], pe[pe.len() - 1]);
+    let (y0, y1) = (te[0].max(0.0), te[te.len() - 1]);
+    let mut chart = ChartBuilder::on(&map)
+        .caption("model − measured (pp)", ("sans-serif", 17))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(err(what))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 15))
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .x_desc("φ (degrees)")
+        .y_desc("θ (degrees)")
+        .draw()
+        .map_err(err(what))?;
+    let cells = rec.directions.iter().filter_map(|r| {
+        let i = thetas.iter().position(|&t| t == r.theta_deg)?;
+        let j = phis.iter().position(|&p| p == r.phi_deg)?;
+        let t = 0.5 + 0.5 * diff(f, r) / span;
+        Some(Rectangle::new(
+            [(pe[j], te[i].max(0.0)), (pe[j + 1], te[i + 1])],
+            diverging(t).filled(),
+        ))
+    });
+    chart.draw_series(cells).map_err(err(what))?;
+    let bar = bar.margin(50, 50, 10, 10);
+    let (_, h) = bar.dim_in_pixel();
+    for k in 0..h {
+        let t = 1.0 - k as f64 / h.max(1) as f64;
+        bar.draw(&Rectangle::new(
+            [(0, k as i32), (24, k as i32 + 1)],
+            diverging(t).filled(),
+        ))
+        .map_err(err(what))?;
+    }
+    for (label, y) in [
+        (format!("+{span:.2}"), 0),
+        ("0".to_string(), h as i32 / 2 - 7),
+        (format!("−{span:.2}"), h as i32 - 14),
+    ] {
+        bar.draw(&Text::new(label, (30, y), ("sans-serif", 14)))
             .map_err(err(what))?;
     }
     Ok(())

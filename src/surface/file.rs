@@ -10,7 +10,7 @@ pub fn read(path: &Path) -> Result<Vec<u8>> {
     let name = path.display().to_string();
     match std::fs::metadata(path) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Err(Error::file(name, "no such file"));
+            return Err(Error::missing(name));
         }
         Err(e) => return Err(Error::file(name, format!("cannot access ({e})"))),
         Ok(m) if m.is_dir() => return Err(Error::file(name, "is a directory, not a surface file")),
