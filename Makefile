@@ -12,6 +12,7 @@ vulkan:
 demo: vulkan
 	cargo run --release --quiet -- fit --periodic --out facetvis-out/demo/fit --export mitsuba,gltf
 	cargo run --release --quiet -- sweep --theta 0:80:10 --phi 0,45 --method both --resolution 4096 --periodic --models facetvis-out/demo/fit/fit.json --out facetvis-out/demo
+	cargo run --release --quiet -- g2 --periodic --view 75,45 --light-theta 0:85:5 --light-phi 45,135,225 --models facetvis-out/demo/fit/fit.json --out facetvis-out/demo/g2
 
 test: vulkan
 	cargo test --workspace

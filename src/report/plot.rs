@@ -740,18 +740,25 @@ fn colour(t: f64) -> RGBColor {
 pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> {
     fonts();
     let what = "g2.png";
+    // The θ axis ends where the lights do.
+    let tmax = rows
+        .iter()
+        .map(|r| r.light_theta_deg)
+        .fold(0.0f64, f64::max)
+        .max(1.0);
     let png = canvas(what, |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 24))
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(70)
-            .build_cartesian_2d(0f64..90f64, 0f64..1.02f64)
+            .build_cartesian_2d(0f64..tmax, 0f64..1.02f64)
             .map_err(err(what))?;
         chart
             .configure_mesh()
             .light_line_style(NO_LINES)
             .bold_line_style(GRID)
+            .x_label_formatter(&|v| format!("{v:.0}"))
             .x_desc("light θ (degrees)")
             .y_desc("G2")
             .label_style(("sans-serif", 16))
@@ -798,10 +805,15 @@ pub fn g2_png(title: &str, rows: &[crate::study::g2::G2Row]) -> Result<Vec<u8>> 
                 .iter()
                 .map(|r| (r.light_theta_deg, r.smith_correlated))
                 .collect();
+            let dir: Vec<(f64, f64)> = first
+                .iter()
+                .map(|r| (r.light_theta_deg, r.smith_direction_correlated))
+                .collect();
             // Each legend sample is drawn as its series: the φ's colour and the dash pattern.
             for (name, pts, dash, gap) in [
                 ("Smith separable", sep, 5u32, 5u32),
                 ("Smith height-correlated", cor, 12, 6),
+                ("Smith direction-correlated", dir, 2, 3),
             ] {
                 chart
                     .draw_series(DashedLineSeries::new(pts, dash, gap, c.stroke_width(2)))
