@@ -664,32 +664,18 @@ pub fn heatmap_png(
         chart.draw_series(cells).map_err(err(what))?;
         // Colour bar with its range.
         let bar = bar.margin(60, 60, 20, 20);
-        let (w, h) = bar.dim_in_pixel();
-        for k in 0..h {
-            let t = 1.0 - k as f64 / h.max(1) as f64;
-            bar.draw(&Rectangle::new(
-                [(0, k as i32), (30, k as i32 + 1)],
-                colour(t).filled(),
-            ))
-            .map_err(err(what))?;
-        }
-        let _ = w;
-        bar.draw(&Text::new(format!("{hi:.4}"), (36, 0), ("sans-serif", 14)))
-            .map_err(err(what))?;
-        bar.draw(&Text::new(
-            format!("{lo:.4}"),
-            (36, h as i32 - 14),
-            ("sans-serif", 14),
-        ))
-        .map_err(err(what))?;
-        if let HeatScale::Diverging { centre } = scale {
-            bar.draw(&Text::new(
-                format!("{centre}"),
-                (36, h as i32 / 2 - 7),
-                ("sans-serif", 14),
-            ))
-            .map_err(err(what))?;
-        }
+        let middle = match scale {
+            HeatScale::Diverging { centre } => Some(format!("{centre}")),
+            HeatScale::Sequential => None,
+        };
+        colour_bar(
+            &bar,
+            what,
+            colour,
+            30,
+            [format!("{hi:.4}"), format!("{lo:.4}")],
+            middle,
+        )?;
         Ok(())
     })?;
     Ok(png)
@@ -1018,22 +1004,43 @@ fn fit_heat(
     });
     chart.draw_series(cells).map_err(err(what))?;
     let bar = bar.margin(50, 50, 10, 10);
+    colour_bar(
+        &bar,
+        what,
+        diverging,
+        24,
+        [format!("+{span:.2}"), format!("−{span:.2}")],
+        Some("0".into()),
+    )?;
+    Ok(())
+}
+
+/// A vertical colour bar `width` pixels wide, `colour` from 1 at the top to 0 at the bottom,
+/// labelled with `[top, bottom]` and, where given, its middle.
+fn colour_bar(
+    bar: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    what: &str,
+    colour: fn(f64) -> RGBColor,
+    width: i32,
+    [top, bottom]: [String; 2],
+    middle: Option<String>,
+) -> Result<()> {
     let (_, h) = bar.dim_in_pixel();
     for k in 0..h {
         let t = 1.0 - k as f64 / h.max(1) as f64;
         bar.draw(&Rectangle::new(
-            [(0, k as i32), (24, k as i32 + 1)],
-            diverging(t).filled(),
+            [(0, k as i32), (width, k as i32 + 1)],
+            colour(t).filled(),
         ))
         .map_err(err(what))?;
     }
-    for (label, y) in [
-        (format!("+{span:.2}"), 0),
-        ("0".to_string(), h as i32 / 2 - 7),
-        (format!("−{span:.2}"), h as i32 - 14),
-    ] {
-        bar.draw(&Text::new(label, (30, y), ("sans-serif", 14)))
-            .map_err(err(what))?;
+    let h = h as i32;
+    let labels = [(Some(top), 0), (Some(bottom), h - 14), (middle, h / 2 - 7)];
+    for (label, y) in labels {
+        if let Some(l) = label {
+            bar.draw(&Text::new(l, (width + 6, y), ("sans-serif", 14)))
+                .map_err(err(what))?;
+        }
     }
     Ok(())
 }
