@@ -6,9 +6,12 @@
 //! 2. The raster fit of the 0.4 M-facet `sample-land.x3p` scan (`../shared/scans`) with
 //!    `--target-error 1e-3`, the same grid and models.
 //!
+//! 3. The same raster fit with `--patches 4x4`: its time beside the single fit's (the issue's
+//!    target: within 5×), and the spread of GGX α across the patches.
+//!
 //! Each prints the time spent measuring G1 (for the raster its error model's calibration
-//! included) and the time spent fitting, and the fits' RMSE. `FACETVIS_BENCH_FIT=exact` or
-//! `raster` runs one of them.
+//! included) and the time spent fitting, and the fits' RMSE. `FACETVIS_BENCH_FIT=exact`,
+//! `raster` or `patches` runs one of them.
 
 use std::path::Path;
 use std::time::Instant;
@@ -42,22 +45,29 @@ fn config(method: Method, target_error: Option<f64>) -> FitConfig {
             n_theta: 9,
             n_phi: 12,
         },
+        patches: None,
     }
 }
 
-fn bench(spec: &str, method: Method, target_error: Option<f64>) {
+fn bench(spec: &str, method: Method, target_error: Option<f64>) -> f64 {
+    bench_with(spec, method, target_error, None)
+}
+
+fn bench_with(
+    spec: &str,
+    method: Method,
+    target_error: Option<f64>,
+    patches: Option<facetvis::study::patches::Patches>,
+) -> f64 {
     let s = load(Some(spec), &LoadOptions::default()).unwrap();
     let gpu = (method == Method::Raster)
         .then(|| facetvis::raster::Gpu::acquire(None).expect("a Vulkan adapter"));
     let t0 = Instant::now();
-    let rec = run(
-        &s,
-        spec,
-        &config(method, target_error),
-        gpu.as_ref(),
-        &Silent,
-    )
-    .unwrap();
+    let cfg = FitConfig {
+        patches,
+        ..config(method, target_error)
+    };
+    let rec = run(&s, spec, &cfg, gpu.as_ref(), &Silent).unwrap();
     let total = t0.elapsed().as_secs_f64();
     let name = Path::new(spec)
         .file_name()
@@ -82,6 +92,23 @@ fn bench(spec: &str, method: Method, target_error: Option<f64>) {
             100.0 * f.misfit.max_abs_error
         );
     }
+    if let Some(p) = &rec.patches {
+        println!(
+            "  {} patches: measured in {:.1} s, fitted in {:.2} s",
+            p.patches, p.measure_seconds, p.fit_seconds
+        );
+        for q in p.parameters.iter().filter(|q| q.parameter == "alpha") {
+            println!(
+                "  {:?} α whole {:.4} ± {:.4}; patches mean {:.4}, sd {:.4}",
+                q.model,
+                q.whole,
+                q.whole_se.unwrap_or(f64::NAN),
+                q.spread.mean,
+                q.spread.sd
+            );
+        }
+    }
+    total
 }
 
 fn main() {
@@ -89,8 +116,17 @@ fn main() {
     if which.is_empty() || which == "exact" {
         bench("gaussian:n=256", Method::Exact, None);
     }
-    if which.is_empty() || which == "raster" {
-        let land = common::scan("sample-land.x3p");
-        bench(land.to_str().unwrap(), Method::Raster, Some(1e-3));
+    let land = common::scan("sample-land.x3p");
+    let land = land.to_str().unwrap();
+    if which.is_empty() || which == "raster" || which == "patches" {
+        let single = bench(land, Method::Raster, Some(1e-3));
+        if which != "raster" {
+            let p = Some(facetvis::study::patches::Patches { nx: 4, ny: 4 });
+            let with = bench_with(land, Method::Raster, Some(1e-3), p);
+            println!(
+                "--patches 4x4: {with:.1} s, {:.2}× the single fit's {single:.1} s (target ≤ 5×)",
+                with / single
+            );
+        }
     }
 }

@@ -129,6 +129,9 @@ pub struct FitJob {
     pub bins_theta: usize,
     #[serde(default = "bins_phi")]
     pub bins_phi: usize,
+    /// K x L patches to fit apart too (`fit --patches`).
+    #[serde(default)]
+    pub patches: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -357,6 +360,7 @@ fn fit_config(job: &FitJob) -> Result<FitConfig> {
             n_theta: job.bins_theta,
             n_phi: job.bins_phi,
         },
+        patches: job.patches.as_deref().map(str::parse).transpose()?,
     })
 }
 

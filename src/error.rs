@@ -39,6 +39,10 @@ pub enum Param {
     FitTarget,
     /// A renderer to give a fit's parameters for.
     Renderer,
+    /// The K × L patches a surface is split into and measured apart.
+    Patches,
+    /// The factors a surface is down-sampled by and fitted again at.
+    Scales,
 }
 
 impl Param {
@@ -62,6 +66,8 @@ impl Param {
             Param::Models => "models",
             Param::FitTarget => "fit target",
             Param::Renderer => "renderer",
+            Param::Patches => "patches",
+            Param::Scales => "scales",
         }
     }
 }

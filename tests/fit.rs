@@ -29,6 +29,7 @@ fn config(forms: &[Form], boundary: BoundaryMode) -> FitConfig {
             n_theta: 9,
             n_phi: 12,
         },
+        patches: None,
     }
 }
 

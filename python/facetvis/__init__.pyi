@@ -160,8 +160,14 @@ class Surface:
         target_error: Optional[float] = None,
         bins_theta: int = 9,
         bins_phi: int = 12,
-    ) -> List[Dict[str, Any]]:
-        """Beckmann/GGX fits to G1 (default grid θ 0:85:5 × φ 0:330:30) or to D: `fit --json`'s records."""
+        patches: Optional[Tuple[int, int]] = None,
+        scales: Optional[Sequence[int]] = None,
+    ) -> Union[List[Dict[str, Any]], Dict[str, Any]]:
+        """Beckmann/GGX fits to G1 (default grid θ 0:85:5 × φ 0:330:30) or to D: `fit --json`'s records.
+
+        With patches=(K, L): {"fits": those records, "patches": fit.json's block}, its
+        "values" each parameter per patch as an (L, K) array; with scales=[1, 2, ...] also
+        "scales", the `fit --scales` record."""
 
 def smith_g1(
     model: Literal["beckmann", "ggx"], alpha: float, theta: Union[float, npt.ArrayLike]

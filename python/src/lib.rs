@@ -63,6 +63,8 @@ fn keyword(p: Param) -> &'static str {
         Param::Models => "models",
         Param::FitTarget => "target",
         Param::Renderer => "export",
+        Param::Patches => "patches",
+        Param::Scales => "scales",
     }
 }
 
@@ -635,8 +637,11 @@ impl Surface {
 
     /// Fits Beckmann and GGX (isotropic and anisotropic) to this surface's G1 on the
     /// (theta, phi) grid, to its normal distribution, or both (`target` 'g1', 'ndf',
-    /// 'both'): the records `facetvis fit --json` prints, one dict per fit.
-    #[pyo3(signature = (theta=None, phi=None, models="beckmann,ggx", forms="both", target="g1", method="exact", boundary="none", window=None, resolution=4096, target_error=None, bins_theta=9, bins_phi=12))]
+    /// 'both'): the records `facetvis fit --json` prints, one dict per fit. With `patches`
+    /// (K, L): a dict of those "fits" and fit.json's "patches" block, whose "values" holds
+    /// each fitted parameter per patch as an (L, K) array (row j, column i). With `scales`
+    /// [1, 2, …]: "scales" too, the `fit --scales` record (scales.json).
+    #[pyo3(signature = (theta=None, phi=None, models="beckmann,ggx", forms="both", target="g1", method="exact", boundary="none", window=None, resolution=4096, target_error=None, bins_theta=9, bins_phi=12, patches=None, scales=None))]
     #[allow(clippy::too_many_arguments)]
     fn fit<'py>(
         &self,
@@ -653,7 +658,16 @@ impl Surface {
         target_error: Option<f64>,
         bins_theta: usize,
         bins_phi: usize,
+        patches: Option<(usize, usize)>,
+        scales: Option<Vec<usize>>,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let scales: Option<facetvis::study::scales::Scales> = scales
+            .map(|v| {
+                let t: Vec<String> = v.iter().map(|k| k.to_string()).collect();
+                t.join(",").parse()
+            })
+            .transpose()
+            .map_err(py_err)?;
         use facetvis::study::fit::{self, FitConfig, Target};
         let grid = facetvis::study::grid::parse_angles;
         let m = methods(method, false)?;
@@ -691,6 +705,10 @@ impl Surface {
                 n_theta: bins_theta,
                 n_phi: bins_phi,
             },
+            patches: patches
+                .map(|(k, l)| format!("{k}x{l}").parse())
+                .transpose()
+                .map_err(py_err)?,
         };
         facetvis::study::grid::directions(&cfg.thetas, &cfg.phis).map_err(py_err)?;
         let gpu = gpu_if(m.raster && cfg.target != Target::Ndf)?;
@@ -698,7 +716,47 @@ impl Surface {
         let rec = py
             .detach(|| fit::run(&self.mesh, &self.name, &cfg, gpu, &silent))
             .map_err(py_err)?;
-        to_py(py, &rec.fits)
+        let scaled = match &scales {
+            Some(k) => Some(
+                py.detach(|| {
+                    facetvis::study::scales::run(
+                        &self.mesh, &self.name, &cfg, k, &rec, gpu, &silent,
+                    )
+                })
+                .map_err(py_err)?,
+            ),
+            None => None,
+        };
+        let out = PyDict::new(py);
+        out.set_item("fits", to_py(py, &rec.fits)?)?;
+        if let Some(r) = &scaled {
+            out.set_item("scales", to_py(py, r)?)?;
+        }
+        let Some(p) = &rec.patches else {
+            return match scaled {
+                Some(_) => Ok(out.into_any()),
+                None => to_py(py, &rec.fits),
+            };
+        };
+        let block = to_py(py, p)?;
+        let values = PyDict::new(py);
+        for (n, f) in rec.fits.iter().enumerate() {
+            let label = f.label().to_ascii_lowercase().replace(' ', "_");
+            for (k, (name, _, _)) in f.named().into_iter().enumerate() {
+                let v: Vec<f64> = p
+                    .rows
+                    .iter()
+                    .map(|r| r.fits[n].params.named(&[None; 4])[k].1)
+                    .collect();
+                let a = v
+                    .into_pyarray(py)
+                    .call_method1("reshape", ((p.patches.ny, p.patches.nx),))?;
+                values.set_item(format!("{label}_{name}"), a)?;
+            }
+        }
+        block.set_item("values", values)?;
+        out.set_item("patches", block)?;
+        Ok(out.into_any())
     }
 
     fn __repr__(&self) -> String {

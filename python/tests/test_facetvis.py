@@ -169,6 +169,30 @@ def test_normals_g2_render_fit_and_smith(tmp_path):
     assert all(f["alpha"] > 0 and f["converged"] for f in fits)
     flags = ["--theta", "0:80:10", "--phi", "0,90,45", "--iso", "--json", "--out", str(tmp_path / "fit")]
     assert fits == json.loads(cli("fit", SPEC, *flags))
+    # Patches: the same block as fit.json's, and each parameter per patch as an (L, K) array.
+    both = s.fit(theta=list(range(0, 81, 10)), phi=[0, 90, 45], forms="iso", patches=(3, 2))
+    assert both["fits"] == fits
+    cli("fit", SPEC, *flags[:-3], "--patches", "3x2", "--out", str(tmp_path / "patches"))
+    block = json.loads((tmp_path / "patches" / "fit.json").read_text())["patches"]
+    values = both["patches"].pop("values")
+    block.pop("measure_seconds"), block.pop("fit_seconds")
+    both["patches"].pop("measure_seconds"), both["patches"].pop("fit_seconds")
+    assert both["patches"] == block
+    alpha = values["ggx_iso_alpha"]
+    assert alpha.shape == (2, 3)
+    ggx = [f for f in block["parameters"] if f["model"] == "ggx"][0]
+    assert math.isclose(alpha.mean(), ggx["mean"], rel_tol=1e-12)
+    assert alpha[1, 2] == [r for r in block["rows"] if r["index"] == [2, 1]][0]["fits"][1]["alpha"]
+    with pytest.raises(ValueError, match="patches"):
+        s.fit(theta=list(range(0, 81, 10)), phi=[0, 90], forms="iso", patches=(1, 1))
+    # Scales: the record `fit --scales` writes as scales.json.
+    sc = s.fit(theta=list(range(0, 81, 10)), phi=[0, 90, 45], forms="iso", scales=[1, 2])
+    assert sc["fits"] == fits
+    cli("fit", SPEC, *flags[:-3], "--scales", "1,2", "--out", str(tmp_path / "scales"))
+    assert sc["scales"] == json.loads((tmp_path / "scales" / "scales.json").read_text())
+    assert [k["scale"] for k in sc["scales"]["scales"]] == [1, 2]
+    with pytest.raises(ValueError, match="scales"):
+        s.fit(theta=list(range(0, 81, 10)), phi=[0, 90], forms="iso", scales=[2, 4])
     # Smith's closed forms (Walter et al. 2007), computed here independently.
     th = np.radians([0.0, 30.0, 60.0, 85.0])
     a = 0.35

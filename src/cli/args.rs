@@ -194,6 +194,16 @@ pub struct FitArgs {
     /// (mitsuba, pbrt, blender, gltf, filament), into the output folder, and print it.
     #[arg(long, value_name = "RENDERERS")]
     pub export: Option<String>,
+    /// Also fit each of K × L patches of equal area (each counted as a window is, every facet
+    /// occluding) and report each parameter's spread across them: patches.csv, patches.png and
+    /// fit.json's "patches".
+    #[arg(long, value_name = "KxL")]
+    pub patches: Option<String>,
+    /// Also fit the surface sampled s times more coarsely (every s-th point) for each factor,
+    /// comma-separated from 1: α per sampling interval, its trend and whether it has converged
+    /// (with --patches): scales.csv, scales.png, scales.json.
+    #[arg(long, value_name = "1,2,4,...")]
+    pub scales: Option<String>,
 }
 
 /// The arguments of `facetvis merge`.

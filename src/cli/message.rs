@@ -46,5 +46,7 @@ fn flag(p: Param) -> &'static str {
         Param::Models => "--models",
         Param::FitTarget => "--target",
         Param::Renderer => "--export",
+        Param::Patches => "--patches",
+        Param::Scales => "--scales",
     }
 }

@@ -287,7 +287,11 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
         out: dir,
         json,
         export,
+        patches,
+        scales,
     } = a;
+    let scales: Option<crate::study::scales::Scales> =
+        scales.as_deref().map(str::parse).transpose()?;
     let export: Vec<crate::study::renderer::Renderer> = export
         .iter()
         .flat_map(|e| e.split(','))
@@ -322,18 +326,44 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
             n_theta: bins_theta,
             n_phi: bins_phi,
         },
+        patches: patches.as_deref().map(str::parse).transpose()?,
     };
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
     for r in &export {
         r.needs(&cfg.models)?;
     }
     let s = surface.load()?;
+    if let Some(k) = &scales {
+        crate::study::scales::surfaces(&s, surface.name(), k)?;
+    }
     crate::report::atomic::ensure_dir(&dir)?;
     let gpu = raster.device.acquire(
         cfg.method == crate::method::Method::Raster && cfg.target != crate::study::fit::Target::Ndf,
     )?;
     let rec = crate::study::fit::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
     let mut files = crate::report::write_fit(&dir, &rec)?;
+    files.extend(crate::report::write_patches_png(
+        &dir,
+        surface.name(),
+        &s,
+        &rec,
+    )?);
+    let scaled = match &scales {
+        Some(k) => {
+            let r = crate::study::scales::run(
+                &s,
+                surface.name(),
+                &cfg,
+                k,
+                &rec,
+                gpu.as_ref(),
+                &Bar::default(),
+            )?;
+            files.extend(crate::report::write_scales(&dir, surface.name(), &r)?);
+            Some(r)
+        }
+        None => None,
+    };
     let mut snippet = String::new();
     for r in export {
         let (f, rf) = rec.for_renderer(r)?;
@@ -352,6 +382,9 @@ fn fit(a: FitArgs, out: &mut dyn Write) -> Result<()> {
         .map_err(io)?;
     } else {
         write!(out, "{}", crate::report::table::fit_table(&rec)).map_err(io)?;
+        if let Some(r) = &scaled {
+            write!(out, "{}", crate::report::table::scales_text(r)).map_err(io)?;
+        }
         write!(out, "{snippet}").map_err(io)?;
         writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     }

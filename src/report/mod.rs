@@ -201,6 +201,10 @@ pub fn write_fit(dir: &Path, rec: &crate::study::fit::FitRecord) -> Result<Vec<S
         atomic::write(&dir.join(name), &fit_ndf_csv(rec)?)?;
         files.push(name);
     }
+    if let Some(p) = &rec.patches {
+        atomic::write(&dir.join("patches.csv"), &patches_csv(p)?)?;
+        files.push("patches.csv");
+    }
     atomic::write(&dir.join("fit.json"), &json_bytes(rec))?;
     files.push("fit.json");
     Ok(files.into_iter().map(String::from).collect())
@@ -284,4 +288,121 @@ pub fn read_models(path: &Path) -> Result<crate::study::model::ModelSet> {
         return Err(Error::new(&name, "the fit record holds no fitted model"));
     }
     Ok(set)
+}
+
+/// One row per patch: where it lies, its facets, and per fit each parameter and the RMSE.
+fn patches_csv(p: &crate::study::fit::PatchFits) -> Result<Vec<u8>> {
+    let e = |e: csv::Error| Error::new("patches.csv", e.to_string());
+    let mut w = csv::Writer::from_writer(vec![]);
+    let mut head: Vec<String> = ["i", "j", "x0", "x1", "y0", "y1", "facets"]
+        .map(String::from)
+        .to_vec();
+    let first = p.rows.first().map_or(&[][..], |r| &r.fits[..]);
+    for f in first {
+        let col = format!("{}_{}", f.model.label(), form_word(f.form)).to_ascii_lowercase();
+        for (n, _, _) in f.params.named(&[None; 4]) {
+            head.push(format!("{col}_{n}"));
+        }
+        head.push(format!("{col}_rmse"));
+    }
+    w.write_record(&head).map_err(e)?;
+    for r in &p.rows {
+        let mut rec = vec![
+            r.index[0].to_string(),
+            r.index[1].to_string(),
+            r.x[0].to_string(),
+            r.x[1].to_string(),
+            r.y[0].to_string(),
+            r.y[1].to_string(),
+            r.facets.to_string(),
+        ];
+        for f in &r.fits {
+            rec.extend(
+                f.params
+                    .named(&[None; 4])
+                    .iter()
+                    .map(|(_, v, _)| v.to_string()),
+            );
+            rec.push(f.rmse.to_string());
+        }
+        w.write_record(&rec).map_err(e)?;
+    }
+    w.into_inner()
+        .map_err(|x| Error::new("patches.csv", x.to_string()))
+}
+
+fn form_word(f: crate::study::model::Form) -> &'static str {
+    match f {
+        crate::study::model::Form::Isotropic => "iso",
+        crate::study::model::Form::Anisotropic => "aniso",
+    }
+}
+
+/// With patches, `patches.png`: the relief with each patch's fitted α (where `s` has a height
+/// grid to draw); the file's name where it was written.
+pub fn write_patches_png(
+    dir: &Path,
+    name: &str,
+    s: &crate::surface::Surface,
+    rec: &crate::study::fit::FitRecord,
+) -> Result<Option<String>> {
+    match (&rec.patches, &s.grid) {
+        (Some(p), Some(_)) => {
+            atomic::write(
+                &dir.join("patches.png"),
+                &render::patches_png(name, s, p, 900)?,
+            )?;
+            Ok(Some("patches.png".into()))
+        }
+        _ => Ok(None),
+    }
+}
+
+/// `scales.csv` (a row per scale and parameter), `scales.json` and `scales.png`.
+pub fn write_scales(
+    dir: &Path,
+    name: &str,
+    r: &crate::study::scales::ScalesRecord,
+) -> Result<Vec<String>> {
+    #[derive(Serialize)]
+    struct Row<'a> {
+        scale: usize,
+        dx: f64,
+        dy: f64,
+        facets: usize,
+        model: crate::study::model::Distribution,
+        form: &'static str,
+        parameter: &'a str,
+        value: f64,
+        se: Option<f64>,
+        patches_sem: Option<f64>,
+        patches_ci95_lo: Option<f64>,
+        patches_ci95_hi: Option<f64>,
+    }
+    let rows: Vec<Row> = r
+        .scales
+        .iter()
+        .flat_map(|k| {
+            k.fits.iter().map(move |p| Row {
+                scale: k.scale,
+                dx: k.dx,
+                dy: k.dy,
+                facets: k.facets,
+                model: p.model,
+                form: form_word(p.form),
+                parameter: &p.parameter,
+                value: p.value,
+                se: p.se,
+                patches_sem: p.patches_sem,
+                patches_ci95_lo: p.patches_ci95.map(|c| c[0]),
+                patches_ci95_hi: p.patches_ci95.map(|c| c[1]),
+            })
+        })
+        .collect();
+    atomic::write(&dir.join("scales.csv"), &csv_bytes(&rows, "scales.csv")?)?;
+    atomic::write(&dir.join("scales.json"), &json_bytes(r))?;
+    atomic::write(&dir.join("scales.png"), &plot::scales_png(name, r)?)?;
+    Ok(["scales.csv", "scales.json", "scales.png"]
+        .map(String::from)
+        .to_vec())
 }

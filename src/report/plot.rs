@@ -1055,3 +1055,111 @@ fn short_params(r: &Roughness, form: crate::study::model::Form) -> String {
         ),
     }
 }
+
+/// α (α_u for an anisotropic fit) against the sampling interval, log-log, one series per fit,
+/// with the patches' bootstrap 95 % interval as error bars where the run has patches.
+pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<Vec<u8>> {
+    let what = "scales.png";
+    let first = |p: &str| p == "alpha" || p == "alpha_u";
+    let points: Vec<(usize, f64, f64, Option<[f64; 2]>)> = r
+        .scales
+        .iter()
+        .flat_map(|k| {
+            k.fits
+                .iter()
+                .enumerate()
+                .filter(|(_, p)| first(&p.parameter))
+                .map(move |(n, p)| (n, k.dx, p.value, p.patches_ci95))
+        })
+        .collect();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for (_, _, v, ci) in &points {
+        let (a, b) = ci.map_or((*v, *v), |c| (c[0].min(*v), c[1].max(*v)));
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    let (lo, hi) = (lo.max(1e-6) / 1.3, hi.max(1e-6) * 1.3);
+    let dx: Vec<f64> = r.scales.iter().map(|k| k.dx).collect();
+    let (xlo, xhi) = (
+        dx.iter().copied().fold(f64::INFINITY, f64::min) / 1.4,
+        dx.iter().copied().fold(0.0, f64::max) * 1.4,
+    );
+    canvas(what, |root| {
+        let mut chart = ChartBuilder::on(root)
+            .caption(
+                format!(
+                    "fitted α against the sampling interval, {}",
+                    name.rsplit('/').next().unwrap_or(name)
+                ),
+                ("sans-serif", 22),
+            )
+            .margin(15)
+            .x_label_area_size(50)
+            .y_label_area_size(80)
+            .build_cartesian_2d((xlo..xhi).log_scale(), (lo..hi).log_scale())
+            .map_err(err(what))?;
+        chart
+            .configure_mesh()
+            .light_line_style(NO_LINES)
+            .bold_line_style(GRID)
+            .x_desc(if r.metres {
+                "sampling interval dx, metres (every s-th point)"
+            } else {
+                "sampling interval dx (every s-th point)"
+            })
+            .y_desc("α (α_u)")
+            .x_label_formatter(&|v| format!("{v:.2e}"))
+            .label_style(("sans-serif", 16))
+            .draw()
+            .map_err(err(what))?;
+        for (i, p) in r.scales[0]
+            .fits
+            .iter()
+            .enumerate()
+            .filter(|(_, p)| first(&p.parameter))
+        {
+            let c = Palette99::pick(i).to_rgba();
+            let mine: Vec<&(usize, f64, f64, Option<[f64; 2]>)> =
+                points.iter().filter(|q| q.0 == i).collect();
+            let form = match p.form {
+                crate::study::model::Form::Isotropic => "iso",
+                crate::study::model::Form::Anisotropic => "aniso",
+            };
+            chart
+                .draw_series(LineSeries::new(
+                    mine.iter().map(|q| (q.1, q.2)),
+                    c.stroke_width(2),
+                ))
+                .map_err(err(what))?
+                .label(format!("{} {form}", p.model.label()))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
+                });
+            chart
+                .draw_series(mine.iter().map(|q| Circle::new((q.1, q.2), 4, c.filled())))
+                .map_err(err(what))?;
+            chart
+                .draw_series(mine.iter().filter_map(|q| {
+                    let ci = q.3?;
+                    Some(ErrorBar::new_vertical(
+                        q.1,
+                        ci[0],
+                        q.2,
+                        ci[1],
+                        c.stroke_width(2),
+                        10,
+                    ))
+                }))
+                .map_err(err(what))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .label_font(("sans-serif", 15))
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK.mix(0.4))
+            .draw()
+            .map_err(err(what))?;
+        Ok(())
+    })
+}

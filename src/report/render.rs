@@ -184,7 +184,7 @@ pub fn view_png(
             }
         }
     }
-    compose(&img, w, h, canvas, caption, Legend::Fraction)
+    compose(&img, w, h, canvas, caption, Legend::Fraction, &[])
 }
 
 /// Fills a convex polygon (counter-clockwise, pixel coordinates with y down the image) by its
@@ -229,6 +229,12 @@ fn fill_convex(img: &mut [[u8; 3]], w: usize, h: usize, poly: &[[f64; 2]], colou
 }
 
 /// What the legend column shows.
+/// A rectangle drawn over a picture (image pixels: x0, y0, x1, y1) with a label at its centre.
+struct Mark {
+    rect: [i32; 4],
+    label: String,
+}
+
 enum Legend {
     /// Visible fraction on its ramp, and the greys.
     Fraction,
@@ -282,6 +288,7 @@ fn compose(
     canvas: u32,
     caption: &str,
     legend: Legend,
+    marks: &[Mark],
 ) -> Result<Vec<u8>> {
     let what = "render";
     let bad = |e: &dyn std::fmt::Display| Error::new(what, format!("cannot draw ({e})"));
@@ -329,6 +336,20 @@ fn compose(
         for line in caption.lines().flat_map(|l| wrap(l, &fits)) {
             text(&line, x0, y, 14).map_err(|e| bad(&e))?;
             y += 18;
+        }
+        for m in marks {
+            let [a, b, c, d] = m.rect;
+            let (a, b, c, d) = (a + ox as i32, b + oy as i32, c + ox as i32, d + oy as i32);
+            root.draw(&Rectangle::new([(a, b), (c, d)], BLACK.stroke_width(2)))
+                .map_err(|e| bad(&e))?;
+            let (cx, cy) = ((a + c) / 2, (b + d) / 2);
+            let half = 4 * m.label.chars().count() as i32;
+            root.draw(&Rectangle::new(
+                [(cx - half - 4, cy - 10), (cx + half + 4, cy + 10)],
+                WHITE.mix(0.8).filled(),
+            ))
+            .map_err(|e| bad(&e))?;
+            text(&m.label, cx - half, cy - 8, 14).map_err(|e| bad(&e))?;
         }
         match legend {
             Legend::Fraction => fraction_legend(&root, x0, y, canvas_h as i32)?,
@@ -409,6 +430,22 @@ fn fraction_legend(
 /// in the surface's unit (`metres` for X3P scans). Slopes are exaggerated when the surface is
 /// nearly flat (so that the relief reads), and the factor is printed.
 pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
+    let r = relief(name, s, canvas)?;
+    compose(&r.img, r.w, r.h, canvas, &r.caption, r.legend, &[])
+}
+
+/// The relief's pixels and what frames them.
+struct Relief {
+    img: Vec<[u8; 3]>,
+    w: usize,
+    h: usize,
+    /// Pixels per length unit.
+    scale: f64,
+    caption: String,
+    legend: Legend,
+}
+
+fn relief(name: &str, s: &Surface, canvas: u32) -> Result<Relief> {
     let g = s.grid.as_ref().ok_or_else(|| {
         Error::new(
             name,
@@ -473,17 +510,68 @@ pub fn relief_png(name: &str, s: &Surface, canvas: u32) -> Result<Vec<u8>> {
             format!("{zhi:.3}")
         },
     );
-    compose(
-        &img,
+    Ok(Relief {
+        img,
         w,
         h,
-        canvas,
-        &caption,
-        Legend::Scale {
+        scale,
+        caption,
+        legend: Legend::Scale {
             len: (len * scale).round() as u32,
             label,
         },
-    )
+    })
+}
+
+/// The relief with the patches of a fit drawn over it, each labelled with its first fit's
+/// first parameter (α, or α_u), so that a scratch or a hole that drives the spread is seen.
+pub fn patches_png(
+    name: &str,
+    s: &Surface,
+    p: &crate::study::fit::PatchFits,
+    canvas: u32,
+) -> Result<Vec<u8>> {
+    let r = relief(name, s, canvas)?;
+    let Some(q) = p.parameters.first() else {
+        return Err(Error::new(
+            name,
+            "the fit has no parameter to draw per patch",
+        ));
+    };
+    let (lo, _) = s.bounds();
+    let px = |x: f64| ((x - lo[0]) * r.scale).round() as i32;
+    let py = |y: f64| (r.h as f64 - (y - lo[1]) * r.scale).round() as i32;
+    let marks: Vec<Mark> = p
+        .rows
+        .iter()
+        .map(|row| {
+            let f = &row.fits[0];
+            let v = f.params.named(&[None; 4]).first().map_or(f64::NAN, |v| v.1);
+            Mark {
+                rect: [
+                    px(row.x[0]),
+                    py(row.y[1]),
+                    px(row.x[1]) - 1,
+                    py(row.y[0]) - 1,
+                ],
+                label: format!("{v:.3}"),
+            }
+        })
+        .collect();
+    let form = match q.form {
+        crate::study::model::Form::Isotropic => "iso",
+        crate::study::model::Form::Anisotropic => "aniso",
+    };
+    let caption = format!(
+        "{}\n\n{} per patch,\n{} {form}\nmean {:.3}\nsd {:.3}\nwhole {:.3}",
+        r.caption,
+        q.parameter.replace("alpha", "α").replace("_u", "u"),
+        q.model.label(),
+        q.spread.mean,
+        q.spread.sd,
+        q.whole
+    );
+    compose(&r.img, r.w, r.h, canvas, &caption, r.legend, &marks)
 }
 
 /// The relief's pixels, `w × h` at `scale` pixels per length unit: hillshade from the

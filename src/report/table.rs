@@ -189,6 +189,62 @@ pub fn fit_table(rec: &crate::study::fit::FitRecord) -> String {
         "measuring {:.2} s, fitting {:.2} s",
         rec.measure_seconds, rec.fit_seconds
     );
+    if let Some(p) = &rec.patches {
+        s.push_str(&patches_text(p));
+    }
+    s
+}
+
+/// Each fitted parameter's spread across a fit's patches, beside the whole's standard error.
+pub fn patches_text(p: &crate::study::fit::PatchFits) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{} patches ({} facets each or so; G1 {}; partition to {:.0e}):",
+        p.patches,
+        p.rows.iter().map(|r| r.facets).sum::<usize>() / p.rows.len().max(1),
+        if p.bounded {
+            "certified per patch"
+        } else {
+            "per patch unbounded (raster: its predicted error is the whole's)"
+        },
+        p.partition_error.max(f64::MIN_POSITIVE)
+    );
+    let _ = writeln!(
+        s,
+        "  {:<14} {:<10} {:>9} {:>9}  {:>9} {:>9} {:>9}  {:>19}  {:>8}",
+        "model",
+        "parameter",
+        "whole",
+        "± s.e.",
+        "mean",
+        "sd",
+        "s.e.m.",
+        "bootstrap 95 %",
+        "sd/s.e."
+    );
+    for q in &p.parameters {
+        let f = match q.form {
+            crate::study::model::Form::Isotropic => "iso",
+            crate::study::model::Form::Anisotropic => "aniso",
+        };
+        let sp = &q.spread;
+        let _ = writeln!(
+            s,
+            "  {:<14} {:<10} {:>9.4} {:>9} {:>9.4} {:>9.4} {:>9.4}  {:>19}  {:>8}",
+            format!("{} {f}", q.model.label()),
+            q.parameter,
+            q.whole,
+            q.whole_se.map_or("—".into(), |e| format!("{e:.4}")),
+            sp.mean,
+            sp.sd,
+            sp.sem,
+            format!("[{:.4}, {:.4}]", sp.ci95[0], sp.ci95[1]),
+            q.whole_se
+                .filter(|e| *e > 0.0)
+                .map_or("—".into(), |e| format!("{:.1}", sp.sd / e)),
+        );
+    }
     s
 }
 
@@ -438,4 +494,55 @@ pub fn measurement_line(m: &crate::measurement::Measurement) -> String {
         m.boundary,
         m.counted_facets
     )
+}
+
+/// Each fitted parameter per scale, its trend and whether the scan's sampling has converged.
+pub fn scales_text(r: &crate::study::scales::ScalesRecord) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "scales (every s-th point): {}",
+        r.scales
+            .iter()
+            .map(|k| format!("s = {} (dx {:.3e})", k.scale, k.dx))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = write!(s, "  {:<14} {:<10}", "model", "parameter");
+    for k in &r.scales {
+        let _ = write!(s, " {:>9}", format!("s = {}", k.scale));
+    }
+    let _ = writeln!(
+        s,
+        "  {:>14}  converged (|Δ 2→1| ≤ patches' s.e.m.)",
+        "β (∝ s^β)"
+    );
+    for (n, t) in r.trends.iter().enumerate() {
+        let f = match t.form {
+            crate::study::model::Form::Isotropic => "iso",
+            crate::study::model::Form::Anisotropic => "aniso",
+        };
+        let _ = write!(
+            s,
+            "  {:<14} {:<10}",
+            format!("{} {f}", t.model.label()),
+            t.parameter
+        );
+        for k in &r.scales {
+            let _ = write!(s, " {:>9.4}", k.fits[n].value);
+        }
+        let beta = match (t.beta, t.beta_se) {
+            (Some(b), Some(e)) => format!("{b:.3}±{e:.3}"),
+            (Some(b), None) => format!("{b:.3}"),
+            _ => "—".into(),
+        };
+        let conv = match (t.converged, t.change_2_to_1) {
+            (Some(true), Some(c)) => format!("yes (Δ {c:.4})"),
+            (Some(false), Some(c)) => format!("no (Δ {c:.4})"),
+            (None, Some(c)) => format!("unknown without patches (Δ {c:.4})"),
+            _ => "unknown without s = 2".into(),
+        };
+        let _ = writeln!(s, "  {beta:>14}  {conv}");
+    }
+    s
 }

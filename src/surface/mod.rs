@@ -20,6 +20,7 @@ pub mod mnt;
 pub mod obj;
 pub mod opd;
 pub mod plu;
+pub mod sampling;
 pub mod scan;
 pub mod scan_info;
 pub mod sdf;

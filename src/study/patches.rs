@@ -1,0 +1,459 @@
+//! Patches: the counted region split into K × L windows of equal area, each measured as a
+//! `--window` is (its facets counted, every facet occluding), then compared. They say how much
+//! G1, and α fitted to it, changes from one part of a surface to the next, which a fit's
+//! standard errors (how well one curve pins α down) do not.
+//!
+//! A patch counts the facets whose xy centroid lies in its half-open rectangle, so the patches
+//! partition the counted facets, and since every facet occludes in each, a facet's visible
+//! area is the same in its patch as in the whole run: one measurement per direction serves all
+//! patches, its per-facet areas summed by patch. For the exact method that is the oracle's
+//! per-facet result; for the raster, its per-facet pixel counts.
+//!
+//! Spread across patches: the mean, the standard deviation (n − 1), the standard error of the
+//! mean (sd/√n) and a percentile bootstrap 95 % interval of the mean (patches resampled with
+//! replacement, [`RESAMPLES`] times, a fixed seed so that a run repeats).
+
+use std::fmt;
+use std::str::FromStr;
+
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+
+use crate::boundary::Resolved;
+use crate::direction::Direction;
+use crate::error::{Error, Param, Result};
+use crate::method::Method;
+use crate::raster::Gpu;
+use crate::study::progress::Progress;
+use crate::surface::Surface;
+use facetvis_oracle::Boundary;
+
+/// K × L patches: K along x, L along y.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Patches {
+    pub nx: usize,
+    pub ny: usize,
+}
+
+impl Patches {
+    pub fn count(self) -> usize {
+        self.nx * self.ny
+    }
+}
+
+impl fmt::Display for Patches {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "{}x{}", self.nx, self.ny)
+    }
+}
+
+impl FromStr for Patches {
+    type Err = Error;
+
+    /// `KxL` (K, L ≥ 1, at least two patches in all).
+    fn from_str(s: &str) -> Result<Patches> {
+        let bad = |why: &str| Error::param(Param::Patches, s, why);
+        let (k, l) = s
+            .split_once(['x', 'X', '×'])
+            .ok_or_else(|| bad("expected K x L, as 4x4"))?;
+        let n = |t: &str| {
+            t.trim()
+                .parse::<usize>()
+                .ok()
+                .filter(|&v| v >= 1)
+                .ok_or_else(|| bad("expected K x L with whole numbers ≥ 1, as 4x4"))
+        };
+        let p = Patches {
+            nx: n(k)?,
+            ny: n(l)?,
+        };
+        if p.count() < 2 {
+            return Err(bad("one patch has no spread: give at least two, as 2x1"));
+        }
+        Ok(p)
+    }
+}
+
+/// The patches laid over one surface: their rectangles and, per facet, its patch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Layout {
+    pub patches: Patches,
+    /// Edges along x (K + 1) and y (L + 1): patch (i, j) is [x_i, x_i+1) × [y_j, y_j+1).
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Per facet, its patch (i + K·j), `None` where the run's boundary does not count it.
+    pub of_facet: Vec<Option<u32>>,
+    /// Per patch, the facets it counts.
+    pub facets: Vec<usize>,
+}
+
+impl Layout {
+    /// The patches of the region `b` counts on `s`: the window's rectangle, or the surface's
+    /// extent closed on its far edges. Refused where a patch would span less than one cell of
+    /// a grid (2 × 2 points) or count no facet.
+    pub fn new(s: &Surface, name: &str, b: &Boundary, patches: Patches) -> Result<Layout> {
+        let (lo, hi) = s.bounds();
+        let (x, y) = match *b {
+            Boundary::Window { x, y } => (x, y),
+            _ => ([lo[0], next_up(hi[0])], [lo[1], next_up(hi[1])]),
+        };
+        let bad = |why: String| Error::param(Param::Patches, patches, why);
+        if let Some(g) = s.grid.as_ref().map(|g| &g.grid) {
+            let cells = [
+                ((x[1] - x[0]) / g.dx).floor() as usize,
+                ((y[1] - y[0]) / g.dy).floor() as usize,
+            ];
+            if patches.nx > cells[0] || patches.ny > cells[1] {
+                return Err(bad(format!(
+                    "{name} has {} × {} cells where it is counted: a patch must span at least \
+                     one cell (2 × 2 points)",
+                    cells[0], cells[1]
+                )));
+            }
+        }
+        let edges = |r: [f64; 2], n: usize| -> Vec<f64> {
+            (0..=n)
+                .map(|k| match k {
+                    0 => r[0],
+                    k if k == n => r[1],
+                    k => r[0] + (r[1] - r[0]) * k as f64 / n as f64,
+                })
+                .collect()
+        };
+        let (ex, ey) = (edges(x, patches.nx), edges(y, patches.ny));
+        let counted = crate::boundary::counted_facets(s, b);
+        let of_facet: Vec<Option<u32>> = s
+            .triangles
+            .iter()
+            .zip(&counted)
+            .map(|(t, &c)| {
+                let p = facetvis_oracle::centroid_xy(t.map(|k| s.positions[k as usize]));
+                let i = slot(&ex, p[0])?;
+                let j = slot(&ey, p[1])?;
+                c.then_some((i + patches.nx * j) as u32)
+            })
+            .collect();
+        let mut facets = vec![0usize; patches.count()];
+        for p in of_facet.iter().flatten() {
+            facets[*p as usize] += 1;
+        }
+        if let Some(k) = facets.iter().position(|&n| n == 0) {
+            return Err(bad(format!(
+                "patch ({}, {}) of {name} counts no facet: give fewer patches",
+                k % patches.nx,
+                k / patches.nx
+            )));
+        }
+        Ok(Layout {
+            patches,
+            x: ex,
+            y: ey,
+            of_facet,
+            facets,
+        })
+    }
+
+    /// Patch `k`'s indices (i along x, j along y) and rectangle.
+    pub fn rect(&self, k: usize) -> ([usize; 2], [f64; 2], [f64; 2]) {
+        let (i, j) = (k % self.patches.nx, k / self.patches.nx);
+        (
+            [i, j],
+            [self.x[i], self.x[i + 1]],
+            [self.y[j], self.y[j + 1]],
+        )
+    }
+
+    /// Per patch, whether each facet is counted in it.
+    pub fn counted(&self, k: usize) -> Vec<bool> {
+        self.of_facet.iter().map(|p| *p == Some(k as u32)).collect()
+    }
+
+    /// Per patch, the compensated sum of `per_facet` over its facets.
+    pub fn sum(&self, per_facet: &[f64]) -> Vec<f64> {
+        let mut sums = vec![Neumaier::default(); self.patches.count()];
+        for (p, v) in self.of_facet.iter().zip(per_facet) {
+            if let Some(p) = p {
+                sums[*p as usize].add(*v);
+            }
+        }
+        sums.into_iter().map(|s| s.total()).collect()
+    }
+}
+
+/// The edge interval `v` lies in, [e_k, e_k+1); `None` outside.
+fn slot(edges: &[f64], v: f64) -> Option<usize> {
+    if !(v >= edges[0] && v < edges[edges.len() - 1]) {
+        return None;
+    }
+    Some(edges.partition_point(|&e| e <= v) - 1)
+}
+
+fn next_up(x: f64) -> f64 {
+    if x == 0.0 {
+        f64::MIN_POSITIVE
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
+/// Neumaier's compensated sum: patch sums agree with the whole's to rounding.
+#[derive(Debug, Clone, Copy, Default)]
+struct Neumaier {
+    sum: f64,
+    c: f64,
+}
+
+impl Neumaier {
+    fn add(&mut self, v: f64) {
+        let t = self.sum + v;
+        self.c += if self.sum.abs() >= v.abs() {
+            (self.sum - t) + v
+        } else {
+            (v - t) + self.sum
+        };
+        self.sum = t;
+    }
+
+    fn total(self) -> f64 {
+        self.sum + self.c
+    }
+}
+
+/// One direction measured over every patch.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatchDirection {
+    pub theta_deg: f64,
+    pub phi_deg: f64,
+    /// Per patch: Σ visible and Σ projected area of its counted front-facing facets.
+    pub visible: Vec<f64>,
+    pub projected: Vec<f64>,
+    /// Per patch, the exact method's certified bound on its G1: the whole run's bounds on the
+    /// visible and projected areas (sums of non-negative per-facet terms and of terms for the
+    /// whole, so they cover any part of it) over the patch's areas. `None` for the raster,
+    /// whose predicted error is the whole's, not a patch's.
+    pub g1_bound: Vec<Option<f64>>,
+    /// The whole run's projected area, against which the patches' sum is checked: the
+    /// oracle's, or for the raster its per-facet areas summed over every counted facet.
+    pub whole_projected: f64,
+    /// The whole run's G1 (the oracle's totals; for the raster Σ pixels over Σ projected).
+    pub whole_g1: f64,
+    pub seconds: f64,
+}
+
+impl PatchDirection {
+    pub fn direction(&self) -> Direction {
+        Direction {
+            theta_deg: self.theta_deg,
+            phi_deg: self.phi_deg,
+        }
+    }
+
+    /// Per patch, G1 (`None` where nothing it counts faces the viewer).
+    pub fn g1(&self) -> Vec<Option<f64>> {
+        self.visible
+            .iter()
+            .zip(&self.projected)
+            .map(|(v, p)| (*p > 0.0).then(|| v / p))
+            .collect()
+    }
+
+    /// |Σ patches' projected area − the whole's| / the whole's: the partition's invariant.
+    pub fn partition_error(&self) -> f64 {
+        let sum: f64 = self.projected.iter().sum();
+        if self.whole_projected > 0.0 {
+            (sum - self.whole_projected).abs() / self.whole_projected
+        } else {
+            sum.abs()
+        }
+    }
+}
+
+/// The most a patch sum may differ from the whole's, relative, before a run is refused: the
+/// patches partition the counted facets, so only rounding separates them.
+pub const PARTITION_TOLERANCE: f64 = 1e-12;
+
+/// Measures `dirs` once each over the whole counted region with `method` (`gpu` and
+/// `resolution` for the raster) and sums the per-facet areas by patch.
+#[allow(clippy::too_many_arguments)]
+pub fn measure(
+    s: &Surface,
+    name: &str,
+    dirs: &[Direction],
+    b: &Resolved,
+    layout: &Layout,
+    method: Method,
+    raster: Option<(&Gpu, u32)>,
+    progress: &dyn Progress,
+) -> Result<Vec<PatchDirection>> {
+    let raster = match (method, raster) {
+        (Method::Raster, Some(r)) => Some(r),
+        (Method::Raster, None) => return Err(Error::device(name, "the raster needs a GPU")),
+        _ => None,
+    };
+    // The raster counts the grid refined for the kernels where a sweep would refine it, and
+    // sums the counts back to the surface's own facets.
+    let refined =
+        raster.and_then(|(_, res)| crate::raster::refine::for_kernels(s, &b.boundary, res));
+    let mesh = refined.as_ref().map_or(s, |r| &r.surface);
+    let mut rasterizer = match raster {
+        Some((gpu, _)) => Some(crate::raster::Rasterizer::of_surface(
+            gpu, mesh, b.boundary,
+        )?),
+        None => None,
+    };
+    let counted = crate::boundary::counted_facets(s, &b.boundary);
+    progress.begin("patches", dirs.len());
+    let mut out = Vec::with_capacity(dirs.len());
+    for &d in dirs {
+        let t0 = std::time::Instant::now();
+        let (visible, projected, whole, bounds, whole_g1) = match (rasterizer.as_mut(), raster) {
+            (Some(r), Some((_, res))) => {
+                let c = r.count(d.omega(), res)?;
+                let pixel = c.view.grid.pixel_area();
+                let counts = match refined.as_ref() {
+                    Some(f) => f.parent_counts(&c.counts),
+                    None => c.counts.clone(),
+                };
+                let visible: Vec<f64> = counts.iter().map(|&n| f64::from(n) * pixel).collect();
+                let projected = crate::study::normals::projected_areas(s, d.omega(), &counted);
+                // The view's projected area is summed from the screen's projections, a
+                // formula apart from these: the partition is checked against the same
+                // per-facet areas summed over every counted facet.
+                let whole = projected.iter().fold(Neumaier::default(), |mut n, &v| {
+                    n.add(v);
+                    n
+                });
+                let g1 = c.total(0.0).g1().unwrap_or(f64::NAN);
+                (visible, projected, whole.total(), None, g1)
+            }
+            _ => {
+                let (_, v) = crate::exact::measure(s, name, d, b)?;
+                let e = (v.error_bound, v.projected_error_bound);
+                let g1 = v.g1().ok_or_else(|| no_area(name, d))?;
+                (v.visible, v.projected, v.projected_area, Some(e), g1)
+            }
+        };
+        let (vs, ps) = (layout.sum(&visible), layout.sum(&projected));
+        let g1_bound = vs
+            .iter()
+            .zip(&ps)
+            .map(|(&v, &a)| {
+                let (ev, ea) = bounds?;
+                // Rounding of the patch's own sum, as the oracle allows for the whole's.
+                let ea = ea + 8.0 * f64::EPSILON * a;
+                (a > ea).then(|| ((ev + (v / a) * ea) / (a - ea)) * (1.0 + 4.0 * f64::EPSILON))
+            })
+            .collect();
+        let row = PatchDirection {
+            theta_deg: d.theta_deg,
+            phi_deg: d.phi_deg,
+            visible: vs,
+            projected: ps,
+            g1_bound,
+            whole_projected: whole,
+            whole_g1,
+            seconds: t0.elapsed().as_secs_f64(),
+        };
+        let e = row.partition_error();
+        if e.is_nan() || e > PARTITION_TOLERANCE {
+            return Err(Error::new(
+                name,
+                format!(
+                    "the patches' projected areas sum to the whole's only within {e:.1e} from \
+                     θ = {}°, φ = {}°: not a partition (a facet counted twice or lost)",
+                    d.theta_deg, d.phi_deg
+                ),
+            ));
+        }
+        out.push(row);
+        progress.step();
+    }
+    progress.end();
+    Ok(out)
+}
+
+/// Nothing counted faces the viewer: G1 is undefined, so the direction cannot be a target.
+fn no_area(name: &str, d: Direction) -> Error {
+    Error::new(
+        name,
+        format!(
+            "no front-facing area from θ = {}°, φ = {}°: G1 is undefined there",
+            d.theta_deg, d.phi_deg
+        ),
+    )
+}
+
+/// The resamples of a bootstrap interval.
+pub const RESAMPLES: usize = 2000;
+
+/// A value's spread across patches.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Spread {
+    pub n: usize,
+    pub mean: f64,
+    /// Standard deviation across patches (n − 1 in the denominator).
+    pub sd: f64,
+    /// Standard error of the mean, sd/√n.
+    pub sem: f64,
+    /// Percentile bootstrap 95 % interval of the mean.
+    pub ci95: [f64; 2],
+}
+
+impl Spread {
+    /// The spread of `values` (at least two).
+    pub fn of(values: &[f64]) -> Spread {
+        let n = values.len();
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n.max(2) - 1) as f64;
+        let sd = var.sqrt();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0x5eed);
+        let mut means: Vec<f64> = (0..RESAMPLES)
+            .map(|_| (0..n).map(|_| values[rng.random_range(0..n)]).sum::<f64>() / n as f64)
+            .collect();
+        means.sort_by(f64::total_cmp);
+        let at = |q: f64| means[((q * (RESAMPLES - 1) as f64).round() as usize).min(RESAMPLES - 1)];
+        Spread {
+            n,
+            mean,
+            sd,
+            sem: sd / (n as f64).sqrt(),
+            ci95: [at(0.025), at(0.975)],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_and_print() {
+        let p: Patches = "4x3".parse().unwrap();
+        assert_eq!((p.nx, p.ny), (4, 3));
+        assert_eq!(p.to_string(), "4x3");
+        for bad in ["4", "1x1", "0x4", "ax2", "4x-1"] {
+            assert!(bad.parse::<Patches>().is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn slots_are_half_open() {
+        let e = [0.0, 1.0, 2.0];
+        assert_eq!(slot(&e, 0.0), Some(0));
+        assert_eq!(slot(&e, 1.0), Some(1));
+        assert_eq!(slot(&e, 1.999), Some(1));
+        assert_eq!(slot(&e, 2.0), None);
+        assert_eq!(slot(&e, -0.1), None);
+    }
+
+    #[test]
+    fn spread_of_known_values() {
+        let s = Spread::of(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(s.mean, 2.5);
+        assert!((s.sd - (5.0f64 / 3.0).sqrt()).abs() < 1e-15);
+        assert!((s.sem - s.sd / 2.0).abs() < 1e-15);
+        assert!(s.ci95[0] >= 1.0 && s.ci95[0] < 2.5 && s.ci95[1] > 2.5 && s.ci95[1] <= 4.0);
+    }
+}
