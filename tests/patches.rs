@@ -291,3 +291,75 @@ fn bad_patches_are_refused_in_one_line() {
         assert!(!out.join("fit.json").exists());
     }
 }
+
+/// `masking` and `sweep` with patches: each method's G1 per patch, whose projected-area
+/// weighted mean is the whole's G1 (the patches partition it), and the files; a sharded sweep
+/// is refused.
+#[test]
+fn masking_and_sweep_report_g1_over_patches() {
+    let o = facetvis_ok(&[
+        "masking",
+        "gaussian:n=64",
+        "--theta",
+        "75",
+        "--phi",
+        "20",
+        "--method",
+        "both",
+        "--patches",
+        "3x2",
+        "--json",
+    ]);
+    let lines = common::json_lines(&o);
+    assert_eq!(lines.len(), 4, "two rows and two patch lines");
+    for (row, p) in [(&lines[0], &lines[2]), (&lines[1], &lines[3])] {
+        let p = &p["patches"];
+        assert_eq!(p["method"], row["method"]);
+        let d = &p["directions"][0];
+        let g1: Vec<f64> = d["g1"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        assert_eq!(g1.len(), 6);
+        let mean = g1.iter().sum::<f64>() / 6.0;
+        assert!((mean - d["mean"].as_f64().unwrap()).abs() < 1e-15);
+        assert!((d["whole"].as_f64().unwrap() - row["g1"].as_f64().unwrap()).abs() < 1e-12);
+        assert_eq!(d["bound"].is_null(), row["method"] == "raster");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    facetvis_ok(&[
+        "sweep",
+        "gaussian:n=32",
+        "--theta",
+        "0:80:40",
+        "--phi",
+        "0,90",
+        "--patches",
+        "2x2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let csv = std::fs::read_to_string(out.join("patches.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count(),
+        1 + 6 * 2 * 4,
+        "6 directions, both methods: {csv}"
+    );
+    let o = facetvis(&[
+        "sweep",
+        "gaussian:n=32",
+        "--theta",
+        "0:80:40",
+        "--patches",
+        "2x2",
+        "--shard",
+        "0/2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--patches"));
+}

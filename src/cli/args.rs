@@ -90,6 +90,10 @@ pub struct MaskingArgs {
     /// grid moved by half a pixel (twice the raster's time; an estimate, not a bound).
     #[arg(long)]
     pub estimate: bool,
+    /// Also G1 over K × L patches of equal area (each counted as a window is, every facet
+    /// occluding): its mean, spread and bootstrap interval across them, per method.
+    #[arg(long, value_name = "KxL")]
+    pub patches: Option<String>,
 }
 
 /// The arguments of `facetvis sweep`.
@@ -124,6 +128,10 @@ pub struct SweepArgs {
     /// measured again finer.
     #[arg(long)]
     pub estimate: bool,
+    /// Also G1 over K × L patches of equal area per direction and method: patches.csv (a row
+    /// per direction, method and patch) and patches.json (each direction's spread).
+    #[arg(long, value_name = "KxL")]
+    pub patches: Option<String>,
 }
 
 /// Fitted models to draw instead of the moment-matched ones.

@@ -68,7 +68,10 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         json,
         target_error,
         estimate,
+        patches,
     } = a;
+    let patches: Option<crate::study::patches::Patches> =
+        patches.as_deref().map(str::parse).transpose()?;
     let cfg = crate::study::masking::MaskingConfig {
         direction: direction.direction()?,
         methods: method.methods(),
@@ -80,9 +83,36 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
     };
     let s = surface.load()?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
+    if let Some(p) = patches {
+        let b = cfg.boundary.resolve(&s, surface.name())?;
+        crate::study::patches::Layout::new(&s, surface.name(), &b, p)?;
+    }
     let rows = crate::study::masking::run(&s, surface.name(), &cfg, gpu.as_ref())?;
     for m in &rows {
         print_measurement(out, &m.measurement, json).map_err(io)?;
+    }
+    let Some(p) = patches else {
+        return Ok(());
+    };
+    let b = cfg.boundary.resolved(&s, surface.name())?;
+    for m in rows.iter().map(|r| &r.measurement) {
+        let raster = gpu.as_ref().zip(m.resolution);
+        let g = crate::study::patches::g1_over_patches(
+            &s,
+            surface.name(),
+            &[cfg.direction],
+            &b,
+            p,
+            m.method,
+            raster,
+            &crate::study::progress::Silent,
+        )?;
+        if json {
+            let v = serde_json::json!({ "patches": g });
+            writeln!(out, "{v}").map_err(io)?;
+        } else {
+            writeln!(out, "{}", crate::report::table::patch_g1_line(&g)).map_err(io)?;
+        }
     }
     Ok(())
 }
@@ -99,7 +129,17 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         target_error,
         models,
         estimate,
+        patches,
     } = a;
+    let patches: Option<crate::study::patches::Patches> =
+        patches.as_deref().map(str::parse).transpose()?;
+    if patches.is_some() && shard.is_some() {
+        return Err(Error::param(
+            Param::Patches,
+            "",
+            "patches of a sharded sweep are not measured yet: run the sweep whole",
+        ));
+    }
     let models = models.load()?;
     let s = surface.load()?;
     let cfg = crate::study::sweep::SweepConfig {
@@ -120,10 +160,38 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
     crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
     crate::report::atomic::ensure_dir(&dir)?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
+    let b = cfg.boundary.resolved(&s, surface.name())?;
+    if let Some(p) = patches {
+        crate::study::patches::Layout::new(&s, surface.name(), &b.boundary, p)?;
+    }
     let rec = crate::study::sweep::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
-    let files = crate::report::write_sweep(&dir, &rec)?;
+    let mut files = crate::report::write_sweep(&dir, &rec)?;
     if rec.shard.is_none() {
         write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
+    }
+    if let Some(p) = patches {
+        let dirs = crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
+        let resolution = rec
+            .error_model
+            .as_ref()
+            .map_or(cfg.resolution, |m| m.resolution);
+        let mut all = vec![];
+        for &method in &rec.info.methods {
+            let raster = gpu.as_ref().map(|g| (g, resolution));
+            let g = crate::study::patches::g1_over_patches(
+                &s,
+                surface.name(),
+                &dirs,
+                &b,
+                p,
+                method,
+                raster,
+                &Bar::default(),
+            )?;
+            writeln!(out, "{}", crate::report::table::patch_g1_line(&g)).map_err(io)?;
+            all.push(g);
+        }
+        files.extend(crate::report::write_patch_g1(&dir, &all)?);
     }
     writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     Ok(())

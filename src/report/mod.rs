@@ -406,3 +406,47 @@ pub fn write_scales(
         .map(String::from)
         .to_vec())
 }
+
+/// `patches.csv` (a row per direction, method and patch: its rectangle, facets, G1 and bound)
+/// and `patches.json` (per method the directions' spreads) of a sweep with patches.
+pub fn write_patch_g1(dir: &Path, all: &[crate::study::patches::PatchG1]) -> Result<Vec<String>> {
+    #[derive(Serialize)]
+    struct Row {
+        theta_deg: f64,
+        phi_deg: f64,
+        method: Method,
+        i: usize,
+        j: usize,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        facets: usize,
+        g1: Option<f64>,
+        g1_bound: Option<f64>,
+    }
+    let mut rows = vec![];
+    for g in all {
+        for d in &g.directions {
+            for (k, (g1, bound)) in d.g1.iter().zip(&d.g1_bound).enumerate() {
+                rows.push(Row {
+                    theta_deg: d.spread.theta_deg,
+                    phi_deg: d.spread.phi_deg,
+                    method: g.method,
+                    i: k % g.patches.nx,
+                    j: k / g.patches.nx,
+                    x0: g.x[k][0],
+                    x1: g.x[k][1],
+                    y0: g.y[k][0],
+                    y1: g.y[k][1],
+                    facets: g.facets[k],
+                    g1: *g1,
+                    g1_bound: *bound,
+                });
+            }
+        }
+    }
+    atomic::write(&dir.join("patches.csv"), &csv_bytes(&rows, "patches.csv")?)?;
+    atomic::write(&dir.join("patches.json"), &json_bytes(&all))?;
+    Ok(vec!["patches.csv".into(), "patches.json".into()])
+}

@@ -1056,7 +1056,8 @@ fn short_params(r: &Roughness, form: crate::study::model::Form) -> String {
     }
 }
 
-/// α (α_u for an anisotropic fit) against the sampling interval, log-log, one series per fit,
+/// α (α_u for an anisotropic fit) against the sampling interval, log-log (x drawn as ln dx,
+/// labelled in dx: a log axis within one decade carries no labels), one series per fit,
 /// with the patches' bootstrap 95 % interval as error bars where the run has patches.
 pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<Vec<u8>> {
     let what = "scales.png";
@@ -1096,7 +1097,7 @@ pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<
             .margin(15)
             .x_label_area_size(50)
             .y_label_area_size(80)
-            .build_cartesian_2d((xlo..xhi).log_scale(), (lo..hi).log_scale())
+            .build_cartesian_2d(xlo.ln()..xhi.ln(), (lo..hi).log_scale())
             .map_err(err(what))?;
         chart
             .configure_mesh()
@@ -1108,7 +1109,15 @@ pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<
                 "sampling interval dx (every s-th point)"
             })
             .y_desc("α (α_u)")
-            .x_label_formatter(&|v| format!("{v:.2e}"))
+            .x_labels(8)
+            .x_label_formatter(&|v| format!("{:.2e}", v.exp()))
+            .y_label_formatter(&|v| {
+                if *v >= 0.01 {
+                    format!("{v:.3}")
+                } else {
+                    format!("{v:.1e}")
+                }
+            })
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(err(what))?;
@@ -1127,7 +1136,7 @@ pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<
             };
             chart
                 .draw_series(LineSeries::new(
-                    mine.iter().map(|q| (q.1, q.2)),
+                    mine.iter().map(|q| (q.1.ln(), q.2)),
                     c.stroke_width(2),
                 ))
                 .map_err(err(what))?
@@ -1136,13 +1145,16 @@ pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<
                     PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(3))
                 });
             chart
-                .draw_series(mine.iter().map(|q| Circle::new((q.1, q.2), 4, c.filled())))
+                .draw_series(
+                    mine.iter()
+                        .map(|q| Circle::new((q.1.ln(), q.2), 4, c.filled())),
+                )
                 .map_err(err(what))?;
             chart
                 .draw_series(mine.iter().filter_map(|q| {
                     let ci = q.3?;
                     Some(ErrorBar::new_vertical(
-                        q.1,
+                        q.1.ln(),
                         ci[0],
                         q.2,
                         ci[1],

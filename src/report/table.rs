@@ -546,3 +546,38 @@ pub fn scales_text(r: &crate::study::scales::ScalesRecord) -> String {
     }
     s
 }
+
+/// G1 over patches in one line: the direction with the largest spread, its mean, sd, s.e.m.
+/// and interval beside the whole's, and what bounds a patch.
+pub fn patch_g1_line(g: &crate::study::patches::PatchG1) -> String {
+    let worst = g
+        .directions
+        .iter()
+        .max_by(|a, b| a.spread.spread.sd.total_cmp(&b.spread.spread.sd));
+    let Some(w) = worst else {
+        return format!("{} patches ({}): no direction", g.patches, g.method);
+    };
+    let sp = &w.spread.spread;
+    let bound = match w.spread.bound {
+        Some(b) => format!("each patch's G1 bounded to {b:.1e}"),
+        None => "no bound per patch (raster: its predicted error is the whole's)".into(),
+    };
+    format!(
+        "{} patches ({}){}: G1 across patches, largest spread at (θ {}°, φ {}°): mean {:.4}, sd {:.4}, s.e.m. {:.4}, 95 % [{:.4}, {:.4}], whole {:.4}; {bound}",
+        g.patches,
+        g.method,
+        if g.directions.len() > 1 {
+            format!(", {} directions", g.directions.len())
+        } else {
+            String::new()
+        },
+        w.spread.theta_deg,
+        w.spread.phi_deg,
+        sp.mean,
+        sp.sd,
+        sp.sem,
+        sp.ci95[0],
+        sp.ci95[1],
+        w.spread.whole
+    )
+}

@@ -385,6 +385,106 @@ fn no_area(name: &str, d: Direction) -> Error {
     )
 }
 
+/// One direction's G1 across the patches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct G1Spread {
+    pub theta_deg: f64,
+    pub phi_deg: f64,
+    pub whole: f64,
+    #[serde(flatten)]
+    pub spread: Spread,
+    /// The largest of the patches' certified bounds on their G1 (exact only).
+    pub bound: Option<f64>,
+}
+
+/// Per direction measured over patches, G1's spread across them beside the whole's.
+pub fn g1_spreads(measured: &[PatchDirection]) -> Vec<G1Spread> {
+    measured
+        .iter()
+        .map(|m| {
+            let values: Vec<f64> = m.g1().into_iter().flatten().collect();
+            G1Spread {
+                theta_deg: m.theta_deg,
+                phi_deg: m.phi_deg,
+                whole: m.whole_g1,
+                spread: Spread::of(&values),
+                bound: m
+                    .g1_bound
+                    .iter()
+                    .copied()
+                    .collect::<Option<Vec<f64>>>()
+                    .map(|b| b.into_iter().fold(0.0, f64::max)),
+            }
+        })
+        .collect()
+}
+
+/// G1 over K × L patches from a set of directions, by one method: what `masking` and `sweep`
+/// report with patches.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatchG1 {
+    pub patches: Patches,
+    pub method: Method,
+    /// The raster's resolution.
+    pub resolution: Option<u32>,
+    /// Per patch (i + K·j): its rectangle and counted facets.
+    pub x: Vec<[f64; 2]>,
+    pub y: Vec<[f64; 2]>,
+    pub facets: Vec<usize>,
+    /// Per direction, each patch's G1 and certified bound (exact).
+    pub directions: Vec<PatchG1Row>,
+    pub partition_error: f64,
+}
+
+/// One direction's G1 per patch and its spread.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PatchG1Row {
+    pub g1: Vec<Option<f64>>,
+    pub g1_bound: Vec<Option<f64>>,
+    #[serde(flatten)]
+    pub spread: G1Spread,
+}
+
+/// Measures `dirs` over the patches of `s` by `method` and reports G1 per patch and its
+/// spread per direction.
+#[allow(clippy::too_many_arguments)]
+pub fn g1_over_patches(
+    s: &Surface,
+    name: &str,
+    dirs: &[Direction],
+    b: &Resolved,
+    patches: Patches,
+    method: Method,
+    raster: Option<(&Gpu, u32)>,
+    progress: &dyn Progress,
+) -> Result<PatchG1> {
+    let layout = Layout::new(s, name, &b.boundary, patches)?;
+    let measured = measure(s, name, dirs, b, &layout, method, raster, progress)?;
+    let spreads = g1_spreads(&measured);
+    let rects: Vec<_> = (0..patches.count()).map(|k| layout.rect(k)).collect();
+    Ok(PatchG1 {
+        patches,
+        method,
+        resolution: raster.map(|r| r.1).filter(|_| method == Method::Raster),
+        x: rects.iter().map(|r| r.1).collect(),
+        y: rects.iter().map(|r| r.2).collect(),
+        facets: layout.facets.clone(),
+        partition_error: measured
+            .iter()
+            .map(PatchDirection::partition_error)
+            .fold(0.0, f64::max),
+        directions: measured
+            .iter()
+            .zip(spreads)
+            .map(|(m, spread)| PatchG1Row {
+                g1: m.g1(),
+                g1_bound: m.g1_bound.clone(),
+                spread,
+            })
+            .collect(),
+    })
+}
+
 /// The resamples of a bootstrap interval.
 pub const RESAMPLES: usize = 2000;
 

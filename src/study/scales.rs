@@ -198,7 +198,11 @@ fn trends(scales: &[ScaleFit]) -> Vec<Trend> {
                 _ => (None, None),
             };
             let two = scales.iter().find(|s| s.scale == 2);
-            let change = two.map(|t| (t.fits[n].value - p.value).abs());
+            // ψ modulo 180°: 178.9° and 1.5° are 2.6° apart.
+            let change = two.map(|t| match p.parameter.as_str() {
+                "angle_deg" => ((t.fits[n].value - p.value + 90.0).rem_euclid(180.0) - 90.0).abs(),
+                _ => (t.fits[n].value - p.value).abs(),
+            });
             Trend {
                 model: p.model,
                 form: p.form,

@@ -141,25 +141,11 @@ pub(super) fn fit(
         });
     }
     let parameters = parameter_spreads(whole.fits, &rows);
-    let g1 = whole
-        .rows
-        .iter()
-        .zip(&measured)
-        .map(|(w, m)| {
-            let values: Vec<f64> = m.g1().into_iter().flatten().collect();
-            G1Spread {
-                theta_deg: w.theta_deg,
-                phi_deg: w.phi_deg,
-                whole: w.g1,
-                spread: Spread::of(&values),
-                bound: m
-                    .g1_bound
-                    .iter()
-                    .copied()
-                    .collect::<Option<Vec<f64>>>()
-                    .map(|b| b.into_iter().fold(0.0, f64::max)),
-            }
-        })
+    // The whole's G1 as the fit measured it (the sweep's, or the same oracle totals).
+    let g1 = crate::study::patches::g1_spreads(&measured)
+        .into_iter()
+        .zip(whole.rows)
+        .map(|(g, w)| G1Spread { whole: w.g1, ..g })
         .collect();
     Ok(PatchFits {
         patches,

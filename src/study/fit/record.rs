@@ -12,6 +12,7 @@ use crate::study::model::{Distribution, Form, Roughness};
 use crate::study::provenance::RunInfo;
 use crate::study::renderer::{G2Form, Renderer};
 
+pub use crate::study::patches::G1Spread;
 use crate::study::patches::{Patches, Spread};
 
 use super::config::Target;
@@ -281,18 +282,6 @@ pub struct ParameterSpread {
     pub whole_se: Option<f64>,
     #[serde(flatten)]
     pub spread: Spread,
-}
-
-/// One direction's G1 across the patches.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct G1Spread {
-    pub theta_deg: f64,
-    pub phi_deg: f64,
-    pub whole: f64,
-    #[serde(flatten)]
-    pub spread: Spread,
-    /// The largest of the patches' certified bounds on their G1 (exact only).
-    pub bound: Option<f64>,
 }
 
 impl ModelFit {
