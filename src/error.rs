@@ -43,6 +43,10 @@ pub enum Param {
     Patches,
     /// The factors a surface is down-sampled by and fitted again at.
     Scales,
+    /// The window sizes of the representative-area study, as fractions of the surface.
+    Areas,
+    /// The largest spread the representative-area study accepts.
+    Tolerance,
 }
 
 impl Param {
@@ -68,6 +72,8 @@ impl Param {
             Param::Renderer => "renderer",
             Param::Patches => "patches",
             Param::Scales => "scales",
+            Param::Areas => "areas",
+            Param::Tolerance => "tolerance",
         }
     }
 }

@@ -363,3 +363,49 @@ fn masking_and_sweep_report_g1_over_patches() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--patches"));
 }
+
+/// `area`: on a periodic Gaussian, G1's largest spread falls as the windows grow, and the
+/// representative area is the smallest size within the tolerance; bad sizes and tolerances
+/// are refused in one line.
+#[test]
+fn the_representative_area_is_the_smallest_size_within_the_tolerance() {
+    let spec = "gaussian:n=128,alpha=0.5,corr=0.03125";
+    let s = surface(spec);
+    let b = BoundaryMode::Periodic.resolved(&s, spec).unwrap();
+    let dirs: Vec<Direction> = [(80.0, 0.0), (85.0, 90.0)]
+        .map(|(t, p)| Direction::new(t, p).unwrap())
+        .to_vec();
+    let ks = facetvis::study::area::parse_areas("1/64,1/16,1/4,1").unwrap();
+    let run = |tol| facetvis::study::area::run(&s, spec, &dirs, &b, &ks, tol, &Silent).unwrap();
+    let r = run(1.0);
+    let sd: Vec<f64> = r.rows.iter().filter_map(|a| a.worst_sd).collect();
+    assert_eq!(sd.len(), 3);
+    assert!(sd[0] > sd[1] && sd[1] > sd[2], "{sd:?}");
+    assert_eq!(r.rows[3].worst_sd, None, "one window has no spread");
+    let between = run(0.5 * (sd[0] + sd[1]));
+    assert_eq!(between.representative, Some(1.0 / 16.0));
+    assert_eq!(run(0.5 * sd[2]).representative, None);
+    assert!(
+        r.largest_bound > 0.0 && r.largest_bound < 1e-6,
+        "{}",
+        r.largest_bound
+    );
+    for (args, says) in [
+        (vec!["--areas", "1"], "--areas"),
+        (vec!["--areas", "1/4,x"], "--areas"),
+        (vec!["--tolerance", "0"], "--tolerance"),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a");
+        let mut a = vec!["area", "gaussian:n=32", "--out", out.to_str().unwrap()];
+        a.extend(args);
+        let o = facetvis(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(says) && err.trim().lines().count() == 1,
+            "{err}"
+        );
+        assert!(!out.join("area.json").exists());
+    }
+}

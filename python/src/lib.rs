@@ -65,6 +65,8 @@ fn keyword(p: Param) -> &'static str {
         Param::Renderer => "export",
         Param::Patches => "patches",
         Param::Scales => "scales",
+        Param::Areas => "areas",
+        Param::Tolerance => "tolerance",
     }
 }
 

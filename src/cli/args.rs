@@ -35,6 +35,9 @@ pub enum Command {
     Merge(MergeArgs),
     /// Accuracy against resolution: raster against exact, error fit, speed/accuracy plots.
     Study(StudyArgs),
+    /// Is the field of view large enough: G1's spread across windows of each size (exact),
+    /// and the smallest size whose spread is within a tolerance.
+    Area(AreaArgs),
     /// Quantities per microfacet normal for one direction: binned G1(ωo, ωm), D, D_ωo, and the
     /// Smith-independence ratio G1(ωo, ωm)/G1(ωo) with its uncertainty; CSV, JSON, heat maps.
     Normals(NormalsArgs),
@@ -239,6 +242,29 @@ pub struct StudyArgs {
     #[command(flatten)]
     pub boundary: BoundaryArgs,
     #[arg(long, default_value = "facetvis-out/study")]
+    pub out: std::path::PathBuf,
+}
+
+/// The arguments of `facetvis area`.
+#[derive(Args, Debug)]
+pub struct AreaArgs {
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
+    /// θ values in degrees (grazing ones are where the area matters): START:STOP:STEP or a list.
+    #[arg(long, default_value = "70,80,85")]
+    pub theta: String,
+    /// φ values in degrees.
+    #[arg(long, default_value = "0,90", allow_hyphen_values = true)]
+    pub phi: String,
+    /// Window sizes as fractions of the surface, each 1/K² (K × K windows tile it).
+    #[arg(long, default_value = "1/64,1/16,1/4,1")]
+    pub areas: String,
+    /// The largest standard deviation of G1 across windows to accept.
+    #[arg(long, default_value_t = 0.01)]
+    pub tolerance: f64,
+    #[command(flatten)]
+    pub boundary: BoundaryArgs,
+    #[arg(long, default_value = "facetvis-out/area")]
     pub out: std::path::PathBuf,
 }
 

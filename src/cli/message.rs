@@ -48,5 +48,7 @@ fn flag(p: Param) -> &'static str {
         Param::Renderer => "--export",
         Param::Patches => "--patches",
         Param::Scales => "--scales",
+        Param::Areas => "--areas",
+        Param::Tolerance => "--tolerance",
     }
 }

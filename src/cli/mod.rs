@@ -23,6 +23,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<()> {
         Command::Sweep(a) => sweep(a, out),
         Command::Merge(a) => merge(a, out),
         Command::Study(a) => study(a, out),
+        Command::Area(a) => area(a, out),
         Command::Normals(a) => normals(a, out),
         Command::G2(a) => g2(a, out),
         Command::Export(a) => export(a, out),
@@ -193,6 +194,39 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
         }
         files.extend(crate::report::write_patch_g1(&dir, &all)?);
     }
+    writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
+    Ok(())
+}
+
+fn area(a: AreaArgs, out: &mut dyn Write) -> Result<()> {
+    let AreaArgs {
+        surface,
+        theta,
+        phi,
+        areas,
+        tolerance,
+        boundary,
+        out: dir,
+    } = a;
+    let thetas = crate::study::grid::parse_angles(Param::Thetas, &theta)?;
+    let phis = crate::study::grid::parse_angles(Param::Phis, &phi)?;
+    let dirs = crate::study::grid::directions(&thetas, &phis)?;
+    let ks = crate::study::area::parse_areas(&areas)?;
+    let s = surface.load()?;
+    let b = boundary.mode()?.resolved(&s, surface.name())?;
+    crate::study::area::check_tolerance(tolerance)?;
+    crate::report::atomic::ensure_dir(&dir)?;
+    let rec = crate::study::area::run(
+        &s,
+        surface.name(),
+        &dirs,
+        &b,
+        &ks,
+        tolerance,
+        &Bar::default(),
+    )?;
+    let files = crate::report::write_area(&dir, &rec)?;
+    write!(out, "{}", crate::report::table::area_text(&rec)).map_err(io)?;
     writeln!(out, "wrote {} in {}", files.join(", "), dir.display()).map_err(io)?;
     Ok(())
 }

@@ -450,3 +450,40 @@ pub fn write_patch_g1(dir: &Path, all: &[crate::study::patches::PatchG1]) -> Res
     atomic::write(&dir.join("patches.json"), &json_bytes(&all))?;
     Ok(vec!["patches.csv".into(), "patches.json".into()])
 }
+
+/// `area.csv` (a row per window size and direction: its spread) and `area.json`.
+pub fn write_area(dir: &Path, r: &crate::study::area::AreaRecord) -> Result<Vec<String>> {
+    #[derive(Serialize)]
+    struct Row {
+        fraction: f64,
+        windows: usize,
+        theta_deg: f64,
+        phi_deg: f64,
+        whole_g1: f64,
+        mean: Option<f64>,
+        sd: Option<f64>,
+        sem: Option<f64>,
+        ci95_lo: Option<f64>,
+        ci95_hi: Option<f64>,
+    }
+    let mut rows = vec![];
+    for a in &r.rows {
+        for ((sp, d), w) in a.spread.iter().zip(&r.directions).zip(&a.whole) {
+            rows.push(Row {
+                fraction: a.fraction,
+                windows: a.k * a.k,
+                theta_deg: d.theta_deg,
+                phi_deg: d.phi_deg,
+                whole_g1: *w,
+                mean: sp.map(|s| s.mean),
+                sd: sp.map(|s| s.sd),
+                sem: sp.map(|s| s.sem),
+                ci95_lo: sp.map(|s| s.ci95[0]),
+                ci95_hi: sp.map(|s| s.ci95[1]),
+            });
+        }
+    }
+    atomic::write(&dir.join("area.csv"), &csv_bytes(&rows, "area.csv")?)?;
+    atomic::write(&dir.join("area.json"), &json_bytes(r))?;
+    Ok(vec!["area.csv".into(), "area.json".into()])
+}

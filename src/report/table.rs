@@ -581,3 +581,48 @@ pub fn patch_g1_line(g: &crate::study::patches::PatchG1) -> String {
         w.spread.whole
     )
 }
+
+/// The representative-area study: per window size the largest spread of G1 over the
+/// directions, and the smallest size within the tolerance.
+pub fn area_text(r: &crate::study::area::AreaRecord) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:>10} {:>8}  {:>10}  at (θ°, φ°)",
+        "area", "windows", "largest sd"
+    );
+    for row in &r.rows {
+        let at = row
+            .spread
+            .iter()
+            .zip(&r.directions)
+            .filter_map(|(sp, d)| sp.map(|sp| (sp.sd, d)))
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let _ = writeln!(
+            s,
+            "{:>10} {:>8}  {:>10}  {}",
+            format!("1/{}", row.k * row.k),
+            row.k * row.k,
+            row.worst_sd.map_or("—".into(), |v| format!("{v:.4}")),
+            at.map_or("(one window: no spread)".into(), |(_, d)| format!(
+                "({}, {})",
+                d.theta_deg, d.phi_deg
+            )),
+        );
+    }
+    let _ = match r.representative {
+        Some(f) => writeln!(
+            s,
+            "representative area: 1/{:.0} of the surface (G1's sd ≤ {} across windows of that size); each window's G1 certified to {:.1e}",
+            1.0 / f,
+            r.tolerance,
+            r.largest_bound
+        ),
+        None => writeln!(
+            s,
+            "no window smaller than the surface keeps G1's sd within {}: the field of view is too small for that tolerance",
+            r.tolerance
+        ),
+    };
+    s
+}

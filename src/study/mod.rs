@@ -2,6 +2,7 @@
 //! resolution, per-normal quantities, G2, pictures, and the run records (provenance) they
 //! carry. Reports (CSV/JSON/PNG) are written by `report`, above this; batches by `batch`.
 
+pub mod area;
 pub mod error_model;
 pub mod fit;
 pub mod g2;

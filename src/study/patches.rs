@@ -92,12 +92,25 @@ impl Layout {
     /// extent closed on its far edges. Refused where a patch would span less than one cell of
     /// a grid (2 × 2 points) or count no facet.
     pub fn new(s: &Surface, name: &str, b: &Boundary, patches: Patches) -> Result<Layout> {
+        Layout::with(s, name, b, patches, Param::Patches, false)
+    }
+
+    /// As [`Layout::new`], naming `param` in its refusals; with `empty` a patch that counts no
+    /// facet (inside a hole) is kept, to be left out of the spread.
+    pub fn with(
+        s: &Surface,
+        name: &str,
+        b: &Boundary,
+        patches: Patches,
+        param: Param,
+        empty: bool,
+    ) -> Result<Layout> {
         let (lo, hi) = s.bounds();
         let (x, y) = match *b {
             Boundary::Window { x, y } => (x, y),
             _ => ([lo[0], next_up(hi[0])], [lo[1], next_up(hi[1])]),
         };
-        let bad = |why: String| Error::param(Param::Patches, patches, why);
+        let bad = |why: String| Error::param(param, patches, why);
         if let Some(g) = s.grid.as_ref().map(|g| &g.grid) {
             let cells = [
                 ((x[1] - x[0]) / g.dx).floor() as usize,
@@ -137,7 +150,7 @@ impl Layout {
         for p in of_facet.iter().flatten() {
             facets[*p as usize] += 1;
         }
-        if let Some(k) = facets.iter().position(|&n| n == 0) {
+        if let Some(k) = facets.iter().position(|&n| n == 0).filter(|_| !empty) {
             return Err(bad(format!(
                 "patch ({}, {}) of {name} counts no facet: give fewer patches",
                 k % patches.nx,
@@ -287,6 +300,23 @@ pub fn measure(
     raster: Option<(&Gpu, u32)>,
     progress: &dyn Progress,
 ) -> Result<Vec<PatchDirection>> {
+    let mut all = measure_layouts(s, name, dirs, b, &[layout], method, raster, progress)?;
+    Ok(all.remove(0))
+}
+
+/// As [`measure`], summing each direction's one measurement by every layout in `layouts`
+/// (per layout, per direction).
+#[allow(clippy::too_many_arguments)]
+pub fn measure_layouts(
+    s: &Surface,
+    name: &str,
+    dirs: &[Direction],
+    b: &Resolved,
+    layouts: &[&Layout],
+    method: Method,
+    raster: Option<(&Gpu, u32)>,
+    progress: &dyn Progress,
+) -> Result<Vec<Vec<PatchDirection>>> {
     let raster = match (method, raster) {
         (Method::Raster, Some(r)) => Some(r),
         (Method::Raster, None) => return Err(Error::device(name, "the raster needs a GPU")),
@@ -305,7 +335,7 @@ pub fn measure(
     };
     let counted = crate::boundary::counted_facets(s, &b.boundary);
     progress.begin("patches", dirs.len());
-    let mut out = Vec::with_capacity(dirs.len());
+    let mut out = vec![Vec::with_capacity(dirs.len()); layouts.len()];
     for &d in dirs {
         let t0 = std::time::Instant::now();
         let (visible, projected, whole, bounds, whole_g1) = match (rasterizer.as_mut(), raster) {
@@ -335,39 +365,41 @@ pub fn measure(
                 (v.visible, v.projected, v.projected_area, Some(e), g1)
             }
         };
-        let (vs, ps) = (layout.sum(&visible), layout.sum(&projected));
-        let g1_bound = vs
-            .iter()
-            .zip(&ps)
-            .map(|(&v, &a)| {
-                let (ev, ea) = bounds?;
-                // Rounding of the patch's own sum, as the oracle allows for the whole's.
-                let ea = ea + 8.0 * f64::EPSILON * a;
-                (a > ea).then(|| ((ev + (v / a) * ea) / (a - ea)) * (1.0 + 4.0 * f64::EPSILON))
-            })
-            .collect();
-        let row = PatchDirection {
-            theta_deg: d.theta_deg,
-            phi_deg: d.phi_deg,
-            visible: vs,
-            projected: ps,
-            g1_bound,
-            whole_projected: whole,
-            whole_g1,
-            seconds: t0.elapsed().as_secs_f64(),
-        };
-        let e = row.partition_error();
-        if e.is_nan() || e > PARTITION_TOLERANCE {
-            return Err(Error::new(
-                name,
-                format!(
-                    "the patches' projected areas sum to the whole's only within {e:.1e} from \
-                     θ = {}°, φ = {}°: not a partition (a facet counted twice or lost)",
-                    d.theta_deg, d.phi_deg
-                ),
-            ));
+        for (layout, out) in layouts.iter().zip(out.iter_mut()) {
+            let (vs, ps) = (layout.sum(&visible), layout.sum(&projected));
+            let g1_bound = vs
+                .iter()
+                .zip(&ps)
+                .map(|(&v, &a)| {
+                    let (ev, ea) = bounds?;
+                    // Rounding of the patch's own sum, as the oracle allows for the whole's.
+                    let ea = ea + 8.0 * f64::EPSILON * a;
+                    (a > ea).then(|| ((ev + (v / a) * ea) / (a - ea)) * (1.0 + 4.0 * f64::EPSILON))
+                })
+                .collect();
+            let row = PatchDirection {
+                theta_deg: d.theta_deg,
+                phi_deg: d.phi_deg,
+                visible: vs,
+                projected: ps,
+                g1_bound,
+                whole_projected: whole,
+                whole_g1,
+                seconds: t0.elapsed().as_secs_f64(),
+            };
+            let e = row.partition_error();
+            if e.is_nan() || e > PARTITION_TOLERANCE {
+                return Err(Error::new(
+                    name,
+                    format!(
+                        "the patches' projected areas sum to the whole's only within {e:.1e} from \
+                         θ = {}°, φ = {}°: not a partition (a facet counted twice or lost)",
+                        d.theta_deg, d.phi_deg
+                    ),
+                ));
+            }
+            out.push(row);
         }
-        out.push(row);
         progress.step();
     }
     progress.end();
