@@ -47,6 +47,8 @@ pub enum Param {
     Areas,
     /// The largest spread the representative-area study accepts.
     Tolerance,
+    /// The K × L tiles one exact measurement is split into and summed.
+    Tiles,
 }
 
 impl Param {
@@ -74,6 +76,7 @@ impl Param {
             Param::Scales => "scales",
             Param::Areas => "areas",
             Param::Tolerance => "tolerance",
+            Param::Tiles => "tiles",
         }
     }
 }

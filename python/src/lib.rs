@@ -67,6 +67,7 @@ fn keyword(p: Param) -> &'static str {
         Param::Scales => "scales",
         Param::Areas => "areas",
         Param::Tolerance => "tolerance",
+        Param::Tiles => "tiles",
     }
 }
 

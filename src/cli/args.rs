@@ -97,6 +97,10 @@ pub struct MaskingArgs {
     /// occluding): its mean, spread and bootstrap interval across them, per method.
     #[arg(long, value_name = "KxL")]
     pub patches: Option<String>,
+    /// Exact: measure in K × L tiles, each with the halo of facets that can hide it, and sum
+    /// them (the whole's G1 within the summed bound; no tile holds the whole mesh).
+    #[arg(long, value_name = "KxL")]
+    pub tiles: Option<String>,
 }
 
 /// The arguments of `facetvis sweep`.

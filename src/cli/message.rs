@@ -50,5 +50,6 @@ fn flag(p: Param) -> &'static str {
         Param::Scales => "--scales",
         Param::Areas => "--areas",
         Param::Tolerance => "--tolerance",
+        Param::Tiles => "--tiles",
     }
 }

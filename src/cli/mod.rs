@@ -70,9 +70,36 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
         target_error,
         estimate,
         patches,
+        tiles,
     } = a;
     let patches: Option<crate::study::patches::Patches> =
         patches.as_deref().map(str::parse).transpose()?;
+    if let Some(t) = tiles {
+        let t = crate::boundary::partition::Patches::parse_as(&t, Param::Tiles)?;
+        if method != Method::Exact || patches.is_some() {
+            return Err(Error::param(
+                Param::Tiles,
+                t,
+                "tiles measure the exact method alone, without patches",
+            ));
+        }
+        let s = surface.load()?;
+        let b = boundary.mode()?.resolved(&s, surface.name())?;
+        let d = direction.direction()?;
+        let r = crate::exact::tiles::measure_tiled(&s, surface.name(), d, &b, t)?;
+        print_measurement(out, &r.measurement, json).map_err(io)?;
+        if !json {
+            writeln!(
+                out,
+                "{} tiles: the largest with its halo holds {} of {} facets",
+                r.tiles,
+                r.largest_part,
+                s.facet_count()
+            )
+            .map_err(io)?;
+        }
+        return Ok(());
+    }
     let cfg = crate::study::masking::MaskingConfig {
         direction: direction.direction()?,
         methods: method.methods(),

@@ -1,6 +1,8 @@
 //! Boundary modes as the user names them, resolved against a surface into the one definition
 //! both methods use ([`facetvis_oracle::Boundary`]).
 
+pub mod partition;
+
 use facetvis_oracle::Boundary;
 use serde::{Deserialize, Serialize};
 

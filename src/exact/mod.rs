@@ -1,4 +1,7 @@
-//! The exact method: the oracle crate applied to a surface and a direction.
+//! The exact method: the oracle crate applied to a surface and a direction, whole or by
+//! tiles ([`tiles`]).
+
+pub mod tiles;
 
 use std::time::Instant;
 
