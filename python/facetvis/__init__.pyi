@@ -167,7 +167,8 @@ class Surface:
 
         With patches=(K, L): {"fits": those records, "patches": fit.json's block}, its
         "values" each parameter per patch as an (L, K) array; with scales=[1, 2, ...] also
-        "scales", the `fit --scales` record."""
+        "scales", the `fit --scales` record, its "values" each parameter (and "dx") per scale
+        as an array."""
 
 def smith_g1(
     model: Literal["beckmann", "ggx"], alpha: float, theta: Union[float, npt.ArrayLike]

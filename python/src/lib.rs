@@ -733,7 +733,26 @@ impl Surface {
         let out = PyDict::new(py);
         out.set_item("fits", to_py(py, &rec.fits)?)?;
         if let Some(r) = &scaled {
-            out.set_item("scales", to_py(py, r)?)?;
+            // Each parameter over the scales as an array, beside the record.
+            let block = to_py(py, r)?;
+            let values = PyDict::new(py);
+            for (n, t) in r.trends.iter().enumerate() {
+                let form = match t.form {
+                    facetvis::study::model::Form::Isotropic => "iso",
+                    facetvis::study::model::Form::Anisotropic => "aniso",
+                };
+                let v: Vec<f64> = r.scales.iter().map(|k| k.fits[n].value).collect();
+                let key = format!(
+                    "{}_{form}_{}",
+                    t.model.label().to_ascii_lowercase(),
+                    t.parameter
+                );
+                values.set_item(key, v.into_pyarray(py))?;
+            }
+            let dx: Vec<f64> = r.scales.iter().map(|k| k.dx).collect();
+            values.set_item("dx", dx.into_pyarray(py))?;
+            block.set_item("values", values)?;
+            out.set_item("scales", block)?;
         }
         let Some(p) = &rec.patches else {
             return match scaled {

@@ -189,7 +189,10 @@ def test_normals_g2_render_fit_and_smith(tmp_path):
     sc = s.fit(theta=list(range(0, 81, 10)), phi=[0, 90, 45], forms="iso", scales=[1, 2])
     assert sc["fits"] == fits
     cli("fit", SPEC, *flags[:-3], "--scales", "1,2", "--out", str(tmp_path / "scales"))
+    sv = sc["scales"].pop("values")
     assert sc["scales"] == json.loads((tmp_path / "scales" / "scales.json").read_text())
+    assert sv["ggx_iso_alpha"].shape == (2,) and sv["dx"][1] == 2 * sv["dx"][0]
+    assert sv["ggx_iso_alpha"][0] == [f for f in fits if f["model"] == "ggx"][0]["alpha"]
     assert [k["scale"] for k in sc["scales"]["scales"]] == [1, 2]
     with pytest.raises(ValueError, match="scales"):
         s.fit(theta=list(range(0, 81, 10)), phi=[0, 90], forms="iso", scales=[2, 4])
