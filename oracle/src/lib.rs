@@ -131,6 +131,6 @@ pub use error::OracleError;
 pub use frame::{Frame, GRID_BITS};
 pub use shadowing::{visible_and_lit, VisibleLit};
 pub use visibility::{
-    bounds, bounds_centre, estimated_bytes, visible_areas, visible_regions, Regions, Visibility,
-    MAX_COORDINATE,
+    bounds, bounds_centre, estimated_bytes, visible_areas, visible_regions, Neumaier, Regions,
+    Visibility, MAX_COORDINATE,
 };

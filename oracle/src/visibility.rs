@@ -1466,15 +1466,15 @@ fn ceil_i64(x: f64) -> i64 {
     t + ((t as f64) < x) as i64
 }
 
-/// Neumaier's compensated sum.
-#[derive(Default)]
-pub(crate) struct Neumaier {
+/// Neumaier's compensated sum (the main crate's patch sums use it too).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Neumaier {
     s: f64,
     c: f64,
 }
 
 impl Neumaier {
-    pub(crate) fn add(&mut self, x: f64) {
+    pub fn add(&mut self, x: f64) {
         let t = self.s + x;
         self.c += if self.s.abs() >= x.abs() {
             (self.s - t) + x
@@ -1483,7 +1483,7 @@ impl Neumaier {
         };
         self.s = t;
     }
-    pub(crate) fn sum(&self) -> f64 {
+    pub fn sum(&self) -> f64 {
         self.s + self.c
     }
 }

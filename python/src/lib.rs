@@ -737,10 +737,7 @@ impl Surface {
             let block = to_py(py, r)?;
             let values = PyDict::new(py);
             for (n, t) in r.trends.iter().enumerate() {
-                let form = match t.form {
-                    facetvis::study::model::Form::Isotropic => "iso",
-                    facetvis::study::model::Form::Anisotropic => "aniso",
-                };
+                let form = t.form.word();
                 let v: Vec<f64> = r.scales.iter().map(|k| k.fits[n].value).collect();
                 let key = format!(
                     "{}_{form}_{}",

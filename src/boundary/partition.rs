@@ -6,7 +6,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use facetvis_oracle::Boundary;
+use facetvis_oracle::{Boundary, Neumaier};
 use serde::{Deserialize, Serialize};
 
 use super::next_up;
@@ -181,7 +181,7 @@ impl Layout {
                 sums[*p as usize].add(*v);
             }
         }
-        sums.into_iter().map(|s| s.total()).collect()
+        sums.into_iter().map(|s| s.sum()).collect()
     }
 }
 
@@ -191,29 +191,6 @@ fn slot(edges: &[f64], v: f64) -> Option<usize> {
         return None;
     }
     Some(edges.partition_point(|&e| e <= v) - 1)
-}
-
-/// Neumaier's compensated sum: patch sums agree with the whole's to rounding.
-#[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Neumaier {
-    sum: f64,
-    c: f64,
-}
-
-impl Neumaier {
-    pub(crate) fn add(&mut self, v: f64) {
-        let t = self.sum + v;
-        self.c += if self.sum.abs() >= v.abs() {
-            (self.sum - t) + v
-        } else {
-            (v - t) + self.sum
-        };
-        self.sum = t;
-    }
-
-    pub(crate) fn total(self) -> f64 {
-        self.sum + self.c
-    }
 }
 
 #[cfg(test)]

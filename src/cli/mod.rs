@@ -111,18 +111,24 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
     };
     let s = surface.load()?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
-    if let Some(p) = patches {
-        let b = cfg.boundary.resolve(&s, surface.name())?;
-        crate::study::patches::Layout::new(&s, surface.name(), &b, p)?;
-    }
+    let b = cfg.boundary.resolved(&s, surface.name())?;
+    // Laid out, and refused, before anything is measured.
+    let layout = match patches {
+        Some(p) => Some(crate::study::patches::Layout::new(
+            &s,
+            surface.name(),
+            &b.boundary,
+            p,
+        )?),
+        None => None,
+    };
     let rows = crate::study::masking::run(&s, surface.name(), &cfg, gpu.as_ref())?;
     for m in &rows {
         print_measurement(out, &m.measurement, json).map_err(io)?;
     }
-    let Some(p) = patches else {
+    let Some(layout) = layout else {
         return Ok(());
     };
-    let b = cfg.boundary.resolved(&s, surface.name())?;
     for m in rows.iter().map(|r| &r.measurement) {
         let raster = gpu.as_ref().zip(m.resolution);
         let g = crate::study::patches::g1_over_patches(
@@ -130,7 +136,7 @@ fn masking(a: MaskingArgs, out: &mut dyn Write) -> Result<()> {
             surface.name(),
             &[cfg.direction],
             &b,
-            p,
+            &layout,
             m.method,
             raster,
             &crate::study::progress::Silent,
@@ -189,15 +195,21 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
     crate::report::atomic::ensure_dir(&dir)?;
     let gpu = raster.device.acquire(cfg.methods.raster)?;
     let b = cfg.boundary.resolved(&s, surface.name())?;
-    if let Some(p) = patches {
-        crate::study::patches::Layout::new(&s, surface.name(), &b.boundary, p)?;
-    }
+    let layout = match patches {
+        Some(p) => Some(crate::study::patches::Layout::new(
+            &s,
+            surface.name(),
+            &b.boundary,
+            p,
+        )?),
+        None => None,
+    };
     let rec = crate::study::sweep::run(&s, surface.name(), &cfg, gpu.as_ref(), &Bar::default())?;
     let mut files = crate::report::write_sweep(&dir, &rec)?;
     if rec.shard.is_none() {
         write!(out, "{}", crate::report::table::sweep_table(&rec)).map_err(io)?;
     }
-    if let Some(p) = patches {
+    if let Some(layout) = &layout {
         let dirs = crate::study::grid::directions(&cfg.thetas, &cfg.phis)?;
         let resolution = rec
             .error_model
@@ -211,7 +223,7 @@ fn sweep(a: SweepArgs, out: &mut dyn Write) -> Result<()> {
                 surface.name(),
                 &dirs,
                 &b,
-                p,
+                layout,
                 method,
                 raster,
                 &Bar::default(),

@@ -299,7 +299,7 @@ fn patches_csv(p: &crate::study::fit::PatchFits) -> Result<Vec<u8>> {
         .to_vec();
     let first = p.rows.first().map_or(&[][..], |r| &r.fits[..]);
     for f in first {
-        let col = format!("{}_{}", f.model.label(), form_word(f.form)).to_ascii_lowercase();
+        let col = format!("{}_{}", f.model.label(), f.form.word()).to_ascii_lowercase();
         for (n, _, _) in f.params.named(&[None; 4]) {
             head.push(format!("{col}_{n}"));
         }
@@ -329,13 +329,6 @@ fn patches_csv(p: &crate::study::fit::PatchFits) -> Result<Vec<u8>> {
     }
     w.into_inner()
         .map_err(|x| Error::new("patches.csv", x.to_string()))
-}
-
-fn form_word(f: crate::study::model::Form) -> &'static str {
-    match f {
-        crate::study::model::Form::Isotropic => "iso",
-        crate::study::model::Form::Anisotropic => "aniso",
-    }
 }
 
 /// With patches, `patches.png`: the relief with each patch's fitted α (where `s` has a height
@@ -389,7 +382,7 @@ pub fn write_scales(
                 dy: k.dy,
                 facets: k.facets,
                 model: p.model,
-                form: form_word(p.form),
+                form: p.form.word(),
                 parameter: &p.parameter,
                 value: p.value,
                 se: p.se,

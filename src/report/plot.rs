@@ -1130,10 +1130,7 @@ pub fn scales_png(name: &str, r: &crate::study::scales::ScalesRecord) -> Result<
             let c = Palette99::pick(i).to_rgba();
             let mine: Vec<&(usize, f64, f64, Option<[f64; 2]>)> =
                 points.iter().filter(|q| q.0 == i).collect();
-            let form = match p.form {
-                crate::study::model::Form::Isotropic => "iso",
-                crate::study::model::Form::Anisotropic => "aniso",
-            };
+            let form = p.form.word();
             chart
                 .draw_series(LineSeries::new(
                     mine.iter().map(|q| (q.1.ln(), q.2)),

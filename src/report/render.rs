@@ -558,10 +558,7 @@ pub fn patches_png(
             }
         })
         .collect();
-    let form = match q.form {
-        crate::study::model::Form::Isotropic => "iso",
-        crate::study::model::Form::Anisotropic => "aniso",
-    };
+    let form = q.form.word();
     let caption = format!(
         "{}\n\n{} per patch,\n{} {form}\nmean {:.3}\nsd {:.3}\nwhole {:.3}",
         r.caption,

@@ -224,10 +224,7 @@ pub fn patches_text(p: &crate::study::fit::PatchFits) -> String {
         "sd/s.e."
     );
     for q in &p.parameters {
-        let f = match q.form {
-            crate::study::model::Form::Isotropic => "iso",
-            crate::study::model::Form::Anisotropic => "aniso",
-        };
+        let f = q.form.word();
         let sp = &q.spread;
         let _ = writeln!(
             s,
@@ -518,10 +515,7 @@ pub fn scales_text(r: &crate::study::scales::ScalesRecord) -> String {
         "β (∝ s^β)"
     );
     for (n, t) in r.trends.iter().enumerate() {
-        let f = match t.form {
-            crate::study::model::Form::Isotropic => "iso",
-            crate::study::model::Form::Anisotropic => "aniso",
-        };
+        let f = t.form.word();
         let _ = write!(
             s,
             "  {:<14} {:<10}",

@@ -151,6 +151,16 @@ pub enum Form {
     Anisotropic,
 }
 
+impl Form {
+    /// "iso" or "aniso": how labels, columns and tables name the form.
+    pub fn word(self) -> &'static str {
+        match self {
+            Form::Isotropic => "iso",
+            Form::Anisotropic => "aniso",
+        }
+    }
+}
+
 /// Roughness α_u along the u axis at ψ = `angle_deg` from +x, α_v across it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Roughness {

@@ -16,7 +16,6 @@
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 
-use crate::boundary::partition::Neumaier;
 pub use crate::boundary::partition::{Layout, Patches};
 use crate::boundary::Resolved;
 use crate::direction::Direction;
@@ -25,6 +24,7 @@ use crate::method::Method;
 use crate::raster::Gpu;
 use crate::study::progress::Progress;
 use crate::surface::Surface;
+use facetvis_oracle::Neumaier;
 
 /// One direction measured over every patch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -148,7 +148,7 @@ pub fn measure_layouts(
                     n
                 });
                 let g1 = c.total(0.0).g1().unwrap_or(f64::NAN);
-                (visible, projected, whole.total(), None, g1)
+                (visible, projected, whole.sum(), None, g1)
             }
             _ => {
                 let (_, v) = crate::exact::measure(s, name, d, b)?;
@@ -269,7 +269,7 @@ pub struct PatchG1Row {
     pub spread: G1Spread,
 }
 
-/// Measures `dirs` over the patches of `s` by `method` and reports G1 per patch and its
+/// Measures `dirs` over the patches `layout` lays on `s` by `method` and reports G1 per patch and its
 /// spread per direction.
 #[allow(clippy::too_many_arguments)]
 pub fn g1_over_patches(
@@ -277,13 +277,13 @@ pub fn g1_over_patches(
     name: &str,
     dirs: &[Direction],
     b: &Resolved,
-    patches: Patches,
+    layout: &Layout,
     method: Method,
     raster: Option<(&Gpu, u32)>,
     progress: &dyn Progress,
 ) -> Result<PatchG1> {
-    let layout = Layout::new(s, name, &b.boundary, patches)?;
-    let measured = measure(s, name, dirs, b, &layout, method, raster, progress)?;
+    let patches = layout.patches;
+    let measured = measure(s, name, dirs, b, layout, method, raster, progress)?;
     let spreads = g1_spreads(&measured);
     let rects: Vec<_> = (0..patches.count()).map(|k| layout.rect(k)).collect();
     Ok(PatchG1 {

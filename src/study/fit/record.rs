@@ -145,10 +145,7 @@ impl ModelFit {
 
     /// "GGX aniso", "Beckmann iso".
     pub fn label(&self) -> String {
-        let f = match self.form {
-            Form::Isotropic => "iso",
-            Form::Anisotropic => "aniso",
-        };
+        let f = self.form.word();
         format!("{} {f}", self.model.label())
     }
 }
