@@ -48,13 +48,6 @@ pub struct PatchDirection {
 }
 
 impl PatchDirection {
-    pub fn direction(&self) -> Direction {
-        Direction {
-            theta_deg: self.theta_deg,
-            phi_deg: self.phi_deg,
-        }
-    }
-
     /// Per patch, G1 (`None` where nothing it counts faces the viewer).
     pub fn g1(&self) -> Vec<Option<f64>> {
         self.visible
